@@ -1,0 +1,42 @@
+# Quick start:  make lab   (JupyterLab on the course)   |   make test   (the whole suite)
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+PORT   ?= 8888
+
+.PHONY: lab test install install-test reproduce bench solutions clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --upgrade pip
+
+# Re-install only when pyproject.toml changes.
+$(VENV)/.installed-course: pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install -e '.[course]'
+	touch $@
+
+$(VENV)/.installed-test: pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install -e '.[course,test]'
+	touch $@
+
+install: $(VENV)/.installed-course
+install-test: $(VENV)/.installed-test
+
+lab: install
+	$(BIN)/jupyter lab --notebook-dir=course $(if $(filter 0,$(shell id -u)),--allow-root) \
+		--port=$(PORT) --ServerApp.default_url=/lab/tree/00-start-here.ipynb
+
+test: install-test
+	$(BIN)/python -m pytest
+
+reproduce: install
+	$(BIN)/lelib reproduce --out out
+
+bench: install-test
+	$(BIN)/python benchmarks/run.py
+
+solutions: install
+	$(BIN)/lelib solutions
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache

@@ -1,0 +1,722 @@
+"""Dynamics in the paper's names: M (2), S (3), K (4), Q_G, Q_F, Q_D and the kinetostatic
+decomposition (7) — symbolic and numeric (batched) from the same model.
+
+Every function takes the model first and the configuration second.  ``q=None`` (or
+sympy entries) selects the symbolic path and returns ``sympy.Matrix`` objects; a
+numeric array of shape ``(n,)`` or ``(N, n)`` selects the numeric path, batched over
+the leading axis with no Python loop over N.
+
+Index conventions: 0-based array positions, 1-based names (``m311`` is
+``M_links[2, 0, 0]``); K's columns follow the C(n,2) pairs of
+:func:`lelib.notation.pairs` in lexicographic order; per-link arrays put the link
+index first (``[k, i, j]``).
+
+Numeric evaluation sums the links first (``W̄_m = Σ_{k≥m} A_0,k H_k A_0,kᵀ``): since
+``m_kij = 0`` for ``k < max(i, j)`` (section 2), ``M_ij = tr(Δ_i W̄_max(i,j) Δ_jᵀ)`` —
+the structurally zero terms are never formed, and M's symmetry halves the work.
+
+Examples
+--------
+>>> from lelib.models import load_model
+>>> arm = load_model('paper-3dof')
+>>> M(arm)[0, 0]
+R1**2*m1 + m2*(a2**2 + 4*l2**2 + 12*q2**2)/12 + m3*(l2 + l3*cos(q3) + q2)**2
+>>> K_links(arm)[2][0, 1]            # k312
+-l3*m3*(l2 + l3*cos(q3) + q2)*sin(q3)
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+import sympy as sp
+
+from .kinematics import _is_numeric_q, _numeric_chain, as_q, body_twists, symbolic_q, A as _A
+from .loads import Load
+from .notation import coefficient_name, pairs, parse_name
+
+__all__ = [
+    "M", "S", "K", "M_links", "S_links", "K_links", "Q_G", "Q_G_links", "Q_F", "Q_F_links",
+    "Q_D", "C", "christoffel_symbols", "velocity_terms", "kinetostatics", "Kinetostatics",
+    "coefficient", "coefficients", "kinetic_energy", "potential_energy", "tidy", "dynamics_terms",
+]
+
+_CHUNK_BYTES = 32 * 2 ** 20
+
+
+# =======================================================================================
+# symbolic helpers
+# =======================================================================================
+def tidy(expr):
+    """Readable form of a coefficient: powers of sin reduced with sin² = 1 − cos², then factored.
+
+    >>> x, m = sp.symbols('x m')
+    >>> tidy(m * sp.sin(x)**2 + m * sp.cos(x)**2)
+    m
+    """
+    e = sp.expand(sp.sympify(expr))
+    if e == 0:
+        return sp.Integer(0)
+
+    def red(p):
+        b, ex = p.as_base_exp()
+        if isinstance(b, sp.sin) and ex.is_Integer and ex >= 2:
+            return b ** (ex % 2) * (1 - sp.cos(b.args[0]) ** 2) ** (ex // 2)
+        return p
+
+    e = sp.expand(e.replace(lambda x: x.is_Pow and isinstance(x.base, sp.sin), red))
+    if e == 0:
+        return sp.Integer(0)
+    f = sp.factor(e)
+    return f if sp.count_ops(f) <= sp.count_ops(e) else e
+
+
+class _SymbolicCache:
+    """Per-model cache of the symbolic per-link terms for a given q tuple."""
+
+    def __init__(self):
+        self.store = {}
+
+
+def _sym_store(model):
+    c = model.__dict__.get("_lelib_sym")
+    if c is None:
+        c = model.__dict__["_lelib_sym"] = {}
+    return c
+
+
+def _sym_links(model, qs, simplify):
+    """Per-link symbolic terms: m[k][i][j] (i ≤ j ≤ k), h[k][i][(j, l)], QG[k][i] (0-based)."""
+    key = (qs, bool(simplify))
+    store = _sym_store(model)
+    if key in store:
+        return store[key]
+    f = tidy if simplify else sp.expand
+    n = model.n
+    g4 = sp.Matrix(list(model.gravity) + [0])
+    m_links, h_links, g_links = [], [], []
+    for k in range(1, n + 1):
+        H = model.links[k - 1].body.H
+        if all(x == 0 for x in H):
+            m_links.append({}); h_links.append({}); g_links.append({})
+            continue
+        E = body_twists(model, k, qs)                  # E_i, i = 1..k (D-insertion in frame k)
+        EH = [E[i] * H for i in range(k)]
+        mk, hk, gk = {}, {}, {}
+        # m_kij = tr(E_i H E_jᵀ), i ≤ j ≤ k (symmetric: the other half is mirrored)
+        for i in range(k):
+            for j in range(i, k):
+                mk[(i, j)] = f(_trace_abt(EH[i], E[j]))
+        # h_kijl = tr(E_i H (E_j E_l)ᵀ), j ≤ l ≤ k: s_kij = h_kijj, k_kih = h_kilt
+        EE = {(j, l): E[j] * E[l] for j in range(k) for l in range(j, k)}
+        for i in range(k):
+            for (j, l), P in EE.items():
+                hk[(i, j, l)] = f(_trace_abt(EH[i], P))
+        A0k = _A(model, k, qs)
+        He4 = H[:, 3]
+        c = A0k * He4
+        for i in range(k):
+            # ∂A_0,k/∂q_i H e4 = A_0,k E_i H e4
+            gk[i] = f((g4.T * (A0k * (E[i] * He4)))[0, 0]) if any(g4) else sp.Integer(0)
+        del c
+        m_links.append(mk); h_links.append(hk); g_links.append(gk)
+    out = (m_links, h_links, g_links)
+    store[key] = out
+    return out
+
+
+def _trace_abt(X, Y):
+    """tr(X Yᵀ) = Σ X∘Y without forming the product."""
+    return sp.Add(*[X[a, b] * Y[a, b] for a in range(X.rows) for b in range(X.cols)
+                    if X[a, b] != 0 and Y[a, b] != 0])
+
+
+def _sym_totals(model, qs, simplify):
+    key = ("totals", qs, bool(simplify))
+    store = _sym_store(model)
+    if key in store:
+        return store[key]
+    f = _tidy_sum if simplify else (lambda e: e)
+    m_links, h_links, g_links = _sym_links(model, qs, simplify)
+    n = model.n
+    Mt = sp.zeros(n, n)
+    h = {}
+    G = sp.zeros(n, 1)
+    for i in range(n):
+        for j in range(i, n):
+            Mt[i, j] = f(sp.Add(*[mk.get((i, j), 0) for mk in m_links]))
+            Mt[j, i] = Mt[i, j]
+        G[i] = f(sp.Add(*[gk.get(i, 0) for gk in g_links]))
+    for i in range(n):
+        for j in range(n):
+            for l in range(j, n):
+                h[(i, j, l)] = f(sp.Add(*[hk.get((i, j, l), 0) for hk in h_links]))
+    out = (Mt, h, G)
+    store[key] = out
+    return out
+
+
+def _tidy_sum(e):
+    """A sum of tidied per-link terms stays as it is unless tidying it is shorter."""
+    t = tidy(e)
+    return t if sp.count_ops(t) < sp.count_ops(e) else e
+
+
+def _h_get(h, i, j, l):
+    return h.get((i, min(j, l), max(j, l)), sp.Integer(0))
+
+
+# =======================================================================================
+# numeric core (batched, chunked)
+# =======================================================================================
+@lru_cache(maxsize=64)
+def _index(n):
+    """Index arrays for the pair products Δ_j Δ_l (j ≤ l) and K's / S's columns."""
+    pf = [(j, l) for j in range(n) for l in range(j, n)]
+    pos = {p: x for x, p in enumerate(pf)}
+    J = np.array([p[0] for p in pf]); L = np.array([p[1] for p in pf])
+    s_cols = np.array([pos[(j, j)] for j in range(n)])
+    k_cols = np.array([pos[(l - 1, t - 1)] for (l, t) in pairs(n)], dtype=int)
+    # full (j, l) → position, for the Christoffel symbols
+    full = np.array([[pos[(min(j, l), max(j, l))] for l in range(n)] for j in range(n)])
+    return J, L, s_cols, k_cols, full
+
+
+def _chunk_size(n, per_link=False):
+    npf = n * (n + 1) // 2
+    per = 8 * (n * 16 * 6 + npf * 12 * 3 + 2 * n * npf + 2 * n * n)
+    if per_link:
+        per += 8 * (n * npf * 12 + n * n * npf * 2)
+    return max(1, _CHUNK_BYTES // per)
+
+
+def _core(model, q, need_links=False):
+    """All numeric terms for q of shape (N, n) (one chunk)."""
+    arr = model.arrays
+    N, n = q.shape
+    ch = _numeric_chain(model, q)
+    A0, Dl = ch["A"], ch["Delta"]
+    Hs = arr.H
+    W = A0 @ Hs[None] @ np.swapaxes(A0, -1, -2)            # A_0,k H_k A_0,kᵀ
+    Wb = np.cumsum(W[:, ::-1], axis=1)[:, ::-1]            # W̄_m = Σ_{k≥m} W_k
+    D3 = Dl[:, :, :3, :]                                   # Δ has a zero last row
+    Df = D3.reshape(N, n, 12)
+    J, L, s_cols, k_cols, full = _index(n)
+    Y = D3 @ Wb                                            # Y_j = Δ_j W̄_j
+    Yf = Y.reshape(N, n, 12)
+    Mu = Df @ np.swapaxes(Yf, 1, 2)                        # <Δ_i, Δ_j W̄_j>, valid for i ≤ j
+    iu = np.triu(np.ones((n, n), bool))
+    Mt = np.where(iu, Mu, np.swapaxes(Mu, 1, 2))           # symmetry: mirror the upper half
+    P = D3[:, J] @ Dl[:, L]                                # Δ_j Δ_l, j ≤ l (3×4 blocks)
+    G = P @ Wb[:, L]                                       # Δ_j Δ_l W̄_l
+    R1 = Df @ np.swapaxes(G.reshape(N, -1, 12), 1, 2)      # <Δ_i W̄_l, Δ_jΔ_l>  (i ≤ l)
+    R2 = Yf @ np.swapaxes(P.reshape(N, -1, 12), 1, 2)      # <Δ_i W̄_i, Δ_jΔ_l>  (i > l)
+    h = np.where(np.arange(n)[:, None] <= L[None, :], R1, R2)   # (N, n, npf)
+    c = A0 @ Hs[None, :, :, 3:4]                           # A_0,k H_k e4 : (N, n, 4, 1)
+    cb = np.cumsum(c[:, ::-1], axis=1)[:, ::-1]
+    g = arr.gravity
+    QG = np.einsum("a,niab,nib->ni", g, Dl[:, :, :3, :], cb[..., 0])
+    out = {"M": Mt, "h": h, "QG": QG, "S": h[:, :, s_cols], "K": h[:, :, k_cols]}
+    if need_links:
+        out.update(_core_links(model, Dl, D3, W, P, c, J, L, s_cols, k_cols))
+    out["_chain"] = ch
+    return out
+
+
+def _core_links(model, Dl, D3, W, P, c, J, L, s_cols, k_cols):
+    N, n = Dl.shape[:2]
+    Df = D3.reshape(N, n, 12)
+    ar = np.arange(n)
+    # m_kij = <Δ_i, Δ_j W_k>  for i, j ≤ k
+    Yk = D3[:, None, :] @ W[:, :, None]                    # (N, k, j, 3, 4)
+    mk = np.einsum("nia,nkja->nkij", Df, Yk.reshape(N, n, n, 12))
+    mask_m = (ar[:, None, None] >= ar[None, :, None]) & (ar[:, None, None] >= ar[None, None, :])
+    mk = np.where(mask_m, mk, 0.0)
+    # h_kijl = <Δ_i, Δ_jΔ_l W_k> for i ≤ k, l ≤ k
+    Gk = P[:, None] @ W[:, :, None]                        # (N, k, p, 3, 4)
+    hk = np.einsum("nia,nkpa->nkip", Df, Gk.reshape(N, n, -1, 12))
+    mask_h = (ar[:, None, None] >= ar[None, :, None]) & (ar[:, None, None] >= L[None, None, :])
+    hk = np.where(mask_h, hk, 0.0)
+    g = model.arrays.gravity
+    qg = np.einsum("a,niab,nkb->nki", g, Dl[:, :, :3, :], c[..., 0])
+    qg = np.where(ar[:, None] >= ar[None, :], qg, 0.0)
+    return {"M_links": mk, "h_links": hk, "S_links": hk[..., s_cols], "K_links": hk[..., k_cols],
+            "QG_links": qg}
+
+
+def dynamics_terms(model, q, *, per_link=False):
+    """All numeric terms at once, chunked for bounded memory.
+
+    Returns a dict with ``M`` (N, n, n), ``S`` (N, n, n), ``K`` (N, n, C(n,2)), ``QG`` (N, n),
+    ``h`` (N, n, n(n+1)/2) — the velocity-product tensor — and, with ``per_link``,
+    ``M_links``, ``S_links``, ``K_links``, ``QG_links`` (link axis after the batch axis).
+    """
+    qa, one = as_q(model, q)
+    out = _batched(model, qa, per_link)
+    if one:
+        out = {k: v[0] for k, v in out.items()}
+    return out
+
+
+def _batched(model, qa, per_link):
+    N, n = qa.shape
+    step = _chunk_size(n, per_link)
+    keys = ["M", "S", "K", "QG", "h"] + (["M_links", "S_links", "K_links", "QG_links", "h_links"]
+                                         if per_link else [])
+    if N <= step:
+        r = _core(model, qa, per_link)
+        return {k: r[k] for k in keys}
+    res = None
+    for a in range(0, N, step):
+        r = _core(model, qa[a:a + step], per_link)
+        if res is None:
+            res = {k: np.empty((N,) + r[k].shape[1:]) for k in keys}
+        for k in keys:
+            res[k][a:a + step] = r[k]
+    return res
+
+
+def _numeric(model, q, key, per_link=False):
+    qa, one = as_q(model, q)
+    r = _batched(model, qa, per_link)[key]
+    return r[0] if one else r
+
+
+def _check_sym_model(model, q):
+    return symbolic_q(model, q)
+
+
+# =======================================================================================
+# public: M, S, K and their per-link parts
+# =======================================================================================
+def M(model, q=None, *, simplify=True):
+    """Inertia matrix ``M = Σ_k [m_kij]``, ``m_kij = tr(∂A_0,k/∂q_i H_k ∂A_0,kᵀ/∂q_j)`` — eq. (2).
+
+    Symmetric positive definite.  Numeric: shape (n, n) or (N, n, n).
+    """
+    if _is_numeric_q(model, q):
+        return _numeric(model, q, "M")
+    return _sym_totals(model, symbolic_q(model, q), simplify)[0]
+
+
+def S(model, q=None, *, simplify=True):
+    """Centrifugal matrix ``S = Σ_k [s_kij]``, ``s_kij = tr(∂A_0,k/∂q_i H_k ∂²A_0,kᵀ/∂q_j²)`` — eq. (3).
+
+    Row i is joint i's equation, column j multiplies ``q̇_j²``.  Not symmetric.
+    """
+    if _is_numeric_q(model, q):
+        return _numeric(model, q, "S")
+    Mt, h, _ = _sym_totals(model, symbolic_q(model, q), simplify)
+    n = model.n
+    return sp.Matrix(n, n, lambda i, j: _h_get(h, i, j, j))
+
+
+def K(model, q=None, *, simplify=True):
+    """Coriolis matrix ``K = Σ_k [k_kih]``, ``k_kih = tr(∂A_0,k/∂q_i H_k ∂²A_0,kᵀ/∂q_l∂q_t)`` — eq. (4).
+
+    Shape n × C(n,2); column h is the pair (l, t) of :func:`lelib.notation.pairs`, and the
+    equation carries ``2 K {q̇_l q̇_t}``.
+    """
+    if _is_numeric_q(model, q):
+        return _numeric(model, q, "K")
+    _, h, _ = _sym_totals(model, symbolic_q(model, q), simplify)
+    n = model.n
+    pr = pairs(n)
+    return sp.Matrix(n, len(pr), lambda i, c: _h_get(h, i, pr[c][0] - 1, pr[c][1] - 1))
+
+
+def M_links(model, q=None, *, simplify=True):
+    """Per-link parts ``[m_kij]`` of eq. (2): list of n matrices (symbolic) or array (…, n, n, n).
+
+    ``m_kij = 0`` when i > k or j > k; those entries are never computed.
+    """
+    if _is_numeric_q(model, q):
+        return _numeric(model, q, "M_links", True)
+    m_links, _, _ = _sym_links(model, symbolic_q(model, q), simplify)
+    n = model.n
+    out = []
+    for mk in m_links:
+        out.append(sp.Matrix(n, n, lambda i, j: mk.get((min(i, j), max(i, j)), sp.Integer(0))))
+    return out
+
+
+def S_links(model, q=None, *, simplify=True):
+    """Per-link parts ``[s_kij]`` of eq. (3)."""
+    if _is_numeric_q(model, q):
+        return _numeric(model, q, "S_links", True)
+    _, h_links, _ = _sym_links(model, symbolic_q(model, q), simplify)
+    n = model.n
+    return [sp.Matrix(n, n, lambda i, j: hk.get((i, j, j), sp.Integer(0))) for hk in h_links]
+
+
+def K_links(model, q=None, *, simplify=True):
+    """Per-link parts ``[k_kih]`` of eq. (4) (``[k_1ih]`` is all zero)."""
+    if _is_numeric_q(model, q):
+        return _numeric(model, q, "K_links", True)
+    _, h_links, _ = _sym_links(model, symbolic_q(model, q), simplify)
+    n = model.n
+    pr = pairs(n)
+    return [sp.Matrix(n, len(pr), lambda i, c: hk.get((i, pr[c][0] - 1, pr[c][1] - 1), sp.Integer(0)))
+            for hk in h_links]
+
+
+# =======================================================================================
+# gravity, external loads
+# =======================================================================================
+def _with_gravity(model, gravity):
+    if gravity is None:
+        return model
+    from .model import Model
+    return Model(model.links, gravity, model.name, model.defaults, model.description)
+
+
+def Q_G(model, q=None, *, gravity=None, simplify=True):
+    """Generalized gravity forces ``Q_G,i = Σ_k g̃ᵀ ∂A_0,k/∂q_i H_k e_4``, ``g̃ = (g, 0)``.
+
+    ``gravity`` overrides the model's vector (any direction, may be symbolic).
+    Shape (n,) or (N, n) numerically; an n×1 Matrix symbolically.
+    """
+    model = _with_gravity(model, gravity)
+    if _is_numeric_q(model, q):
+        return _numeric(model, q, "QG")
+    return _sym_totals(model, symbolic_q(model, q), simplify)[2]
+
+
+def Q_G_links(model, q=None, *, gravity=None, simplify=True):
+    """Gravity forces of each link separately: (…, n_links, n) or a list of n×1 Matrices."""
+    model = _with_gravity(model, gravity)
+    if _is_numeric_q(model, q):
+        return _numeric(model, q, "QG_links", True)
+    _, _, g_links = _sym_links(model, symbolic_q(model, q), simplify)
+    return [sp.Matrix(model.n, 1, lambda i, _: gk.get(i, sp.Integer(0))) for gk in g_links]
+
+
+def _check_loads(model, loads):
+    if loads is None:
+        return []
+    if isinstance(loads, Load):
+        loads = [loads]
+    loads = list(loads)
+    for x in loads:
+        if not isinstance(x, Load):
+            raise TypeError(f"loads: expected lelib.Load objects, got {type(x).__name__}")
+        x.check(model)
+    return loads
+
+
+def _qf_numeric(model, ch, loads, N):
+    n = model.n
+    out = np.zeros((N, n, n))                              # [batch, link, joint]
+    A0, Dl = ch["A"], ch["Delta"]
+    for ld in loads:
+        k = ld.link - 1
+        f = np.broadcast_to(np.asarray(ld.force, dtype=float), (N, 3))
+        tau = np.broadcast_to(np.asarray(ld.moment, dtype=float), (N, 3))
+        if ld.frame == "link":
+            R = A0[:, k, :3, :3]
+            f = np.einsum("nab,nb->na", R, f)
+            tau = np.einsum("nab,nb->na", R, tau)
+        p = A0[:, k] @ np.append(np.asarray(ld.point, dtype=float), 1.0)   # (N, 4) world point
+        v = np.einsum("niab,nb->nia", Dl[:, :k + 1, :3, :], p)               # ∂p/∂q_i, i ≤ k
+        w = np.stack([Dl[:, :k + 1, 2, 1], Dl[:, :k + 1, 0, 2], Dl[:, :k + 1, 1, 0]], -1)  # ω_i
+        out[:, k, :k + 1] += np.einsum("na,nia->ni", f, v) + np.einsum("na,nia->ni", tau, w)
+    return out
+
+
+def _qf_symbolic(model, qs, loads):
+    n = model.n
+    out = [sp.zeros(n, 1) for _ in range(n)]
+    for ld in loads:
+        k = ld.link
+        A0k = _A(model, k, qs)
+        E = body_twists(model, k, qs)
+        f = sp.Matrix([sp.sympify(x) for x in ld.force])
+        tau = sp.Matrix([sp.sympify(x) for x in ld.moment])
+        if ld.frame == "world":
+            R = A0k[:3, :3]
+            f, tau = R.T * f, R.T * tau                       # express in link frame k
+        p = sp.Matrix([sp.sympify(x) for x in ld.point] + [1])
+        for i in range(k):
+            v = (E[i] * p)[:3, 0]                             # ∂p/∂q_i in frame k
+            w = sp.Matrix([E[i][2, 1], E[i][0, 2], E[i][1, 0]])
+            out[k - 1][i] += tidy((f.T * v)[0, 0] + (tau.T * w)[0, 0])
+    return out
+
+
+def Q_F_links(model, q=None, loads=None):
+    """Generalized forces of external loads, per loaded link: (…, n_links, n) or list of Matrices."""
+    loads = _check_loads(model, loads)
+    if _is_numeric_q(model, q):
+        qa, one = as_q(model, q)
+        r = _qf_numeric(model, _numeric_chain(model, qa), loads, qa.shape[0])
+        return r[0] if one else r
+    return _qf_symbolic(model, symbolic_q(model, q), loads)
+
+
+def Q_F(model, q=None, loads=None):
+    """Generalized forces of external loads (eq. (6)): ``Q_F,i = Σ f̃ᵀ ∂A_0,k/∂q_i p̃ + τ·ω_i``."""
+    parts = Q_F_links(model, q, loads)
+    if isinstance(parts, np.ndarray):
+        return parts.sum(axis=-2)
+    return sp.Matrix(model.n, 1, lambda i, _: tidy(sp.Add(*[p[i] for p in parts])))
+
+
+# =======================================================================================
+# velocity terms, Christoffel C
+# =======================================================================================
+def _pair_weights_numeric(model, qd):
+    """{q̇_j q̇_l} for j ≤ l with the factor of the equation: 1 for j = l, 2 for j < l."""
+    J, L, *_ = _index(model.n)
+    return np.where(J == L, 1.0, 2.0) * qd[:, J] * qd[:, L]
+
+
+def velocity_terms(model, q=None, qd=None, *, simplify=True):
+    """``S {q̇²} + 2 K {q̇_l q̇_t}`` (centrifugal plus Coriolis): (…, n) or n×1 Matrix."""
+    if _is_numeric_q(model, q):
+        qa, one = as_q(model, q)
+        qda = _as_rate(model, qd, qa, "qd")
+        h = _batched(model, qa, False)["h"]
+        r = np.einsum("nip,np->ni", h, _pair_weights_numeric(model, qda))
+        return r[0] if one else r
+    qs = symbolic_q(model, q)
+    qds = _sym_rate(model, qd, "qd")
+    Ss, Ks = S(model, qs, simplify=simplify), K(model, qs, simplify=simplify)
+    sq = sp.Matrix([v ** 2 for v in qds])
+    pp = sp.Matrix([qds[l - 1] * qds[t - 1] for l, t in pairs(model.n)])
+    return Ss * sq + 2 * Ks * pp
+
+
+def christoffel_symbols(model, q=None, *, simplify=True):
+    """Christoffel symbols of the first kind ``Γ_ijl = ½(∂M_ij/∂q_l + ∂M_il/∂q_j − ∂M_jl/∂q_i)``.
+
+    With the paper's traces, ``Γ_ijl = Σ_k tr(∂A_0,k/∂q_i H_k ∂²A_0,kᵀ/∂q_j∂q_l)``: so
+    ``S_ij = Γ_ijj`` and ``K_ih = Γ_ilt``.  Numeric shape (…, n, n, n).
+    """
+    n = model.n
+    if _is_numeric_q(model, q):
+        qa, one = as_q(model, q)
+        h = _batched(model, qa, False)["h"]
+        full = _index(n)[4]
+        G = h[:, :, full]                                  # (N, i, j, l)
+        return G[0] if one else G
+    _, h, _ = _sym_totals(model, symbolic_q(model, q), simplify)
+    return [[[_h_get(h, i, j, l) for l in range(n)] for j in range(n)] for i in range(n)]
+
+
+def C(model, q=None, qd=None, *, simplify=True):
+    """Christoffel form of the velocity terms: ``C(q, q̇) q̇ = S q̇² + 2K q̇_iq̇_j``.
+
+    ``C_ij = Σ_l Γ_ijl q̇_l``; with this choice ``Ṁ − 2C`` is skew-symmetric.
+    """
+    n = model.n
+    if _is_numeric_q(model, q):
+        qa, one = as_q(model, q)
+        qda = _as_rate(model, qd, qa, "qd")
+        G = christoffel_symbols(model, qa)
+        r = np.einsum("nijl,nl->nij", G, qda)
+        return r[0] if one else r
+    qs = symbolic_q(model, q)
+    qds = _sym_rate(model, qd, "qd")
+    G = christoffel_symbols(model, qs, simplify=simplify)
+    return sp.Matrix(n, n, lambda i, j: sp.Add(*[G[i][j][l] * qds[l] for l in range(n)]))
+
+
+def _as_rate(model, v, qa, name):
+    if v is None:
+        raise ValueError(f"{name}: required for numeric evaluation (shape like q)")
+    arr, one = as_q(model, v, name)
+    if arr.shape[0] == 1 and qa.shape[0] > 1:
+        arr = np.broadcast_to(arr, qa.shape)
+    if arr.shape != qa.shape:
+        raise ValueError(f"{name}: shape {arr.shape} does not match q's {qa.shape}")
+    return arr
+
+
+def _sym_rate(model, v, name):
+    if v is None:
+        sym = {"qd": "\\dot{q}", "qdd": "\\ddot{q}"}.get(name, name)
+        return tuple(sp.Symbol(f"{name}{i + 1}", real=True) for i in range(model.n))
+    vals = list(v)
+    if len(vals) != model.n:
+        raise ValueError(f"{name}: expected {model.n} values, got {len(vals)}")
+    return tuple(sp.sympify(x) for x in vals)
+
+
+# =======================================================================================
+# inverse dynamics and the kinetostatic decomposition (7)
+# =======================================================================================
+@dataclass
+class Kinetostatics:
+    """The kinetostatic balance (7): ``Q_D + Q_G + Q_F − Q_M − Q_S − Q_K = 0``.
+
+    Totals per joint have shape (…, n); ``links`` holds the same quantities per link,
+    shape (…, n_links, n): link k's share of each generalized force.  ``QD`` per link is
+    the part of the drive forces spent on link k.
+    """
+
+    QD: object
+    QM: object
+    QS: object
+    QK: object
+    QG: object
+    QF: object
+    links: dict = field(default_factory=dict)
+
+    def balance(self):
+        """``Q_D + Q_G + Q_F − Q_M − Q_S − Q_K`` — zero up to rounding."""
+        return self.QD + self.QG + self.QF - self.QM - self.QS - self.QK
+
+    def as_dict(self):
+        return {"QD": self.QD, "QM": self.QM, "QS": self.QS, "QK": self.QK, "QG": self.QG,
+                "QF": self.QF}
+
+
+def kinetostatics(model, q=None, qd=None, qdd=None, loads=None, *, simplify=True):
+    """Kinetostatic decomposition (7) of the drive forces, per joint and per link.
+
+    ``Q_M = M q̈`` (tangential), ``Q_S = S q̇²`` (centrifugal), ``Q_K = 2K q̇_lq̇_t``
+    (Coriolis), ``Q_G``, ``Q_F`` and ``Q_D = Q_M + Q_S + Q_K − Q_G − Q_F``.
+    """
+    loads = _check_loads(model, loads)
+    n = model.n
+    pr = pairs(n)
+    if _is_numeric_q(model, q):
+        qa, one = as_q(model, q)
+        qda = _as_rate(model, qd, qa, "qd")
+        qdda = _as_rate(model, qdd, qa, "qdd")
+        r = _batched(model, qa, True)
+        sq = qda ** 2
+        L, T = np.array([p[0] - 1 for p in pr], int), np.array([p[1] - 1 for p in pr], int)
+        pp = qda[:, L] * qda[:, T]
+        lk = {
+            "QM": np.einsum("nkij,nj->nki", r["M_links"], qdda),
+            "QS": np.einsum("nkij,nj->nki", r["S_links"], sq),
+            "QK": 2 * np.einsum("nkih,nh->nki", r["K_links"], pp),
+            "QG": r["QG_links"],
+            "QF": (_qf_numeric(model, _numeric_chain(model, qa), loads, qa.shape[0]) if loads
+                   else np.zeros((qa.shape[0], n, n))),
+        }
+        lk["QD"] = lk["QM"] + lk["QS"] + lk["QK"] - lk["QG"] - lk["QF"]
+        tot = {k: v.sum(axis=1) for k, v in lk.items()}
+        if one:
+            lk = {k: v[0] for k, v in lk.items()}
+            tot = {k: v[0] for k, v in tot.items()}
+        return Kinetostatics(links=lk, **tot)
+    qs = symbolic_q(model, q)
+    qds = _sym_rate(model, qd, "qd")
+    qdds = _sym_rate(model, qdd, "qdd")
+    sq = sp.Matrix([v ** 2 for v in qds])
+    pp = sp.Matrix([qds[l - 1] * qds[t - 1] for l, t in pr])
+    qddm = sp.Matrix(qdds)
+    Ml, Sl, Kl = M_links(model, qs, simplify=simplify), S_links(model, qs, simplify=simplify), \
+        K_links(model, qs, simplify=simplify)
+    Gl = Q_G_links(model, qs, simplify=simplify)
+    Fl = _qf_symbolic(model, qs, loads) if loads else [sp.zeros(n, 1) for _ in range(n)]
+    lk = {"QM": [Ml[k] * qddm for k in range(n)], "QS": [Sl[k] * sq for k in range(n)],
+          "QK": [2 * Kl[k] * pp for k in range(n)], "QG": Gl, "QF": Fl}
+    lk["QD"] = [lk["QM"][k] + lk["QS"][k] + lk["QK"][k] - lk["QG"][k] - lk["QF"][k] for k in range(n)]
+    tot = {k: sum(v, sp.zeros(n, 1)) for k, v in lk.items()}
+    return Kinetostatics(links=lk, **tot)
+
+
+def Q_D(model, q=None, qd=None, qdd=None, loads=None, *, simplify=True):
+    """Inverse dynamics: drive forces ``Q_D = M q̈ + S q̇² + 2K q̇_lq̇_t − Q_G − Q_F`` (eqs. (1), (6))."""
+    if _is_numeric_q(model, q):
+        loads = _check_loads(model, loads)
+        qa, one = as_q(model, q)
+        qda = _as_rate(model, qd, qa, "qd")
+        qdda = _as_rate(model, qdd, qa, "qdd")
+        r = _batched(model, qa, False)
+        out = (np.einsum("nij,nj->ni", r["M"], qdda)
+               + np.einsum("nip,np->ni", r["h"], _pair_weights_numeric(model, qda)) - r["QG"])
+        if loads:
+            out -= _qf_numeric(model, _numeric_chain(model, qa), loads, qa.shape[0]).sum(axis=1)
+        return out[0] if one else out
+    ks = kinetostatics(model, q, qd, qdd, loads, simplify=simplify)
+    return ks.QD.applyfunc(sp.expand) if not simplify else ks.QD
+
+
+# =======================================================================================
+# energies, names
+# =======================================================================================
+def kinetic_energy(model, q, qd):
+    """``T = ½ q̇ᵀ M q̇``."""
+    if _is_numeric_q(model, q):
+        qa, one = as_q(model, q)
+        qda = _as_rate(model, qd, qa, "qd")
+        Mq = _batched(model, qa, False)["M"]
+        r = 0.5 * np.einsum("ni,nij,nj->n", qda, Mq, qda)
+        return r[0] if one else r
+    qds = sp.Matrix(_sym_rate(model, qd, "qd"))
+    return sp.expand((qds.T * M(model, q) * qds)[0, 0] / 2)
+
+
+def potential_energy(model, q):
+    """``V = −Σ_k g̃ᵀ A_0,k H_k e_4`` (zero at the base origin's height)."""
+    if _is_numeric_q(model, q):
+        qa, one = as_q(model, q)
+        ch = _numeric_chain(model, qa)
+        c = ch["A"] @ model.arrays.H[None, :, :, 3:4]
+        r = -np.einsum("a,nka->n", model.arrays.gravity, c[:, :, :3, 0])
+        return r[0] if one else r
+    qs = symbolic_q(model, q)
+    g4 = sp.Matrix(list(model.gravity) + [0])
+    return -sp.Add(*[(g4.T * _A(model, k, qs) * model.links[k - 1].body.H[:, 3])[0, 0]
+                     for k in range(1, model.n + 1)])
+
+
+def coefficient(model, name, q=None, *, simplify=True):
+    """Evaluate a coefficient by its paper name: ``'m311'``, ``'m11'``, ``'s21'``, ``'k312'``, ``'QG3'``.
+
+    Symbolic (q None) returns an expression; numeric q (n,) or (N, n) returns a float or (N,).
+    """
+    c = parse_name(name, model.n)
+    i = c.i - 1
+    if c.kind == "QG":
+        G = Q_G(model, q, simplify=simplify)
+        return G[..., i] if isinstance(G, np.ndarray) else G[i]
+    j = c.j - 1
+    if c.link is None:
+        mat = {"m": M, "s": S, "k": K}[c.kind](model, q, simplify=simplify)
+    else:
+        mat = {"m": M_links, "s": S_links, "k": K_links}[c.kind](model, q, simplify=simplify)
+        mat = mat[..., c.link - 1, :, :] if isinstance(mat, np.ndarray) else mat[c.link - 1]
+    return mat[..., i, j] if isinstance(mat, np.ndarray) else mat[i, j]
+
+
+def coefficients(model, *, per_link=True, totals=True, gravity=True, simplify=True):
+    """Every non-zero symbolic coefficient by name: ``{'m111': m1*R1**2, …, 'QG3': …}``.
+
+    Per-link ones first (m, s, k; link, i, j order), then totals, then gravity; zero
+    entries are omitted (M's lower half too: ``m_kji = m_kij``).
+    """
+    n = model.n
+    out = {}
+    pr = pairs(n)
+    if per_link:
+        Ml, Sl, Kl = (M_links(model, simplify=simplify), S_links(model, simplify=simplify),
+                      K_links(model, simplify=simplify))
+        for kind, mats, cols in (("m", Ml, n), ("s", Sl, n), ("k", Kl, len(pr))):
+            for k, mat in enumerate(mats):
+                for i in range(n):
+                    for j in range(cols):
+                        if kind == "m" and j < i:
+                            continue
+                        if mat[i, j] != 0:
+                            out[coefficient_name(kind, i + 1, j + 1, link=k + 1, n=n)] = mat[i, j]
+    if totals:
+        for kind, mat in (("m", M(model, simplify=simplify)), ("s", S(model, simplify=simplify)),
+                          ("k", K(model, simplify=simplify))):
+            for i in range(mat.rows):
+                for j in range(mat.cols):
+                    if kind == "m" and j < i:
+                        continue
+                    if mat[i, j] != 0:
+                        out[coefficient_name(kind, i + 1, j + 1, n=n)] = mat[i, j]
+    if gravity:
+        G = Q_G(model, simplify=simplify)
+        for i in range(n):
+            if G[i] != 0:
+                out[f"QG{i + 1}"] = G[i]
+    return out

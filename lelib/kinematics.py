@@ -1,0 +1,253 @@
+"""Chain kinematics: ``A_(i-1),i``, ``A_0,k`` (5) and their derivatives by D-insertion.
+
+Symbolic (``q`` omitted or containing sympy symbols): exact ``sympy.Matrix``.
+Numeric (``q`` an array ``(n,)`` or ``(N, n)``): numpy, batched over the leading axis.
+
+D-insertion (section 1): differentiating ``A_0,k`` by ``q_i`` inserts the joint's
+generator ``D_i`` right after its motion ``exp(D_i q_i)``; every further
+differentiation by ``q_i`` inserts one more ``D_i`` there.  An index above k gives an
+exact zero without any computation.  Numerically the same product is evaluated as
+``Δ_i1 … Δ_ir A_0,k`` (sorted indices) with the base-frame twist
+``Δ_i = F_i D_i F_i⁻¹`` (``F_i`` the frame just after joint i's motion) — an identity
+of D-insertion, since ``F_i⁻¹ A_0,k`` is the part of the product after ``D_i``.
+
+>>> from lelib.models import load_model
+>>> arm = load_model('paper-3dof')
+>>> dA(arm, 3, [1, 2, 4]) == dA(arm, 3, [4])   # index 4 > k = 3: exact zero
+True
+"""
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+import sympy as sp
+
+from .transforms import inverse, is_symbolic
+
+__all__ = ["as_q", "link_transform", "A", "dA", "D", "frames", "twists", "body_twists",
+           "symbolic_q"]
+
+
+# ---------------------------------------------------------------------------------------
+# input handling
+# ---------------------------------------------------------------------------------------
+def symbolic_q(model, q):
+    """Return q as a tuple of sympy expressions (``model.q`` when ``q`` is None)."""
+    if q is None:
+        return tuple(model.q)
+    vals = list(q.tolist() if isinstance(q, np.ndarray) else q)
+    if len(vals) != model.n:
+        raise ValueError(f"q: expected {model.n} joint values for model {model.name!r}, got {len(vals)}")
+    return tuple(sp.sympify(v) for v in vals)
+
+
+def as_q(model, q, name="q"):
+    """Validate a numeric configuration array; returns ``(array (N, n), was_1d)``."""
+    if isinstance(q, (sp.Basic, sp.MatrixBase)):
+        raise TypeError(f"{name}: got a sympy object; pass a numeric array for numeric evaluation")
+    try:
+        arr = np.asarray(q, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: expected numbers of shape ({model.n},) or (N, {model.n}), "
+                        f"got {type(q).__name__}") from None
+    if arr.ndim == 1:
+        one = True
+        arr = arr[None, :]
+    elif arr.ndim == 2:
+        one = False
+    else:
+        raise ValueError(f"{name}: expected shape ({model.n},) or (N, {model.n}), got {arr.shape}")
+    if arr.shape[1] != model.n:
+        raise ValueError(f"{name}: expected {model.n} values per configuration for model "
+                         f"{model.name!r}, got shape {arr.shape if not one else arr.shape[1:]}")
+    if not np.all(np.isfinite(arr)):
+        bad = np.argwhere(~np.isfinite(arr))[0]
+        raise ValueError(f"{name}: values must be finite; {name}[{bad[0]}, {bad[1]}] = {arr[tuple(bad)]}")
+    return arr, one
+
+
+def _check_index(model, idx, what="index"):
+    if not isinstance(idx, (int, np.integer)) or isinstance(idx, bool):
+        raise TypeError(f"{what}: expected an integer 1..{model.n}, got {idx!r}")
+    if not 1 <= idx <= model.n:
+        raise ValueError(f"{what}: expected 1..{model.n} (1-based), got {idx}")
+    return int(idx)
+
+
+# ---------------------------------------------------------------------------------------
+# symbolic
+# ---------------------------------------------------------------------------------------
+def D(model, i):
+    """The constant generator ``D_i`` of joint i (1-based)."""
+    i = _check_index(model, i, "joint")
+    return model.links[i - 1].joint.D
+
+
+def link_transform(model, i, q=None):
+    """``A_(i-1),i`` of joint i (1-based); symbolic in ``q_i`` when q is None."""
+    i = _check_index(model, i, "joint")
+    if _is_numeric_q(model, q):
+        qa, one = as_q(model, q)
+        T = _numeric_chain(model, qa)["links"][:, i - 1]
+        return T[0] if one else T
+    qs = symbolic_q(model, q)
+    return model.links[i - 1].transform(qs[i - 1])
+
+
+def _numeric_like(q):
+    try:
+        np.asarray(q, dtype=float)
+        return True
+    except (TypeError, ValueError):
+        return False
+
+
+def _is_numeric_q(model, q):
+    if q is None or is_symbolic(q):
+        return False
+    if isinstance(q, (sp.Basic, sp.MatrixBase)):
+        return False
+    return model.is_numeric and _numeric_like(q)
+
+
+def A(model, k, q=None):
+    """``A_0,k = A_0,1 A_1,2 … A_(k-1),k`` — eq. (5); ``A(model, 0)`` is the identity."""
+    if k == 0:
+        return sp.eye(4) if not _is_numeric_q(model, q) else _eye_like(model, q)
+    k = _check_index(model, k, "link")
+    if _is_numeric_q(model, q):
+        qa, one = as_q(model, q)
+        T = _numeric_chain(model, qa)["A"][:, k - 1]
+        return T[0] if one else T
+    qs = symbolic_q(model, q)
+    T = sp.eye(4)
+    for i in range(k):
+        T = T * model.links[i].transform(qs[i])
+    return T
+
+
+def _eye_like(model, q):
+    qa, one = as_q(model, q)
+    E = np.broadcast_to(np.eye(4), (qa.shape[0], 4, 4)).copy()
+    return E[0] if one else E
+
+
+def dA(model, k, wrt, q=None):
+    """Derivative of ``A_0,k`` by the multiset of joints ``wrt`` (1-based), by D-insertion.
+
+    ``dA(model, 3, [1, 1])`` is ``∂²A_0,3/∂q_1²``; ``dA(model, 3, [1, 2])`` is
+    ``∂²A_0,3/∂q_1∂q_2 = A_0,0 A_0,1 D_1 A_1,1 A_1,2 D_2 A_2,3`` (paper's form).  Any
+    index greater than k gives the exact zero matrix without computing anything.
+    """
+    k = _check_index(model, k, "link")
+    wrt = [_check_index(model, i, "wrt") for i in (wrt if not isinstance(wrt, int) else [wrt])]
+    numeric = _is_numeric_q(model, q)
+    if any(i > k for i in wrt):
+        if numeric:
+            qa, one = as_q(model, q)
+            Z = np.zeros((qa.shape[0], 4, 4))
+            return Z[0] if one else Z
+        return sp.zeros(4, 4)
+    if numeric:
+        qa, one = as_q(model, q)
+        ch = _numeric_chain(model, qa)
+        T = ch["A"][:, k - 1]
+        for i in sorted(wrt, reverse=True):
+            T = ch["Delta"][:, i - 1] @ T
+        return T[0] if one else T
+    qs = symbolic_q(model, q)
+    count = Counter(wrt)
+    T = sp.eye(4)
+    for i in range(1, k + 1):
+        L = model.links[i - 1]
+        T = T * L.before * L.joint.motion(qs[i - 1])
+        for _ in range(count.get(i, 0)):
+            T = T * L.joint.D
+        T = T * L.after
+    return T
+
+
+def body_twists(model, k, q=None):
+    """``E_i = A_0,k⁻¹ ∂A_0,k/∂q_i`` for i = 1…k (symbolic), each depending on q_(i+1…k) only.
+
+    ``∂A_0,k/∂q_i = A_0,k E_i`` and, for i ≤ j, ``∂²A_0,k/∂q_i∂q_j = A_0,k E_i E_j``:
+    D-insertion written in link k's frame.  Since every ``E`` has a zero last row,
+    ``tr(∂A H ∂Aᵀ) = tr(E_i H E_jᵀ)``: the paper's traces, free of the outer rotations.
+    """
+    k = _check_index(model, k, "link")
+    qs = symbolic_q(model, q)
+    out = [None] * k
+    tail = sp.eye(4)  # product of the factors after joint i's insertion point, up to link k
+    for i in range(k, 0, -1):
+        L = model.links[i - 1]
+        tail = L.after * tail
+        E = (inverse(tail) * L.joint.D * tail).applyfunc(sp.expand)
+        out[i - 1] = E
+        tail = L.before * L.joint.motion(qs[i - 1]) * tail
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# numeric, batched
+# ---------------------------------------------------------------------------------------
+def _joint_motions(arr, q):
+    """exp(D_i q_i) for all joints at once: (N, n, 4, 4)."""
+    N, n = q.shape
+    u = arr.axes  # (n, 3)
+    T = np.zeros((N, n, 4, 4))
+    T[..., 3, 3] = 1.0
+    rev = arr.revolute
+    c, s = np.cos(q), np.sin(q)
+    K = np.zeros((n, 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -u[:, 2], u[:, 1], -u[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = u[:, 2], -u[:, 1], u[:, 0]
+    uu = u[:, :, None] * u[:, None, :]
+    R = (c[..., None, None] * np.eye(3) + s[..., None, None] * K + (1 - c)[..., None, None] * uu)
+    eye3 = np.eye(3)
+    T[..., :3, :3] = np.where(rev[None, :, None, None], R, eye3)
+    T[..., :3, 3] = np.where(rev[None, :, None], 0.0, q[..., None] * u[None])
+    return T
+
+
+def _numeric_chain(model, q):
+    """Frames and twists for q of shape (N, n).
+
+    Returns a dict: ``links`` A_(i-1),i (N, n, 4, 4); ``A`` A_0,k (N, n, 4, 4);
+    ``Delta`` base-frame twists Δ_i (N, n, 4, 4) with ``∂A_0,k/∂q_i = Δ_i A_0,k`` (i ≤ k).
+    """
+    arr = model.arrays
+    N, n = q.shape
+    J = _joint_motions(arr, q)
+    BJ = arr.before[None] @ J                           # before · motion
+    links = BJ @ arr.after[None]
+    A0 = np.empty((N, n, 4, 4))
+    Delta = np.zeros((N, n, 4, 4))
+    prev = None
+    for i in range(n):
+        F = BJ[:, i] if prev is None else prev @ BJ[:, i]
+        w = F[:, :3, :3] @ arr.axes[i]                   # joint axis in the base frame
+        if arr.revolute[i]:
+            p = F[:, :3, 3]
+            Delta[:, i, 0, 1], Delta[:, i, 0, 2], Delta[:, i, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
+            Delta[:, i, 1, 0], Delta[:, i, 2, 0], Delta[:, i, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
+            Delta[:, i, :3, 3] = np.cross(p, w)
+        else:
+            Delta[:, i, :3, 3] = w
+        prev = F @ arr.after[i]
+        A0[:, i] = prev
+    return {"links": links, "A": A0, "Delta": Delta}
+
+
+def frames(model, q):
+    """All ``A_0,k`` at once: shape (n, 4, 4) for q (n,), or (N, n, 4, 4) for q (N, n)."""
+    qa, one = as_q(model, q)
+    A0 = _numeric_chain(model, qa)["A"]
+    return A0[0] if one else A0
+
+
+def twists(model, q):
+    """Base-frame twists ``Δ_i`` (``∂A_0,k/∂q_i = Δ_i A_0,k`` for i ≤ k): (…, n, 4, 4)."""
+    qa, one = as_q(model, q)
+    T = _numeric_chain(model, qa)["Delta"]
+    return T[0] if one else T

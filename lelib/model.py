@@ -1,0 +1,306 @@
+"""The model: a chain of links, each a joint and a body (paper, section 1).
+
+A link's transform is ``A_(i-1),i(q_i) = B_i · exp(D_i q_i) · F_i`` — a fixed
+part *before* the joint motion, the motion itself, a fixed part *after* it.
+The derivative inserts ``D_i`` right after the motion (D-insertion).
+
+* modified (Craig) DH: ``Rx(α) Tx(a) Rz(θ) Tz(d)`` — motion last, ``∂A/∂q = A·D`` as in
+  the paper;
+* standard DH: ``Rz(θ) Tz(d) Tx(a) Rx(α)`` — motion first, ``∂A/∂q = D·A``;
+* explicit: any fixed transform, then a rotation about / translation along any
+  local axis (then, optionally, another fixed transform).
+
+Examples
+--------
+>>> import sympy as sp
+>>> from lelib.bodies import point_mass
+>>> l, m = sp.symbols('l m', positive=True)
+>>> arm = Model([Link.dh(a=l, alpha=0, d=0, theta=0, body=point_mass(m))], name='pendulum')
+>>> arm.n, arm.q
+(1, (q1,))
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+
+import numpy as np
+import sympy as sp
+
+from .bodies import Body, massless, validate_pseudo_inertia
+from .transforms import (generator, inverse, is_symbolic, joint_motion, rotx, rotz, trans,
+                         unit_axis)
+
+__all__ = ["Joint", "Link", "Model", "joint_symbols"]
+
+JOINT_KINDS = ("revolute", "prismatic")
+
+
+def joint_symbols(n):
+    """The generalized coordinates ``q1 … qn`` as real sympy symbols."""
+    return tuple(sp.Symbol(f"q{i + 1}", real=True) for i in range(n))
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A one-DOF joint ("pair of the fifth class"): revolute about, or prismatic along, ``axis``."""
+
+    kind: str = "revolute"
+    axis: tuple = (0, 0, 1)
+
+    def __post_init__(self):
+        if self.kind not in JOINT_KINDS:
+            raise ValueError(f"joint: unknown joint type {self.kind!r}; use 'revolute' or 'prismatic'")
+        object.__setattr__(self, "axis", unit_axis(self.axis, field="joint axis"))
+
+    @property
+    def D(self) -> sp.Matrix:
+        """The constant generator matrix D of this joint."""
+        return generator(self.kind, self.axis)
+
+    def motion(self, q):
+        """``exp(D q)``."""
+        return joint_motion(self.kind, self.axis, q)
+
+
+def _as_matrix(T, field_name):
+    if T is None:
+        return sp.eye(4)
+    try:
+        M = sp.Matrix(T)
+    except Exception:
+        raise TypeError(f"{field_name}: expected a 4×4 homogeneous transform") from None
+    if M.shape != (4, 4):
+        raise ValueError(f"{field_name}: expected a 4×4 homogeneous transform, got shape {M.shape}")
+    return M.applyfunc(sp.sympify)
+
+
+@dataclass(frozen=True, eq=False)
+class Link:
+    """One link: the joint that moves it, its body, and the fixed parts of ``A_(i-1),i``."""
+
+    joint: Joint
+    body: Body = field(default_factory=massless)
+    before: sp.Matrix = field(default_factory=lambda: sp.eye(4))
+    after: sp.Matrix = field(default_factory=lambda: sp.eye(4))
+    name: str = ""
+    convention: str = "explicit"
+    dh: dict | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "before", _as_matrix(self.before, "before"))
+        object.__setattr__(self, "after", _as_matrix(self.after, "after"))
+        if not isinstance(self.body, Body):
+            raise TypeError(f"body: expected a lelib Body, got {type(self.body).__name__}")
+
+    # -- constructors ------------------------------------------------------------------
+    @classmethod
+    def dh(cls, a=0, alpha=0, d=0, theta=0, joint="revolute", body=None, name=""):
+        """Standard DH link ``Rz(θ+q) Tz(d) Tx(a) Rx(α)`` (revolute) or with ``d+q`` (prismatic).
+
+        The joint motion comes first, so ``∂A/∂q = D·A``.
+        """
+        j = Joint(joint, (0, 0, 1))
+        a, alpha, d, theta = (sp.sympify(v) for v in (a, alpha, d, theta))
+        # Rz(θ) commutes with the z-motion (rotation or translation), so both kinds
+        # read "motion · fixed": A = exp(D q) · Rz(θ) Tz(d) Tx(a) Rx(α).
+        after = rotz(theta) * trans(0, 0, d) * trans(a, 0, 0) * rotx(alpha)
+        return cls(j, body or massless(), sp.eye(4), _simp(after), name, "dh",
+                   dict(a=a, alpha=alpha, d=d, theta=theta))
+
+    @classmethod
+    def mdh(cls, a=0, alpha=0, d=0, theta=0, joint="revolute", body=None, name=""):
+        """Modified (Craig) DH link ``Rx(α) Tx(a) Rz(θ+q) Tz(d)`` (or ``d+q``).
+
+        The joint motion is the last factor, so ``∂A/∂q = A·D`` as in the paper.
+        """
+        j = Joint(joint, (0, 0, 1))
+        a, alpha, d, theta = (sp.sympify(v) for v in (a, alpha, d, theta))
+        before = rotx(alpha) * trans(a, 0, 0) * rotz(theta) * trans(0, 0, d)
+        return cls(j, body or massless(), _simp(before), sp.eye(4), name, "mdh",
+                   dict(a=a, alpha=alpha, d=d, theta=theta))
+
+    @classmethod
+    def explicit(cls, joint="revolute", axis=(0, 0, 1), before=None, after=None, body=None, name=""):
+        """A fixed transform ``before``, then the joint motion about/along ``axis``, then ``after``."""
+        return cls(Joint(joint, axis), body or massless(), _as_matrix(before, "before"),
+                   _as_matrix(after, "after"), name, "explicit")
+
+    # -- kinematics --------------------------------------------------------------------
+    @property
+    def kind(self):
+        return self.joint.kind
+
+    def transform(self, q):
+        """``A_(i-1),i(q)`` (symbolic)."""
+        return self.before * self.joint.motion(q) * self.after
+
+    @property
+    def free_symbols(self):
+        return self.before.free_symbols | self.after.free_symbols | self.body.H.free_symbols
+
+    def subs(self, values):
+        body = self.body.subs(values)
+        if not is_symbolic(body.H):
+            validate_pseudo_inertia(body.H, where=f"link {self.name or '?'}")
+        return replace(self, body=body, before=self.before.subs(values), after=self.after.subs(values))
+
+
+def _simp(T):
+    return T.applyfunc(sp.expand)
+
+
+class Model:
+    """A serial chain of :class:`Link`s with a gravity vector.
+
+    Parameters
+    ----------
+    links : sequence of Link
+    gravity : 3-vector in the base frame (default ``(0, 0, -9.81)``; may be symbolic)
+    name : str
+    defaults : dict mapping parameter symbols (or names) to numeric values, used by
+        :meth:`numeric` when the model has symbolic parameters.
+    """
+
+    def __init__(self, links, gravity=(0, 0, -9.81), name="model", defaults=None, description=""):
+        links = list(links)
+        if not links:
+            raise ValueError("links: a model needs at least one link")
+        for i, L in enumerate(links):
+            if not isinstance(L, Link):
+                raise TypeError(f"links[{i}]: expected a lelib Link, got {type(L).__name__}")
+        try:
+            g = list(gravity)
+        except TypeError:
+            raise TypeError("gravity: expected a 3-vector [gx, gy, gz]") from None
+        if len(g) != 3:
+            raise ValueError(f"gravity: expected 3 components [gx, gy, gz], got {len(g)}")
+        self.links = tuple(links)
+        self.gravity = sp.Matrix([sp.sympify(x) for x in g])
+        for x in self.gravity:
+            if x.is_number and not x.is_finite:
+                raise ValueError(f"gravity: components must be finite, got {list(self.gravity)}")
+        self.name = name
+        self.description = description
+        self.defaults = {}
+        for k, v in (defaults or {}).items():
+            s = k if isinstance(k, sp.Symbol) else self._symbol_named(str(k))
+            self.defaults[s] = v
+
+    def _symbol_named(self, name):
+        for s in self.free_symbols:
+            if s.name == name:
+                return s
+        return sp.Symbol(name, positive=True)
+
+    # -- structure ---------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        """Number of joints (degrees of freedom)."""
+        return len(self.links)
+
+    @cached_property
+    def q(self):
+        """Symbols ``q1 … qn``."""
+        return joint_symbols(self.n)
+
+    @property
+    def kinds(self):
+        return tuple(L.kind for L in self.links)
+
+    @cached_property
+    def free_symbols(self) -> set:
+        """Model parameters that are still symbols (not the joint variables)."""
+        s = set(self.gravity.free_symbols)
+        for L in self.links:
+            s |= L.free_symbols
+        return s
+
+    @property
+    def parameters(self):
+        """Free parameter symbols, sorted by name."""
+        return sorted(self.free_symbols, key=lambda s: s.name)
+
+    @property
+    def is_numeric(self) -> bool:
+        return not self.free_symbols
+
+    def symbol(self, name):
+        """The parameter or joint symbol called ``name`` (e.g. ``'m3'``, ``'q2'``)."""
+        for s in tuple(self.q) + tuple(self.free_symbols):
+            if s.name == name:
+                return s
+        raise KeyError(f"{name!r} is not a symbol of model {self.name!r}; "
+                       f"its symbols are {[s.name for s in self.parameters]}")
+
+    def subs(self, values=None, **kw):
+        """A copy with parameters replaced: ``model.subs({'m1': 2.0})`` or ``model.subs(m1=2.0)``."""
+        vals = dict(values or {})
+        vals.update(kw)
+        mapping = {}
+        for k, v in vals.items():
+            s = k if isinstance(k, sp.Symbol) else None
+            if s is None:
+                try:
+                    s = self.symbol(str(k))
+                except KeyError:
+                    raise ValueError(f"set: {k!r} is not a parameter of model {self.name!r}; "
+                                     f"its parameters are {[p.name for p in self.parameters]}") from None
+            v = sp.sympify(v)
+            if v.is_number and (not v.is_finite or not v.is_real):
+                raise ValueError(f"set: {s.name} must be a finite real number, got {v}")
+            mapping[s] = v
+        links = []
+        for L in self.links:
+            try:
+                links.append(L.subs(mapping))
+            except ValueError as e:
+                raise ValueError(f"link {len(links) + 1}: {e}") from None
+        defaults = {k: v for k, v in self.defaults.items() if k not in mapping}
+        return Model(links, self.gravity.subs(mapping), self.name, defaults, self.description)
+
+    def numeric(self, values=None, **kw):
+        """A fully numeric copy: defaults, overridden by ``values``; error if symbols remain."""
+        vals = {s.name: v for s, v in self.defaults.items()}
+        vals.update({(k.name if isinstance(k, sp.Symbol) else str(k)): v for k, v in (values or {}).items()})
+        vals.update(kw)
+        vals = {k: v for k, v in vals.items() if any(s.name == k for s in self.free_symbols)}
+        m = self.subs(vals) if vals else self
+        if m.free_symbols:
+            raise ValueError(f"model {self.name!r}: no value for {sorted(s.name for s in m.free_symbols)}; "
+                             "pass them, e.g. model.numeric(m1=1.0)")
+        return m
+
+    def __repr__(self):
+        kinds = "".join("R" if k == "revolute" else "P" for k in self.kinds)
+        return f"Model({self.name!r}, n={self.n}, joints={kinds})"
+
+    # -- numeric cache -----------------------------------------------------------------
+    @cached_property
+    def arrays(self):
+        """Float arrays for the numeric path (requires a numeric model)."""
+        if not self.is_numeric:
+            raise ValueError(f"model {self.name!r} has symbolic parameters "
+                             f"{[s.name for s in self.parameters]}; use model.numeric(...) "
+                             "for numeric evaluation or pass symbolic q")
+        f = lambda M: np.array(M.evalf().tolist(), dtype=float)
+        return _Arrays(
+            before=np.stack([f(L.before) for L in self.links]),
+            after=np.stack([f(L.after) for L in self.links]),
+            H=np.stack([f(L.body.H) for L in self.links]),
+            axes=np.array([L.joint.axis for L in self.links], dtype=float),
+            revolute=np.array([L.kind == "revolute" for L in self.links]),
+            gravity=np.array([float(x) for x in self.gravity.evalf()]),
+            D=np.stack([f(L.joint.D) for L in self.links]),
+        )
+
+
+@dataclass(frozen=True)
+class _Arrays:
+    before: np.ndarray
+    after: np.ndarray
+    H: np.ndarray
+    axes: np.ndarray
+    revolute: np.ndarray
+    gravity: np.ndarray
+    D: np.ndarray

@@ -1,0 +1,144 @@
+"""Built-in models and the model registry.
+
+=============  =====================================================================
+``paper-3dof``  the paper's worked example (section 4): R (vertical) – P (horizontal)
+                – R (wrist, horizontal axis); symbols ``m1 m2 m3 R1 l1 l2 l3 a2 g``
+``planar-2r``   two slender rods in a vertical plane; symbols ``m1 m2 l1 l2 g``
+``scara``       a SCARA arm (R R P R), standard DH, numeric
+``puma560``     PUMA 560, standard DH, Corke/Armstrong rigid-body parameters (no motor
+                inertia), numeric
+=============  =====================================================================
+
+``load_model(name_or_path)`` also reads model files (YAML or JSON, see
+:mod:`lelib.modelfile`).
+
+The ``paper-3dof`` geometry follows METHOD.md's reading, which reproduces every printed
+coefficient: link 1 a thin-walled tube (mass m1, radius R1, length l1) rotating about
+the vertical axis z0; link 2 a bar of square section a2 × a2 and total length 2·l2,
+centred on its own frame, sliding along the horizontal x1 at height l1, its centre at
+distance q2 from the vertical axis; joint 3 sits l2 beyond that centre, its axis
+horizontal and perpendicular to the arm (−y2), so q3 = 0 points the point mass m3
+(at distance l3) horizontally outward and q3 > 0 lifts it; gravity is −g along z0.
+
+Numeric defaults (the paper prints none; chosen as a plausible bench-top arm):
+``m1 = 8 kg, R1 = 0.08 m, l1 = 0.6 m, m2 = 4 kg, l2 = 0.3 m, a2 = 0.06 m,
+m3 = 2 kg, l3 = 0.25 m, g = 9.81 m/s²``.
+
+>>> load_model('paper-3dof').parameters
+[R1, a2, g, l1, l2, l3, m1, m2, m3]
+"""
+from __future__ import annotations
+
+import os
+
+import sympy as sp
+
+from .bodies import Body, box, point_mass, slender_rod, solid_cylinder, thin_tube
+from .model import Link, Model
+from .transforms import trans
+
+__all__ = ["load_model", "builtin_models", "paper_3dof", "planar_2r", "scara", "puma560",
+           "PAPER_3DOF_DEFAULTS"]
+
+PAPER_3DOF_DEFAULTS = {"m1": 8.0, "R1": 0.08, "l1": 0.6, "m2": 4.0, "l2": 0.3, "a2": 0.06,
+                       "m3": 2.0, "l3": 0.25, "g": 9.81}
+
+
+def paper_3dof() -> Model:
+    """The paper's 3-DOF example (section 4, eqs. (19)–(23)), fully symbolic."""
+    m1, m2, m3, R1, l1, l2, l3, a2, g = sp.symbols("m1 m2 m3 R1 l1 l2 l3 a2 g", positive=True)
+    links = [
+        Link.explicit("revolute", "z", body=thin_tube(m1, R1, l1, axis="z", origin="start"),
+                      name="column"),
+        Link.explicit("prismatic", "x", before=trans(0, 0, l1), body=box(m2, (2 * l2, a2, a2)),
+                      name="arm"),
+        Link.explicit("revolute", "-y", before=trans(l2, 0, 0), body=point_mass(m3, (l3, 0, 0)),
+                      name="wrist"),
+    ]
+    return Model(links, gravity=(0, 0, -g), name="paper-3dof", defaults=PAPER_3DOF_DEFAULTS,
+                 description="Krakhmalev (2012), section 4: R–P–R arm with a point load")
+
+
+def planar_2r() -> Model:
+    """Planar 2R arm in the vertical x–y plane (gravity −g along y), links as slender rods.
+
+    Standard DH (a = l1, l2); each rod's far end carries its link frame.  Defaults
+    ``m1 = m2 = 1 kg, l1 = l2 = 1 m, g = 9.81``.
+    """
+    m1, m2, l1, l2, g = sp.symbols("m1 m2 l1 l2 g", positive=True)
+    links = [Link.dh(a=l1, body=slender_rod(m1, l1, axis="x", origin="end"), name="upper arm"),
+             Link.dh(a=l2, body=slender_rod(m2, l2, axis="x", origin="end"), name="forearm")]
+    return Model(links, gravity=(0, -g, 0), name="planar-2r",
+                 defaults={"m1": 1.0, "m2": 1.0, "l1": 1.0, "l2": 1.0, "g": 9.81},
+                 description="two slender rods, vertical plane")
+
+
+def scara() -> Model:
+    """SCARA (R R P R), standard DH, numeric: reach 0.4 + 0.3 m, a vertical quill."""
+    pi = sp.pi
+    links = [
+        Link.dh(a=0.4, d=0.3, body=Body.from_inertia(6.0, (-0.2, 0, 0), [0.02, 0.10, 0.10, 0, 0, 0]),
+                name="inner arm"),
+        Link.dh(a=0.3, alpha=pi, body=Body.from_inertia(4.0, (-0.15, 0, 0), [0.01, 0.04, 0.04, 0, 0, 0]),
+                name="outer arm"),
+        Link.dh(joint="prismatic", body=solid_cylinder(1.0, 0.02, 0.4, axis="z", origin="end"),
+                name="quill"),
+        Link.dh(d=0.05, body=solid_cylinder(0.5, 0.04, 0.05, axis="z"), name="tool flange"),
+    ]
+    return Model(links, gravity=(0, 0, -9.81), name="scara", description="SCARA, R R P R")
+
+
+def puma560() -> Model:
+    """PUMA 560 (standard DH) with Corke/Armstrong rigid-body parameters, no motor inertia.
+
+    Link 1's tabulated inertia (mass 0, only I_yy = 0.35 about its joint axis) is not a
+    physically realisable body by itself; only its moment about the joint axis enters the
+    dynamics, so it is kept verbatim with validation off for that link.
+    """
+    pi = sp.pi
+    R = sp.Rational
+    data = [  # a, alpha, d, mass, com, [Ixx, Iyy, Izz, Ixy, Iyz, Ixz]
+        (0, pi / 2, 0, 0, (0, 0, 0), [0, 0.35, 0, 0, 0, 0]),
+        (0.4318, 0, 0, 17.4, (-0.3638, 0.006, 0.2275), [0.13, 0.524, 0.539, 0, 0, 0]),
+        (0.0203, -pi / 2, 0.15005, 4.8, (-0.0203, -0.0141, 0.070), [0.066, 0.086, 0.0125, 0, 0, 0]),
+        (0, pi / 2, 0.4318, 0.82, (0, 0.019, 0), [1.8e-3, 1.3e-3, 1.8e-3, 0, 0, 0]),
+        (0, -pi / 2, 0, 0.34, (0, 0, 0), [0.3e-3, 0.4e-3, 0.3e-3, 0, 0, 0]),
+        (0, 0, 0, 0.09, (0, 0, 0.032), [0.15e-3, 0.15e-3, 0.04e-3, 0, 0, 0]),
+    ]
+    del R
+    links = []
+    for i, (a, alpha, d, m, c, I) in enumerate(data):
+        body = Body.from_inertia(m, c, I, label=f"puma link {i + 1}", check=(i != 0))
+        links.append(Link.dh(a=a, alpha=alpha, d=d, body=body, name=f"link {i + 1}"))
+    return Model(links, gravity=(0, 0, -9.81), name="puma560",
+                 description="PUMA 560, Corke/Armstrong parameters, standard DH")
+
+
+_BUILTIN = {"paper-3dof": paper_3dof, "planar-2r": planar_2r, "scara": scara, "puma560": puma560}
+
+
+def builtin_models():
+    """Names of the built-in models."""
+    return sorted(_BUILTIN)
+
+
+def load_model(spec, *, numeric=False, **values) -> Model:
+    """A built-in model by name, or a model file (``.yaml``/``.yml``/``.json``) by path.
+
+    ``numeric=True`` substitutes the model's documented defaults (overridden by ``values``).
+    """
+    if isinstance(spec, Model):
+        m = spec
+    elif not isinstance(spec, (str, os.PathLike)):
+        raise TypeError(f"model: expected a built-in name or a file path, got {type(spec).__name__}")
+    elif str(spec) in _BUILTIN:
+        m = _BUILTIN[str(spec)]()
+    elif os.path.exists(spec):
+        from .modelfile import read_model_file
+        m = read_model_file(spec)
+    else:
+        raise ValueError(f"model: {str(spec)!r} is neither a built-in model "
+                         f"({', '.join(builtin_models())}) nor an existing file")
+    if numeric or values:
+        m = m.numeric(values) if numeric else m.subs(values)
+    return m

@@ -1,0 +1,115 @@
+"""The paper's notation: pair lists, 1-based coefficient names (section 2).
+
+* ``pairs(n)`` — the C(n,2) pairs (l, t), l < t, in lexicographic order; the column
+  index h of K runs over this list (1-based in names).
+* Names: per-link ``m{k}{i}{j}``, ``s{k}{i}{j}``, ``k{k}{i}{h}``; totals ``m{i}{j}``,
+  ``s{i}{j}``, ``k{i}{h}``; gravity ``QG{i}``.  For n ≥ 10 the indices are separated by
+  underscores (``m_10_1_2``) so that names stay unambiguous.
+
+>>> pairs(3)
+[(1, 2), (1, 3), (2, 3)]
+>>> parse_name('k312', n=3)
+Coefficient(kind='k', link=3, i=1, j=2)
+>>> pair_of(3, 2)
+(1, 3)
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from itertools import combinations
+
+__all__ = ["pairs", "pair_of", "pair_index", "Coefficient", "parse_name", "coefficient_name",
+           "KINDS"]
+
+KINDS = ("m", "s", "k", "QG")
+
+
+def pairs(n: int):
+    """The C(n,2) index pairs (l, t), l < t, 1-based, lexicographic: h = 1 … C(n,2)."""
+    return list(combinations(range(1, n + 1), 2))
+
+
+def pair_of(n: int, h: int):
+    """Pair (l, t) of column ``h`` (1-based) of K."""
+    p = pairs(n)
+    if not 1 <= h <= len(p):
+        raise ValueError(f"h must be between 1 and C({n},2) = {len(p)}, got {h}")
+    return p[h - 1]
+
+
+def pair_index(n: int, l: int, t: int):
+    """Column h (1-based) of the pair (l, t), l < t."""
+    if not (1 <= l < t <= n):
+        raise ValueError(f"a pair needs 1 <= l < t <= {n}, got ({l}, {t})")
+    return pairs(n).index((l, t)) + 1
+
+
+@dataclass(frozen=True)
+class Coefficient:
+    """A named coefficient. ``link`` is None for totals; ``j`` is h for K; QG uses only ``i``."""
+
+    kind: str
+    link: int | None
+    i: int
+    j: int | None = None
+
+    @property
+    def name(self):
+        return coefficient_name(self.kind, self.i, self.j, link=self.link)
+
+
+def coefficient_name(kind, i, j=None, *, link=None, n=None):
+    """1-based name: ``coefficient_name('m', 1, 1, link=3) == 'm311'``."""
+    if kind == "QG":
+        return f"QG{i}"
+    idx = [x for x in (link, i, j) if x is not None]
+    if any(x >= 10 for x in idx) or (n is not None and n >= 10):
+        return kind + "".join(f"_{x}" for x in idx)
+    return kind + "".join(str(x) for x in idx)
+
+
+_NAME = re.compile(r"^(m|s|k)(\d+(?:_\d+)*|(?:_\d+)+)$")
+
+
+def parse_name(name: str, n: int) -> Coefficient:
+    """Parse ``'m311'`` (per-link), ``'m11'`` (total), ``'k12'``, ``'QG3'`` for an n-joint model.
+
+    Raises ``ValueError`` with the accepted forms for anything else or out-of-range indices.
+    """
+    if not isinstance(name, str):
+        raise TypeError(f"coefficient name must be a string, got {type(name).__name__}")
+    s = name.strip()
+    m = re.fullmatch(r"QG_?(\d+)", s)
+    if m:
+        i = int(m.group(1))
+        if not 1 <= i <= n:
+            raise ValueError(f"coefficient {name!r}: joint index must be 1..{n}")
+        return Coefficient("QG", None, i)
+    m = _NAME.match(s)
+    if not m:
+        raise ValueError(f"unknown coefficient {name!r}: use m<k><i><j> / s<k><i><j> / k<k><i><h> "
+                         f"per link, m<i><j> / s<i><j> / k<i><h> for totals, or QG<i> (1-based)")
+    kind, digits = m.group(1), m.group(2)
+    if "_" in digits:
+        idx = [int(x) for x in digits.strip("_").split("_")]
+    else:
+        if n >= 10:
+            raise ValueError(f"coefficient {name!r}: with n = {n} joints write indices with underscores, "
+                             f"e.g. {kind}_10_1_2")
+        idx = [int(c) for c in digits]
+    if len(idx) == 3:
+        link, i, j = idx
+    elif len(idx) == 2:
+        link, (i, j) = None, idx
+    else:
+        raise ValueError(f"coefficient {name!r}: expected 2 indices (total) or 3 (per link)")
+    jmax = len(pairs(n)) if kind == "k" else n
+    if link is not None and not 1 <= link <= n:
+        raise ValueError(f"coefficient {name!r}: link index must be 1..{n}")
+    if not 1 <= i <= n:
+        raise ValueError(f"coefficient {name!r}: i must be 1..{n}")
+    if not 1 <= j <= jmax:
+        what = "h (pair index)" if kind == "k" else "j"
+        raise ValueError(f"coefficient {name!r}: {what} must be 1..{jmax}")
+    return Coefficient(kind, link, i, j)
