@@ -189,11 +189,12 @@ class Body:
 
     H: sp.Matrix
     label: str = ""
+    check: bool = True
 
     @classmethod
     def from_inertia(cls, mass, com=(0, 0, 0), inertia=(0, 0, 0, 0, 0, 0), *, label="", check=True):
         """Body from mass, centre of mass (link frame) and inertia about the centre of mass."""
-        return cls(pseudo_inertia(mass, com, inertia, check=check), label)
+        return cls(pseudo_inertia(mass, com, inertia, check=check), label, check)
 
     @classmethod
     def from_pseudo_inertia(cls, H, *, label="", check=True):
@@ -207,7 +208,7 @@ class Body:
         Hm = Hm.applyfunc(sp.sympify)
         if check:
             validate_pseudo_inertia(Hm)
-        return cls(Hm, label)
+        return cls(Hm, label, check)
 
     @property
     def mass(self):
@@ -227,9 +228,9 @@ class Body:
     def subs(self, values):
         """The same body with symbols replaced (validated when it becomes numeric)."""
         H = self.H.subs(values)
-        if not is_symbolic(H):
+        if self.check and not is_symbolic(H):
             validate_pseudo_inertia(H, where=self.label or "body")
-        return Body(H, self.label)
+        return Body(H, self.label, self.check)
 
     def __repr__(self):
         return f"Body(mass={self.mass}, label={self.label!r})"

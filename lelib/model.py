@@ -141,8 +141,6 @@ class Link:
 
     def subs(self, values):
         body = self.body.subs(values)
-        if not is_symbolic(body.H):
-            validate_pseudo_inertia(body.H, where=f"link {self.name or '?'}")
         return replace(self, body=body, before=self.before.subs(values), after=self.after.subs(values))
 
 

@@ -91,9 +91,11 @@ def scara() -> Model:
 def puma560() -> Model:
     """PUMA 560 (standard DH) with Corke/Armstrong rigid-body parameters, no motor inertia.
 
-    Link 1's tabulated inertia (mass 0, only I_yy = 0.35 about its joint axis) is not a
-    physically realisable body by itself; only its moment about the joint axis enters the
-    dynamics, so it is kept verbatim with validation off for that link.
+    The published parameters are not all physically realisable: link 1 has mass 0 and
+    only I_yy = 0.35 (its moment about the joint axis, the only one that enters the
+    dynamics), and link 3's principal moments (0.066, 0.086, 0.0125) violate the
+    triangle inequality.  The reference values in the literature are computed from these
+    numbers, so they are kept verbatim with the realisability check off (``check=False``).
     """
     pi = sp.pi
     R = sp.Rational
@@ -108,7 +110,7 @@ def puma560() -> Model:
     del R
     links = []
     for i, (a, alpha, d, m, c, I) in enumerate(data):
-        body = Body.from_inertia(m, c, I, label=f"puma link {i + 1}", check=(i != 0))
+        body = Body.from_inertia(m, c, I, label=f"puma link {i + 1}", check=False)
         links.append(Link.dh(a=a, alpha=alpha, d=d, body=body, name=f"link {i + 1}"))
     return Model(links, gravity=(0, 0, -9.81), name="puma560",
                  description="PUMA 560, Corke/Armstrong parameters, standard DH")
