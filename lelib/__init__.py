@@ -9,6 +9,7 @@ from .dynamics import (M, S, K, M_links, S_links, K_links, Q_G, Q_G_links, Q_F, 
                        christoffel_symbols, velocity_terms, kinetostatics, Kinetostatics,
                        coefficient, coefficients, kinetic_energy, potential_energy, tidy)
 from .models import load_model, builtin_models
+from .simulation import forward_dynamics, simulate, Simulation
 from .notation import pairs
 
 __version__ = "0.1.0"

@@ -1,0 +1,181 @@
+"""Forward dynamics and a fixed-step RK4 simulation under given drive forces.
+
+Forward dynamics solves the equation of motion (1) for the accelerations::
+
+    M(q) q̈ = Q_D + Q_G + Q_F − (S {q̇²} + 2 K {q̇_l q̇_t})
+
+with ``S {q̇²} + 2 K {q̇_l q̇_t} = C(q, q̇) q̇``; the right-hand side's velocity, gravity and
+load terms are the inverse dynamics at zero acceleration, so both are taken from
+:func:`lelib.dynamics.Q_D`.  Everything is batched over a leading axis.
+
+>>> import numpy as np
+>>> from lelib.models import load_model
+>>> arm = load_model('planar-2r', numeric=True)
+>>> res = simulate(arm, q0=[0.5, 0.0], qd0=[0.0, 0.0], t_end=0.01, dt=1e-3)
+>>> res.q.shape, res.t[-1]
+((11, 2), 0.01)
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .dynamics import M as _M, Q_D as _Q_D
+from .kinematics import as_q
+
+__all__ = ["forward_dynamics", "simulate", "Simulation"]
+
+# M is singular (to working precision) when its smallest eigenvalue is below this
+# fraction of the largest: a joint that moves no mass, or a degenerate configuration.
+_SINGULAR = 1e-12
+
+
+def _drive_array(model, value, shape, name):
+    """Drive forces as a float array broadcast to ``shape`` (N, n), with a clear error."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: expected numbers of shape ({model.n},) or (N, {model.n}), "
+                        f"got {type(value).__name__}") from None
+    if arr.ndim not in (1, 2) or arr.shape[-1] != model.n:
+        raise ValueError(f"{name}: expected shape ({model.n},) or (N, {model.n}) for model "
+                         f"{model.name!r}, got {arr.shape}")
+    if arr.ndim == 2 and arr.shape[0] not in (1, shape[0]):
+        raise ValueError(f"{name}: {arr.shape[0]} rows do not match the {shape[0]} configurations of q")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: values must be finite")
+    return np.broadcast_to(arr, shape)
+
+
+def forward_dynamics(model, q, qd, QD=None, loads=None):
+    """Accelerations ``q̈ = M⁻¹ (Q_D + Q_G + Q_F − C q̇)`` — eq. (1) solved for q̈.
+
+    Parameters
+    ----------
+    model : Model
+        A numeric model.
+    q, qd : array (n,) or (N, n)
+        Configuration and joint rates.
+    QD : array (n,) or (N, n), optional
+        Drive forces (torques for revolute, forces for prismatic joints); zero if omitted.
+    loads : Load or sequence of Load, optional
+        External loads (the Q_F of eq. (6)).
+
+    Returns
+    -------
+    ndarray (n,) or (N, n)
+
+    Raises
+    ------
+    ValueError
+        For badly shaped or non-finite input, and when M is singular at some
+        configuration (a joint that moves no mass).
+    """
+    if not model.is_numeric:
+        raise ValueError(f"model {model.name!r} has symbolic parameters "
+                         f"{[s.name for s in model.parameters]}; use model.numeric(...) first")
+    qa, one = as_q(model, q, "q")
+    qda, _ = as_q(model, qd, "qd")
+    if qda.shape[0] == 1 and qa.shape[0] > 1:
+        qda = np.broadcast_to(qda, qa.shape)
+    if qda.shape != qa.shape:
+        raise ValueError(f"qd: shape {qda.shape} does not match q's {qa.shape}")
+    tau = np.zeros(qa.shape) if QD is None else _drive_array(model, QD, qa.shape, "QD")
+    Mq = _M(model, qa)
+    # inverse dynamics at q̈ = 0 is C q̇ − Q_G − Q_F: the bias the drives must overcome
+    bias = _Q_D(model, qa, qda, np.zeros_like(qa), loads)
+    ev = np.linalg.eigvalsh(Mq)
+    bad = ev[:, 0] <= _SINGULAR * np.maximum(ev[:, -1], np.finfo(float).tiny)
+    if np.any(bad):
+        s = int(np.argmax(bad))
+        raise ValueError(f"M: the inertia matrix is singular at configuration {s} "
+                         f"(q = {np.round(qa[s], 6).tolist()}, smallest eigenvalue {ev[s, 0]:.3g}); "
+                         "every joint must move some mass — give the links bodies")
+    qdd = np.linalg.solve(Mq, (tau - bias)[..., None])[..., 0]
+    return qdd[0] if one else qdd
+
+
+class Simulation(NamedTuple):
+    """Result of :func:`simulate`: time ``t`` (T,) and states ``q``, ``qd``, ``qdd``
+    of shape (T, n), or (T, B, n) for a batch of B initial states."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+
+def simulate(model, q0, qd0, t_end, dt, drive=None, loads=None):
+    """Fixed-step fourth-order Runge–Kutta integration of the equation of motion (1).
+
+    Parameters
+    ----------
+    model : Model
+        A numeric model.
+    q0, qd0 : array (n,) or (B, n)
+        Initial configuration(s) and rates; a batch of B initial states is integrated at once.
+    t_end : float
+        Final time (> 0).  The last step is shortened if ``t_end`` is not a multiple of ``dt``.
+    dt : float
+        Step (> 0).
+    drive : None, array (n,) / (B, n), or callable ``drive(t, q, qd) -> (n,) or (B, n)``
+        Drive forces Q_D: zero, constant, or a function of time and state.
+    loads : Load or sequence of Load, optional
+        Constant external loads.
+
+    Returns
+    -------
+    Simulation
+        ``t`` (T,), ``q``, ``qd``, ``qdd`` of shape (T, n) or (T, B, n).
+    """
+    for name, val in (("t_end", t_end), ("dt", dt)):
+        if isinstance(val, bool) or not isinstance(val, (int, float, np.integer, np.floating)):
+            raise TypeError(f"{name}: expected a number of seconds, got {type(val).__name__}")
+        if not np.isfinite(val) or val <= 0:
+            raise ValueError(f"{name}: must be a finite number > 0, got {val}")
+    t_end, dt = float(t_end), float(dt)
+    q, one = as_q(model, q0, "q0")
+    qd, one_d = as_q(model, qd0, "qd0")
+    if qd.shape[0] == 1 and q.shape[0] > 1:
+        qd = np.broadcast_to(qd, q.shape)
+    elif q.shape[0] == 1 and qd.shape[0] > 1:
+        q, one = np.broadcast_to(q, qd.shape), False
+    if qd.shape != q.shape:
+        raise ValueError(f"qd0: shape {qd.shape} does not match q0's {q.shape}")
+    one = one and one_d
+    q, qd = q.copy(), qd.copy()
+
+    if drive is None:
+        force = lambda t, q, qd: None
+    elif callable(drive):
+        def force(t, q, qd):
+            arg_q, arg_qd = (q[0], qd[0]) if one else (q, qd)
+            return _drive_array(model, drive(t, arg_q, arg_qd), q.shape, "drive(t, q, qd)")
+    else:
+        const = _drive_array(model, drive, q.shape, "drive")
+        force = lambda t, q, qd: const
+
+    def f(t, q, qd):
+        return forward_dynamics(model, q, qd, force(t, q, qd), loads)
+
+    steps = int(np.ceil(t_end / dt - 1e-9))
+    t = np.minimum(np.arange(steps + 1) * dt, t_end)
+    t[-1] = t_end
+    Q = np.empty((steps + 1,) + q.shape)
+    QDt = np.empty_like(Q)
+    QDD = np.empty_like(Q)
+    for s in range(steps):
+        h = t[s + 1] - t[s]
+        Q[s], QDt[s] = q, qd
+        k1v, k1a = qd, f(t[s], q, qd)
+        QDD[s] = k1a
+        k2v, k2a = qd + h / 2 * k1a, f(t[s] + h / 2, q + h / 2 * k1v, qd + h / 2 * k1a)
+        k3v, k3a = qd + h / 2 * k2a, f(t[s] + h / 2, q + h / 2 * k2v, qd + h / 2 * k2a)
+        k4v, k4a = qd + h * k3a, f(t[s] + h, q + h * k3v, qd + h * k3a)
+        q = q + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        qd = qd + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
+    Q[-1], QDt[-1], QDD[-1] = q, qd, f(t[-1], q, qd)
+    if one:
+        Q, QDt, QDD = Q[:, 0], QDt[:, 0], QDD[:, 0]
+    return Simulation(t, Q, QDt, QDD)
