@@ -70,6 +70,8 @@ def _inertia3(inertia, field="inertia"):
 
 def _check_finite(M, field):
     for x in M:
+        if not isinstance(x, sp.Basic):
+            x = sp.sympify(x)
         if x.is_number and not x.free_symbols:
             if x in (sp.nan, sp.zoo, sp.oo, -sp.oo) or not sp.Abs(x).is_finite:
                 raise ValueError(f"{field}: entries must be finite numbers, got {x}")
@@ -102,7 +104,9 @@ def pseudo_inertia(mass, com=(0, 0, 0), inertia=((0, 0, 0), (0, 0, 0), (0, 0, 0)
     [  0,   0, 1/2]])
     """
     m = sp.sympify(mass)
+    _check_finite([m], "mass")
     c = _vec3(com, "com")
+    _check_finite(c, "com")
     Io = inertia_about_origin(m, c, inertia)
     J = (Io.trace() / 2) * sp.eye(3) - Io
     H = sp.zeros(4, 4)

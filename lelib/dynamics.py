@@ -68,8 +68,13 @@ def tidy(expr):
     e = sp.expand(e.replace(lambda x: x.is_Pow and isinstance(x.base, sp.sin), red))
     if e == 0:
         return sp.Integer(0)
-    f = sp.factor(e)
-    return f if sp.count_ops(f) <= sp.count_ops(e) else e
+    best = min((e, sp.factor(e)), key=sp.count_ops)
+    # angle sums (cos q1 cos q2 − sin q1 sin q2 → cos(q1 + q2)) for expressions of readable size
+    if best.has(sp.sin, sp.cos) and sp.count_ops(best) <= 80:
+        t = sp.factor(sp.trigsimp(best))
+        if sp.count_ops(t) < sp.count_ops(best):
+            best = t
+    return best
 
 
 class _SymbolicCache:
