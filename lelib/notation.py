@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from itertools import combinations
 
 __all__ = ["pairs", "pair_of", "pair_index", "Coefficient", "parse_name", "coefficient_name",
-           "KINDS"]
+           "coefficient_unit", "KINDS"]
 
 KINDS = ("m", "s", "k", "QG")
 
@@ -113,3 +113,24 @@ def parse_name(name: str, n: int) -> Coefficient:
         what = "h (pair index)" if kind == "k" else "j"
         raise ValueError(f"coefficient {name!r}: {what} must be 1..{jmax}")
     return Coefficient(kind, link, i, j)
+
+
+def coefficient_unit(name: str, kinds) -> str:
+    """SI unit of a coefficient for joints of the given ``kinds`` ('revolute'/'prismatic').
+
+    H carries kg·m²; each derivative by a prismatic q (a length) takes one metre away, so
+    m_ij (indices i, j), s_ij (i, j, j) and k_ih (i, l, t) are kg·m^(2 − #prismatic);
+    Q_G,i is N·m for a revolute joint i and N for a prismatic one.
+
+    >>> kinds = ('revolute', 'prismatic', 'revolute')       # paper-3dof
+    >>> [coefficient_unit(c, kinds) for c in ('m11', 'm222', 'm23', 's21', 'k11', 'QG3')]
+    ['kg·m²', 'kg', 'kg·m', 'kg·m', 'kg·m', 'N·m']
+    """
+    kinds = tuple(kinds)
+    c = parse_name(name, len(kinds))
+    prism = lambda i: kinds[i - 1] == "prismatic"
+    if c.kind == "QG":
+        return "N" if prism(c.i) else "N·m"
+    idx = {"m": (c.i, c.j), "s": (c.i, c.j, c.j), "k": (c.i,) + pair_of(len(kinds), c.j)}[c.kind]
+    e = 2 - sum(prism(i) for i in idx)
+    return {2: "kg·m²", 1: "kg·m", 0: "kg", -1: "kg/m"}.get(e, f"kg·m^{e}")
