@@ -112,19 +112,12 @@ def _tr(x, y, z):
 
 
 def spec_from_model(model):
-    """Parameters of a numeric lelib model (fixed transforms, axes, bodies) as plain arrays.
-
-    Used only for models whose parameters are published (PUMA 560); the bodies come back
-    through ``inertia_from_pseudo``.
-    """
-    out = []
-    for L in model.links:
-        f = lambda M: np.array(sp.Matrix(M).evalf().tolist(), dtype=float)
-        m, c, I = lelib.inertia_from_pseudo(L.body.H)
-        body = (float(m), f(c).ravel(), f(I)) if float(m) > 0 else None
-        out.append(dict(kind=L.kind, axis=np.array(L.joint.axis, float), before=f(L.before),
-                        after=f(L.after), body=body, H=f(L.body.H)))
-    return dict(links=out, gravity=np.array([float(x) for x in model.gravity]))
+    """The parameters of a numeric lelib model (fixed transforms, axes, pseudo-inertias) as
+    plain arrays, for models whose parameters are published (PUMA 560)."""
+    f = lambda M: np.array(sp.Matrix(M).evalf().tolist(), dtype=float)
+    links = [dict(kind=L.kind, axis=np.array(L.joint.axis, float), before=f(L.before),
+                  after=f(L.after), body=None, H=f(L.body.H)) for L in model.links]
+    return dict(links=links, gravity=np.array([float(x) for x in model.gravity]))
 
 
 # ---------------------------------------------------------------------------------------
@@ -206,6 +199,12 @@ def chain():
 def to_pinocchio():
     """Factory ``to_pinocchio(spec) -> pinocchio.Model``."""
     return pinocchio_model
+
+
+@pytest.fixture
+def spec_of():
+    """Factory ``spec_of(model)``: a numeric model's parameters for ``to_pinocchio``."""
+    return spec_from_model
 
 
 @pytest.fixture
