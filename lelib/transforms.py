@@ -85,6 +85,18 @@ def unit_axis(axis, *, field: str = "axis"):
         raise ValueError(f"{field}: expected 3 components, got {len(vals)}")
     if is_symbolic(*vals):
         return tuple(_exact(v) for v in vals)
+    if any(isinstance(v, sp.Basic) and not v.is_Float for v in vals):
+        # exact numbers (Rational(3, 5), sqrt(2)/2 …) stay exact, so symbolic results do too
+        exact = tuple(_exact(v) for v in vals)
+        if not all(v.is_real for v in exact):
+            raise ValueError(f"{field}: components must be real numbers, got {vals}")
+        norm2 = sp.simplify(sum(v ** 2 for v in exact))
+        if norm2 == 0:
+            raise ValueError(f"{field}: the axis must not be the zero vector")
+        if norm2 != 1:
+            raise ValueError(f"{field}: the axis {vals} is not a unit vector "
+                             f"(norm {sp.sqrt(norm2)}); normalise it")
+        return exact
     arr = np.asarray(vals, dtype=float)
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{field}: components must be finite, got {vals}")
