@@ -36,7 +36,14 @@ def symbolic_q(model, q):
     """Return q as a tuple of sympy expressions (``model.q`` when ``q`` is None)."""
     if q is None:
         return tuple(model.q)
+    if isinstance(q, str):      # would otherwise be read character by character as symbols
+        raise TypeError(f"q: expected {model.n} joint values, got the string {q!r}")
     vals = list(q.tolist() if isinstance(q, np.ndarray) else q)
+    if any(isinstance(v, (list, tuple, np.ndarray)) for v in vals):
+        hint = ("; a batch (N, n) of configurations needs a numeric model: use model.numeric(...)"
+                if not model.is_numeric else "")
+        raise ValueError(f"q: expected {model.n} joint values (one configuration), "
+                         f"got nested sequences{hint}")
     if len(vals) != model.n:
         raise ValueError(f"q: expected {model.n} joint values for model {model.name!r}, got {len(vals)}")
     return tuple(sp.sympify(v) for v in vals)
