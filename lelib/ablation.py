@@ -1,0 +1,281 @@
+"""Inertial effects along a trajectory: coefficient histories, drive forces, ablations.
+
+Section 4 of the paper evaluates, along the motion of Figs. 2–3,
+
+* coefficient histories (Figs. 4–8): ``m11(t) = m111 + m211 + m311``, ``s21(t)``, ``k12(t)`` …
+  — :func:`coefficient_history`;
+* the drive forces ``Q_D`` (Figs. 9–11) from the kinetostatic balance (7)
+  ``Q_D = Q_M + Q_S + Q_K − Q_G − Q_F`` — :func:`drive_forces` (lelib.kinetostatics);
+* ablations: the same equation with some coefficients set to zero (dashed curves
+  ``D1*(k = 0)`` …) — :func:`ablate`, :func:`paper_ablations`;
+* how much each effect weighs on each drive — :func:`influence`.
+
+Ablation is per equation: zeroing ``'m23'`` removes the term ``m23 q̈3`` from drive 2's
+equation only (drive 3's ``m32 q̈2`` stays; that is ``'m32'``), exactly as the paper
+writes ``D2**(m = 0)`` with ``m22 = m23 = 0`` and ``D3**(m = 0)`` with ``m32 = m33 = 0``.
+A class (``'m'``, ``'s'``, ``'k'``, ``'g'``, ``'f'``) zeroes that whole effect in every
+equation; a per-link name (``'m311'``) zeroes one link's share of a term.
+
+Examples
+--------
+>>> import lelib
+>>> from lelib.trajectory import line_trajectory
+>>> arm = lelib.load_model('paper-3dof').numeric()
+>>> tr = line_trajectory(arm, (0.6, -0.2, 0.5), (0.25, 0.5, 0.75), 1.5, samples=51)
+>>> h = coefficient_history(arm, tr, ['m11', 'm111+m211+m311'])
+>>> bool(abs(h['m11'] - h['m111+m211+m311']).max() < 1e-12)
+True
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .dynamics import Q_F_links, dynamics_terms, kinetostatics
+from .kinematics import as_q
+from .notation import Coefficient, pairs, parse_name
+
+__all__ = ["EFFECTS", "EFFECT_NAMES", "PAPER_ABLATIONS", "coefficient_history", "drive_forces",
+           "ablate", "paper_ablations", "influence", "force_unit", "parse_zero"]
+
+EFFECTS = ("QM", "QS", "QK", "QG", "QF")
+EFFECT_NAMES = {"QM": "tangential (M q̈)", "QS": "centrifugal (S q̇²)",
+                "QK": "Coriolis (2K q̇_l q̇_t)", "QG": "gravity", "QF": "external loads"}
+_CLASS = {"m": "QM", "M": "QM", "QM": "QM", "tangential": "QM",
+          "s": "QS", "S": "QS", "QS": "QS", "centrifugal": "QS",
+          "k": "QK", "K": "QK", "QK": "QK", "coriolis": "QK", "Coriolis": "QK",
+          "g": "QG", "G": "QG", "QG": "QG", "gravity": "QG",
+          "f": "QF", "F": "QF", "QF": "QF", "loads": "QF"}
+
+# The paper's ablations (section 4, Figs. 9–11), exactly as printed: drive, zeroed coefficients.
+PAPER_ABLATIONS = {
+    "D1*": dict(drive=1, zero=("k11", "k12"), label="D₁*(k = 0)", figure=9),
+    "D1**": dict(drive=1, zero=("m11",), label="D₁**(m = 0)", figure=9),
+    "D2*": dict(drive=2, zero=("s21", "s23"), label="D₂*(s = 0)", figure=10),
+    "D2**": dict(drive=2, zero=("m22", "m23"), label="D₂**(m = 0)", figure=10),
+    "D3*": dict(drive=3, zero=("s31",), label="D₃*(s = 0)", figure=11),
+    "D3**": dict(drive=3, zero=("m32", "m33"), label="D₃**(m = 0)", figure=11),
+}
+
+
+def _qqdqdd(model, traj):
+    """(q, qd, qdd) from a Trajectory or a tuple; q alone is allowed for coefficient histories."""
+    if hasattr(traj, "q") and hasattr(traj, "qd"):
+        return traj.q, traj.qd, traj.qdd
+    if isinstance(traj, tuple) and len(traj) == 3:
+        return traj
+    return traj, None, None
+
+
+def force_unit(model, i):
+    """Unit of the generalized force of joint i (1-based): N·m (revolute) or N (prismatic)."""
+    return "N" if model.kinds[i - 1] == "prismatic" else "N·m"
+
+
+# =======================================================================================
+# coefficient histories (Figs. 4–8)
+# =======================================================================================
+def _parse_sum(name, n):
+    if not isinstance(name, str):
+        raise TypeError(f"coefficient name must be a string, got {type(name).__name__}")
+    parts = [p.strip() for p in name.split("+")]
+    if any(not p for p in parts):
+        raise ValueError(f"coefficient {name!r}: empty term in the sum; write e.g. 'm211+m311'")
+    return [parse_name(p, n) for p in parts]
+
+
+def _pick(r, c: Coefficient):
+    i = c.i - 1
+    if c.kind == "QG":
+        return r["QG"][:, i]
+    key = {"m": "M", "s": "S", "k": "K"}[c.kind]
+    if c.link is None:
+        return r[key][:, i, c.j - 1]
+    return r[key + "_links"][:, c.link - 1, i, c.j - 1]
+
+
+def coefficient_history(model, traj, names):
+    """Coefficients along a trajectory: ``{name: array (N,)}`` (Figs. 4–8).
+
+    ``names``: paper names — per link (``'m311'``), totals (``'m11'`` = Σ_k m_k11, eq. (2)),
+    ``'QG3'``, or explicit sums (``'m211+m311'``); a single string returns one array.
+    ``traj`` is a :class:`lelib.trajectory.Trajectory` or joint values (N, n).
+    All names are evaluated from one batched pass of :func:`lelib.dynamics.dynamics_terms`.
+
+    >>> import lelib, numpy as np
+    >>> arm = lelib.load_model('paper-3dof').numeric()
+    >>> round(float(coefficient_history(arm, np.array([[0., 0.1, 0.]]), 'm311')[0]), 12)  # m3 (l2+q2+l3)²
+    0.845
+    """
+    one = isinstance(names, str)
+    lst = [names] if one else list(names)
+    if not lst:
+        raise ValueError("names: give at least one coefficient name, e.g. ['m11', 'm211']")
+    q, _, _ = _qqdqdd(model, traj)
+    qa, _ = as_q(model, q)
+    parsed = {nm: _parse_sum(nm, model.n) for nm in lst}
+    per_link = any(c.link is not None for cs in parsed.values() for c in cs)
+    r = dynamics_terms(model, qa, per_link=per_link)
+    out = {nm: sum(_pick(r, c) for c in cs) for nm, cs in parsed.items()}
+    return out[names] if one else out
+
+
+# =======================================================================================
+# drive forces and ablation (eq. (7), Figs. 9–11)
+# =======================================================================================
+def drive_forces(model, traj, loads=None):
+    """The kinetostatic decomposition (7) along a trajectory: a :class:`lelib.Kinetostatics`.
+
+    ``QD = QM + QS + QK − QG − QF`` per joint (N, n); ``.links`` the same per link
+    (N, n_links, n).  A thin wrapper of :func:`lelib.kinetostatics` on ``traj.q, .qd, .qdd``.
+    """
+    q, qd, qdd = _qqdqdd(model, traj)
+    if qd is None:
+        raise ValueError("traj: drive forces need q, q̇ and q̈ — pass a Trajectory or (q, qd, qdd)")
+    return kinetostatics(model, q, qd, qdd, loads)
+
+
+def parse_zero(model, zero):
+    """Masks of the terms kept, per link: ``{'QM': (k, i, j), 'QS': (k, i, j), 'QK': (k, i, h),
+    'QG': (k, i), 'QF': (k, i)}`` (True = kept), for classes and coefficient names in ``zero``."""
+    n = model.n
+    npair = len(pairs(n))
+    keep = {"QM": np.ones((n, n, n), bool), "QS": np.ones((n, n, n), bool),
+            "QK": np.ones((n, n, npair), bool), "QG": np.ones((n, n), bool),
+            "QF": np.ones((n, n), bool)}
+    if zero is None:
+        return keep
+    items = [zero] if isinstance(zero, str) else list(zero)
+    for it in items:
+        if not isinstance(it, str):
+            raise TypeError(f"zero: expected class or coefficient names (strings), got {it!r}")
+        if it in _CLASS:
+            keep[_CLASS[it]][...] = False
+            continue
+        try:
+            c = parse_name(it, n)
+        except ValueError as e:
+            raise ValueError(f"zero: {e}; classes are m, s, k, g, f (or QM, QS, QK, QG, QF)") from None
+        key = {"m": "QM", "s": "QS", "k": "QK", "QG": "QG"}[c.kind]
+        links = slice(None) if c.link is None else c.link - 1
+        if c.kind == "QG":
+            keep[key][:, c.i - 1] = False
+        else:
+            keep[key][links, c.i - 1, c.j - 1] = False
+    return keep
+
+
+def _terms(model, q, qd, qdd, loads):
+    """Every term of (7) per link and coefficient: the products that build Q_M, Q_S, Q_K."""
+    r = dynamics_terms(model, q, per_link=True)
+    pr = pairs(model.n)
+    L = np.array([l - 1 for l, _ in pr], int)
+    T = np.array([t - 1 for _, t in pr], int)
+    out = {"QM": r["M_links"] * qdd[:, None, None, :],
+           "QS": r["S_links"] * (qd ** 2)[:, None, None, :],
+           "QK": 2 * r["K_links"] * (qd[:, L] * qd[:, T])[:, None, None, :],
+           "QG": r["QG_links"]}
+    out["QF"] = Q_F_links(model, q, loads) if loads else np.zeros_like(out["QG"])
+    return out
+
+
+def ablate(model, traj, zero, *, loads=None):
+    """Drive forces with some inertial effects or coefficients set to zero: (N, n).
+
+    ``zero`` — a class (``'m'``/``'QM'`` tangential, ``'s'`` centrifugal, ``'k'``
+    Coriolis, ``'g'`` gravity, ``'f'`` loads), a coefficient name (total ``'m11'``,
+    per link ``'m311'``, ``'QG3'``), or a list of them.  Each name removes its term from
+    its own equation (row i); see the module notes.  ``ablate(model, traj, [])`` is the
+    full ``Q_D``.
+
+    >>> import lelib, numpy as np
+    >>> arm = lelib.load_model('paper-3dof').numeric()
+    >>> q, qd, qdd = np.array([[0., .1, 0.]]), np.array([[1., 0, 0]]), np.zeros((1, 3))
+    >>> full, nok = ablate(arm, (q, qd, qdd), []), ablate(arm, (q, qd, qdd), 'k')
+    >>> bool(np.allclose(full, nok))          # q̇2 = q̇3 = 0: no Coriolis force at all
+    True
+    """
+    q, qd, qdd = _qqdqdd(model, traj)
+    if qd is None:
+        raise ValueError("traj: ablation needs q, q̇ and q̈ — pass a Trajectory or (q, qd, qdd)")
+    qa, one = as_q(model, q)
+    qda, _ = as_q(model, qd, "qd")
+    qdda, _ = as_q(model, qdd, "qdd")
+    keep = parse_zero(model, zero)
+    t = _terms(model, qa, qda, qdda, loads)
+    out = (np.einsum("nkij,kij->ni", t["QM"], keep["QM"])
+           + np.einsum("nkij,kij->ni", t["QS"], keep["QS"])
+           + np.einsum("nkih,kih->ni", t["QK"], keep["QK"])
+           - np.einsum("nki,ki->ni", t["QG"], keep["QG"])
+           - np.einsum("nki,ki->ni", t["QF"], keep["QF"]))
+    return out[0] if one else out
+
+
+def paper_ablations(model, traj, *, loads=None, which=None):
+    """The paper's dashed curves of Figs. 9–11: ``{key: {...}}`` for D1*, D1**, D2*, D2**, D3*, D3**.
+
+    Each entry holds ``drive`` (1-based), ``zero`` (the coefficients set to zero, as
+    printed), ``label``, ``QD`` (the ablated drive force, (N,)), ``full`` (the drive force
+    ``D_i``), and the error of the ablation relative to the drive force's peak and RMS
+    (``error_peak = max|D − D*| / max|D|``, ``error_rms = rms(D − D*) / rms(D)``).
+    """
+    keys = list(PAPER_ABLATIONS) if which is None else list(which)
+    for k in keys:
+        if k not in PAPER_ABLATIONS:
+            raise ValueError(f"which: unknown ablation {k!r}; the paper's are {', '.join(PAPER_ABLATIONS)}")
+    if model.n < 3:
+        raise ValueError(f"paper ablations: defined for the paper's 3-joint arm; model {model.name!r} "
+                         f"has {model.n} joints — use ablate() with your own names")
+    full = ablate(model, traj, [], loads=loads)
+    full = np.atleast_2d(full)
+    out = {}
+    for k in keys:
+        spec = PAPER_ABLATIONS[k]
+        i = spec["drive"] - 1
+        abl = np.atleast_2d(ablate(model, traj, spec["zero"], loads=loads))[:, i]
+        d = full[:, i] - abl
+        out[k] = dict(spec, zero=list(spec["zero"]), QD=abl, full=full[:, i],
+                      error_peak=_ratio(np.abs(d).max(), np.abs(full[:, i]).max()),
+                      error_rms=_ratio(_rms(d), _rms(full[:, i])))
+    return out
+
+
+# =======================================================================================
+# influence figures
+# =======================================================================================
+def _rms(x, axis=0):
+    return np.sqrt(np.mean(np.square(x), axis=axis))
+
+
+def _ratio(a, b):
+    return float(a / b) if b > 0 else None
+
+
+def influence(model, traj, *, loads=None):
+    """How much each effect weighs on each drive along a trajectory: a list, one dict per drive.
+
+    For drive i (``'drive'``, 1-based, with its ``'unit'``):
+
+    * ``peak[c] = max_t |Q_c,i(t)|`` and ``rms[c]`` for c in QD, QM, QS, QK, QG, QF;
+    * ``share_peak[c] = peak[c] / Σ_c' peak[c']`` and ``share_rms`` likewise, over the five
+      terms of (7) (they sum to 1; None when drive i carries no force);
+    * ``neglect_error_peak[c] = max_t |Q_D,i − Q_D,i(c = 0)| / max_t |Q_D,i|`` — the error
+      made by neglecting effect c, relative to the drive's peak — and ``neglect_error_rms``.
+
+    Use ``traj.phase('acceleration')`` for the paper's acceleration phase.
+    """
+    ks = drive_forces(model, traj, loads)
+    parts = {c: np.atleast_2d(getattr(ks, c)) for c in ("QD",) + EFFECTS}
+    out = []
+    for i in range(model.n):
+        peak = {c: float(np.abs(v[:, i]).max()) for c, v in parts.items()}
+        rms = {c: float(_rms(v[:, i])) for c, v in parts.items()}
+        sp_, sr_ = sum(peak[c] for c in EFFECTS), sum(rms[c] for c in EFFECTS)
+        out.append(dict(
+            drive=i + 1, unit=force_unit(model, i + 1), peak=peak, rms=rms,
+            share_peak={c: _ratio(peak[c], sp_) for c in EFFECTS},
+            share_rms={c: _ratio(rms[c], sr_) for c in EFFECTS},
+            neglect_error_peak={c: _ratio(peak[c], peak["QD"]) for c in EFFECTS},
+            neglect_error_rms={c: _ratio(rms[c], rms["QD"]) for c in EFFECTS},
+        ))
+    return out
+

@@ -1,0 +1,268 @@
+"""The paper's figures: time histories (Figs. 4–11) and coefficient surfaces (Figs. 12–15).
+
+Every function builds a standalone :class:`matplotlib.figure.Figure` (no pyplot state,
+safe under the Agg backend and in notebooks) or draws into a given ``ax``.
+
+=========  ============================================================================
+Fig. 4     ``m11(t) = m111 + m211 + m311``, ``m211(t)``, ``m311(t)``
+Fig. 5     ``s21(t) = s221 + s321`` with its per-link parts
+Fig. 6     ``s23(t) = s323``, ``s31(t) = s331``
+Fig. 7     ``k11(t) = k211 + k311`` with its per-link parts
+Fig. 8     ``k12(t) = k312``
+Fig. 9–11  drive forces ``Q_D1 … Q_D3`` on the acceleration phase (solid ``D_i``) and the
+           ablations (dashed ``D_i*``, dash-dotted ``D_i**``) of :data:`lelib.ablation.PAPER_ABLATIONS`
+Fig. 12–15 surfaces ``m311(q2, q3)``, ``m11(q2, q3)``, ``s31(q2, q3)``, ``k12(q2, q3)``
+=========  ============================================================================
+
+The paper's Figs. 5–6 and 7–8 each show three and two coefficients over two figures;
+the split above (a total with its per-link parts, then the rest) is this library's
+reading — the figures themselves were lost.
+
+>>> import lelib
+>>> from lelib.trajectory import line_trajectory
+>>> arm = lelib.load_model('paper-3dof').numeric()
+>>> tr = line_trajectory(arm, (0.6, -0.2, 0.5), (0.25, 0.5, 0.75), 1.5, samples=41)
+>>> fig = coefficient_figure(arm, tr, ['m11', 'm211', 'm311'], title='Fig. 4')
+>>> [a.get_ylabel() for a in fig.axes]
+['coefficient [kg·m²]']
+"""
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from .ablation import PAPER_ABLATIONS, ablate, coefficient_history, force_unit
+from .notation import coefficient_unit
+
+__all__ = ["PAPER_FIGURES", "tex_name", "coefficient_figure", "drive_figure", "surface_figure",
+           "paper_figure", "save_figure", "new_figure"]
+
+PAPER_FIGURES = {
+    4: dict(kind="coefficients", names=["m11", "m211", "m311"],
+            title="Fig. 4. Inertia coefficients m11 = m111 + m211 + m311, m211, m311"),
+    5: dict(kind="coefficients", names=["s21", "s221", "s321"],
+            title="Fig. 5. Centrifugal coefficient s21 = s221 + s321 and its parts"),
+    6: dict(kind="coefficients", names=["s23", "s31"],
+            title="Fig. 6. Centrifugal coefficients s23 = s323, s31 = s331"),
+    7: dict(kind="coefficients", names=["k11", "k211", "k311"],
+            title="Fig. 7. Coriolis coefficient k11 = k211 + k311 and its parts"),
+    8: dict(kind="coefficients", names=["k12"], title="Fig. 8. Coriolis coefficient k12 = k312"),
+    9: dict(kind="drive", drive=1, title="Fig. 9. Drive 1 on the acceleration phase"),
+    10: dict(kind="drive", drive=2, title="Fig. 10. Drive 2 on the acceleration phase"),
+    11: dict(kind="drive", drive=3, title="Fig. 11. Drive 3 on the acceleration phase"),
+    12: dict(kind="surface", name="m311", title="Fig. 12. m311(q2, q3)"),
+    13: dict(kind="surface", name="m11", title="Fig. 13. m11(q2, q3)"),
+    14: dict(kind="surface", name="s31", title="Fig. 14. s31(q2, q3)"),
+    15: dict(kind="surface", name="k12", title="Fig. 15. k12(q2, q3)"),
+}
+
+_KIND_STYLE = {"minimum": dict(marker="v", color="tab:blue"),
+               "maximum": dict(marker="^", color="tab:red"),
+               "saddle": dict(marker="X", color="black"),
+               "degenerate": dict(marker=".", color="0.4")}
+
+
+def new_figure(*, figsize=(7.0, 4.2), rows=1, projection=None, sharex=True):
+    """A standalone Figure with ``rows`` stacked axes (no pyplot)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize, layout="constrained")
+    if projection == "3d":
+        # markers must stay visible over the surface: explicit z-order instead of mplot3d's
+        fig.add_subplot(1, 1, 1, projection="3d", computed_zorder=False)
+    elif projection:
+        fig.add_subplot(1, 1, 1, projection=projection)
+    else:
+        fig.subplots(rows, 1, sharex=sharex, squeeze=False)
+    return fig
+
+
+def tex_name(name):
+    """Mathtext for a paper name: ``'m311'`` → ``$m_{311}$``, ``'QG3'`` → ``$Q_{G3}$``, sums too."""
+    out = []
+    for part in str(name).split("+"):
+        p = part.strip()
+        m = re.fullmatch(r"(QG|QD|QM|QS|QK|QF)_?(\d+)", p)
+        if m:
+            out.append(f"Q_{{{m.group(1)[1:]}{m.group(2)}}}")
+            continue
+        m = re.fullmatch(r"([msk])_?([\d_]+)", p)
+        out.append(f"{m.group(1)}_{{{m.group(2).strip('_').replace('_', ',')}}}" if m else p)
+    return "$" + " + ".join(out) + "$"
+
+
+def _unit(model, name):
+    return coefficient_unit(name.split("+")[0].strip(), model.kinds)
+
+
+def _axes_list(ax, rows):
+    if ax is not None:
+        return ax.figure, [ax] * rows
+    fig = new_figure(rows=rows, figsize=(7.0, 3.2 + 1.6 * rows))
+    return fig, list(fig.axes)
+
+
+def coefficient_figure(model, traj, names, *, title=None, ax=None):
+    """Coefficient histories along a trajectory (Figs. 4–8), one axes per unit.
+
+    ``names`` are paper names (``'m11'``, ``'m211'``, sums ``'m211+m311'``); values come
+    from :func:`lelib.ablation.coefficient_history`.  Returns the Figure.
+    """
+    names = [names] if isinstance(names, str) else list(names)
+    hist = coefficient_history(model, traj, names)
+    units = []
+    for nm in names:
+        u = _unit(model, nm)
+        if u not in units:
+            units.append(u)
+    fig, axes = _axes_list(ax, len(units))
+    styles = ["-", "--", "-.", ":"]
+    for a, u in zip(axes, units):
+        k = 0
+        for nm in names:
+            if _unit(model, nm) != u:
+                continue
+            a.plot(traj.t, hist[nm], styles[k % 4], lw=1.8, label=tex_name(nm))
+            k += 1
+        a.set_ylabel(f"coefficient [{u}]")
+        a.grid(True, alpha=0.3)
+        a.legend(loc="best")
+    axes[-1].set_xlabel("time t [s]")
+    _mark_phases(axes, traj)
+    fig.suptitle(title or f"{', '.join(names)} along the motion — {model.name}")
+    return fig
+
+
+def _mark_phases(axes, traj):
+    ph = getattr(traj, "phases", {}) or {}
+    for name, (a, b) in ph.items():
+        if name != "acceleration":
+            continue
+        for k, ax in enumerate(dict.fromkeys(axes)):
+            if b < traj.t[-1]:
+                ax.axvline(b, color="0.6", lw=0.8, ls=":", label="end of acceleration" if k == 0 else None)
+                ax.legend(loc="best")
+
+
+def drive_figure(model, traj, drive, *, ablations=None, loads=None, title=None, ax=None):
+    """Drive force ``Q_Di`` (solid ``D_i``) and ablated forces (dashed) — Figs. 9–11.
+
+    ``ablations``: keys of :data:`lelib.ablation.PAPER_ABLATIONS` (default: the paper's two
+    for this drive) or a dict ``{label: zero-list}`` for any user-chosen ablation.
+    Pass ``traj.phase('acceleration')`` for the paper's acceleration phase.
+    """
+    if isinstance(drive, bool) or not isinstance(drive, (int, np.integer)) or not 1 <= drive <= model.n:
+        raise ValueError(f"drive: expected 1..{model.n} (1-based), got {drive!r}")
+    i = int(drive) - 1
+    if ablations is None:
+        ablations = [k for k, v in PAPER_ABLATIONS.items() if v["drive"] == drive]
+    if isinstance(ablations, dict):
+        specs = [(lab, zero) for lab, zero in ablations.items()]
+    else:
+        specs = []
+        for k in ablations:
+            if k not in PAPER_ABLATIONS:
+                raise ValueError(f"ablations: unknown key {k!r}; the paper's are {', '.join(PAPER_ABLATIONS)}")
+            if PAPER_ABLATIONS[k]["drive"] != drive:
+                raise ValueError(f"ablations: {k} belongs to drive {PAPER_ABLATIONS[k]['drive']}, not {drive}")
+            specs.append((PAPER_ABLATIONS[k]["label"] + "  [" + ", ".join(PAPER_ABLATIONS[k]["zero"])
+                          + " = 0]", PAPER_ABLATIONS[k]["zero"]))
+    full = np.atleast_2d(ablate(model, traj, [], loads=loads))[:, i]
+    fig, axes = _axes_list(ax, 1)
+    a = axes[0]
+    a.plot(traj.t, full, "-", color="black", lw=2.0, label=f"$D_{drive}$ = $Q_{{D{drive}}}$")
+    for k, (lab, zero) in enumerate(specs):
+        y = np.atleast_2d(ablate(model, traj, zero, loads=loads))[:, i]
+        a.plot(traj.t, y, ["--", "-."][k % 2], lw=1.6, label=lab)
+    a.axhline(0, color="0.7", lw=0.6)
+    a.set_xlabel("time t [s]")
+    a.set_ylabel(f"drive force $Q_{{D{drive}}}$ [{force_unit(model, drive)}]")
+    a.grid(True, alpha=0.3)
+    a.legend(loc="best")
+    fig.suptitle(title or f"Drive {drive}: full force and ablations — {model.name}")
+    return fig
+
+
+def surface_figure(model, name, box, *, joints=(2, 3), q_fixed=None, resolution=200, search=None,
+                   title=None, ax=None, polygons=60):
+    """A coefficient over two joints as a 3-D surface with its critical points (Figs. 12–15).
+
+    Values from :func:`lelib.extrema.surface` (batched); ``search`` is an
+    :class:`lelib.extrema.ExtremaSearch` (e.g. from :func:`lelib.extrema.find_extrema`)
+    whose critical points are marked by class, with the largest and smallest values on
+    the box.  ``polygons`` caps the drawn mesh (the data keep full resolution).
+    """
+    from .extrema import surface
+
+    X, Y, Z = surface(model, name, box, joints=joints, q_fixed=q_fixed, resolution=resolution)
+    if ax is None:
+        fig = new_figure(figsize=(7.0, 5.6), projection="3d")
+        ax = fig.axes[0]
+    fig = ax.figure
+    # the surface is rasterized so that the SVG stays small; axes and text stay vector
+    ax.plot_surface(X, Y, Z, cmap="viridis", rcount=polygons, ccount=polygons, linewidth=0,
+                    antialiased=True, alpha=0.85, zorder=1, rasterized=True)
+    floor = float(Z.min() - 0.15 * (Z.max() - Z.min() + 1e-300))
+    ax.contour(X, Y, Z, levels=15, zdir="z", offset=floor, cmap="viridis", linewidths=0.7, zorder=0)
+    ax.set_zlim(floor, float(Z.max()))
+    j1, j2 = (joints if joints is not None else (2, 3))
+    unit = lambda j: "m" if model.kinds[j - 1] == "prismatic" else "rad"
+    ax.set_xlabel(f"$q_{j1}$ [{unit(j1)}]")
+    ax.set_ylabel(f"$q_{j2}$ [{unit(j2)}]")
+    ax.set_zlabel(f"{tex_name(name)} [{_unit(model, name)}]")
+    k = np.unravel_index(np.argmax(Z), Z.shape)
+    l = np.unravel_index(np.argmin(Z), Z.shape)
+    ax.scatter([X[k]], [Y[k]], [Z[k]], marker="o", s=50, facecolors="none", edgecolors="tab:red",
+               label=f"largest on box: {Z[k]:.4g}", depthshade=False, zorder=5)
+    ax.scatter([X[l]], [Y[l]], [Z[l]], marker="o", s=50, facecolors="none", edgecolors="tab:blue",
+               label=f"smallest on box: {Z[l]:.4g}", depthshade=False, zorder=5)
+    if search is not None:
+        seen = set()
+        for r in search.critical:
+            st = _KIND_STYLE[r.kind]
+            lab = r.kind if r.kind not in seen else None
+            seen.add(r.kind)
+            ax.scatter([r.q[j1 - 1]], [r.q[j2 - 1]], [r.value], s=60 if r.kind != "degenerate" else 12,
+                       label=lab, depthshade=False, zorder=6, **st)
+            ax.scatter([r.q[j1 - 1]], [r.q[j2 - 1]], [floor], s=25 if r.kind != "degenerate" else 6,
+                       depthshade=False, zorder=2, **st)
+    ax.legend(loc="upper left", fontsize=8)
+    fixed = [f"q{j} = {0 if q_fixed is None else float(np.asarray(q_fixed)[j - 1]):g}"
+             for j in range(1, model.n + 1) if j not in (j1, j2)]
+    fig.suptitle(title or f"{name}(q{j1}, q{j2}) — {model.name}" + (f", {', '.join(fixed)}" if fixed else ""))
+    return fig
+
+
+def paper_figure(number, model, traj=None, *, box=None, resolution=200, search=None, loads=None):
+    """One of the paper's Figs. 4–15 (see :data:`PAPER_FIGURES`) for ``paper-3dof``-like models.
+
+    Figs. 4–8 need ``traj`` (the whole motion), Figs. 9–11 ``traj`` (the acceleration phase
+    is selected here when the trajectory has one), Figs. 12–15 ``box`` for (q2, q3).
+    """
+    if number not in PAPER_FIGURES:
+        raise ValueError(f"figure: the paper's figures here are {min(PAPER_FIGURES)}–{max(PAPER_FIGURES)}, "
+                         f"got {number!r}")
+    spec = PAPER_FIGURES[number]
+    if spec["kind"] in ("coefficients", "drive") and traj is None:
+        raise ValueError(f"figure {number}: needs a trajectory (traj=...)")
+    if spec["kind"] == "coefficients":
+        return coefficient_figure(model, traj, spec["names"], title=spec["title"])
+    if spec["kind"] == "drive":
+        tr = traj.phase("acceleration") if "acceleration" in getattr(traj, "phases", {}) else traj
+        return drive_figure(model, tr, spec["drive"], loads=loads, title=spec["title"])
+    if box is None:
+        raise ValueError(f"figure {number}: needs box=[(q2_low, q2_high), (q3_low, q3_high)]")
+    return surface_figure(model, spec["name"], box, resolution=resolution, search=search,
+                          title=spec["title"])
+
+
+def save_figure(fig, stem, formats=("png", "svg"), dpi=110):
+    """Write ``stem.png``, ``stem.svg`` …; returns the paths."""
+    paths = []
+    for f in formats:
+        p = f"{stem}.{f}"
+        fig.savefig(p, dpi=dpi)
+        paths.append(p)
+    return paths
+
