@@ -13,7 +13,7 @@ of D-insertion, since ``F_i⁻¹ A_0,k`` is the part of the product after ``D_i`
 
 >>> from lelib.models import load_model
 >>> arm = load_model('paper-3dof')
->>> dA(arm, 3, [1, 2, 4]) == dA(arm, 3, [4])   # index 4 > k = 3: exact zero
+>>> dA(arm, 2, [1, 3]).is_zero_matrix           # index 3 > k = 2: exact zero
 True
 """
 from __future__ import annotations

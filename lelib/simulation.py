@@ -12,7 +12,7 @@ load terms are the inverse dynamics at zero acceleration, so both are taken from
 >>> from lelib.models import load_model
 >>> arm = load_model('planar-2r', numeric=True)
 >>> res = simulate(arm, q0=[0.5, 0.0], qd0=[0.0, 0.0], t_end=0.01, dt=1e-3)
->>> res.q.shape, res.t[-1]
+>>> res.q.shape, float(res.t[-1])
 ((11, 2), 0.01)
 """
 from __future__ import annotations
