@@ -1,7 +1,7 @@
 """External loads: a force and/or a moment applied to a link (the Q_F of eq. (6)).
 
 >>> Load(link=3, force=(0, 0, -10.0), point=(0.2, 0, 0))
-Load(link=3, force=(0.0, 0.0, -10.0), moment=(0, 0, 0), point=(0.2, 0, 0), frame='world')
+Load(link=3, force=(0, 0, -10.0), moment=(0, 0, 0), point=(0.2, 0, 0), frame='world')
 """
 from __future__ import annotations
 
