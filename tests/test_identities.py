@@ -201,3 +201,15 @@ def test_simulate_batch_equals_single_runs(rng, chain):
     # qdd is the forward dynamics at the stored states
     np.testing.assert_allclose(batch.qdd[3], lelib.forward_dynamics(model, batch.q[3], batch.qd[3], tau),
                                atol=1e-12)
+
+
+def test_simulate_with_loads_equals_the_loads_as_drives(rng, chain):
+    """A constant external load acts as the configuration-dependent drive Q_F(q)."""
+    model, _ = chain(rng, 3, "mixed")
+    loads = [lelib.Load(link=3, force=(0.0, 2.0, -1.0), point=(0.1, 0.0, 0.0), frame="link")]
+    q0, qd0 = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
+    a = lelib.simulate(model, q0, qd0, 0.1, 1e-2, loads=loads)
+    b = lelib.simulate(model, q0, qd0, 0.1, 1e-2, drive=lambda t, q, qd: lelib.Q_F(model, q, loads))
+    c = lelib.simulate(model, q0, qd0, 0.1, 1e-2)
+    np.testing.assert_allclose(a.q, b.q, atol=1e-13)
+    assert np.abs(a.q[-1] - c.q[-1]).max() > 1e-4            # the load really acts
