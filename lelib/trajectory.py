@@ -356,8 +356,8 @@ def task_rates(model, q, vel, acc, *, point=None, link=None, components=None, si
     if bad.size:
         i = int(bad[0])
         when = f"t = {t[i]:.6g} s" if t is not None else f"sample {i}"
-        raise ValueError(f"trajectory: singular pass at {when}, point ({p[i, 0]:.6g}, {p[i, 1]:.6g}, "
-                         f"{p[i, 2]:.6g}) m, q = {np.round(qa[i], 6).tolist()}: the Jacobian loses rank "
+        raise ValueError(f"trajectory: singular pass at {when}, point {_pt(p[i])} m, "
+                         f"q = {(np.round(qa[i], 6) + 0.0).tolist()}: the Jacobian loses rank "
                          f"(σ_min/σ_max = {ratio[i]:.2e}); move the line away from this configuration")
     vel = np.asarray(vel, float)
     acc = np.asarray(acc, float)
@@ -413,7 +413,7 @@ def ik_paper_3dof(model, points, *, wrist="out", reach="front", point=None, t=No
 
     >>> import lelib
     >>> arm = lelib.load_model('paper-3dof').numeric()
-    >>> [round(v, 6) for v in ik_paper_3dof(arm, (0.8, 0.0, 0.6))]
+    >>> ik_paper_3dof(arm, (0.8, 0.0, 0.6)).round(12).tolist()
     [0.0, 0.25, 0.0]
     """
     if wrist not in ("out", "in"):
@@ -427,7 +427,7 @@ def ik_paper_3dof(model, points, *, wrist="out", reach="front", point=None, t=No
     bad = np.flatnonzero(np.abs(u) > 1 + 1e-12)
     if bad.size:
         i = int(bad[0])
-        raise ValueError(f"line: the point ({x[i]:.6g}, {y[i]:.6g}, {z[i]:.6g}) m{_at(t, i)} is out of "
+        raise ValueError(f"line: the point {_pt(P[i])} m{_at(t, i)} is out of "
                          f"reach of {model.name}: its height must lie within l1 ± l3 = "
                          f"[{l1 - abs(d):.6g}, {l1 + abs(d):.6g}] m")
     q3 = np.arcsin(np.clip(u, -1, 1))
@@ -453,6 +453,11 @@ def _points(points):
     if not np.all(np.isfinite(P)):
         raise ValueError("points: coordinates must be finite")
     return P, one
+
+
+def _pt(p):
+    """'(x, y, z)' for messages: 6 significant digits, rounding noise shown as 0."""
+    return "(" + ", ".join(f"{float(np.round(v, 12)) + 0.0:.6g}" for v in p) + ")"
 
 
 def _at(t, i):
@@ -536,8 +541,7 @@ def ik_numeric(model, points, q_guess=None, *, point=None, link=None, components
     bad = np.flatnonzero(err > tol)
     if bad.size:
         i = int(bad[0])
-        x, y, z = P[i]
-        raise ValueError(f"line: the point ({x:.6g}, {y:.6g}, {z:.6g}) m{_at(t, i)} is out of reach of "
+        raise ValueError(f"line: the point {_pt(P[i])} m{_at(t, i)} is out of reach of "
                          f"{model.name} (or singular): the inverse kinematics stops at error "
                          f"{err[i]:.3g} > tol {tol:g}")
     return q[0] if one else q
@@ -653,8 +657,7 @@ def _check_continuity(t, q, qd, P):
     if bad.size:
         i = int(bad[0, 0])
         raise ValueError(f"trajectory: q{bad[0, 1] + 1} jumps between t = {t[i]:.6g} s and "
-                         f"t = {t[i + 1]:.6g} s near the point ({P[i, 0]:.6g}, {P[i, 1]:.6g}, "
-                         f"{P[i, 2]:.6g}) m — a singular pass or a change of IK branch; use more "
+                         f"t = {t[i + 1]:.6g} s near the point {_pt(P[i])} m — a singular pass or a change of IK branch; use more "
                          "samples or move the line")
 
 
