@@ -1,0 +1,178 @@
+"""Coefficient histories, drive forces and ablations along a trajectory.
+
+The reference for the paper's ablations is eq. (23) written with the coefficients that
+the paper prints (METHOD.md, section 4) — typed in here, not computed by lelib.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import lelib
+from lelib.ablation import (PAPER_ABLATIONS, ablate, coefficient_history, drive_forces, influence,
+                            paper_ablations)
+from lelib.trajectory import joint_trajectory, line_trajectory
+
+P = lelib.models.PAPER_3DOF_DEFAULTS
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return lelib.load_model("paper-3dof").numeric()
+
+
+@pytest.fixture(scope="module")
+def traj(arm):
+    return line_trajectory(arm, (0.6, -0.2, 0.5), (0.25, 0.5, 0.75), 1.5, samples=121)
+
+
+def printed(q):
+    """The paper's printed coefficients (section 4) at q (N, 3)."""
+    m1, m2, m3, R1 = P["m1"], P["m2"], P["m3"], P["R1"]
+    l2, l3, a2, g = P["l2"], P["l3"], P["a2"], P["g"]
+    q2, q3 = q[:, 1], q[:, 2]
+    r = l2 + q2 + l3 * np.cos(q3)
+    c = dict(m111=m1 * R1 ** 2 + 0 * q2, m211=m2 * (l2 ** 2 / 3 + a2 ** 2 / 12 + q2 ** 2), m311=m3 * r ** 2,
+             m222=m2 + 0 * q2, m322=m3 + 0 * q2, m323=-m3 * l3 * np.sin(q3), m333=m3 * l3 ** 2 + 0 * q2,
+             s221=-m2 * q2, s321=-m3 * r, s323=-m3 * l3 * np.cos(q3), s331=m3 * l3 * r * np.sin(q3),
+             k211=m2 * q2, k311=m3 * r, k312=-m3 * l3 * r * np.sin(q3), QG3=-m3 * g * l3 * np.cos(q3))
+    c["m11"] = c["m111"] + c["m211"] + c["m311"]
+    c["m22"] = c["m222"] + c["m322"]
+    c["s21"] = c["s221"] + c["s321"]
+    c["k11"] = c["k211"] + c["k311"]
+    return c
+
+
+def eq23(q, qd, qdd):
+    """Eq. (23) term by term: the drive forces and the six ablations."""
+    c = printed(q)
+    w1, w2, w3 = qd.T
+    a1, a2, a3 = qdd.T
+    inert1, cor1 = c["m11"] * a1, 2 * (c["k11"] * w1 * w2 + c["k312"] * w1 * w3)
+    inert2, cen2 = c["m22"] * a2 + c["m323"] * a3, c["s21"] * w1 ** 2 + c["s323"] * w3 ** 2
+    inert3, cen3 = c["m323"] * a2 + c["m333"] * a3, c["s331"] * w1 ** 2
+    D = np.stack([inert1 + cor1, inert2 + cen2, inert3 + cen3 - c["QG3"]], -1)
+    abl = {"D1*": inert1, "D1**": cor1, "D2*": inert2, "D2**": cen2,
+           "D3*": inert3 - c["QG3"], "D3**": cen3 - c["QG3"]}
+    return D, abl
+
+
+def test_coefficient_histories_match_the_printed_coefficients(arm, traj):
+    names = ["m11", "m211", "m311", "s21", "s323", "s331", "k11", "k312", "QG3", "m22", "m323"]
+    h = coefficient_history(arm, traj, names)
+    ref = printed(traj.q)
+    for nm in names:
+        assert np.abs(h[nm] - ref[nm]).max() < 1e-12, nm
+    # totals are sums of per-link coefficients, by name
+    h2 = coefficient_history(arm, traj, ["m111+m211+m311", "s23", "k12", "s31"])
+    assert np.abs(h2["m111+m211+m311"] - h["m11"]).max() < 1e-12
+    assert np.abs(h2["s23"] - ref["s323"]).max() < 1e-12
+    assert np.abs(h2["k12"] - ref["k312"]).max() < 1e-12
+    assert np.abs(h2["s31"] - ref["s331"]).max() < 1e-12
+    # one name gives one array
+    assert coefficient_history(arm, traj.q, "m311").shape == (len(traj),)
+
+
+def test_paper_ablations_are_eq23_with_coefficients_zeroed(arm, traj):
+    D, ref = eq23(traj.q, traj.qd, traj.qdd)
+    ab = paper_ablations(arm, traj)
+    assert set(ab) == {"D1*", "D1**", "D2*", "D2**", "D3*", "D3**"}
+    scale = np.abs(D).max(axis=0)
+    for k, v in ab.items():
+        i = v["drive"] - 1
+        assert np.abs(v["full"] - D[:, i]).max() < 1e-12 * scale[i] + 1e-12
+        assert np.abs(v["QD"] - ref[k]).max() < 1e-12 * scale[i] + 1e-12, k
+        d = D[:, i] - ref[k]
+        assert v["error_peak"] == pytest.approx(np.abs(d).max() / np.abs(D[:, i]).max(), rel=1e-10)
+        assert v["error_rms"] == pytest.approx(np.sqrt((d ** 2).mean() / (D[:, i] ** 2).mean()), rel=1e-10)
+    assert PAPER_ABLATIONS["D2**"]["zero"] == ("m22", "m23")
+    assert PAPER_ABLATIONS["D3**"]["zero"] == ("m32", "m33")
+
+
+def test_classes_equal_the_named_coefficients_for_the_paper_arm(arm, traj):
+    """For paper-3dof, zeroing a whole class in row i equals the paper's named list."""
+    kk = ablate(arm, traj, "k")
+    mm = ablate(arm, traj, "m")
+    ss = ablate(arm, traj, "s")
+    ab = paper_ablations(arm, traj)
+    assert np.abs(kk[:, 0] - ab["D1*"]["QD"]).max() < 1e-12
+    assert np.abs(mm[:, 0] - ab["D1**"]["QD"]).max() < 1e-12
+    assert np.abs(ss[:, 1] - ab["D2*"]["QD"]).max() < 1e-12
+    assert np.abs(mm[:, 1] - ab["D2**"]["QD"]).max() < 1e-12
+    assert np.abs(ss[:, 2] - ab["D3*"]["QD"]).max() < 1e-12
+    assert np.abs(mm[:, 2] - ab["D3**"]["QD"]).max() < 1e-12
+
+
+def test_names_are_per_equation(arm, traj):
+    """'m23' removes m23 q̈3 from drive 2 only; drive 3's m32 q̈2 stays."""
+    a = ablate(arm, traj, "m23")
+    full = ablate(arm, traj, [])
+    m323 = printed(traj.q)["m323"]
+    assert np.abs(full[:, 1] - a[:, 1] - m323 * traj.qdd[:, 2]).max() < 1e-12
+    assert np.abs(full[:, [0, 2]] - a[:, [0, 2]]).max() == 0
+    # a per-link name removes only that link's share: m311 q̈1 from drive 1
+    b = ablate(arm, traj, ["m311"])
+    assert np.abs(full[:, 0] - b[:, 0] - printed(traj.q)["m311"] * traj.qdd[:, 0]).max() < 1e-12
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_parts_sum_to_the_full_drive_force(chain, seed):
+    """Random chain with an external load: the per-coefficient terms rebuild Q_D exactly."""
+    rng = np.random.default_rng(seed)
+    model, _ = chain(rng, 4)
+    tr = joint_trajectory(model, rng.uniform(-1, 1, 4), rng.uniform(-1, 1, 4), 1.2, samples=31)
+    loads = [lelib.Load(link=3, force=(1.0, -2.0, 0.5), moment=(0.1, 0.0, -0.3), point=(0.1, 0.2, 0.0))]
+    full = ablate(model, tr, [], loads=loads)
+    ref = lelib.Q_D(model, tr.q, tr.qd, tr.qdd, loads)             # lelib's inverse dynamics
+    assert np.abs(full - ref).max() < 1e-10 * np.abs(ref).max()
+    ks = drive_forces(model, tr, loads)
+    for cls, part, sign in (("m", ks.QM, 1), ("s", ks.QS, 1), ("k", ks.QK, 1), ("g", ks.QG, -1),
+                            ("f", ks.QF, -1)):
+        assert np.abs(full - ablate(model, tr, cls, loads=loads) - sign * part).max() < 1e-10 * np.abs(ref).max()
+    # every named total coefficient of row i, removed one at a time, adds up to Q_M + Q_S + Q_K
+    n = model.n
+    names = ([f"m{i}{j}" for i in range(1, n + 1) for j in range(1, n + 1)]
+             + [f"s{i}{j}" for i in range(1, n + 1) for j in range(1, n + 1)]
+             + [f"k{i}{h}" for i in range(1, n + 1) for h in range(1, 7)])
+    total = sum(full - ablate(model, tr, nm, loads=loads) for nm in names)
+    assert np.abs(total - (ks.QM + ks.QS + ks.QK)).max() < 1e-10 * np.abs(ref).max()
+    # per-link names add up to the totals: zeroing m_k11 for every link = zeroing m11
+    per_link = ablate(model, tr, [f"m{k}11" for k in range(1, n + 1)], loads=loads)
+    assert np.abs(per_link - ablate(model, tr, "m11", loads=loads)).max() < 1e-12 * np.abs(ref).max()
+
+
+def test_influence_figures(arm, traj):
+    inf = influence(arm, traj)
+    ks = drive_forces(arm, traj)
+    assert [d["drive"] for d in inf] == [1, 2, 3] and [d["unit"] for d in inf] == ["N·m", "N", "N·m"]
+    for d in inf:
+        i = d["drive"] - 1
+        assert sum(d["share_peak"].values()) == pytest.approx(1.0)
+        assert sum(d["share_rms"].values()) == pytest.approx(1.0)
+        assert d["peak"]["QD"] == pytest.approx(np.abs(ks.QD[:, i]).max())
+        for cls, key in (("m", "QM"), ("s", "QS"), ("k", "QK"), ("g", "QG")):
+            err = np.abs(ks.QD[:, i] - ablate(arm, traj, cls)[:, i]).max() / np.abs(ks.QD[:, i]).max()
+            assert d["neglect_error_peak"][key] == pytest.approx(err, rel=1e-10, abs=1e-15)
+    # structure of eq. (23): no centrifugal or gravity term on drive 1, no Coriolis on 2 and 3
+    assert inf[0]["share_peak"]["QS"] < 1e-12 and inf[0]["share_peak"]["QG"] < 1e-12
+    assert inf[1]["share_peak"]["QK"] < 1e-12 and inf[2]["share_peak"]["QK"] < 1e-12
+    assert inf[2]["share_peak"]["QG"] > 0.5       # the wrist mostly holds m3 against gravity
+
+
+def test_bad_input(arm, traj):
+    with pytest.raises(ValueError, match="unknown coefficient 'x11'"):
+        ablate(arm, traj, ["x11"])
+    with pytest.raises(ValueError, match="i must be 1..3"):
+        ablate(arm, traj, "m41")
+    with pytest.raises(ValueError, match="unknown coefficient 'q9'"):
+        coefficient_history(arm, traj, ["q9"])
+    with pytest.raises(ValueError, match="empty term"):
+        coefficient_history(arm, traj, "m11+")
+    with pytest.raises(ValueError, match="at least one"):
+        coefficient_history(arm, traj, [])
+    with pytest.raises(ValueError, match="need q, q̇ and q̈"):
+        drive_forces(arm, traj.q)
+    with pytest.raises(ValueError, match="unknown ablation 'D4'"):
+        paper_ablations(arm, traj, which=["D4"])
+    with pytest.raises(TypeError, match="zero"):
+        ablate(arm, traj, [3])
