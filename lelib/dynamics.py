@@ -92,12 +92,16 @@ def _sym_store(model):
 
 
 def _sym_links(model, qs, simplify):
-    """Per-link symbolic terms: m[k][i][j] (i ≤ j ≤ k), h[k][i][(j, l)], QG[k][i] (0-based)."""
+    """Per-link symbolic terms: m[k][i][j] (i ≤ j ≤ k), h[k][i][(j, l)], QG[k][i] (0-based).
+
+    ``simplify`` True: each term tidied (:func:`tidy`); False: the traces exactly as built
+    from the body twists, unexpanded — fast, and what code generation wants.
+    """
     key = (qs, bool(simplify))
     store = _sym_store(model)
     if key in store:
         return store[key]
-    f = tidy if simplify else sp.expand
+    f = tidy if simplify else (lambda e: e)
     n = model.n
     g4 = sp.Matrix(list(model.gravity) + [0])
     m_links, h_links, g_links = [], [], []
@@ -106,7 +110,7 @@ def _sym_links(model, qs, simplify):
         if all(x == 0 for x in H):
             m_links.append({}); h_links.append({}); g_links.append({})
             continue
-        E = body_twists(model, k, qs)                  # E_i, i = 1..k (D-insertion in frame k)
+        E = body_twists(model, k, qs, expand=bool(simplify))   # E_i, i = 1..k (frame k)
         EH = [E[i] * H for i in range(k)]
         mk, hk, gk = {}, {}, {}
         # m_kij = tr(E_i H E_jᵀ), i ≤ j ≤ k (symmetric: the other half is mirrored)
@@ -120,13 +124,72 @@ def _sym_links(model, qs, simplify):
                 hk[(i, j, l)] = f(_trace_abt(EH[i], P))
         A0k = _A(model, k, qs)
         He4 = H[:, 3]
-        c = A0k * He4
         for i in range(k):
             # ∂A_0,k/∂q_i H e4 = A_0,k E_i H e4
             gk[i] = f((g4.T * (A0k * (E[i] * He4)))[0, 0]) if any(g4) else sp.Integer(0)
-        del c
         m_links.append(mk); h_links.append(hk); g_links.append(gk)
     out = (m_links, h_links, g_links)
+    store[key] = out
+    return out
+
+
+def _sym_composite(model, qs):
+    """Totals (M upper half, h, Q_G) as composite traces in the links' own frames, unexpanded.
+
+    The traces are frame-independent (every ``E`` has a zero last row, so
+    ``tr(Δ_i W Δ_jᵀ) = tr(E_i W' E_jᵀ)`` in any link frame), and ``m_kij = 0`` for
+    ``k < max(i, j)`` (section 2) lets the links beyond ``m`` be summed first:
+    ``W̄_m = H_m + A_m,m+1 W̄_m+1 A_m,m+1ᵀ`` (links m…n in frame m), then
+    ``M_ij = tr(E^j_i W̄_j E^j_jᵀ)`` (i ≤ j), ``h_ijl = tr(E^m_i W̄_m (E^m_j E^m_l)ᵀ)``
+    (j ≤ l, m = max(i, l)), ``Q_G,i = g̃ᵀ A_0,i E^i_i W̄_i e_4``.  O(n³) traces instead
+    of the per-link O(n⁴) — the symbolic twin of the numeric path's W̄ sums.
+    """
+    key = ("composite", qs)
+    store = _sym_store(model)
+    if key in store:
+        return store[key]
+    n = model.n
+    Wb = [None] * n
+    acc = sp.zeros(4, 4)
+    for m in range(n - 1, -1, -1):
+        if m < n - 1:
+            T = model.links[m + 1].transform(qs[m + 1])          # A_m,m+1 (0-based m)
+            acc = T * acc * T.T
+        acc = acc + model.links[m].body.H
+        Wb[m] = acc
+    E = {}                                                   # E[m][i]: twist of joint i in frame m
+
+    def twists(m):
+        if m not in E:
+            E[m] = body_twists(model, m + 1, qs, expand=False)
+        return E[m]
+
+    EW = {}
+
+    def ew(m, i):
+        if (m, i) not in EW:
+            EW[(m, i)] = twists(m)[i] * Wb[m]
+        return EW[(m, i)]
+
+    EE = {}
+    Mt = sp.zeros(n, n)
+    for i in range(n):
+        for j in range(i, n):
+            Mt[i, j] = Mt[j, i] = _trace_abt(ew(j, i), twists(j)[j])
+    h = {}
+    for i in range(n):
+        for j in range(n):
+            for l in range(j, n):
+                m = max(i, l)
+                if (m, j, l) not in EE:
+                    EE[(m, j, l)] = twists(m)[j] * twists(m)[l]
+                h[(i, j, l)] = _trace_abt(ew(m, i), EE[(m, j, l)])
+    g4 = sp.Matrix(list(model.gravity) + [0])
+    G = sp.zeros(n, 1)
+    if any(g4):
+        for i in range(n):
+            G[i] = (g4.T * _A(model, i + 1, qs) * (ew(i, i)[:, 3]))[0, 0]
+    out = (Mt, h, G)
     store[key] = out
     return out
 
@@ -138,11 +201,13 @@ def _trace_abt(X, Y):
 
 
 def _sym_totals(model, qs, simplify):
-    key = ("totals", qs, bool(simplify))
+    if not simplify:
+        return _sym_composite(model, qs)
+    key = ("totals", qs, True)
     store = _sym_store(model)
     if key in store:
         return store[key]
-    f = _tidy_sum if simplify else (lambda e: e)
+    f = _tidy_sum
     m_links, h_links, g_links = _sym_links(model, qs, simplify)
     n = model.n
     Mt = sp.zeros(n, n)
@@ -188,6 +253,17 @@ def _index(n):
     return J, L, s_cols, k_cols, full
 
 
+@lru_cache(maxsize=64)
+def _masks(n):
+    """Constant masks of the numeric core: upper triangle (i ≤ j), i ≤ l per pair column,
+    and U with ``U[m, k] = 1`` for k ≥ m (``W̄ = U W`` sums the links from m on)."""
+    J, L = _index(n)[:2]
+    iu = np.triu(np.ones((n, n), bool))
+    i_le_l = np.arange(n)[:, None] <= L[None, :]
+    U = np.triu(np.ones((n, n)))
+    return iu, i_le_l, U
+
+
 def _chunk_size(n, per_link=False):
     npf = n * (n + 1) // 2
     per = 8 * (n * 16 * 6 + npf * 12 * 3 + 2 * n * npf + 2 * n * n)
@@ -204,26 +280,25 @@ def _core(model, q, need_links=False):
     A0, Dl = ch["A"], ch["Delta"]
     Hs = arr.H
     W = A0 @ Hs[None] @ np.swapaxes(A0, -1, -2)            # A_0,k H_k A_0,kᵀ
-    Wb = np.cumsum(W[:, ::-1], axis=1)[:, ::-1]            # W̄_m = Σ_{k≥m} W_k
+    iu, i_le_l, U = _masks(n)
+    Wb = (U @ W.reshape(N, n, 16)).reshape(N, n, 4, 4)     # W̄_m = Σ_{k≥m} W_k
     D3 = Dl[:, :, :3, :]                                   # Δ has a zero last row
     Df = D3.reshape(N, n, 12)
     J, L, s_cols, k_cols, full = _index(n)
     Y = D3 @ Wb                                            # Y_j = Δ_j W̄_j
     Yf = Y.reshape(N, n, 12)
     Mu = Df @ np.swapaxes(Yf, 1, 2)                        # <Δ_i, Δ_j W̄_j>, valid for i ≤ j
-    iu = np.triu(np.ones((n, n), bool))
     Mt = np.where(iu, Mu, np.swapaxes(Mu, 1, 2))           # symmetry: mirror the upper half
     P = D3[:, J] @ Dl[:, L]                                # Δ_j Δ_l, j ≤ l (3×4 blocks)
     G = P @ Wb[:, L]                                       # Δ_j Δ_l W̄_l
     R1 = Df @ np.swapaxes(G.reshape(N, -1, 12), 1, 2)      # <Δ_i W̄_l, Δ_jΔ_l>  (i ≤ l)
     R2 = Yf @ np.swapaxes(P.reshape(N, -1, 12), 1, 2)      # <Δ_i W̄_i, Δ_jΔ_l>  (i > l)
-    h = np.where(np.arange(n)[:, None] <= L[None, :], R1, R2)   # (N, n, npf)
-    c = A0 @ Hs[None, :, :, 3:4]                           # A_0,k H_k e4 : (N, n, 4, 1)
-    cb = np.cumsum(c[:, ::-1], axis=1)[:, ::-1]
-    g = arr.gravity
-    QG = np.einsum("a,niab,nib->ni", g, Dl[:, :, :3, :], cb[..., 0])
+    h = np.where(i_le_l, R1, R2)                           # (N, n, npf)
+    # Σ_{k≥i} A_0,k H_k e4 is W̄_i's last column (A_0,kᵀ e4 = e4)
+    QG = (D3 @ Wb[..., 3:])[..., 0] @ arr.gravity         # g̃ᵀ Δ_i W̄_i e4
     out = {"M": Mt, "h": h, "QG": QG, "S": h[:, :, s_cols], "K": h[:, :, k_cols]}
     if need_links:
+        c = A0 @ Hs[None, :, :, 3:4]                       # A_0,k H_k e4 : (N, n, 4, 1)
         out.update(_core_links(model, Dl, D3, W, P, c, J, L, s_cols, k_cols))
     out["_chain"] = ch
     return out
@@ -625,6 +700,13 @@ def kinetostatics(model, q=None, qd=None, qdd=None, loads=None, *, simplify=True
     return Kinetostatics(links=lk, **tot)
 
 
+def _drive_forces(model, Mq, h, QG, qd, qdd):
+    """``M q̈ + S q̇² + 2K q̇_lq̇_t − Q_G`` from evaluated terms (batched, ``h`` the
+    velocity-product tensor); shared by the direct and the compiled path."""
+    return (np.einsum("nij,nj->ni", Mq, qdd)
+            + np.einsum("nip,np->ni", h, _pair_weights_numeric(model, qd)) - QG)
+
+
 def Q_D(model, q=None, qd=None, qdd=None, loads=None, *, simplify=True):
     """Inverse dynamics: drive forces ``Q_D = M q̈ + S q̇² + 2K q̇_lq̇_t − Q_G − Q_F`` (eqs. (1), (6))."""
     if _is_numeric_q(model, q):
@@ -633,8 +715,7 @@ def Q_D(model, q=None, qd=None, qdd=None, loads=None, *, simplify=True):
         qda = _as_rate(model, qd, qa, "qd")
         qdda = _as_rate(model, qdd, qa, "qdd")
         r = _batched(model, qa, False)
-        out = (np.einsum("nij,nj->ni", r["M"], qdda)
-               + np.einsum("nip,np->ni", r["h"], _pair_weights_numeric(model, qda)) - r["QG"])
+        out = _drive_forces(model, r["M"], r["h"], r["QG"], qda, qdda)
         if loads:
             out -= _qf_numeric(model, _numeric_chain(model, qa), loads, qa.shape[0]).sum(axis=1)
         return out[0] if one else out

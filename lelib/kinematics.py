@@ -175,12 +175,14 @@ def dA(model, k, wrt, q=None):
     return T
 
 
-def body_twists(model, k, q=None):
+def body_twists(model, k, q=None, *, expand=True):
     """``E_i = A_0,k⁻¹ ∂A_0,k/∂q_i`` for i = 1…k (symbolic), each depending on q_(i+1…k) only.
 
     ``∂A_0,k/∂q_i = A_0,k E_i`` and, for i ≤ j, ``∂²A_0,k/∂q_i∂q_j = A_0,k E_i E_j``:
     D-insertion written in link k's frame.  Since every ``E`` has a zero last row,
     ``tr(∂A H ∂Aᵀ) = tr(E_i H E_jᵀ)``: the paper's traces, free of the outer rotations.
+    ``expand=False`` keeps the products as built (shared subtrees, fast; for code
+    generation with common-subexpression elimination).
     """
     k = _check_index(model, k, "link")
     qs = symbolic_q(model, q)
@@ -189,8 +191,8 @@ def body_twists(model, k, q=None):
     for i in range(k, 0, -1):
         L = model.links[i - 1]
         tail = L.after * tail
-        E = (inverse(tail) * L.joint.D * tail).applyfunc(sp.expand)
-        out[i - 1] = E
+        E = inverse(tail) * L.joint.D * tail
+        out[i - 1] = E.applyfunc(sp.expand) if expand else E
         tail = L.before * L.joint.motion(qs[i - 1]) * tail
     return out
 
@@ -199,22 +201,15 @@ def body_twists(model, k, q=None):
 # numeric, batched
 # ---------------------------------------------------------------------------------------
 def _joint_motions(arr, q):
-    """exp(D_i q_i) for all joints at once: (N, n, 4, 4)."""
+    """``B_i exp(D_i q_i)`` for all joints at once (N, n, 4, 4): the fixed part before the
+    motion times the motion, from the model's precomputed Rodrigues terms."""
     N, n = q.shape
-    u = arr.axes  # (n, 3)
-    T = np.zeros((N, n, 4, 4))
-    T[..., 3, 3] = 1.0
-    rev = arr.revolute
-    c, s = np.cos(q), np.sin(q)
-    K = np.zeros((n, 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -u[:, 2], u[:, 1], -u[:, 0]
-    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = u[:, 2], -u[:, 1], u[:, 0]
-    uu = u[:, :, None] * u[:, None, :]
-    R = (c[..., None, None] * np.eye(3) + s[..., None, None] * K + (1 - c)[..., None, None] * uu)
-    eye3 = np.eye(3)
-    T[..., :3, :3] = np.where(rev[None, :, None, None], R, eye3)
-    T[..., :3, 3] = np.where(rev[None, :, None], 0.0, q[..., None] * u[None])
-    return T
+    T = np.empty((N, n, 1, 4))
+    T[..., 0, 0] = 1.0
+    T[..., 0, 1] = np.sin(q)
+    T[..., 0, 2] = 1.0 - np.cos(q)
+    T[..., 0, 3] = q
+    return (T @ arr.motion.reshape(n, 4, 16)).reshape(N, n, 4, 4)
 
 
 def _numeric_chain(model, q):
@@ -225,24 +220,20 @@ def _numeric_chain(model, q):
     """
     arr = model.arrays
     N, n = q.shape
-    J = _joint_motions(arr, q)
-    BJ = arr.before[None] @ J                           # before · motion
+    BJ = _joint_motions(arr, q)                         # before · motion
     links = BJ @ arr.after[None]
-    A0 = np.empty((N, n, 4, 4))
-    Delta = np.zeros((N, n, 4, 4))
-    prev = None
-    for i in range(n):
-        F = BJ[:, i] if prev is None else prev @ BJ[:, i]
-        w = F[:, :3, :3] @ arr.axes[i]                   # joint axis in the base frame
-        if arr.revolute[i]:
-            p = F[:, :3, 3]
-            Delta[:, i, 0, 1], Delta[:, i, 0, 2], Delta[:, i, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
-            Delta[:, i, 1, 0], Delta[:, i, 2, 0], Delta[:, i, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
-            Delta[:, i, :3, 3] = np.cross(p, w)
-        else:
-            Delta[:, i, :3, 3] = w
-        prev = F @ arr.after[i]
-        A0[:, i] = prev
+    A0 = links.copy()
+    for i in range(1, n):                               # the one sequential step: A_0,k (5)
+        np.matmul(A0[:, i - 1], links[:, i], out=A0[:, i])
+    F = BJ.copy()                                       # frame just after joint i's motion
+    F[:, 1:] = A0[:, :-1] @ BJ[:, 1:]
+    # Δ_i = F_i D_i F_i⁻¹ for all joints at once; D's zero last row keeps Δ's exactly zero
+    Finv = np.zeros((N, n, 4, 4))
+    Rt = np.swapaxes(F[..., :3, :3], -1, -2)
+    Finv[..., :3, :3] = Rt
+    Finv[..., :3, 3:] = -(Rt @ F[..., :3, 3:])
+    Finv[..., 3, 3] = 1.0
+    Delta = (F @ arr.D) @ Finv
     return {"links": links, "A": A0, "Delta": Delta}
 
 

@@ -281,15 +281,31 @@ class Model:
             raise ValueError(f"model {self.name!r} has symbolic parameters "
                              f"{[s.name for s in self.parameters]}; use model.numeric(...) "
                              "for numeric evaluation or pass symbolic q")
-        f = lambda M: np.array(M.evalf().tolist(), dtype=float)
+        # float() of each (already numeric) entry: exact for Floats, ~15× faster than evalf
+        f = lambda M: np.array(M.tolist(), dtype=float)
+        before = np.stack([f(L.before) for L in self.links])
+        axes = np.array([L.joint.axis for L in self.links], dtype=float)
+        revolute = np.array([L.kind == "revolute" for L in self.links])
+        # exp(D q) = T0 + sin q · Ts + (1 − cos q) · Tc + q · Tq (Rodrigues / translation),
+        # folded with the fixed part before the motion: B·exp(D q) needs no matrix product
+        n = len(self.links)
+        K = np.zeros((n, 3, 3))
+        K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -axes[:, 2], axes[:, 1], -axes[:, 0]
+        K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = axes[:, 2], -axes[:, 1], axes[:, 0]
+        r = revolute[:, None, None].astype(float)
+        Ts, Tc, Tq = np.zeros((n, 4, 4)), np.zeros((n, 4, 4)), np.zeros((n, 4, 4))
+        Ts[:, :3, :3] = r * K
+        Tc[:, :3, :3] = r * (K @ K)
+        Tq[:, :3, 3] = (1 - r[:, 0]) * axes
         return _Arrays(
-            before=np.stack([f(L.before) for L in self.links]),
+            before=before,
             after=np.stack([f(L.after) for L in self.links]),
             H=np.stack([f(L.body.H) for L in self.links]),
-            axes=np.array([L.joint.axis for L in self.links], dtype=float),
-            revolute=np.array([L.kind == "revolute" for L in self.links]),
-            gravity=np.array([float(x) for x in self.gravity.evalf()]),
+            axes=axes,
+            revolute=revolute,
+            gravity=np.array([float(x) for x in self.gravity]),
             D=np.stack([f(L.joint.D) for L in self.links]),
+            motion=np.stack([before, before @ Ts, before @ Tc, before @ Tq], axis=1),
         )
 
 
@@ -302,3 +318,5 @@ class _Arrays:
     revolute: np.ndarray
     gravity: np.ndarray
     D: np.ndarray
+    #: (n, 4, 4, 4): B, B·Ts, B·Tc, B·Tq with ``B exp(D q) = B + sin q B·Ts + (1−cos q) B·Tc + q B·Tq``
+    motion: np.ndarray = None

@@ -1,0 +1,553 @@
+"""Compiled evaluation: a model turned into generated numpy code, cached on disk.
+
+:func:`compile_model` builds the paper's traces symbolically — the per-link traces of
+eqs. (2)–(4) from the body twists and the composite (W̄) totals, both from
+:mod:`lelib.dynamics`' unexpanded symbolic path, so there is one formula and no second
+implementation — runs :func:`sympy.cse` on them and prints straight-line numpy code: one
+vector operation per common subexpression, evaluated for a whole chunk of configurations
+at once.  The generated module is stored in a cache directory (``$LELIB_CACHE_DIR``,
+default ``~/.cache/lelib``) under a hash of the model (links, bodies, gravity), the lelib
+version and the requested outputs; a second compilation of the same model loads it.
+
+Parameters can be substituted (``params='substitute'``: the model's numeric values are
+constants of the code) or kept as arguments (``params='arguments'``: every free symbol
+of the model is an argument, defaulting to ``model.defaults``, scalar or one value per
+configuration).
+
+Examples
+--------
+>>> import numpy as np
+>>> from lelib.models import load_model
+>>> cm = compile_model(load_model('paper-3dof'), params='arguments', cache=False)
+>>> q = np.array([0.1, 0.2, 0.3])
+>>> bool(np.allclose(cm.M(q, m3=3.0), M(load_model('paper-3dof').numeric(m3=3.0), q)))
+True
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+from sympy.printing.numpy import NumPyPrinter
+
+from . import dynamics as _dyn
+from .bodies import Body
+from .dynamics import M  # noqa: F401  (doctest)
+from .kinematics import as_q
+from .model import Link, Model
+from .notation import pairs
+
+__all__ = ["compile_model", "CompiledModel", "cache_dir", "model_key", "TOTALS", "LINKS",
+           "OUTPUTS"]
+
+#: bump when the generated code or its row layout changes (part of the cache key)
+CODEGEN_VERSION = 1
+
+TOTALS = ("M", "S", "K", "QG")
+LINKS = ("M_links", "S_links", "K_links", "QG_links")
+OUTPUTS = TOTALS + ("QD",) + LINKS
+_DEFAULT_CHUNK = 4096
+
+
+# =======================================================================================
+# cache
+# =======================================================================================
+def cache_dir(path=None) -> Path:
+    """Where generated code is kept: ``path``, else ``$LELIB_CACHE_DIR``, else ``~/.cache/lelib``."""
+    p = path or os.environ.get("LELIB_CACHE_DIR") or os.path.join(os.path.expanduser("~"),
+                                                                    ".cache", "lelib")
+    return Path(p)
+
+
+def _lelib_version():
+    from . import __version__
+    return __version__
+
+
+def model_key(model, outputs=TOTALS, params="substitute") -> str:
+    """Hash of everything the generated code depends on: links (joint kind and axis, the
+    fixed transforms, the pseudo-inertia), gravity, lelib's version, the code generator's
+    version, the outputs and how parameters are treated."""
+    parts = [f"codegen={CODEGEN_VERSION}", f"lelib={_lelib_version()}", f"params={params}",
+             "outputs=" + ",".join(sorted(outputs)), f"gravity={sp.srepr(model.gravity)}"]
+    for L in model.links:
+        parts.append("|".join([L.joint.kind, repr(tuple(L.joint.axis)), sp.srepr(L.before),
+                               sp.srepr(L.after), sp.srepr(L.body.H)]))
+    if params == "arguments":
+        parts.append("args=" + ",".join(s.name for s in model.parameters))
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()
+
+
+# =======================================================================================
+# row layouts: which coefficient each generated output row holds
+# =======================================================================================
+def _layouts(n):
+    """Per kernel, the list of (destination index tuple, source key) rows (0-based)."""
+    pf = [(j, l) for j in range(n) for l in range(j, n)]
+    lay = {
+        "M": [((i, j), ("M", i, j)) for i in range(n) for j in range(i, n)],
+        "S": [((i, j), ("h", i, j, j)) for i in range(n) for j in range(n)],
+        "K": [((i, c), ("h", i, l - 1, t - 1)) for i in range(n)
+              for c, (l, t) in enumerate(pairs(n))],
+        "QG": [((i,), ("QG", i)) for i in range(n)],
+        "h": [((i, p), ("h", i, j, l)) for i in range(n) for p, (j, l) in enumerate(pf)],
+        "M_links": [((k, i, j), ("Ml", k, i, j)) for k in range(n) for i in range(k + 1)
+                    for j in range(i, k + 1)],
+        "S_links": [((k, i, j), ("hl", k, i, j, j)) for k in range(n) for i in range(k + 1)
+                    for j in range(k + 1)],
+        "K_links": [((k, i, c), ("hl", k, i, l - 1, t - 1)) for k in range(n)
+                    for i in range(k + 1) for c, (l, t) in enumerate(pairs(n)) if t - 1 <= k],
+        "QG_links": [((k, i), ("QGl", k, i)) for k in range(n) for i in range(k + 1)],
+        "h_links": [((k, i, p), ("hl", k, i, j, l)) for k in range(n) for i in range(k + 1)
+                    for p, (j, l) in enumerate(pf) if l <= k],
+    }
+    return lay
+
+
+def _shapes(n):
+    npf, nk = n * (n + 1) // 2, n * (n - 1) // 2
+    return {"M": (n, n), "S": (n, n), "K": (n, nk), "QG": (n,), "h": (n, npf),
+            "M_links": (n, n, n), "S_links": (n, n, n), "K_links": (n, n, nk),
+            "QG_links": (n, n), "h_links": (n, n, npf)}
+
+
+#: kernels generated for each output; "terms"/"links" evaluate several outputs at once
+_KERNELS = {"M": ("M",), "S": ("S",), "K": ("K",), "QG": ("QG",),
+            "terms": ("M", "S", "K", "QG"), "dynamics": ("M", "h", "QG"),
+            "M_links": ("M_links",), "S_links": ("S_links",), "K_links": ("K_links",),
+            "QG_links": ("QG_links",), "links": ("M_links", "h_links", "QG_links")}
+
+
+def _kernels_for(outputs):
+    want = set(outputs)
+    if "QD" in want:
+        want |= set(TOTALS)
+    ks = [k for k in ("M", "S", "K", "QG") if k in want]
+    if set(TOTALS) <= want:
+        ks.append("terms")
+    if "QD" in want:
+        ks.append("dynamics")
+    ks += [k for k in LINKS if k in want]
+    if set(LINKS) <= want:
+        ks.append("links")
+    return ks
+
+
+# =======================================================================================
+# symbolic model with its numbers as symbols
+# =======================================================================================
+def _symbolized(model):
+    """A copy of ``model`` whose non-zero floats are symbols (constants of the code).
+
+    Numbers kept as symbols stop sympy from distributing them over sums
+    (``0.43 (a − b)`` would become ``0.43 a − 0.43 b``), so the CSE sees the structure.
+    Returns the model and ``{symbol: float}``.
+    """
+    consts = {}
+
+    def sym(x):
+        v = float(x)
+        if v == 0.0:
+            return sp.Integer(0)
+        if v not in consts:
+            consts[v] = sp.Dummy(f"k{len(consts)}")
+        return consts[v]
+
+    def conv(M):
+        return M.applyfunc(lambda e: e.xreplace({f: sym(f) for f in e.atoms(sp.Float)}))
+
+    links = [Link(L.joint, Body(conv(L.body.H), L.body.label, False), conv(L.before),
+                  conv(L.after), L.name, L.convention, L.dh) for L in model.links]
+    g = conv(model.gravity)
+    sm = Model(links, tuple(g), model.name)
+    return sm, {s: v for v, s in consts.items()}
+
+
+def _symbolic_rows(model, kernels):
+    """Expressions of every row of the requested kernels (unexpanded traces)."""
+    n = model.n
+    qs = tuple(model.q)
+    lay = _layouts(n)
+    need_tot = any(k in ("M", "S", "K", "QG", "h") for ks in kernels for k in _KERNELS[ks])
+    need_links = any(k.endswith("_links") for ks in kernels for k in _KERNELS[ks])
+    src = {}
+    if need_tot:
+        Mt, h, G = _dyn._sym_composite(model, qs)
+        for i in range(n):
+            src[("QG", i)] = G[i]
+            for j in range(n):
+                src[("M", i, j)] = Mt[i, j]
+        for key, e in h.items():
+            src[("h",) + key] = e
+    if need_links:
+        ml, hl, gl = _dyn._sym_links(model, qs, False)
+        for k in range(n):
+            for (i, j), e in ml[k].items():
+                src[("Ml", k, i, j)] = e
+            for key, e in hl[k].items():
+                src[("hl", k) + key] = e
+            for i, e in gl[k].items():
+                src[("QGl", k, i)] = e
+    rows = {}
+    for kern in kernels:
+        for part in _KERNELS[kern]:
+            if part not in rows:
+                rows[part] = [sp.sympify(src.get(s, 0)) for _, s in lay[part]]
+    return rows
+
+
+# =======================================================================================
+# code generation
+# =======================================================================================
+class _Printer(NumPyPrinter):
+    """numpy printer with our names for symbols and exact (repr) floats."""
+
+    def __init__(self, names):
+        super().__init__({"fully_qualified_modules": True, "allow_unknown_functions": False})
+        self._names = names
+
+    def _print_Symbol(self, expr):
+        return self._names[expr]
+
+    _print_Dummy = _print_Symbol
+
+    def _print_Float(self, expr):
+        return repr(float(expr))
+
+
+def _generate(model, kernels, params, consts, key):
+    """Source of the module: constants, one function per kernel, CSE'd."""
+    n = model.n
+    qs = tuple(model.q)
+    rows = _symbolic_rows(model, kernels)
+    # joint variables: sin/cos as plain symbols (computed once per chunk)
+    cs = {sp.cos(q): sp.Dummy(f"c{i}") for i, q in enumerate(qs)}
+    ss = {sp.sin(q): sp.Dummy(f"s{i}") for i, q in enumerate(qs)}
+    trig = {**cs, **ss}
+    parts = list(rows)
+    flat = [e.xreplace(trig) for p in parts for e in rows[p]]
+    repl, reduced = sp.cse(flat, symbols=sp.numbered_symbols("t", cls=sp.Dummy),
+                           optimizations=None, order="none")
+    names = {}
+    for i, q in enumerate(qs):
+        names[q] = f"q{i}"
+        names[cs[sp.cos(q)]] = f"c{i}"
+        names[ss[sp.sin(q)]] = f"s{i}"
+    for j, s in enumerate(consts):
+        names[s] = f"k{j}"
+    for j, s in enumerate(params):
+        names[s] = f"p{j}"
+    for j, (s, _) in enumerate(repl):
+        names[s] = f"x{j}"
+    pr = _Printer(names)
+    offsets, o = {}, 0
+    for p in parts:
+        offsets[p] = (o, o + len(rows[p]))
+        o += len(rows[p])
+    defs = {s: e for s, e in repl}
+    order = {s: j for j, (s, _) in enumerate(repl)}
+    head_syms = {}
+    for i, q in enumerate(qs):
+        head_syms[q] = f"q{i} = qT[{i}]"
+        head_syms[cs[sp.cos(q)]] = f"c{i} = numpy.cos(qT[{i}])"
+        head_syms[ss[sp.sin(q)]] = f"s{i} = numpy.sin(qT[{i}])"
+    out = [f'"""Generated by lelib.compiled (codegen {CODEGEN_VERSION}) for model {model.name!r}.',
+           f"Key {key}.  Do not edit: regenerated when the model changes.", '"""',
+           "import numpy", "",
+           f"N_JOINTS = {n}",
+           "CONSTANTS = (" + "".join(f"{float(v)!r}, " for v in consts.values()) + ")",
+           "PARAMETERS = (" + "".join(f"{s.name!r}, " for s in params) + ")",
+           "KERNELS = " + repr({k: list(_KERNELS[k]) for k in kernels}), ""]
+    for kern in kernels:
+        idx = [r for p in _KERNELS[kern] for r in range(*offsets[p])]
+        # the subexpressions this kernel needs, in definition order
+        need, stack = set(), [reduced[r] for r in idx]
+        while stack:
+            e = stack.pop()
+            for s in e.free_symbols:
+                if s in defs and s not in need:
+                    need.add(s)
+                    stack.append(defs[s])
+        body = [(s, defs[s]) for s in sorted(need, key=order.get)]
+        lay, shapes = _layouts(n), _shapes(n)
+        dest = []                                    # (output lhs, expression)
+        for p in _KERNELS[kern]:
+            shape = shapes[p]
+            for (d, _), r in zip(lay[p], range(*offsets[p])):
+                e = reduced[r]
+                if e == 0:
+                    continue                         # the result starts as zeros
+                lhs = f"{p}[{int(np.ravel_multi_index(d, shape))}]"
+                if p in ("M", "M_links") and d[-1] != d[-2]:   # symmetric: mirror
+                    lhs += f" = {p}[{int(np.ravel_multi_index(d[:-2] + (d[-1], d[-2]), shape))}]"
+                dest.append((lhs, e))
+        used = set()
+        for _, e in body:
+            used |= e.free_symbols
+        for _, e in dest:
+            used |= e.free_symbols
+        args = ", ".join(_KERNELS[kern])
+        lines = [f"def kernel_{kern}(qT, P, {args}):",
+                 f'    """Write {args} (flat entries × configurations) for qT (n, N)."""']
+        ks = [names[s] for s in consts if s in used]
+        if ks:
+            lines.append(f"    ({', '.join(names[s] for s in consts)},) = CONSTANTS")
+        if params:
+            lines.append(f"    ({', '.join(names[s] for s in params)},) = P")
+        for s, line in head_syms.items():
+            if s in used:
+                lines.append("    " + line)
+        # free each temporary after its last use: bounded working set, cache-resident
+        stmts = [(names[s], e) for s, e in body] + dest
+        last = {}
+        for t, (_, e) in enumerate(stmts):
+            for s in e.free_symbols:
+                if s not in consts and s not in params:
+                    last[names[s]] = t
+        frees = {}
+        for nm, t in last.items():
+            frees.setdefault(t, []).append(nm)
+        for t, (lhs, e) in enumerate(stmts):
+            lines.append(f"    {lhs} = {pr.doprint(e)}")
+            if t in frees:
+                lines.append(f"    del {', '.join(sorted(frees[t]))}")
+        lines.append("")
+        out += lines + [""]
+    return "\n".join(out)
+
+
+def _load(source, path):
+    ns = {}
+    exec(compile(source, str(path), "exec"), ns)
+    return ns
+
+
+# =======================================================================================
+# public
+# =======================================================================================
+def compile_model(model, outputs=TOTALS, *, params="substitute", values=None, cache=True,
+                  cache_dir_=None, chunk=None):
+    """Generate (or load from the cache) numpy code for ``outputs`` of ``model``.
+
+    Parameters
+    ----------
+    model : Model (numeric, or symbolic with defaults / ``values``)
+    outputs : names from ``OUTPUTS`` — ``'M', 'S', 'K', 'QG', 'QD', 'M_links', 'S_links',
+        'K_links', 'QG_links'``, or ``'all'``.  ``'QD'`` implies M, S, K and QG.
+    params : ``'substitute'`` — the model's parameters become numbers (``model.numeric(values)``);
+        ``'arguments'`` — they stay arguments of every method (defaults ``model.defaults``
+        updated by ``values``).
+    cache : read and write the on-disk cache (:func:`cache_dir`).
+    cache_dir_ : override the cache directory.
+    chunk : configurations per vector pass (bounded memory for any N; default 4096).
+    """
+    if params not in ("substitute", "arguments"):
+        raise ValueError(f"params: expected 'substitute' or 'arguments', got {params!r}")
+    if not isinstance(model, Model):
+        raise TypeError(f"model: expected a lelib Model, got {type(model).__name__}")
+    if isinstance(outputs, str):
+        outputs = OUTPUTS if outputs == "all" else (outputs,)
+    outputs = tuple(dict.fromkeys(outputs))
+    bad = [o for o in outputs if o not in OUTPUTS]
+    if bad or not outputs:
+        raise ValueError(f"outputs: unknown {bad}; choose from {list(OUTPUTS)} or 'all'")
+    if chunk is not None and (not isinstance(chunk, (int, np.integer)) or chunk < 1):
+        raise ValueError(f"chunk: expected a positive integer, got {chunk!r}")
+    defaults = {}
+    if params == "substitute":
+        target = model.numeric(values)
+    else:
+        target = model
+        defaults = {s.name: v for s, v in model.defaults.items()}
+        for k, v in (values or {}).items():
+            name = k.name if isinstance(k, sp.Symbol) else str(k)
+            defaults[name] = v
+    key = model_key(target, outputs, params)
+    kernels = _kernels_for(outputs)
+    path = cache_dir(cache_dir_) / f"{_safe(target.name)}-{key[:20]}.py"
+    t0 = time.perf_counter()
+    source, from_cache = None, False
+    if cache and path.exists():
+        source = path.read_text()
+        from_cache = f"Key {key}." in source
+    if not from_cache:
+        smodel, consts = _symbolized(target)
+        # parameters keep their names and order (sorted by name)
+        plist = ([s for s in smodel.parameters if s not in consts] if params == "arguments"
+                 else [])
+        leftover = [s for s in smodel.free_symbols if s not in consts and s not in set(plist)]
+        if leftover:  # pragma: no cover - guarded by model.numeric above
+            raise ValueError(f"model {model.name!r}: unexpected symbols {leftover}")
+        source = _generate(smodel, kernels, plist, consts, key)
+        if cache:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".{os.getpid()}.tmp")
+            tmp.write_text(source)
+            os.replace(tmp, path)
+    ns = _load(source, path)
+    return CompiledModel(target, outputs, params, defaults, ns, source,
+                         path if cache else None, key, from_cache,
+                         time.perf_counter() - t0, chunk or _DEFAULT_CHUNK)
+
+
+def _safe(name):
+    return "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in str(name)) or "model"
+
+
+class CompiledModel:
+    """Generated code for one model: the same quantities, shapes and names as the direct
+    path (``lelib.M``, ``lelib.S`` …), batched over a leading axis of configurations.
+
+    Attributes: ``model``, ``n``, ``outputs``, ``params`` ('substitute' or 'arguments'),
+    ``parameters`` (argument names), ``source`` (the generated module), ``path`` (its
+    cache file), ``key``, ``from_cache``, ``seconds`` (compile or load time).
+    """
+
+    def __init__(self, model, outputs, params, defaults, ns, source, path, key, from_cache,
+                 seconds, chunk):
+        self.model = model
+        self.n = model.n
+        self.outputs = outputs
+        self.params = params
+        self.parameters = tuple(ns["PARAMETERS"])
+        self.defaults = defaults
+        self.source = source
+        self.path = path
+        self.key = key
+        self.from_cache = from_cache
+        self.seconds = seconds
+        self.chunk = int(chunk)
+        self._kernels = {k: ns[f"kernel_{k}"] for k in ns["KERNELS"]}
+        self._shapes = _shapes(self.n)
+
+    def __repr__(self):
+        return (f"CompiledModel({self.model.name!r}, n={self.n}, outputs={list(self.outputs)}, "
+                f"params={self.params!r})")
+
+    # -- evaluation ---------------------------------------------------------------------
+    def _values(self, N, values):
+        if not self.parameters:
+            if values:
+                raise ValueError(f"values: model {self.model.name!r} was compiled with its "
+                                 f"parameters substituted; got {sorted(values)} (compile with "
+                                 "params='arguments' to vary them)")
+            return ()
+        vals = dict(self.defaults)
+        for k, v in values.items():
+            if k not in self.parameters:
+                raise ValueError(f"values: {k!r} is not a parameter of model {self.model.name!r}; "
+                                 f"its parameters are {list(self.parameters)}")
+            vals[k] = v
+        missing = [p for p in self.parameters if p not in vals]
+        if missing:
+            raise ValueError(f"values: no value for {missing}; pass them, e.g. "
+                             f"{missing[0]}=1.0")
+        out = []
+        for p in self.parameters:
+            try:
+                a = np.asarray(vals[p], dtype=float)
+            except (TypeError, ValueError):
+                raise TypeError(f"{p}: expected a number or an array of N = {N} numbers, "
+                                f"got {type(vals[p]).__name__}") from None
+            if a.ndim == 0:
+                a = float(a)
+                if not np.isfinite(a):
+                    raise ValueError(f"{p}: must be finite, got {a}")
+            elif a.shape != (N,):
+                raise ValueError(f"{p}: expected a number or shape ({N},) (one per configuration), "
+                                 f"got shape {a.shape}")
+            elif not np.all(np.isfinite(a)):
+                raise ValueError(f"{p}: values must be finite")
+            out.append(a)
+        return tuple(out)
+
+    def _run(self, kern, q, values):
+        if kern not in self._kernels:
+            need = [o for o in OUTPUTS if kern == o or (kern == "terms" and o in TOTALS)
+                    or (kern == "dynamics" and o == "QD") or (kern == "links" and o in LINKS)]
+            raise ValueError(f"outputs: {need or kern} not compiled for this model; use "
+                             f"compile_model(model, outputs={tuple(self.outputs) + tuple(need)!r})")
+        qa, one = as_q(self.model, q)
+        N = qa.shape[0]
+        P = self._values(N, values)
+        parts = _KERNELS[kern]
+        res = {p: np.empty((N,) + self._shapes[p]) for p in parts}
+        flat = [res[p].reshape(N, -1) for p in parts]
+        ch = min(N, self.chunk)
+        # the kernel writes each entry as a contiguous row (entries × configurations);
+        # entries it never writes are structural zeros and stay zero from chunk to chunk
+        bufs = [np.zeros((x.shape[1], ch)) for x in flat]
+        f = self._kernels[kern]
+        for a in range(0, N, ch):
+            b = min(N, a + ch)
+            qT = np.ascontiguousarray(qa[a:b].T)
+            Pc = tuple(x[a:b] if isinstance(x, np.ndarray) else x for x in P)
+            views = [B[:, :b - a] for B in bufs]
+            f(qT, Pc, *views)
+            for x, B in zip(flat, views):
+                x[a:b] = B.T
+        if one:
+            res = {p: v[0] for p, v in res.items()}
+        return res
+
+    def M(self, q, **values):
+        """Inertia matrix M, eq. (2): (n, n) or (N, n, n)."""
+        return self._run("M", q, values)["M"]
+
+    def S(self, q, **values):
+        """Centrifugal matrix S, eq. (3): (n, n) or (N, n, n)."""
+        return self._run("S", q, values)["S"]
+
+    def K(self, q, **values):
+        """Coriolis matrix K, eq. (4): (n, C(n,2)) or (N, n, C(n,2)); columns ``pairs(n)``."""
+        return self._run("K", q, values)["K"]
+
+    def Q_G(self, q, **values):
+        """Generalized gravity forces Q_G: (n,) or (N, n)."""
+        return self._run("QG", q, values)["QG"]
+
+    def terms(self, q, *, per_link=False, **values):
+        """M, S, K and QG at once (the keys of :func:`lelib.dynamics.dynamics_terms`
+        without ``h``); ``per_link`` adds M_links, S_links, K_links, QG_links, h_links."""
+        out = self._run("terms", q, values)
+        if per_link:
+            lk = self._run("links", q, values)
+            hl = lk["h_links"]
+            _, _, s_cols, k_cols, _ = _dyn._index(self.n)
+            out.update(M_links=lk["M_links"], S_links=hl[..., s_cols], K_links=hl[..., k_cols],
+                       QG_links=lk["QG_links"], h_links=hl)
+        return out
+
+    def Q_D(self, q, qd, qdd, loads=None, **values):
+        """Drive forces ``Q_D = M q̈ + S q̇² + 2K q̇_lq̇_t − Q_G − Q_F`` (eqs. (1), (6))."""
+        qa, one = as_q(self.model, q)
+        qda = _dyn._as_rate(self.model, qd, qa, "qd")
+        qdda = _dyn._as_rate(self.model, qdd, qa, "qdd")
+        r = self._run("dynamics", qa, values)
+        out = _dyn._drive_forces(self.model, r["M"], r["h"], r["QG"], qda, qdda)
+        if loads:
+            # external loads by the direct path (scalar parameter values only)
+            nm = self.model if not self.parameters else self.model.numeric({**self.defaults,
+                                                                            **values})
+            out = out - _dyn.Q_F(nm, qa, loads)
+        return out[0] if one else out
+
+    def M_links(self, q, **values):
+        """Per-link parts [m_kij] of eq. (2): (…, n_links, n, n)."""
+        return self._run("M_links", q, values)["M_links"]
+
+    def S_links(self, q, **values):
+        """Per-link parts [s_kij] of eq. (3): (…, n_links, n, n)."""
+        return self._run("S_links", q, values)["S_links"]
+
+    def K_links(self, q, **values):
+        """Per-link parts [k_kih] of eq. (4): (…, n_links, n, C(n,2))."""
+        return self._run("K_links", q, values)["K_links"]
+
+    def Q_G_links(self, q, **values):
+        """Gravity forces of each link separately: (…, n_links, n)."""
+        return self._run("QG_links", q, values)["QG_links"]
