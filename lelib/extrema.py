@@ -496,7 +496,7 @@ def _results(model, name, js, Q, v, g, H, status, iters, lo, hi, rtol):
     return out
 
 
-def newton(model, name, q0, *, joints=None, box=None, tol=1e-10, xtol=1e-13, max_iter=100,
+def newton(model, name, q0, *, joints=None, box=None, tol=1e-12, xtol=1e-13, max_iter=100,
            rtol_classify=1e-7):
     """Newton's method for a critical point of a coefficient (section 3), with safeguards.
 
@@ -594,7 +594,7 @@ def _local_minima(F):
     return mask
 
 
-def find_extrema(model, name, box, *, joints=None, q_fixed=None, grid=None, tol=1e-10,
+def find_extrema(model, name, box, *, joints=None, q_fixed=None, grid=None, tol=1e-12,
                  max_candidates=400, rtol_classify=1e-7):
     """Every distinct critical point of a coefficient in a box: grid search, then Newton polish.
 
