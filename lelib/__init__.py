@@ -11,5 +11,9 @@ from .dynamics import (M, S, K, M_links, S_links, K_links, Q_G, Q_G_links, Q_F, 
 from .models import load_model, builtin_models
 from .simulation import forward_dynamics, simulate, Simulation
 from .notation import pairs
+from . import trajectory, ablation, extrema          # section 4 analysis (plots: import lelib.plots)
+from .trajectory import line_trajectory, joint_trajectory
+from .ablation import coefficient_history, ablate, paper_ablations, influence
+from .extrema import find_extrema
 
 __version__ = "0.1.0"
