@@ -127,6 +127,13 @@ def drive_forces(model, traj, loads=None):
 
     ``QD = QM + QS + QK − QG − QF`` per joint (N, n); ``.links`` the same per link
     (N, n_links, n).  A thin wrapper of :func:`lelib.kinetostatics` on ``traj.q, .qd, .qdd``.
+
+    >>> import lelib
+    >>> from lelib.trajectory import line_trajectory
+    >>> arm = lelib.load_model('paper-3dof').numeric()
+    >>> ks = drive_forces(arm, line_trajectory(arm, (0.6, -0.2, 0.5), (0.25, 0.5, 0.75), 1.5))
+    >>> ks.QD.shape, ks.links['QM'].shape, bool(abs(ks.balance()).max() < 1e-12)
+    ((201, 3), (201, 3, 3), True)
     """
     q, qd, qdd = _qqdqdd(model, traj)
     if qd is None:
@@ -217,6 +224,14 @@ def paper_ablations(model, traj, *, loads=None, which=None):
     printed), ``label``, ``QD`` (the ablated drive force, (N,)), ``full`` (the drive force
     ``D_i``), and the error of the ablation relative to the drive force's peak and RMS
     (``error_peak = max|D − D*| / max|D|``, ``error_rms = rms(D − D*) / rms(D)``).
+
+    >>> import lelib
+    >>> from lelib.trajectory import line_trajectory
+    >>> arm = lelib.load_model('paper-3dof').numeric()
+    >>> tr = line_trajectory(arm, (0.6, -0.2, 0.5), (0.25, 0.5, 0.75), 1.5).phase('acceleration')
+    >>> ab = paper_ablations(arm, tr)
+    >>> ab['D1*']['zero'], round(ab['D1*']['error_peak'], 3)   # neglecting Coriolis on drive 1
+    (['k11', 'k12'], 0.306)
     """
     keys = list(PAPER_ABLATIONS) if which is None else list(which)
     for k in keys:
@@ -262,6 +277,13 @@ def influence(model, traj, *, loads=None):
       made by neglecting effect c, relative to the drive's peak — and ``neglect_error_rms``.
 
     Use ``traj.phase('acceleration')`` for the paper's acceleration phase.
+
+    >>> import lelib
+    >>> from lelib.trajectory import line_trajectory
+    >>> arm = lelib.load_model('paper-3dof').numeric()
+    >>> tr = line_trajectory(arm, (0.6, -0.2, 0.5), (0.25, 0.5, 0.75), 1.5)
+    >>> round(influence(arm, tr)[2]['share_peak']['QG'], 3)      # the wrist mostly holds m3 up
+    0.889
     """
     ks = drive_forces(model, traj, loads)
     parts = {c: np.atleast_2d(getattr(ks, c)) for c in ("QD",) + EFFECTS}

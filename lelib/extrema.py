@@ -325,6 +325,11 @@ def hessian(model, name, q=None, *, joints=None):
 
     Four trace terms, with derivatives of A_0,k up to the fourth order (s_ij, k_ih).
     Numeric (…, d, d) or a symbolic d×d Matrix.
+
+    >>> import lelib, numpy as np
+    >>> arm = lelib.load_model('paper-3dof').numeric()
+    >>> hessian(arm, 's331', [0.0, -0.05, np.pi], joints=(2, 3)).round(12).tolist()  # ±m3 l3
+    [[0.0, -0.5], [-0.5, 0.0]]
     """
     return derivatives(model, name, q, order=2, joints=joints)["hessian"]
 

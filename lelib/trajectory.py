@@ -267,7 +267,13 @@ def _jac_full(model, Dl, v):
 
 
 def point_jacobian(model, q, point=None, link=None):
-    """Point Jacobian ``∂p/∂q_i = Δ_i A_0,k p̃`` (columns i > k are zero): (…, 3, n)."""
+    """Point Jacobian ``∂p/∂q_i = Δ_i A_0,k p̃`` (columns i > k are zero): (…, 3, n).
+
+    >>> import lelib
+    >>> arm = lelib.load_model('paper-3dof').numeric()
+    >>> point_jacobian(arm, [0.0, 0.25, 0.0]).round(12).tolist()   # r = 0.8 m, q3 = 0
+    [[0.0, 1.0, 0.0], [0.8, 0.0, 0.0], [0.0, 0.0, 0.25]]
+    """
     _require_numeric(model)
     qa, one = as_q(model, q)
     k, ph = _point(model, point, link)
@@ -498,6 +504,12 @@ def ik_numeric(model, points, q_guess=None, *, point=None, link=None, components
     ValueError
         naming the first target (and its time, if ``t`` is given) that does not converge —
         out of reach, or a singular configuration.
+
+    >>> import lelib, numpy as np
+    >>> arm = lelib.load_model('paper-3dof').numeric()
+    >>> q = ik_numeric(arm, [(0.8, 0.0, 0.6), (0.5, 0.3, 0.7)], q_guess=[0.1, 0.1, 0.1])
+    >>> bool(np.abs(point_position(arm, q) - [(0.8, 0.0, 0.6), (0.5, 0.3, 0.7)]).max() < 1e-12)
+    True
     """
     _require_numeric(model)
     P, one = _points(points)

@@ -256,3 +256,13 @@ def test_bad_input(arm, sym):
         ex.surface(arm, "m11", BOX, joints=(1, 2, 3))
     with pytest.raises(ValueError, match="order"):
         ex.derivatives(arm, "m11", [0, 0, 0], order=3)
+
+
+@pytest.mark.parametrize("module", ["trajectory", "ablation", "extrema", "plots", "reproduce"])
+def test_docstring_examples_of_the_analysis_modules(module):
+    import doctest
+    import importlib
+
+    mod = importlib.import_module(f"lelib.{module}")
+    res = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
+    assert res.attempted > 0 and res.failed == 0, res
