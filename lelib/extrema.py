@@ -425,7 +425,8 @@ def _newton_batch(model, name, Q, js, lo, hi, *, gtol, xtol, max_iter):
     iters = np.zeros(C, int)
     v, g, H = _numeric_derivs(model, name, Q, 2, js)
     phi = 0.5 * (g ** 2).sum(-1)
-    scale = np.maximum(np.abs(v), np.abs(H).max(axis=(1, 2)) * 1e-3) + 1e-300
+    # the size of the function near the start: |c|, its curvature, its slope
+    scale = np.maximum.reduce([np.abs(v), np.abs(H).max(axis=(1, 2)), np.abs(g).max(-1)]) + 1e-300
     for _ in range(int(max_iter)):
         small = np.abs(g).max(-1) <= gtol * scale
         status[active & small] = "converged"
@@ -730,11 +731,10 @@ def critical_points_symbolic(model, name, *, joints=None, values=None):
             continue
         Hs = hess.subs(sol)
         kind = None
-        if subs or not Hs.free_symbols - set(model.q):
-            pt = {s: complex(sp.N(sol[s].subs(subs))) for s in qs} if subs or not any(
-                sol[s].free_symbols for s in qs) else None
-            if pt is not None and any(abs(z.imag) > 1e-12 for z in pt.values()):
-                continue
+        vals = [sp.sympify(sol[s]).subs(subs) for s in qs]
+        if all(not v.free_symbols for v in vals):
+            if any(abs(complex(sp.N(v)).imag) > 1e-12 for v in vals):
+                continue                          # not real for these parameter values
             Hn = Hs.subs(subs)
             if not Hn.free_symbols:
                 kind = classify(np.array(Hn.evalf().tolist(), dtype=float))

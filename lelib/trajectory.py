@@ -565,6 +565,11 @@ def _ik_continuation(model, P, q_start, t, chunk, **kw):
     out = np.empty((N, model.n))
     out[0] = ik_numeric(model, P[0], q_start, t=t[:1], **kw)
     last = out[0]
+    sel, _ = _components(model, kw.get("components"))
+    if any(c >= 3 for c in sel) and kw.get("orientation") is None:
+        # hold the orientation reached at the start for the whole path
+        k, ph = _point(model, kw.get("point"), kw.get("link"))
+        kw = dict(kw, orientation=_kin(model, out[:1], ph, k)[1][0])
     for a in range(1, N, chunk):
         b = min(a + chunk, N)
         out[a:b] = ik_numeric(model, P[a:b], np.broadcast_to(last, (b - a, model.n)), t=t[a:b], **kw)
