@@ -239,6 +239,11 @@ def reproduce(out="lelib-reproduce", params=None, *, progress=False):
 # =======================================================================================
 # report.md
 # =======================================================================================
+def _z(x):
+    """Rounding noise (|x| < 1e-12) shown as 0."""
+    return round(float(x), 12) + 0.0
+
+
 def _pct(x):
     return "—" if x is None else f"{100 * x:.1f} %"
 
@@ -302,8 +307,8 @@ def _markdown(r):
         if iso:
             w("| class | q2 [m] | q3 [rad] | value | Hessian eigenvalues |\n|---|---|---|---|---|")
             for c in iso:
-                w(f"| {c['kind']} | {c['q'][1]:.6g} | {c['q'][2]:.6g} | {c['value']:.6g} | "
-                  f"{', '.join(f'{x:.4g}' for x in c['eigenvalues'])} |")
+                w(f"| {c['kind']} | {_z(c['q'][1]):.6g} | {_z(c['q'][2]):.6g} | {_z(c['value']):.6g} | "
+                  f"{', '.join(f'{_z(x):.4g}' for x in c['eigenvalues'])} |")
         if deg:
             vals = sorted({round(c['value'], 12) for c in deg})
             w(f"\n{len(deg)} degenerate critical points (a curve of critical points, not isolated "
