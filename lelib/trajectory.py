@@ -133,12 +133,10 @@ def time_law(t, duration, profile="accel-decel", *, accel_fraction=0.5, blend=0.
         v = 1.0 / (T - ta)
     a1, a2 = v / ta, v / td
     acc, dec = t <= ta, t > T - td
-    cru = ~acc & ~dec
     s = np.where(acc, 0.5 * a1 * t ** 2,
                  np.where(dec, 1 - 0.5 * a2 * (T - t) ** 2, v * (t - 0.5 * ta)))
     sd = np.where(acc, a1 * t, np.where(dec, a2 * (T - t), v))
     sdd = np.where(acc, a1, np.where(dec, -a2, 0.0))
-    del cru
     return s, sd, sdd
 
 
