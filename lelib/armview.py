@@ -119,13 +119,17 @@ def joint_ranges(model, ranges=None):
     return out
 
 
-def view_box(model, ranges=None):
-    """``(centre (3,), half-width)`` of a cube that holds every pose over the joint ``ranges``."""
-    rg = np.array(joint_ranges(model, ranges))
-    rng = np.random.default_rng(0)
-    u = rng.uniform(size=(256, model.n))
-    corners = np.array(np.meshgrid(*[[0.0, 1.0]] * model.n)).reshape(model.n, -1).T
-    s = rg[:, 0] + np.concatenate([u, corners]) * (rg[:, 1] - rg[:, 0])
+def view_box(model, ranges=None, *, q=None):
+    """``(centre (3,), half-width)`` of a cube that holds every pose over the joint ``ranges``
+    (sampled), or every configuration of ``q`` (N, n) when given (e.g. a trajectory's)."""
+    if q is None:
+        rg = np.array(joint_ranges(model, ranges))
+        rng = np.random.default_rng(0)
+        u = rng.uniform(size=(256, model.n))
+        corners = np.array(np.meshgrid(*[[0.0, 1.0]] * model.n)).reshape(model.n, -1).T
+        s = rg[:, 0] + np.concatenate([u, corners]) * (rg[:, 1] - rg[:, 0])
+    else:
+        s = np.atleast_2d(np.asarray(q, dtype=float))
     g = arm_geometry(model, s)
     pts = np.concatenate([g["skeleton"].reshape(-1, 3), g["boxes"].reshape(-1, 3)])
     pts = pts[np.isfinite(pts).all(axis=1)]

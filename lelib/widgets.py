@@ -18,7 +18,12 @@ released, so a drag never queues a backlog of redraws.
                        M, S, K, Q_G at the pose
 ``BodyExplorer``       a body's pseudo-inertia H and its equivalent box
 ``CoefficientExplorer``  one coefficient against one joint variable, per-link parts
-``SurfaceExplorer``    a coefficient over two joint variables in 3-D (Figs. 12–15)
+``SurfaceExplorer``    a coefficient over two joint variables in 3-D, critical points
+                       marked (Figs. 12–15)
+``TrajectoryExplorer``   the straight-line motion, q(t), Q_D(t) (Figs. 2–3)
+``AblationExplorer``   duration, masses, lengths → the share of each inertial effect in
+                       each drive and the paper's ablations (Figs. 9–11), live
+``DesignExplorer``     an alternative design or motion against a baseline: peak forces
 =====================  ==============================================================
 """
 from __future__ import annotations
@@ -34,7 +39,7 @@ from .models import load_model
 from .notation import parse_name, coefficient_unit
 
 __all__ = ["PoseExplorer", "BodyExplorer", "CoefficientExplorer", "SurfaceExplorer",
-           "DEFAULT_RANGES"]
+           "TrajectoryExplorer", "AblationExplorer", "DesignExplorer", "DEFAULT_RANGES"]
 
 # Slider ranges for the built-in models' prismatic joints (revolute joints: ±π).
 DEFAULT_RANGES = {"paper-3dof": {"q2": (0.0, 0.6)}}
@@ -45,9 +50,9 @@ def _widgets():
     return w
 
 
-def _figure(size):
+def _figure(size, layout="constrained"):
     from matplotlib.figure import Figure
-    return Figure(figsize=size, layout="constrained")
+    return Figure(figsize=size, layout=layout)
 
 
 def _models(model, params):
@@ -64,10 +69,13 @@ class _Explorer:
     """Shared plumbing: rendering to an Image widget, wiring, error line, display."""
 
     dpi = 80
+    #: None for explorers with many axes: a fixed grid, since constrained layout would cost
+    #: a few tenths of a second on every redraw
+    layout = "constrained"
 
     def _setup(self, controls, figsize):
         w = _widgets()
-        self.fig = _figure(figsize)
+        self.fig = _figure(figsize, self.layout)
         self.image = w.Image(format="png", layout=w.Layout(width="auto"))
         self.status = w.HTML()
         self.data = {}
@@ -387,13 +395,8 @@ class _CoefficientBase(_Explorer):
 
     def _latex(self):
         e = dynamics.coefficient(self.model, self.name.value)
-        return f"$${_tex_name(self.name.value)} = {sp.latex(e)}$$"
-
-
-def _tex_name(name):
-    if name.startswith("QG"):
-        return "Q_{G" + name[2:] + "}"
-    return f"{name[0]}_{{{name[1:]}}}"
+        from .plots import tex_name
+        return f"$${tex_name(self.name.value).strip('$')} = {sp.latex(e)}$$"
 
 
 class CoefficientExplorer(_CoefficientBase):
@@ -476,24 +479,27 @@ class CoefficientExplorer(_CoefficientBase):
 class SurfaceExplorer(_CoefficientBase):
     """A coefficient over two joint variables as a 3-D surface (the paper's Figs. 12–15).
 
-    The remaining joints and the chosen parameters sit on sliders; the grid's largest and
-    smallest values are marked.  The grid is one batched call of
-    :func:`lelib.coefficient`.
+    The remaining joints and the chosen parameters sit on sliders.  The grid is
+    :func:`lelib.extrema.surface` (one batched evaluation), the picture
+    :func:`lelib.plots.surface_figure`; with ``critical`` ticked, the critical points of
+    :func:`lelib.extrema.find_extrema` (grid, then Newton) are marked by class.
     """
 
     def __init__(self, model="paper-3dof", name="m311", x="q2", y="q3", *, params=(), ranges=None,
-                 names=None, resolution=61, figsize=(6.4, 5.2)):
+                 names=None, resolution=61, critical=True, figsize=(6.8, 5.4)):
         w = _widgets()
         mn = self._init_model(model, name, params, ranges, names)
         opts = [f"q{i + 1}" for i in range(mn.n)]
         self.x = w.Dropdown(options=opts, value=x, description="x axis")
         self.y = w.Dropdown(options=opts, value=y, description="y axis")
+        self.critical = w.Checkbox(value=critical, description="critical points")
         q0 = [0.5 * (lo + hi) if lo > 0 or hi < 0 else 0.0 for lo, hi in self.ranges]
         self.sliders = [_slider(_q_label(mn, i), lo, hi, q0[i]) for i, (lo, hi) in enumerate(self.ranges)]
         self.resolution = resolution
-        self._setup([self.name, self.x, self.y] + self.sliders + list(self.param_sliders.values()), figsize)
+        self._setup([self.name, self.x, self.y, self.critical] + self.sliders
+                    + list(self.param_sliders.values()), figsize)
         ps = list(self.param_sliders.values())
-        self.widget = w.HBox([w.VBox([self.name, self.x, self.y, w.HTML("<b>Other joints</b>")]
+        self.widget = w.HBox([w.VBox([self.name, self.x, self.y, self.critical, w.HTML("<b>Other joints</b>")]
                                      + self.sliders + ([w.HTML("<b>Parameters</b>")] + ps if ps else [])
                                      + [self.status]),
                               w.VBox([self.expr, self.image])])
@@ -504,35 +510,328 @@ class SurfaceExplorer(_CoefficientBase):
         return np.array([s.value for s in self.sliders])
 
     def _compute(self):
+        from .extrema import find_extrema, surface
         ix, iy = int(self.x.value[1:]) - 1, int(self.y.value[1:]) - 1
         if ix == iy:
             raise ValueError("x axis and y axis: choose two different joints")
         mn = self._numeric_now()
-        r = self.resolution
-        X, Y = np.meshgrid(np.linspace(*self.ranges[ix], r), np.linspace(*self.ranges[iy], r))
-        Q = np.tile(self.q, (r * r, 1))
-        Q[:, ix], Q[:, iy] = X.ravel(), Y.ravel()
-        Z = dynamics.coefficient(mn, self.name.value, Q).reshape(r, r)
+        box = [self.ranges[ix], self.ranges[iy]]
+        joints = (ix + 1, iy + 1)
+        X, Y, Z = surface(mn, self.name.value, box, joints=joints, q_fixed=self.q,
+                          resolution=self.resolution)
+        search = (find_extrema(mn, self.name.value, box, joints=joints, q_fixed=self.q, grid=31)
+                  if self.critical.value else None)
         a, b = np.argmax(Z), np.argmin(Z)
-        self.data = {"X": X, "Y": Y, "Z": Z, "ix": ix, "iy": iy,
+        self.data = {"X": X, "Y": Y, "Z": Z, "ix": ix, "iy": iy, "box": box, "joints": joints,
+                     "model": mn, "search": search,
+                     "critical": [] if search is None else [(r.kind, r.x, r.value) for r in search.critical],
                      "grid_max": (X.flat[a], Y.flat[a], Z.flat[a]),
                      "grid_min": (X.flat[b], Y.flat[b], Z.flat[b])}
 
     def _draw(self):
+        from .plots import surface_figure
         d = self.data
-        mn = self.numeric
-        name = self.name.value
         self.expr.value = self._latex()
-        ax = self.fig.add_subplot(projection="3d")
-        surf = ax.plot_surface(d["X"], d["Y"], d["Z"], cmap="viridis", alpha=0.85, lw=0)
-        unit = coefficient_unit(name, mn.kinds)
-        self.fig.colorbar(surf, ax=ax, shrink=0.6, pad=0.1, label=f"{name} [{unit}]")
-        for key, col, lab in (("grid_max", "tab:red", "largest on grid"),
-                              ("grid_min", "tab:blue", "smallest on grid")):
-            px, py, pz = d[key]
-            ax.scatter([px], [py], [pz], color=col, s=40, depthshade=False,
-                       label=f"{lab}: {pz:.4g} at ({px:.3g}, {py:.3g})")
-        ax.set_xlabel(_q_label(mn, d["ix"])); ax.set_ylabel(_q_label(mn, d["iy"]))
-        ax.set_zlabel(f"{name} [{unit}]")
-        ax.legend(fontsize=7, loc="upper left")
-        ax.set_title(f"{name}({self.x.value}, {self.y.value})", fontsize=10)
+        ax = self.fig.add_subplot(projection="3d", computed_zorder=False)
+        surface_figure(d["model"], self.name.value, d["box"], joints=d["joints"], q_fixed=self.q,
+                       resolution=self.resolution, search=d["search"], ax=ax, polygons=40)
+
+
+# =======================================================================================
+# explorers along a motion (section 4: Figs. 2–3, 9–11)
+# =======================================================================================
+_PROFILES = [("accelerate, then decelerate (paper)", "accel-decel"),
+             ("trapezoid (cruise phase)", "trapezoid"), ("quintic (smooth ends)", "quintic")]
+
+
+class _MotionBase(_Explorer):
+    """A numeric arm (parameters on sliders) moving its point mass along a straight line."""
+
+    def _init_motion(self, model, params, duration, start, end, samples, profile="accel-decel",
+                     accel_fraction=0.5):
+        from .reproduce import DEFAULTS
+        w = _widgets()
+        self.model = load_model(model) if not hasattr(model, "links") else model
+        self.param_sliders = _param_sliders(self.model, () if self.model.is_numeric else params, {})
+        self.duration = _slider("duration T [s]", 0.3, 6.0, duration)
+        self.profile = w.Dropdown(options=_PROFILES, value=profile, description="time law")
+        self.accel_fraction = _slider("acceleration fraction", 0.1, 0.9, accel_fraction)
+        self.start = np.asarray(DEFAULTS["line"]["start"] if start is None else start, float)
+        self.end = np.asarray(DEFAULTS["line"]["end"] if end is None else end, float)
+        self.samples = samples
+        return [self.duration, self.profile, self.accel_fraction] + list(self.param_sliders.values())
+
+    def _numeric_now(self):
+        vals = {k: s.value for k, s in self.param_sliders.items()}
+        return self.model if self.model.is_numeric else self.model.numeric(vals)
+
+    def _motion(self, mn=None, *, duration=None, profile=None, accel_fraction=None, start=None, end=None):
+        from .trajectory import line_trajectory
+        mn = mn or self._numeric_now()
+        return line_trajectory(mn, self.start if start is None else start, self.end if end is None else end,
+                               self.duration.value if duration is None else duration,
+                               profile=self.profile.value if profile is None else profile,
+                               accel_fraction=self.accel_fraction.value if accel_fraction is None
+                               else accel_fraction, samples=self.samples)
+
+
+def _joint_axes_pair(ax, t, Y, model, what, unit_of):
+    """Plot revolute-joint curves on ``ax`` and prismatic ones on a twin axis (different units)."""
+    twin = None
+    lines = []
+    for i in range(model.n):
+        rev = model.kinds[i] == "revolute"
+        a = ax if rev else (twin or ax.twinx())
+        if not rev:
+            twin = a
+        lines += a.plot(t, Y[:, i], "-" if rev else "--", lw=1.8, color=f"C{i}",
+                        label=f"{what}{i + 1} [{unit_of(i)}]")
+    ax.legend(handles=lines, fontsize=8, loc="best")
+    ax.grid(alpha=0.3)
+    return twin
+
+
+class TrajectoryExplorer(_MotionBase):
+    """The paper's motion (Figs. 2–3) and its drive forces: change the line's end point,
+    the duration and the time law, see the arm along the path, q(t) and Q_D(t).
+
+    ``data``: ``traj`` (a :class:`lelib.trajectory.Trajectory`), ``QD`` (N, n) from
+    :func:`lelib.Q_D`, ``peak`` max |Q_D,i| per drive.
+    """
+
+    layout = None
+
+    def __init__(self, model="paper-3dof", *, start=None, end=None, duration=1.5, params=(),
+                 samples=151, figsize=(10.5, 5.4)):
+        w = _widgets()
+        controls = self._init_motion(model, params, duration, start, end, samples)
+        self.end_sliders = [_slider(f"end {c} [m]", v - 0.3, v + 0.3, v) for c, v in zip("xyz", self.end)]
+        self.table = w.HTML()
+        self._setup(controls + self.end_sliders, figsize)
+        self.widget = w.HBox([w.VBox([w.HTML("<b>Motion</b>"), self.duration, self.profile,
+                                      self.accel_fraction, w.HTML("<b>End of the line</b>")]
+                                     + self.end_sliders
+                                     + ([w.HTML("<b>Parameters</b>")] + list(self.param_sliders.values())
+                                        if self.param_sliders else []) + [self.table, self.status]),
+                              self.image])
+        self.update()
+
+    def _compute(self):
+        from .dynamics import Q_D
+        mn = self._numeric_now()
+        end = np.array([s.value for s in self.end_sliders])
+        tr = self._motion(mn, end=end)
+        QD = Q_D(mn, tr.q, tr.qd, tr.qdd)
+        self.data = {"model": mn, "traj": tr, "QD": QD, "peak": np.abs(QD).max(axis=0), "end": end}
+
+    def _draw(self):
+        from .ablation import force_unit
+        d = self.data
+        mn, tr = d["model"], d["traj"]
+        gs = self.fig.add_gridspec(2, 2, width_ratios=(1.1, 1), left=0.0, right=0.92, top=0.94,
+                                   bottom=0.09, wspace=0.25, hspace=0.35)
+        ax3 = self.fig.add_subplot(gs[:, 0], projection="3d")
+        box = view_box(mn, q=tr.q)
+        for k, idx in enumerate(np.linspace(0, len(tr) - 1, 5).astype(int)):
+            last = idx == len(tr) - 1
+            draw_arm(ax3, mn, tr.q[idx], box=box, alpha=0.3 if last else 0.08, legend=last,
+                     label_joints=last, color=None if last else "0.6",
+                     skeleton_kw=None if last else dict(color="0.6", lw=1.2, ms=2))
+        ax3.plot(*tr.p.T, color="tab:red", lw=2.5)
+        ax3.scatter(*tr.p[0], color="tab:red", marker="s", s=30)
+        ax3.set_title("Fig. 2: the point mass on a straight line (start ■, arm at 5 instants)",
+                      fontsize=9)
+        unit_q = lambda i: "rad" if mn.kinds[i] == "revolute" else "m"
+        axq = self.fig.add_subplot(gs[0, 1])
+        tw = _joint_axes_pair(axq, tr.t, tr.q, mn, "q", unit_q)
+        axq.set_ylabel("joint angles [rad]")
+        if tw is not None:
+            tw.set_ylabel("slide [m]")
+        axq.set_title("Fig. 3: the joint motions q(t)", fontsize=9)
+        axf = self.fig.add_subplot(gs[1, 1], sharex=axq)
+        tw = _joint_axes_pair(axf, tr.t, d["QD"], mn, "Q_D", lambda i: force_unit(mn, i + 1))
+        axf.set_ylabel("drive torques [N·m]")
+        if tw is not None:
+            tw.set_ylabel("drive forces [N]")
+        axf.set_xlabel("time t [s]")
+        axf.set_title("drive forces Q_D(t) by inverse dynamics", fontsize=9)
+        for a in (axq, axf):
+            if "acceleration" in tr.phases and tr.phases["acceleration"][1] < tr.t[-1]:
+                a.axvline(tr.phases["acceleration"][1], color="0.6", lw=0.8, ls=":")
+        rows = "".join(f"<tr><td>drive {i + 1}</td><td style='text-align:right'>{p:.4g}</td>"
+                       f"<td>{force_unit(mn, i + 1)}</td></tr>" for i, p in enumerate(d["peak"]))
+        self.table.value = f"<b>peak |Q<sub>D</sub>|</b><table>{rows}</table>"
+
+
+_EFFECT_COLORS = {"QM": "tab:blue", "QS": "tab:orange", "QK": "tab:green", "QG": "0.55"}
+
+
+class AblationExplorer(_MotionBase):
+    """The influence of each inertial effect on each drive (section 4, Figs. 9–11), live.
+
+    Duration, masses and lengths on sliders; for the chosen part of the motion the
+    explorer shows each drive force ``D_i`` with the paper's ablations (``D_i*``, ``D_i**``;
+    :func:`lelib.plots.drive_figure`) and the share of the tangential (M q̈), centrifugal
+    (S q̇²), Coriolis (2K q̇q̇) and gravity parts in each drive's peak
+    (:func:`lelib.ablation.influence`).
+
+    ``data``: ``traj``, ``influence`` (list per drive), ``ablations``
+    (:func:`lelib.ablation.paper_ablations`), ``shares`` (n, 4): peak shares of QM, QS, QK, QG.
+    """
+
+    EFFECTS = ("QM", "QS", "QK", "QG")
+    layout = None
+
+    def __init__(self, model="paper-3dof", *, params=("m1", "m2", "m3", "l2", "l3"), duration=1.5,
+                 start=None, end=None, samples=121, figsize=(10.5, 6.6)):
+        w = _widgets()
+        controls = self._init_motion(model, params, duration, start, end, samples)
+        self.phase = w.Dropdown(options=[("acceleration phase (paper)", "acceleration"),
+                                         ("whole motion", "all")], value="acceleration", description="part")
+        self.measure = w.Dropdown(options=[("peak", "peak"), ("RMS", "rms")], value="peak",
+                                  description="share by")
+        self.table = w.HTML()
+        self._setup(controls + [self.phase, self.measure], figsize)
+        self.widget = w.VBox([
+            w.HBox([w.VBox([w.HTML("<b>Motion</b>"), self.duration, self.profile, self.accel_fraction,
+                            self.phase, self.measure]),
+                    w.VBox([w.HTML("<b>Design</b>")] + list(self.param_sliders.values()))]),
+            self.status, self.image, self.table])
+        self.update()
+
+    def _compute(self):
+        from .ablation import influence, paper_ablations
+        mn = self._numeric_now()
+        tr = self._motion(mn)
+        seg = tr.phase("acceleration") if self.phase.value == "acceleration" and "acceleration" in tr.phases else tr
+        inf = influence(mn, seg)
+        key = "share_peak" if self.measure.value == "peak" else "share_rms"
+        shares = np.array([[d[key][c] or 0.0 for c in self.EFFECTS] for d in inf])
+        self.data = {"model": mn, "traj": seg, "influence": inf, "ablations": paper_ablations(mn, seg),
+                     "shares": shares, "measure": self.measure.value}
+
+    def _draw(self):
+        from .ablation import EFFECT_NAMES
+        from .plots import drive_figure
+        d = self.data
+        mn, seg, n = d["model"], d["traj"], d["model"].n
+        gs = self.fig.add_gridspec(2, n, height_ratios=(1.5, 1), left=0.08, right=0.98, top=0.9,
+                                   bottom=0.17, wspace=0.3, hspace=0.42)
+        for i in range(n):
+            ax = self.fig.add_subplot(gs[0, i])
+            drive_figure(mn, seg, i + 1, ax=ax)
+            ax.legend(fontsize=7, loc="best")
+            ax.set_title(f"drive {i + 1}", fontsize=9)
+        ax = self.fig.add_subplot(gs[1, :])
+        left = np.zeros(n)
+        ylab = [f"drive {i + 1}" for i in range(n)]
+        for c, col in zip(self.EFFECTS, _EFFECT_COLORS.values()):
+            v = 100 * d["shares"][:, self.EFFECTS.index(c)]
+            ax.barh(ylab, v, left=left, color=col, label=EFFECT_NAMES[c])
+            for y, (l, x) in enumerate(zip(left, v)):
+                if x >= 6:
+                    ax.text(l + x / 2, y, f"{x:.0f}%", ha="center", va="center", fontsize=8, color="white")
+            left += v
+        ax.set_xlim(0, 100)
+        ax.invert_yaxis()
+        ax.set_xlabel(f"share of each effect in the drive's {d['measure']} [%] (sum of |parts| = 100 %)")
+        ax.legend(fontsize=8, ncol=4, loc="upper center", bbox_to_anchor=(0.5, -0.35))
+        part = "acceleration phase" if "acceleration" in seg.phases and len(seg.phases) == 1 else "whole motion"
+        self.fig.suptitle(f"Influence of the inertial forces on the drives — {part}, "
+                          f"T = {self.duration.value:.3g} s", fontsize=10)
+        rows = []
+        for inf in d["influence"]:
+            i = inf["drive"]
+            abl = [v for v in d["ablations"].values() if v["drive"] == i]
+            err = " ".join(f"{v['label']}: {100 * (v['error_peak'] or 0):.1f} %" for v in abl)
+            sh = " ".join(f"{c[1:]} {100 * (inf['share_peak'][c] or 0):.0f}%" for c in self.EFFECTS)
+            rows.append(f"<tr><td>drive {i}</td><td style='text-align:right'>{inf['peak']['QD']:.4g} "
+                        f"{inf['unit']}</td><td>{sh}</td><td>{err}</td></tr>")
+        self.table.value = ("<table><tr><th></th><th>peak |Q<sub>D</sub>|</th><th>peak shares</th>"
+                            "<th>error of the ablation, relative to the peak</th></tr>"
+                            + "".join(rows) + "</table>")
+
+
+class DesignExplorer(_MotionBase):
+    """Compare an alternative design or motion with a baseline (section 5 of METHOD.md: the
+    method's purpose) — peak and RMS drive forces, and peak mechanical power per drive.
+
+    The baseline is fixed at construction (the model's defaults, the given duration and
+    the paper's time law); the sliders change the alternative: parameters, duration,
+    time law, and an offset of the whole line (``dx``, ``dz``).
+
+    ``data``: ``base`` and ``alt`` dicts with ``traj``, ``QD``, ``peak``, ``rms``, ``power``
+    (max |Q_D,i q̇_i|); ``change`` the relative change of the peaks, alt/base − 1.
+    """
+
+    layout = None
+
+    def __init__(self, model="paper-3dof", *, params=("m3", "l2", "l3"), duration=1.5, start=None,
+                 end=None, samples=151, figsize=(10.5, 6.0)):
+        w = _widgets()
+        controls = self._init_motion(model, params, duration, start, end, samples)
+        self.dx = _slider("line shift dx [m]", -0.3, 0.3, 0.0)
+        self.dz = _slider("line shift dz [m]", -0.2, 0.2, 0.0)
+        self.table = w.HTML()
+        self._setup(controls + [self.dx, self.dz], figsize)
+        self.base = self._run(self.model if self.model.is_numeric else self.model.numeric(),
+                              duration, "accel-decel", 0.5, self.start, self.end)
+        self.widget = w.VBox([
+            w.HBox([w.VBox([w.HTML("<b>Alternative motion</b>"), self.duration, self.profile,
+                            self.accel_fraction, self.dx, self.dz]),
+                    w.VBox([w.HTML("<b>Alternative design</b>")] + list(self.param_sliders.values()))]),
+            self.status, self.image, self.table])
+        self.update()
+
+    def _run(self, mn, duration, profile, accel_fraction, start, end):
+        from .dynamics import Q_D
+        tr = self._motion(mn, duration=duration, profile=profile, accel_fraction=accel_fraction,
+                          start=start, end=end)
+        QD = Q_D(mn, tr.q, tr.qd, tr.qdd)
+        return {"model": mn, "traj": tr, "QD": QD, "peak": np.abs(QD).max(axis=0),
+                "rms": np.sqrt(np.mean(QD ** 2, axis=0)), "power": np.abs(QD * tr.qd).max(axis=0)}
+
+    def _compute(self):
+        shift = np.array([self.dx.value, 0.0, self.dz.value])
+        alt = self._run(self._numeric_now(), self.duration.value, self.profile.value,
+                        self.accel_fraction.value, self.start + shift, self.end + shift)
+        self.data = {"base": self.base, "alt": alt,
+                     "change": {k: alt[k] / np.where(self.base[k] > 0, self.base[k], np.nan) - 1
+                                for k in ("peak", "rms", "power")}}
+
+    def _draw(self):
+        from .ablation import force_unit
+        d = self.data
+        b, a = d["base"], d["alt"]
+        mn = a["model"]
+        n = mn.n
+        gs = self.fig.add_gridspec(2, n, height_ratios=(1.4, 1), left=0.08, right=0.98, top=0.9,
+                                   bottom=0.08, wspace=0.3, hspace=0.35)
+        for i in range(n):
+            ax = self.fig.add_subplot(gs[0, i])
+            ax.plot(b["traj"].t, b["QD"][:, i], color="0.5", ls="--", lw=1.5, label="baseline")
+            ax.plot(a["traj"].t, a["QD"][:, i], color=f"C{i}", lw=2, label="alternative")
+            ax.set_xlabel("time t [s]")
+            ax.set_ylabel(f"Q_D{i + 1} [{force_unit(mn, i + 1)}]")
+            ax.set_title(f"drive {i + 1}", fontsize=9)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+        ax = self.fig.add_subplot(gs[1, :])
+        x = np.arange(n)
+        for k, (key, lab) in enumerate((("peak", "peak |Q_D|"), ("rms", "RMS Q_D"),
+                                        ("power", "peak |Q_D q̇|"))):
+            v = 100 * d["change"][key]
+            bars = ax.bar(x + (k - 1) * 0.27, v, 0.25, label=lab)
+            ax.bar_label(bars, fmt="%+.0f%%", fontsize=7, padding=2)
+        ax.axhline(0, color="k", lw=0.8)
+        ax.set_xticks(x, [f"drive {i + 1}" for i in range(n)])
+        ax.set_ylabel("alternative vs baseline [%]")
+        ax.legend(fontsize=8, ncol=3)
+        ax.grid(axis="y", alpha=0.3)
+        self.fig.suptitle("Alternative against baseline: drive forces along the motion", fontsize=10)
+        rows = "".join(
+            f"<tr><td>drive {i + 1}</td><td>{b['peak'][i]:.4g}</td><td>{a['peak'][i]:.4g}</td>"
+            f"<td>{100 * d['change']['peak'][i]:+.1f} %</td><td>{force_unit(mn, i + 1)}</td></tr>"
+            for i in range(n))
+        self.table.value = ("<table><tr><th></th><th>baseline peak</th><th>alternative peak</th>"
+                            "<th>change</th><th></th></tr>" + rows + "</table>")

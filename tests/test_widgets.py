@@ -146,3 +146,79 @@ def test_surface_explorer():
     assert "different joints" in ex.status.value and ex.updates == ok
     ex.x.value = "q2"
     assert ex.status.value == "" and ex.updates == ok + 1
+
+
+def test_surface_explorer_marks_the_critical_points():
+    # s31 = m3 l3 ρ sin q3 has saddles where sin q3 = 0 and ρ = 0: (−l2 − l3, 0) and (l3 − l2, π)
+    ex = SurfaceExplorer("paper-3dof", "s31", "q2", "q3", ranges={"q2": (-0.6, 0.6), "q3": (-1.0, 4.0)},
+                         resolution=31)
+    got = sorted((k, round(float(x[0]), 9), round(float(x[1]), 9)) for k, x, _ in ex.data["critical"])
+    assert got == [("saddle", round(-P["l2"] - P["l3"], 9), 0.0),
+                   ("saddle", round(P["l3"] - P["l2"], 9), round(np.pi, 9))]
+    ex.critical.value = False
+    assert ex.data["critical"] == []
+
+
+def test_trajectory_explorer():
+    from lelib.widgets import TrajectoryExplorer
+    ex = TrajectoryExplorer("paper-3dof")
+    tr = ex.data["traj"]
+    # the point mass follows the line: the closed-form position of q(t) is p(t)
+    pos = np.array([mass_position(q) for q in tr.q])
+    np.testing.assert_allclose(pos, tr.p, atol=1e-12)
+    np.testing.assert_allclose(tr.p[-1], ex.data["end"], atol=1e-12)
+    ex.end_sliders[2].value = ex.end_sliders[2].value - 0.1
+    np.testing.assert_allclose(ex.data["traj"].p[-1], ex.data["end"], atol=1e-12)
+    assert ex.data["end"][2] == pytest.approx(ex.end[2] - 0.1)
+    # drive 2 (horizontal slide) carries no gravity: its force is purely inertial, ∝ 1/T²
+    p2 = ex.data["peak"][1]
+    ex.duration.value = 2 * ex.duration.value
+    assert ex.data["peak"][1] == pytest.approx(p2 / 4, rel=1e-9)
+    assert "peak |Q<sub>D</sub>|" in ex.table.value
+
+
+def test_ablation_explorer_updates_live():
+    from lelib.widgets import AblationExplorer
+    ex = AblationExplorer("paper-3dof")
+    inf0 = ex.data["influence"]
+    shares0 = ex.data["shares"].copy()
+    np.testing.assert_allclose(ex.data["shares"].sum(axis=1), 1.0, atol=1e-12)   # no external loads
+    assert set(ex.data["ablations"]) == {"D1*", "D1**", "D2*", "D2**", "D3*", "D3**"}
+    T = ex.duration.value
+    ex.duration.value = T / 2                  # the same path twice as fast
+    inf1 = ex.data["influence"]
+    for i in range(3):
+        for c in ("QM", "QS", "QK"):          # every inertial part ×4, gravity unchanged
+            assert inf1[i]["peak"][c] == pytest.approx(4 * inf0[i]["peak"][c], rel=1e-9, abs=1e-12)
+        assert inf1[i]["peak"]["QG"] == pytest.approx(inf0[i]["peak"]["QG"], rel=1e-12, abs=1e-12)
+    assert ex.data["shares"][2, 3] < shares0[2, 3]          # gravity's share of drive 3 falls
+    g0 = inf1[2]["peak"]["QG"]
+    ex.param_sliders["m3"].value = 2 * ex.param_sliders["m3"].value
+    assert ex.data["influence"][2]["peak"]["QG"] == pytest.approx(2 * g0, rel=1e-9)  # QG3 = −m3 g l3 cos q3
+    png = ex.image.value
+    ex.measure.value = "rms"
+    assert ex.data["measure"] == "rms" and ex.image.value != png
+    ex.phase.value = "all"
+    assert len(ex.data["traj"]) > len(inf1) and ex.data["traj"].duration == pytest.approx(T / 2)
+    # an unreachable line is reported in the status line, not raised; the last figure stays
+    n = ex.updates
+    ex.param_sliders["l3"].value = ex.param_sliders["l3"].min
+    assert "out of reach" in ex.status.value and ex.updates == n
+    ex.param_sliders["l3"].value = 0.25
+    assert ex.status.value == "" and ex.updates == n + 1
+
+
+def test_design_explorer_compares_with_the_baseline():
+    from lelib.widgets import DesignExplorer
+    ex = DesignExplorer("paper-3dof")
+    for key in ("peak", "rms", "power"):
+        np.testing.assert_allclose(ex.data["change"][key], 0.0, atol=1e-12)
+    ex.duration.value = ex.duration.value / 2
+    # drive 2 is purely inertial: peak ×4 → +300 %; drive 3 carries gravity: less than that
+    assert ex.data["change"]["peak"][1] == pytest.approx(3.0, rel=1e-9)
+    assert 0 < ex.data["change"]["peak"][2] < 3.0
+    base = ex.data["base"]["peak"].copy()
+    ex.dx.value = -0.1                        # the whole line 0.1 m closer to the column
+    np.testing.assert_allclose(ex.data["base"]["peak"], base)      # the baseline stays
+    assert ex.data["alt"]["traj"].p[0][0] == pytest.approx(ex.start[0] - 0.1)
+    assert "baseline peak" in ex.table.value
