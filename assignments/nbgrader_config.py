@@ -1,0 +1,52 @@
+"""nbgrader configuration of the lelib course (see README.md in this directory).
+
+Environment overrides: LELIB_EXCHANGE (exchange root), LELIB_CELL_TIMEOUT (seconds per
+cell), LELIB_KERNEL_MEMORY_MB (memory of a grading kernel).
+"""
+import os
+import warnings
+
+from nbconvert.preprocessors import ClearMetadataPreprocessor, CSSHTMLHeaderPreprocessor
+from nbgrader.preprocessors import (AssignLatePenalties, CheckCellMetadata, ClearHiddenTests,
+                                    GetGrades, IgnorePattern, LimitOutput, SaveAutoGrades)
+
+from lelib.nbgrader_plugins import SafeExecute, VerifyAnswers
+
+# nbgrader 0.9.6 with SQLAlchemy 2 warns on every query; keep the logs readable
+try:
+    from sqlalchemy.exc import SAWarning
+    warnings.filterwarnings("ignore", category=SAWarning)
+except ImportError:  # pragma: no cover
+    pass
+warnings.filterwarnings("ignore", category=DeprecationWarning)
+
+c = get_config()  # noqa: F821 - provided by traitlets when this file is loaded
+
+c.CourseDirectory.course_id = "lelib"
+c.CourseDirectory.root = os.path.dirname(os.path.abspath(__file__))
+
+# the filesystem exchange: one shared, world-writable directory per machine / hub
+c.Exchange.root = os.environ.get("LELIB_EXCHANGE", "/usr/local/share/nbgrader/exchange")
+
+# executing submissions
+c.Execute.timeout = int(os.environ.get("LELIB_CELL_TIMEOUT", "30"))   # seconds per cell
+c.Execute.interrupt_on_timeout = True
+c.Execute.shutdown_kernel = "immediate"     # nothing to clean up in a grading kernel
+c.GradingKernelManager.memory_limit_mb = int(os.environ.get("LELIB_KERNEL_MEMORY_MB", "4096"))
+
+# autograde: nbgrader's pipeline with SafeExecute for Execute and the verdict of every
+# test cell computed outside the student's kernel (VerifyAnswers) before it is saved
+c.Autograde.autograde_preprocessors = [
+    SafeExecute,
+    IgnorePattern,
+    ClearMetadataPreprocessor,
+    LimitOutput,
+    VerifyAnswers,
+    SaveAutoGrades,
+    AssignLatePenalties,
+    CheckCellMetadata,
+]
+c.OverwriteCells.add_missing_cells = True      # deleted test cells come back and still grade
+
+# feedback never shows hidden tests
+c.GenerateFeedback.preprocessors = [GetGrades, CSSHTMLHeaderPreprocessor, ClearHiddenTests]

@@ -1,0 +1,519 @@
+"""Grade a class with nbgrader, in parallel: ``lelib grade ASSIGNMENT`` (issue 5).
+
+    lelib grade ps3-coefficients [--course-dir assignments] [--workers N] [--timeout S]
+                [--student ID ...] [--force] [--no-feedback] [--no-export]
+
+For every submission in ``submitted/<student>/<assignment>/`` this runs **nbgrader's own
+autograde** (:meth:`nbgrader.apps.NbGraderAPI.autograde`, with the course's
+``nbgrader_config.py`` — :mod:`lelib.nbgrader_plugins` included), then nbgrader's
+``generate_feedback`` and its CSV export, and prints progress line by line.
+
+How it stays fast and safe:
+
+* **parallel workers** — N long-lived worker processes, each importing nbgrader once and
+  autograding one submission after another;
+* **one private course directory per submission** — a worker grades in a temporary
+  directory holding a copy of the gradebook (SQLite backup) and of that submission, so
+  workers never write the same database and a student's kernel never sees the real
+  course directory; the results are merged into the course's gradebook **by this
+  process only** (serialised), through nbgrader's ``Gradebook`` API: automatic scores
+  and comments are copied, manual grades are never touched;
+* **a time limit per submission** — a worker that exceeds it is killed with its
+  process group (its kernels die with it, see :mod:`lelib.grading_kernel`) and
+  replaced; the submission is reported, the batch goes on;
+* **failures are per student** — an unreadable notebook, a grader crash or a time-out
+  gives that student one clear line; the course's gradebook and ``autograded/`` keep
+  whatever they had, so re-running never loses earlier scores or manual grades.
+
+Submissions already autograded and not resubmitted since are skipped unless ``--force``.
+"""
+from __future__ import annotations
+
+import copy
+import json
+import os
+import re
+import select
+import shutil
+import signal
+import sqlite3
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+
+__all__ = ["grade", "GradeReport", "StudentResult", "register"]
+
+
+# =======================================================================================
+# results
+# =======================================================================================
+@dataclass
+class StudentResult:
+    """What happened to one submission: ``status`` is 'graded', 'failed' or 'skipped'."""
+
+    student: str
+    status: str
+    score: float | None = None
+    max_score: float | None = None
+    message: str = ""
+    seconds: float = 0.0
+
+
+@dataclass
+class GradeReport:
+    """All submissions of a run, plus where the exports went."""
+
+    assignment: str
+    results: dict = field(default_factory=dict)
+    exports: list = field(default_factory=list)
+    seconds: float = 0.0
+
+    @property
+    def failed(self):
+        return [r for r in self.results.values() if r.status == "failed"]
+
+
+# =======================================================================================
+# configuration
+# =======================================================================================
+def _load_config(course_dir):
+    from traitlets.config import Config
+    from traitlets.config.loader import PyFileConfigLoader
+    path = os.path.join(course_dir, "nbgrader_config.py")
+    if not os.path.exists(path):
+        return Config(), None
+    return PyFileConfigLoader("nbgrader_config.py", path=course_dir).load_config(), path
+
+
+def _quiet():
+    import warnings
+    warnings.filterwarnings("ignore")                # SQLAlchemy SAWarning, jupyter deprecations
+    os.environ.setdefault("PYTHONWARNINGS", "ignore")
+
+
+def _sqlite_path(db_url):
+    m = re.match(r"sqlite:///(.+)$", db_url or "")
+    return m.group(1) if m else None
+
+
+def _copy_db(src, dst):
+    """Consistent copy of a SQLite database (the backup API, safe while others read it)."""
+    with sqlite3.connect(src) as a, sqlite3.connect(dst) as b:
+        a.backup(b)
+
+
+# =======================================================================================
+# worker process
+# =======================================================================================
+def _worker_main():
+    """Entry point of a worker: JSON jobs on stdin, one JSON result line per job on stdout."""
+    proto = os.fdopen(os.dup(1), "w", buffering=1)
+    os.dup2(2, 1)                              # nothing else may write on the protocol
+    _quiet()
+    from nbgrader.apps import NbGraderAPI
+    from nbgrader.coursedir import CourseDirectory
+    from nbgrader.utils import temp_attrs
+    api = None
+    for line in sys.stdin:
+        job = json.loads(line)
+        t0 = time.monotonic()
+        if api is None:
+            cfg, _ = _load_config(job["course"])
+            cfg.CourseDirectory.root = job["course"]
+            coursedir = CourseDirectory(config=cfg)
+            api = NbGraderAPI(coursedir=coursedir, config=cfg)
+            import logging
+            api.log.setLevel(logging.WARNING)
+        try:
+            with temp_attrs(api.coursedir, root=job["root"], db_url=job["db_url"]):
+                if job["kind"] == "autograde":
+                    res = api.autograde(job["assignment"], job["student"], force=True, create=True)
+                else:
+                    res = api.generate_feedback(job["assignment"], job["student"], force=True)
+        except Exception as e:  # pragma: no cover - nbgrader itself broke
+            import traceback
+            res = {"success": False, "error": traceback.format_exc(), "log": str(e)}
+        out = {"id": job["id"], "success": bool(res.get("success")), "log": res.get("log", "") or "",
+               "error": res.get("error", "") or "", "seconds": time.monotonic() - t0}
+        proto.write(json.dumps(out) + "\n")
+        proto.flush()
+
+
+class _Worker:
+    """A worker subprocess in its own process group."""
+
+    def __init__(self, run_dir, index):
+        self.log_path = os.path.join(run_dir, f"worker-{index}.log")
+        env = dict(os.environ, PYTHONWARNINGS="ignore",
+                   JUPYTER_RUNTIME_DIR=os.path.join(run_dir, "runtime"))
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", "from lelib.grading import _worker_main; _worker_main()"],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=open(self.log_path, "ab"),
+            start_new_session=True, env=env, text=True, bufsize=1)
+        self.job = None
+        self.started = 0.0
+        self._buf = ""
+
+    def send(self, job):
+        self.job = job
+        self.started = time.monotonic()
+        self.proc.stdin.write(json.dumps(job) + "\n")
+        self.proc.stdin.flush()
+
+    def fileno(self):
+        return self.proc.stdout.fileno()
+
+    def read_result(self):
+        """The job's result, or None when the worker died (EOF)."""
+        line = self.proc.stdout.readline()
+        if not line:
+            return None
+        return json.loads(line)
+
+    def kill(self):
+        try:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        self.proc.wait()
+
+    def close(self):
+        try:
+            self.proc.stdin.close()
+            self.proc.wait(timeout=30)
+        except Exception:
+            self.kill()
+
+
+class _Pool:
+    """Up to n workers; a worker that dies or exceeds the time limit on a job is killed
+    (process group) and a fresh one takes its slot for the remaining jobs."""
+
+    def __init__(self, run_dir, n, timeout):
+        self.run_dir, self.n, self.timeout = run_dir, n, timeout
+        self.slots = [None] * n
+        self.spawned = 0
+
+    def run(self, jobs, on_result, before_send=None):
+        """Run ``jobs``; ``on_result(job, result_or_None, reason)`` as each one ends."""
+        pending = list(jobs)
+        slots = self.slots
+        while True:
+            for i in range(min(len(slots), len(jobs))):
+                if not pending or (slots[i] is not None and slots[i].job is not None):
+                    continue
+                if slots[i] is None:
+                    self.spawned += 1
+                    slots[i] = _Worker(self.run_dir, self.spawned)
+                job = pending.pop(0)
+                if before_send:
+                    before_send(job)
+                try:
+                    slots[i].send(job)
+                except OSError:                 # died before taking the job
+                    slots[i].kill()
+                    slots[i] = None
+                    on_result(job, None, "the grading process crashed")
+            busy = [w for w in slots if w is not None and w.job is not None]
+            if not busy:
+                if pending:
+                    continue
+                return
+            now = time.monotonic()
+            wait = min(w.started + self.timeout - now for w in busy)
+            ready, _, _ = select.select(busy, [], [], max(0.05, min(wait, 1.0)))
+            for w in ready:
+                res = w.read_result()
+                job, w.job = w.job, None
+                if res is None:
+                    w.kill()
+                    slots[slots.index(w)] = None
+                    on_result(job, None, "the grading process crashed")
+                else:
+                    on_result(job, res, "")
+            now = time.monotonic()
+            for w in busy:
+                if w.job is not None and now - w.started > self.timeout:
+                    job, w.job = w.job, None
+                    w.kill()
+                    slots[slots.index(w)] = None
+                    on_result(job, None, f"exceeded the time limit of {self.timeout:g} s per submission")
+
+    def close(self):
+        for w in self.slots:
+            if w is not None:
+                w.close()
+        self.slots = [None] * self.n
+
+
+# =======================================================================================
+# merging a private gradebook into the course's
+# =======================================================================================
+def _merge(main_url, job_url, assignment, student):
+    """Copy one submission's automatic scores and comments from the job's gradebook."""
+    from nbgrader.api import Gradebook
+    with Gradebook(job_url) as jgb:
+        sub = jgb.find_submission(assignment, student)
+        data = {"timestamp": sub.timestamp, "notebooks": {}}
+        for nb in sub.notebooks:
+            data["notebooks"][nb.name] = {
+                "penalty": nb.late_submission_penalty,
+                "grades": {g.name: (g.auto_score, g.needs_manual_grade) for g in nb.grades},
+                "comments": {c.name: c.auto_comment for c in nb.comments},
+            }
+        st = jgb.find_student(student)
+        who = {k: getattr(st, k) for k in ("first_name", "last_name", "email", "lms_user_id")}
+    with Gradebook(main_url) as gb:
+        gb.update_or_create_student(student, **{k: v for k, v in who.items() if v is not None})
+        kw = {"timestamp": data["timestamp"]} if data["timestamp"] is not None else {}
+        gb.update_or_create_submission(assignment, student, **kw)
+        for nb_name, nbd in data["notebooks"].items():
+            snb = gb.find_submission_notebook(nb_name, assignment, student)
+            snb.late_submission_penalty = nbd["penalty"]
+            for gname, (auto, needs) in nbd["grades"].items():
+                g = gb.find_grade(gname, nb_name, assignment, student)
+                g.auto_score = auto
+                g.needs_manual_grade = bool(needs) or g.manual_score is not None
+            for cname, auto_comment in nbd["comments"].items():
+                gb.find_comment(cname, nb_name, assignment, student).auto_comment = auto_comment
+        gb.db.commit()
+        s = gb.find_submission(assignment, student)
+        return s.score, s.max_score
+
+
+def _reason(res):
+    """One line saying why nbgrader could not autograde a submission."""
+    text = (res.get("log", "") or "") + "\n" + (res.get("error", "") or "")
+    if re.search(r"NotJSONError|does not appear to be JSON|Unreadable Notebook|JSONDecodeError", text):
+        return "the notebook is not a valid .ipynb file (it cannot be read as JSON); ask for a resubmission"
+    if "ValidationError" in text or "is not valid under any of the given schemas" in text:
+        return "the notebook does not follow the .ipynb format; ask for a resubmission"
+    if "SchemaTooOld" in text or "SchemaTooNew" in text:
+        return "the notebook's nbgrader metadata has an unsupported version"
+    if "No notebooks were matched" in text or "No notebooks found" in text:
+        return "no notebook of the assignment was found in the submission"
+    lines = [ln.strip() for ln in text.splitlines()
+             if re.match(r"^\s*[\w.]+(Error|Exception)\b", ln) and "NbGraderException" not in ln]
+    if lines:
+        return "nbgrader failed: " + lines[-1][:200]
+    errs = [ln for ln in text.splitlines() if ln.startswith("[ERROR]")]
+    return "nbgrader failed: " + (errs[-1][8:200] if errs else "see the log")
+
+
+# =======================================================================================
+# the command
+# =======================================================================================
+def grade(assignment, course_dir="assignments", *, workers=None, timeout=600.0, students=None,
+          force=False, feedback=True, export=True, out=None):
+    """Autograde, give feedback on and export one assignment of an nbgrader course.
+
+    Parameters
+    ----------
+    assignment : assignment id (a folder of ``source/`` already in the gradebook)
+    course_dir : the course directory (with ``nbgrader_config.py``)
+    workers : parallel workers (default: the number of CPUs)
+    timeout : seconds per submission before its worker is killed
+    students : only these student ids (default: every submission)
+    force : regrade submissions already autograded and not resubmitted since
+    feedback, export : run ``generate_feedback`` / write ``grades.csv`` and
+        ``grades-cells.csv`` (per cell) in the course directory
+    out : stream for progress lines (default stdout)
+
+    Returns
+    -------
+    GradeReport
+    """
+    out = out or sys.stdout
+    t_start = time.monotonic()
+    _quiet()
+    course_dir = os.path.abspath(course_dir)
+    if not os.path.isdir(course_dir):
+        raise FileNotFoundError(f"--course-dir: {course_dir} is not a directory")
+    if not isinstance(assignment, str) or not re.fullmatch(r"[\w.-]+", assignment):
+        raise ValueError(f"assignment: expected an assignment id such as ps3-coefficients, got {assignment!r}")
+    workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    if workers < 1:
+        raise ValueError("--workers: must be at least 1")
+    timeout = float(timeout)
+    if not timeout > 0:
+        raise ValueError("--timeout: must be a positive number of seconds")
+
+    from nbgrader.api import Gradebook, MissingEntry
+    from nbgrader.coursedir import CourseDirectory
+    cfg, _ = _load_config(course_dir)
+    cfg.CourseDirectory.root = course_dir
+    cd = CourseDirectory(config=cfg)
+    main_url = cd.db_url
+    main_db = _sqlite_path(main_url)
+    if main_db is None:
+        raise ValueError(f"gradebook: lelib grade needs a SQLite gradebook, the course uses {main_url}; "
+                         "use nbgrader autograde instead")
+    try:
+        with Gradebook(main_url) as gb:
+            a = gb.find_assignment(assignment)
+            notebooks = [nb.name for nb in a.notebooks]
+    except MissingEntry:
+        raise ValueError(f"assignment {assignment!r} is not in the gradebook; run "
+                         f"'nbgrader generate_assignment {assignment}' in {course_dir} first") from None
+
+    submitted_root = os.path.join(course_dir, cd.submitted_directory)
+    found = sorted(s for s in (os.listdir(submitted_root) if os.path.isdir(submitted_root) else [])
+                   if os.path.isdir(os.path.join(submitted_root, s, assignment)))
+    if students:
+        missing = sorted(set(students) - set(found))
+        if missing:
+            raise ValueError(f"--student: no submission of {assignment} by {', '.join(missing)}")
+        found = [s for s in found if s in set(students)]
+    report = GradeReport(assignment)
+    todo = []
+    for s in found:
+        src = os.path.join(submitted_root, s, assignment)
+        dst = os.path.join(course_dir, cd.autograded_directory, s, assignment)
+        if not force and os.path.isdir(dst):
+            new, old = cd.get_existing_timestamp(src), cd.get_existing_timestamp(dst)
+            if not (new is not None and old is not None and new > old):
+                report.results[s] = StudentResult(s, "skipped", message="already autograded (use --force)")
+                continue
+        todo.append(s)
+
+    print(f"lelib grade {assignment}: {len(found)} submission(s), {len(todo)} to autograde with "
+          f"{min(workers, max(1, len(todo)))} worker(s), {timeout:g} s each at most", file=out, flush=True)
+    run_dir = tempfile.mkdtemp(prefix="lelib-grade-")
+    os.makedirs(os.path.join(run_dir, "runtime"), exist_ok=True)
+    source_dir = os.path.join(course_dir, cd.source_directory, assignment)
+    done = [0]
+
+    def prepare(i, s):
+        root = os.path.join(run_dir, f"job-{i}", "course")
+        sub = os.path.join(root, cd.submitted_directory, s, assignment)
+        shutil.copytree(os.path.join(submitted_root, s, assignment), sub, symlinks=False)
+        if os.path.isdir(source_dir):        # non-notebook files that autograde restores
+            shutil.copytree(source_dir, os.path.join(root, cd.source_directory, assignment),
+                            ignore=shutil.ignore_patterns("*.ipynb", ".ipynb_checkpoints"))
+        return {"id": i, "kind": "autograde", "assignment": assignment, "student": s,
+                "course": course_dir, "root": root, "db_url": f"sqlite:///{root}/gradebook.db"}
+
+    def copy_db(job):
+        _copy_db(main_db, _sqlite_path(job["db_url"]))   # the gradebook as merged so far
+
+    jobs = [prepare(i, s) for i, s in enumerate(todo)]
+
+    def on_autograde(job, res, reason):
+        s = job["student"]
+        done[0] += 1
+        secs = res["seconds"] if res else time.monotonic() - t_start
+        if res is not None and res["success"]:
+            try:
+                score, max_score = _merge(main_url, job["db_url"], assignment, s)
+                src = os.path.join(job["root"], cd.autograded_directory, s, assignment)
+                dst = os.path.join(course_dir, cd.autograded_directory, s, assignment)
+                if os.path.isdir(dst):
+                    shutil.rmtree(dst)
+                shutil.copytree(src, dst)
+                r = StudentResult(s, "graded", score, max_score, "", secs)
+            except Exception as e:
+                r = StudentResult(s, "failed", message=f"merging the grades failed: {e}", seconds=secs)
+        else:
+            r = StudentResult(s, "failed", message=reason or _reason(res), seconds=secs)
+            with Gradebook(main_url) as gb:       # listed in the export (score 0 or earlier)
+                gb.update_or_create_student(s)
+        report.results[s] = r
+        _progress(out, done[0], len(jobs), r)
+
+    pool = _Pool(run_dir, min(workers, max(1, len(jobs))), timeout)
+    try:
+        pool.run(jobs, on_autograde, before_send=copy_db)
+        graded = [s for s, r in report.results.items() if r.status == "graded"]
+        if feedback and graded:
+            _feedback(pool, graded, assignment, course_dir, main_url, cd, report, out)
+    finally:
+        pool.close()
+
+    if export:
+        report.exports = _export(main_url, assignment, course_dir)
+        print("exported: " + ", ".join(report.exports), file=out, flush=True)
+    shutil.rmtree(run_dir, ignore_errors=True)
+    report.seconds = time.monotonic() - t_start
+    _summary(out, report, notebooks)
+    return report
+
+
+def _feedback(pool, students, assignment, course_dir, main_url, cd, report, out):
+    """nbgrader's generate_feedback for the students graded in this run, on the workers."""
+    jobs = [{"id": i, "kind": "feedback", "assignment": assignment, "student": s,
+             "course": course_dir, "root": course_dir, "db_url": main_url}
+            for i, s in enumerate(students)]
+
+    def on_feedback(job, res, reason):
+        if res is None or not res["success"]:
+            why = reason or _reason(res)
+            print(f"  feedback for {job['student']} failed: {why}", file=out, flush=True)
+            report.results[job["student"]].message += f" (no feedback: {why})"
+
+    pool.run(jobs, on_feedback)
+    print(f"feedback: {os.path.join(course_dir, cd.feedback_directory)}/<student>/{assignment}/",
+          file=out, flush=True)
+
+
+def _export(main_url, assignment, course_dir):
+    """nbgrader's CSV export of the assignment, plus the per-cell CSV."""
+    from nbgrader.api import Gradebook
+    from nbgrader.plugins import CsvExportPlugin
+    from .nbgrader_plugins import CellCsvExportPlugin
+    paths = [os.path.join(course_dir, "grades.csv"), os.path.join(course_dir, "grades-cells.csv")]
+    with Gradebook(main_url) as gb:
+        CsvExportPlugin(to=paths[0], assignment=[assignment]).export(gb)
+        CellCsvExportPlugin(to=paths[1], assignment=[assignment]).export(gb)
+    return paths
+
+
+def _fmt(x):
+    return "-" if x is None else (f"{x:g}")
+
+
+def _progress(out, k, n, r):
+    w = len(str(n))
+    if r.status == "graded":
+        line = f"[{k:>{w}}/{n}] {r.student:<16} {_fmt(r.score):>6} / {_fmt(r.max_score):<6} ({r.seconds:.1f} s)"
+    else:
+        line = f"[{k:>{w}}/{n}] {r.student:<16} FAILED: {r.message}"
+    print(line, file=out, flush=True)
+
+
+def _summary(out, report, notebooks):
+    n = len(report.results)
+    g = sum(r.status == "graded" for r in report.results.values())
+    sk = sum(r.status == "skipped" for r in report.results.values())
+    f = len(report.failed)
+    print(f"done in {report.seconds:.1f} s: {g} graded, {sk} skipped, {f} failed", file=out, flush=True)
+    for r in report.failed:
+        print(f"  {r.student}: {r.message} — nothing in the gradebook was changed for this student",
+              file=out, flush=True)
+    del n, notebooks
+
+
+# =======================================================================================
+# CLI
+# =======================================================================================
+def register(subparsers):
+    """Add ``lelib grade`` to the ``lelib`` command line."""
+    p = subparsers.add_parser("grade", help="autograde an nbgrader assignment in parallel, then "
+                                            "feedback and CSV export")
+    p.add_argument("assignment", help="assignment id, e.g. ps3-coefficients")
+    p.add_argument("--course-dir", default="assignments", help="nbgrader course directory (default: assignments)")
+    p.add_argument("--workers", type=int, default=None, help="parallel workers (default: CPUs)")
+    p.add_argument("--timeout", type=float, default=600.0, help="seconds per submission (default 600)")
+    p.add_argument("--student", action="append", default=None, help="only this student (repeatable)")
+    p.add_argument("--force", action="store_true", help="regrade submissions already autograded")
+    p.add_argument("--no-feedback", action="store_true", help="skip generate_feedback")
+    p.add_argument("--no-export", action="store_true", help="skip the CSV export")
+    p.set_defaults(func=_cmd_grade)
+
+
+def _cmd_grade(args):
+    grade(args.assignment, args.course_dir, workers=args.workers, timeout=args.timeout,
+          students=args.student, force=args.force, feedback=not args.no_feedback,
+          export=not args.no_export)
+    return 0
