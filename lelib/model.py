@@ -144,6 +144,17 @@ class Link:
         return replace(self, body=body, before=self.before.subs(values), after=self.after.subs(values))
 
 
+def _is_number(v):
+    """A real or complex number (int, float, numpy or sympy number) — not a bool, str or symbol."""
+    if isinstance(v, (bool, np.bool_, str)):
+        return False
+    try:
+        e = sp.sympify(v)
+    except (sp.SympifyError, TypeError, ValueError):
+        return False
+    return isinstance(e, sp.Expr) and e.is_number
+
+
 def _simp(T):
     return T.applyfunc(sp.expand)
 
@@ -167,6 +178,8 @@ class Model:
         for i, L in enumerate(links):
             if not isinstance(L, Link):
                 raise TypeError(f"links[{i}]: expected a lelib Link, got {type(L).__name__}")
+        if isinstance(gravity, str):    # would be read character by character as symbols
+            raise TypeError(f"gravity: expected a 3-vector [gx, gy, gz], got the string {gravity!r}")
         try:
             g = list(gravity)
         except TypeError:
@@ -174,10 +187,13 @@ class Model:
         if len(g) != 3:
             raise ValueError(f"gravity: expected 3 components [gx, gy, gz], got {len(g)}")
         self.links = tuple(links)
-        self.gravity = sp.Matrix([sp.sympify(x) for x in g])
+        try:
+            self.gravity = sp.Matrix([sp.sympify(x) for x in g])
+        except (sp.SympifyError, TypeError, ValueError):
+            raise TypeError(f"gravity: components must be numbers or sympy expressions, got {g}") from None
         for x in self.gravity:
-            if x.is_number and not x.is_finite:
-                raise ValueError(f"gravity: components must be finite, got {list(self.gravity)}")
+            if x.is_number and (not x.is_finite or not x.is_real):
+                raise ValueError(f"gravity: components must be finite real numbers, got {list(self.gravity)}")
         self.name = name
         self.description = description
         self.defaults = {}
@@ -258,11 +274,25 @@ class Model:
         return Model(links, self.gravity.subs(mapping), self.name, defaults, self.description)
 
     def numeric(self, values=None, **kw):
-        """A fully numeric copy: defaults, overridden by ``values``; error if symbols remain."""
-        vals = {s.name: v for s, v in self.defaults.items()}
-        vals.update({(k.name if isinstance(k, sp.Symbol) else str(k)): v for k, v in (values or {}).items()})
-        vals.update(kw)
-        vals = {k: v for k, v in vals.items() if any(s.name == k for s in self.free_symbols)}
+        """A fully numeric copy: defaults, overridden by ``values``; error if symbols remain.
+
+        A name in ``values`` that is not a free parameter (a typo, or one already
+        substituted) is an error rather than silently ignored, and so is a value that is
+        not a number.
+        """
+        given = {(k.name if isinstance(k, sp.Symbol) else str(k)): v for k, v in (values or {}).items()}
+        given.update(kw)
+        free = {s.name for s in self.free_symbols}
+        for k, v in given.items():
+            if k not in free:
+                raise ValueError(f"numeric: {k!r} is not a free parameter of model {self.name!r}; "
+                                 f"its free parameters are {sorted(free)}"
+                                 + ("" if free else " (the model is already numeric: start from the "
+                                    "symbolic model, e.g. load_model(name).numeric(...))"))
+            if not _is_number(v):
+                raise ValueError(f"numeric: {k} must be a number, got {v!r}")
+        vals = {s.name: v for s, v in self.defaults.items() if s.name in free}
+        vals.update(given)
         m = self.subs(vals) if vals else self
         if m.free_symbols:
             raise ValueError(f"model {self.name!r}: no value for {sorted(s.name for s in m.free_symbols)}; "

@@ -139,6 +139,40 @@ def test_bad_transforms_and_models():
         bare.arrays
 
 
+def test_numeric_refuses_unknown_names_and_non_numbers():
+    """A typo in a parameter name used to be dropped silently: the default was used instead."""
+    sym = load_model("paper-3dof")
+    with pytest.raises(ValueError, match=r"numeric: 'm_3' is not a free parameter of model "
+                                         r"'paper-3dof'; its free parameters are \['R1'"):
+        sym.numeric(m_3=5.0)
+    with pytest.raises(ValueError, match="numeric: 'zz' is not a free parameter"):
+        sym.numeric({"zz": 1.0})
+    # an already numeric model: overriding a parameter is not possible any more, say so
+    with pytest.raises(ValueError, match=r"'m3' is not a free parameter.*already numeric"):
+        sym.numeric().numeric(m3=5.0)
+    # a parameter fixed by subs is not free any more
+    with pytest.raises(ValueError, match="'m3' is not a free parameter"):
+        sym.subs(m3=3.0).numeric(m3=4.0)
+    for bad in ("heavy", sp.Symbol("x"), True, None):
+        with pytest.raises(ValueError, match="numeric: m3 must be a number"):
+            sym.numeric(m3=bad)
+    # the overrides that are given do reach the model
+    assert lelib.coefficient(sym.numeric(m3=5.0), "m333", [0, 0, 0]) == pytest.approx(5.0 * 0.25 ** 2)
+    assert lelib.coefficient(sym.numeric({sym.symbol("m3"): np.float64(5.0)}), "m333",
+                             [0, 0, 0]) == pytest.approx(5.0 * 0.25 ** 2)
+
+
+def test_gravity_string_or_complex_is_refused():
+    links = load_model("paper-3dof").numeric().links
+    # a string used to become the symbolic gravity (a, b, c), character by character
+    with pytest.raises(TypeError, match="gravity: expected a 3-vector .* got the string 'abc'"):
+        Model(links, gravity="abc")
+    with pytest.raises(ValueError, match="gravity: components must be finite real numbers"):
+        Model(links, gravity=(0, 0, 1j))
+    with pytest.raises(TypeError, match="gravity: components must be numbers or sympy expressions"):
+        Model(links, gravity=(0, 0, object()))
+
+
 # ---------------------------------------------------------------------------------------
 # configurations
 # ---------------------------------------------------------------------------------------
