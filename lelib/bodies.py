@@ -155,6 +155,10 @@ def validate_pseudo_inertia(H, *, where: str = "body"):
             raise ValueError(f"{where}: pseudo-inertia must be symmetric (H = Hᵀ)")
         return
     A = np.array(H.tolist(), dtype=float)
+    if not np.all(np.isfinite(A)):      # finite for sympy (arbitrary precision), not as floats
+        i, j = np.argwhere(~np.isfinite(A))[0]
+        raise ValueError(f"{where}: pseudo-inertia entries must be finite floating-point numbers; "
+                         f"H[{i + 1},{j + 1}] = {H[i, j]} overflows")
     scale = max(1.0, float(np.abs(A).max()))
     if not np.allclose(A, A.T, rtol=0, atol=_TOL * scale):
         i, j = np.unravel_index(np.argmax(np.abs(A - A.T)), A.shape)

@@ -26,6 +26,7 @@ A string value is a sympy expression; its names become positive real symbols
 """
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import re
@@ -147,13 +148,20 @@ def _body(spec, where, symbols):
                 if k in ("axis", "origin"):
                     kw[k] = v
                 elif k == "hollow":
-                    kw[k] = bool(v)
+                    if not isinstance(v, bool):      # bool("no") would be True
+                        raise ModelFileError(f"{where}: field 'primitive.hollow': expected true or "
+                                             f"false, got {v!r}")
+                    kw[k] = v
                 elif k in ("position", "size", "center", "offset"):
                     kw[k] = _vector(v, 3, f"{where}: field 'primitive.{k}'", symbols)
                 else:
                     kw[k] = _expr(v, f"{where}: field 'primitive.{k}'", symbols)
-            b = fn(**kw)
-            return b
+            missing = [a for a, prm in inspect.signature(fn).parameters.items()
+                       if prm.default is inspect.Parameter.empty and a not in kw]
+            if missing:
+                raise ModelFileError(f"{where}: field 'primitive': {kind} needs "
+                                     f"{', '.join(repr(a) for a in missing)} (missing)")
+            return fn(**kw)
         mass = _expr(spec["mass"], f"{where}: field 'mass'", symbols)
         com = _vector(spec.get("com", [0, 0, 0]), 3, f"{where}: field 'com'", symbols)
         inertia = spec.get("inertia", [0, 0, 0, 0, 0, 0])

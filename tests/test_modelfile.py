@@ -66,6 +66,16 @@ def _base(**link):
     (dict(colour="red"), r"link 1: unknown field\(s\) \['colour'\]"),
     (dict(primitive={"type": "cone", "mass": 1}), r"link 1: .*unknown primitive 'cone'"),
     (dict(pseudo_inertia=[[1, 0], [0, 1]]), r"link 1: give the body as one of"),
+    # bool("no") is True: a silent hollow sphere
+    (dict(primitive={"type": "sphere", "mass": 1, "radius": 0.1, "hollow": "no"}),
+     r"link 1: field 'primitive.hollow': expected true or false, got 'no'"),
+    # not Python's "slender_rod() missing 1 required positional argument"
+    (dict(primitive={"type": "slender_rod", "mass": 1}),
+     r"link 1: field 'primitive': slender_rod needs 'length' \(missing\)"),
+    (dict(primitive={"type": "thin_tube", "length": 1}),
+     r"link 1: field 'primitive': thin_tube needs 'mass', 'radius' \(missing\)"),
+    # finite for sympy, infinite as a float: not a deep eigenvalue failure
+    (dict(mass="1e400"), r"link 1: .*pseudo-inertia entries must be finite floating-point"),
 ])
 def test_bad_link_fields_name_the_file_link_and_field(change, match):
     data = _base(**change)
@@ -117,3 +127,11 @@ def test_string_values_are_symbols_and_numeric_needs_values():
         m.numeric()
     mn = m.numeric(L=2.0, m=3.0)
     assert mn.is_numeric
+
+
+def test_hollow_flag_is_read_as_given():
+    for hollow, k in ((True, 2 / 3), (False, 2 / 5)):
+        data = _base(a=0, primitive={"type": "sphere", "mass": 2.0, "radius": 0.5, "hollow": hollow})
+        mn = model_from_dict(data, source="arm.yaml")
+        # the sphere sits on the joint axis: m111 is its moment k m r²
+        assert float(lelib.coefficient(mn, "m111")) == pytest.approx(k * 2.0 * 0.25)
