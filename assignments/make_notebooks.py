@@ -305,7 +305,173 @@ $q_2 + l_2/2$, which brings back a term linear in $q_2$.
     return nb
 
 
-BUILDERS = {"ps1-transforms": ps1, "ps2-pseudo-inertia": ps2, "ps3-coefficients": ps3}
+# =======================================================================================
+# ps4 — drive forces along the paper's motion, ablations
+# =======================================================================================
+SETUP_MOTION = SETUP_PAPER + r"""
+import numpy as np
+from lelib.exercises import paper_motion
+from lelib.models import PAPER_3DOF_DEFAULTS
+
+# the arm's numbers (kg, m, m/s²) as a substitution {symbol: value}
+values = {sp.Symbol(k, positive=True): v for k, v in PAPER_3DOF_DEFAULTS.items()}
+
+# the acceleration phase of the paper's motion: t (N,), q, qd, qdd (N, 3)
+motion = paper_motion()
+t, q, qd, qdd = motion.t, motion.q, motion.qd, motion.qdd
+"""
+
+PS4_QD = r"""
+# the coefficients of problem set 3, evaluated along the motion
+coef = dict(
+    m111=m1*R1**2, m211=m2*(l2**2/3 + a2**2/12 + q2**2), m311=m3*(l2 + q2 + l3*cos(q3))**2,
+    m222=m2, m322=m3, m323=-m3*l3*sin(q3), m333=m3*l3**2,
+    s221=-m2*q2, s321=-m3*(q2 + l2 + l3*cos(q3)), s323=-m3*l3*cos(q3),
+    s331=m3*l3*(q2 + l2 + l3*cos(q3))*sin(q3),
+    k211=m2*q2, k311=m3*(l2 + q2 + l3*cos(q3)), k312=-m3*l3*(l2 + q2 + l3*cos(q3))*sin(q3),
+    QG3=-m3*g*l3*cos(q3))
+C = {k: np.broadcast_to(sp.lambdify((q1, q2, q3), e.subs(values), "numpy")(*q.T), t.shape)
+     for k, e in coef.items()}
+qd1, qd2, qd3 = qd.T
+qdd1, qdd2, qdd3 = qdd.T
+m11 = C["m111"] + C["m211"] + C["m311"]
+
+# the equations of motion (23), solved for the drive forces
+QD = np.column_stack([
+    m11 * qdd1 + 2 * (C["k211"] + C["k311"]) * qd1 * qd2 + 2 * C["k312"] * qd1 * qd3,
+    (C["m222"] + C["m322"]) * qdd2 + C["m323"] * qdd3 + (C["s221"] + C["s321"]) * qd1**2
+    + C["s323"] * qd3**2,
+    C["m323"] * qdd2 + C["m333"] * qdd3 + C["s331"] * qd1**2 - C["QG3"],
+])
+"""
+
+
+def _peak_ratio(expr):
+    return f"np.abs(QD[:, {expr[0]}] - ({expr[1]})).max() / np.abs(QD[:, {expr[0]}]).max()"
+
+
+def ps4():
+    nb = Notebook("ps4-drive-forces")
+    nb.md(r"""
+# Problem set 4 — drive forces along the paper's motion, and what neglecting an effect costs
+
+The point mass $m_3$ travels a straight line, first with constant acceleration, then
+with constant deceleration to rest (Figs. 2–3); the setup cell gives the **acceleration
+phase** of that motion — `t`, and the joint values, rates and accelerations `q`, `qd`,
+`qdd` (arrays $N \times 3$, obtained by inverse kinematics) — and the arm's numbers
+`values`.  Numeric answers are accepted within the tolerance the check states.
+
+The equations of motion (23):
+
+$(m_{111} + m_{211} + m_{311})\ddot q_1 + 2(k_{211} + k_{311})\dot q_1 \dot q_2 + 2k_{312}\dot q_1 \dot q_3 = Q_{D1}$
+
+$(m_{222} + m_{322})\ddot q_2 + m_{323}\ddot q_3 + (s_{221} + s_{321})\dot q_1^2 + s_{323}\dot q_3^2 = Q_{D2}$
+
+$m_{332}\ddot q_2 + m_{333}\ddot q_3 + s_{331}\dot q_1^2 = Q_{D3} + Q_{G3}$
+""")
+    nb.setup(SETUP_MOTION)
+    nb.item("QD", PS4_QD, prompt=r"""
+**1.** The drive forces `QD` ($N \times 3$: N·m, N, N·m) along the motion, from (23) and
+your coefficients of problem set 3.""")
+    nb.item("QD_peak", "QD_peak = np.abs(QD).max(axis=0)",
+            prompt=r"**2.** `QD_peak`: the peak $\max_t |Q_{Di}(t)|$ of each drive (array of 3).")
+    nb.item("D1_k0_error", "D1_k0 = m11 * qdd1\nD1_k0_error = " + _peak_ratio((0, "D1_k0")), prompt=r"""
+**3.** The paper's ablation $D_1^*(k = 0)$: drive 1 with the Coriolis coefficients
+$k_{11} = k_{12} = 0$.  Give its error relative to the drive's peak,
+$\max_t |Q_{D1} - D_1^*| / \max_t |Q_{D1}|$.""")
+    nb.item("D2_s0_error", 'D2_s0 = (C["m222"] + C["m322"]) * qdd2 + C["m323"] * qdd3\n'
+            "D2_s0_error = " + _peak_ratio((1, "D2_s0")), prompt=r"""
+**4.** The same for $D_2^*(s = 0)$: drive 2 with $s_{21} = s_{23} = 0$.""")
+    nb.item("D3_m0_error", 'D3_m0 = C["s331"] * qd1**2 - C["QG3"]\n'
+            "D3_m0_error = " + _peak_ratio((2, "D3_m0")), prompt=r"""
+**5.** And for $D_3^{**}(m = 0)$: drive 3 with $m_{32} = m_{33} = 0$.""")
+    nb.item("share_m_D1", r"""
+QM1 = np.abs(m11 * qdd1).max()
+QK1 = np.abs(2 * (C["k211"] + C["k311"]) * qd1 * qd2 + 2 * C["k312"] * qd1 * qd3).max()
+share_m_D1 = QM1 / (QM1 + QK1)      # Q_S1 = Q_G1 = 0 for this arm
+""", prompt=r"""
+**6.** The share of the tangential inertial force in drive 1's peaks,
+$\max|Q_{M1}| \,/\, (\max|Q_{M1}| + \max|Q_{S1}| + \max|Q_{K1}| + \max|Q_{G1}|)$ with
+$Q_{M1} = m_{11}\ddot q_1$, $Q_{K1} = 2(k_{11}\dot q_1\dot q_2 + k_{12}\dot q_1\dot q_3)$
+(here $Q_{S1} = Q_{G1} = 0$).""")
+    nb.item("dominant_D3", r"""
+peaks = {"tangential": np.abs(C["m323"] * qdd2 + C["m333"] * qdd3).max(),
+         "centrifugal": np.abs(C["s331"] * qd1**2).max(),
+         "Coriolis": 0.0,
+         "gravity": np.abs(C["QG3"]).max()}
+dominant_D3 = max(peaks, key=peaks.get)
+""", prompt=r"""
+**7.** Which effect has the largest peak on drive 3: `"tangential"`, `"centrifugal"`,
+`"Coriolis"` or `"gravity"`?""")
+    return nb
+
+
+# =======================================================================================
+# ps5 — extrema of the coefficients
+# =======================================================================================
+SETUP_EXTREMA = SETUP_PAPER + r"""
+import numpy as np
+from lelib.exercises import NEWTON_START
+from lelib.models import PAPER_3DOF_DEFAULTS
+
+values = {sp.Symbol(k, positive=True): v for k, v in PAPER_3DOF_DEFAULTS.items()}
+
+# the total coefficient M_11 of the arm (problem set 3)
+m11 = m1*R1**2 + m2*(l2**2/3 + a2**2/12 + q2**2) + m3*(l2 + q2 + l3*cos(q3))**2
+"""
+
+KIND = r"""
+def kind(H):
+    # sufficient condition (15)-(17): the sign of the second differential
+    lam = np.linalg.eigvalsh(np.array(H.evalf(), dtype=float))
+    return "minimum" if (lam > 0).all() else "maximum" if (lam < 0).all() else "saddle"
+"""
+
+
+def ps5():
+    nb = Notebook("ps5-extrema")
+    nb.md(r"""
+# Problem set 5 — where the inertial coefficients peak (section 3)
+
+A coefficient $c(q)$ has a critical point where $\partial c/\partial q_s = 0$ for all $s$
+(eq. (11)); it is a minimum (maximum) where its second differential
+$\sum_{pq} \partial^2 c/\partial q_p \partial q_q\, dq_p\, dq_q$ is positive (negative)
+definite, a saddle where it takes both signs.  Newton's method solves $\nabla c = 0$ by
+$\nabla^2 c(x^{(k)})\, \Delta x^{(k)} = -\nabla c(x^{(k)})$, $x^{(k+1)} = x^{(k)} + \Delta x^{(k)}$.
+
+Work with $m_{11}(q_2, q_3)$ (given in the setup cell) and $s_{31}$; the variables are
+$x = (q_2, q_3)$.  Symbolic answers are `sympy` objects, numeric ones numbers/arrays.
+""")
+    nb.setup(SETUP_EXTREMA)
+    nb.item("grad_m11", "grad_m11 = Matrix([sp.diff(m11, q2), sp.diff(m11, q3)])", prompt=r"""
+**1.** The gradient $\nabla m_{11} = (\partial m_{11}/\partial q_2,\ \partial m_{11}/\partial q_3)^T$ as a $2\times 1$ Matrix.""")
+    nb.item("hess_m11", "hess_m11 = sp.hessian(m11, (q2, q3))",
+            prompt=r"**2.** The Hessian $\nabla^2 m_{11}$ in $(q_2, q_3)$, a $2\times 2$ Matrix.")
+    nb.item("q2_star", "q2_star = sp.solve(grad_m11[0].subs(q3, pi), q2)[0]", prompt=r"""
+**3.** At $q_3 = \pi$ (the load folded back) $\partial m_{11}/\partial q_3 = 0$; find the
+$q_2^*$ where $\partial m_{11}/\partial q_2 = 0$ too (an expression in the parameters).""")
+    nb.item("kind_m11", KIND.strip() + "\n\nkind_m11 = kind(hess_m11.subs({q2: q2_star, q3: pi}).subs(values))",
+            prompt=r"""
+**4.** What kind of critical point is $(q_2^*, \pi)$ for the arm's numbers `values`:
+`"minimum"`, `"maximum"` or `"saddle"`?""")
+    nb.item("newton_step", r"""
+at = {q2: NEWTON_START[0], q3: NEWTON_START[1], **values}
+dx = -hess_m11.subs(at).inv() * grad_m11.subs(at)
+newton_step = np.array(NEWTON_START) + np.array(dx.evalf(), dtype=float).ravel()
+""", prompt=r"""
+**5.** One Newton step for $\nabla m_{11} = 0$ from $x^{(0)} = $ `NEWTON_START`
+$= (q_2, q_3)$, with the arm's numbers: give $x^{(1)}$ as an array of 2 numbers.""")
+    nb.item("kind_s31", r"""
+s31 = m3*l3*(q2 + l2 + l3*cos(q3))*sin(q3)
+kind_s31 = kind(sp.hessian(s31, (q2, q3)).subs({q2: l3 - l2, q3: pi}).subs(values))
+""", prompt=r"""
+**6.** $s_{31} = m_3 l_3 (q_2 + l_2 + l_3\cos q_3)\sin q_3$ is stationary at
+$(q_2, q_3) = (l_3 - l_2, \pi)$.  What kind of critical point is it?""")
+    return nb
+
+
+BUILDERS = {"ps1-transforms": ps1, "ps2-pseudo-inertia": ps2, "ps3-coefficients": ps3,
+            "ps4-drive-forces": ps4, "ps5-extrema": ps5}
 
 
 def build(name):

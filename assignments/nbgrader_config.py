@@ -8,9 +8,10 @@ import warnings
 
 from nbconvert.preprocessors import ClearMetadataPreprocessor, CSSHTMLHeaderPreprocessor
 from nbgrader.preprocessors import (AssignLatePenalties, CheckCellMetadata, ClearHiddenTests,
-                                    GetGrades, IgnorePattern, LimitOutput, SaveAutoGrades)
+                                    ClearOutput, GetGrades, IgnorePattern,
+                                    LimitOutput, OverwriteKernelspec, SaveAutoGrades)
 
-from lelib.nbgrader_plugins import SafeExecute, VerifyAnswers
+from lelib.nbgrader_plugins import DeduplicateCells, RestoreCells, SafeExecute, VerifyAnswers
 
 # nbgrader 0.9.6 with SQLAlchemy 2 warns on every query; keep the logs readable
 try:
@@ -46,7 +47,10 @@ c.Autograde.autograde_preprocessors = [
     AssignLatePenalties,
     CheckCellMetadata,
 ]
-c.OverwriteCells.add_missing_cells = True      # deleted test cells come back and still grade
+# deleted test cells come back (and still grade); duplicated ones are dropped
+c.Autograde.sanitize_preprocessors = [ClearOutput, DeduplicateCells, OverwriteKernelspec,
+                                      RestoreCells, CheckCellMetadata]
+c.OverwriteCells.add_missing_cells = True
 
 # feedback never shows hidden tests
 c.GenerateFeedback.preprocessors = [GetGrades, CSSHTMLHeaderPreprocessor, ClearHiddenTests]

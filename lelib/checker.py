@@ -686,7 +686,7 @@ def _tolerance_text(rtol, atol, unit=""):
     u = f" {unit}" if unit else ""
     parts = []
     if rtol:
-        parts.append(f"{rtol * 100:.3g} % relative")
+        parts.append(f"{rtol * 100:.3g} % relative" if rtol >= 1e-3 else f"{rtol:g} relative")
     if atol:
         parts.append(f"{atol:g}{u} absolute")
     return "tolerance " + (" or ".join(parts) if parts else "exact")

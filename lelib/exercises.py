@@ -10,7 +10,13 @@ assignments, the self-checks and the graders can never disagree with the library
   ``d2A03_q3q3``, ``dA02_q3`` (an index above k: exactly zero);
 * ``ps2-pseudo-inertia`` — ``H_tube H_bar H_point`` (the bodies of ``paper-3dof``),
   ``H_box`` (a box with a corner at the frame origin), ``Izz_tube``;
-* ``ps4-drive-forces`` and ``ps5-extrema`` — see :data:`EXERCISES`.
+* ``ps4-drive-forces`` — along the paper's motion (:func:`paper_motion`, acceleration
+  phase): ``QD`` (drive forces by eq. (23)), ``QD_peak``, the errors of the paper's
+  ablations ``D1_k0_error`` (``D1*``), ``D2_s0_error`` (``D2*``), ``D3_m0_error``
+  (``D3**``), ``share_m_D1`` (the tangential share of drive 1's peaks), ``dominant_D3``;
+* ``ps5-extrema`` — ``grad_m11``, ``hess_m11`` (in q2, q3), ``q2_star`` (the critical
+  q2 of m11 at q3 = π), ``kind_m11``, ``newton_step`` (from :data:`NEWTON_START`),
+  ``kind_s31``.
 
 Symbols are matched by name; the probe ranges follow the model: revolute coordinates
 are angles, prismatic ones lengths, every parameter positive.
@@ -25,7 +31,8 @@ from functools import lru_cache
 
 import sympy as sp
 
-__all__ = ["Exercise", "get", "names", "reference", "EXERCISES", "PAPER_SYMBOLS"]
+__all__ = ["Exercise", "get", "names", "reference", "EXERCISES", "PAPER_SYMBOLS", "paper_motion",
+           "NEWTON_START", "EFFECT_CHOICES", "CRITICAL_CHOICES"]
 
 #: the symbols of the paper's example, as the assignments define them
 PAPER_SYMBOLS = "q1 q2 q3 m1 m2 m3 R1 l1 l2 l3 a2 g"
@@ -79,6 +86,32 @@ def _paper():
     return load_model("paper-3dof")
 
 
+@lru_cache(maxsize=None)
+def _paper_numeric():
+    return _paper().numeric()
+
+
+def paper_motion():
+    """The paper's motion (Figs. 2–3) with :data:`lelib.reproduce.DEFAULTS`, acceleration phase.
+
+    The point mass travels the straight line of the defaults with constant acceleration
+    for half the duration; returns a :class:`lelib.trajectory.Trajectory` (``t q qd qdd``).
+    """
+    from .reproduce import DEFAULTS as D
+    from .trajectory import line_trajectory
+    tr = line_trajectory(_paper_numeric(), D["line"]["start"], D["line"]["end"], D["duration"],
+                         profile=D["profile"], accel_fraction=D["accel_fraction"], samples=D["samples"],
+                         wrist=D["branch"]["wrist"], reach=D["branch"]["reach"])
+    return tr.phase("acceleration")
+
+
+#: where the Newton step of ps5 starts, (q2, q3) with q1 = 0
+NEWTON_START = (0.05, 2.8)
+#: answers naming an inertial effect, and a kind of critical point
+EFFECT_CHOICES = ("tangential", "centrifugal", "Coriolis", "gravity")
+CRITICAL_CHOICES = ("minimum", "maximum", "saddle", "degenerate")
+
+
 def _paper_ranges():
     m = _paper()
     r = {s.name: "positive" for s in m.parameters}
@@ -128,6 +161,70 @@ def _bodies():
     }
 
 
+def _applied():
+    """ps4 (drive forces, ablations) and ps5 (extrema) references."""
+    import numpy as np
+    from . import ablation, extrema
+    arm, sym = _paper_numeric(), _paper()
+
+    def influence():
+        return ablation.influence(arm, paper_motion())
+
+    def ab(key):
+        return lambda: ablation.paper_ablations(arm, paper_motion(), which=[key])[key]["error_peak"]
+
+    def dominant():
+        share = influence()[2]["share_peak"]
+        names = dict(zip(("QM", "QS", "QK", "QG"), EFFECT_CHOICES))
+        return names[max(names, key=lambda c: share[c])]
+
+    def qstar():
+        sols = extrema.critical_points_symbolic(sym, "m11", joints=(2, 3))
+        return next(s["point"][sym.q[1]] for s in sols if s["point"].get(sym.q[2]) == sp.pi)
+
+    def kind_m11():
+        q2 = float(qstar().subs({p: v for p, v in sym.defaults.items()}))
+        return extrema.classify(extrema.hessian(arm, "m11", [0.0, q2, np.pi], joints=(2, 3)))
+
+    def kind_s31():
+        d = sym.defaults
+        q2 = float(sym.symbol("l3").subs(d) - sym.symbol("l2").subs(d))
+        return extrema.classify(extrema.hessian(arm, "s31", [0.0, q2, np.pi], joints=(2, 3)))
+
+    def newton():
+        d = extrema.derivatives(arm, "m11", [0.0, *NEWTON_START], joints=(2, 3))
+        return np.asarray(NEWTON_START) - np.linalg.solve(d["hessian"], d["gradient"])
+
+    ranges = _paper_ranges()
+    E = Exercise
+    a4, a5 = "ps4-drive-forces", "ps5-extrema"
+    items = [
+        E("QD", "array", lambda: ablation.drive_forces(arm, paper_motion()).QD, a4,
+          "drive forces (N, 3) by eq. (23) along the acceleration phase", rtol=1e-6, atol=1e-6),
+        E("QD_peak", "array", lambda: np.abs(ablation.drive_forces(arm, paper_motion()).QD).max(axis=0),
+          a4, "max |Q_D,i| per drive", rtol=1e-6, atol=1e-9),
+        E("D1_k0_error", "number", ab("D1*"), a4, "max|D1 − D1*(k = 0)| / max|D1|", rtol=1e-5),
+        E("D2_s0_error", "number", ab("D2*"), a4, "max|D2 − D2*(s = 0)| / max|D2|", rtol=1e-5),
+        E("D3_m0_error", "number", ab("D3**"), a4, "max|D3 − D3**(m = 0)| / max|D3|", rtol=1e-5),
+        E("share_m_D1", "number", lambda: influence()[0]["share_peak"]["QM"], a4,
+          "tangential share of drive 1's peak forces", rtol=1e-5),
+        E("dominant_D3", "choice", dominant, a4, "the effect with the largest share on drive 3",
+          choices=EFFECT_CHOICES),
+        E("grad_m11", "expression", lambda: extrema.gradient(sym, "m11", joints=(2, 3)), a5,
+          "∇m11 in (q2, q3), eq. (12)", ranges=ranges),
+        E("hess_m11", "expression", lambda: extrema.hessian(sym, "m11", joints=(2, 3)), a5,
+          "Hessian of m11 in (q2, q3)", ranges=ranges),
+        E("q2_star", "expression", qstar, a5, "critical q2 of m11 at q3 = π", ranges=ranges),
+        E("kind_m11", "choice", kind_m11, a5, "kind of that critical point (default parameters)",
+          choices=CRITICAL_CHOICES),
+        E("newton_step", "array", newton, a5, "one Newton step for ∇m11 = 0 from NEWTON_START",
+          rtol=1e-8, atol=1e-10),
+        E("kind_s31", "choice", kind_s31, a5, "kind of s31's critical point at q2 = l3 − l2, q3 = π",
+          choices=CRITICAL_CHOICES),
+    ]
+    return {e.name: e for e in items}
+
+
 def _build_registry():
     reg = {}
     ranges = _paper_ranges()
@@ -138,6 +235,7 @@ def _build_registry():
     reg["H_box"] = Exercise("H_box", "expression", _box_corner, "ps2-pseudo-inertia",
                             "box m with edges a, b, c along x, y, z, one corner at the frame origin",
                             symbols="m a b c")
+    reg.update(_applied())
     return reg
 
 

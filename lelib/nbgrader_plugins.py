@@ -20,6 +20,13 @@ Configured in ``assignments/nbgrader_config.py``; plain ``nbgrader autograde`` a
   verdict — no kernel traceback, hidden test line or reference reaches the feedback —
   so redefining ``lelib``, the checker, ``sympy``, builtins or IPython inside the
   submission cannot raise a score.
+* :class:`DeduplicateCells` — nbgrader's ``DeduplicateIds`` (the last copy of a
+  duplicated cell keeps its id) that removes the other copies' nbgrader metadata
+  instead of leaving an empty one, which nbgrader 0.9.6 then rejects as an
+  "old metadata schema" and fails the whole submission.
+* :class:`RestoreCells` — nbgrader's ``OverwriteCells`` whose re-insertion of deleted
+  test cells also works when the cell before them was deleted too (nbgrader 0.9.6
+  fails the whole submission with a ``KeyError`` there).
 * :class:`CellCsvExportPlugin` — ``nbgrader export`` of every graded cell (per cell
   auto / manual / final score), besides nbgrader's per-assignment CSV.
 """
@@ -36,11 +43,11 @@ from nbclient.exceptions import CellTimeoutError, DeadKernelError
 from nbgrader import utils as nbutils
 from nbgrader.api import Gradebook, MissingEntry
 from nbgrader.plugins import ExportPlugin
-from nbgrader.preprocessors import Execute, NbGraderPreprocessor
+from nbgrader.preprocessors import DeduplicateIds, Execute, NbGraderPreprocessor, OverwriteCells
 from traitlets import Bool, Float, Integer
 
-__all__ = ["GradingKernelManager", "SafeExecute", "VerifyAnswers", "CellCsvExportPlugin",
-           "submitted_names"]
+__all__ = ["GradingKernelManager", "SafeExecute", "VerifyAnswers", "RestoreCells", "DeduplicateCells",
+           "CellCsvExportPlugin", "submitted_names"]
 
 _SUBMIT = re.compile(r"""submit_answer\(\s*(['"])([A-Za-z][A-Za-z0-9_]*)\1""")
 
@@ -193,6 +200,56 @@ class SafeExecute(Execute):
 
 
 # =======================================================================================
+# deleted cells
+# =======================================================================================
+class DeduplicateCells(DeduplicateIds):
+    """Duplicated grade ids: the last copy keeps the id, the others become plain cells."""
+
+    def preprocess_cell(self, cell, resources, cell_index):
+        cell, resources = super().preprocess_cell(cell, resources, cell_index)
+        if "nbgrader" in cell.metadata and not cell.metadata["nbgrader"]:
+            del cell.metadata["nbgrader"]
+        return cell, resources
+
+
+class RestoreCells(OverwriteCells):
+    """``OverwriteCells`` that puts a deleted grade cell back after the nearest earlier cell
+    of the source that is still in the submission (or first, when none is), and copes
+    with the cells ``DeduplicateIds`` stripped (nbgrader 0.9.6 raises ``KeyError`` on both)."""
+
+    def add_missing_grade_cells(self, nb, resources):
+        source_nb = self.gradebook.find_notebook(self.notebook_id, self.assignment_id)
+        order = [c.name for c in source_nb.source_cells]
+        source = {c.name: c for c in source_nb.source_cells}
+        solutions = {c.name for c in source_nb.solution_cells}
+
+        def present():
+            ids = ((c.metadata.get("nbgrader") or {}).get("grade_id") for c in nb.cells)
+            return {gid: i for i, gid in enumerate(ids) if gid}
+
+        for gc in sorted(source_nb.grade_cells, key=lambda c: order.index(c.name) if c.name in order else 0):
+            where = present()
+            if gc.name in where or gc.name not in source:
+                continue
+            self.log.warning("Missing grade cell %s encountered, adding it back", gc.name)
+            cell = self.missing_cell_transform(source[gc.name], gc.max_score,
+                                               is_solution=gc.name in solutions)
+            before = [where[n] for n in order[:order.index(gc.name)] if n in where]
+            nb.cells.insert(max(before) + 1 if before else 0, cell)
+        return nb, resources
+
+    def add_missing_task_cells(self, nb, resources):
+        # nbgrader's version fails on cells whose metadata DeduplicateIds emptied
+        source_nb = self.gradebook.find_notebook(self.notebook_id, self.assignment_id)
+        source = {c.name: c for c in source_nb.source_cells}
+        have = {(c.metadata.get("nbgrader") or {}).get("grade_id") for c in nb.cells}
+        for tc in source_nb.task_cells:
+            if tc.name not in have and tc.name in source:
+                nb.cells.append(self.missing_cell_transform(source[tc.name], tc.max_score, is_task=True))
+        return nb, resources
+
+
+# =======================================================================================
 # verdicts outside the kernel
 # =======================================================================================
 class VerifyAnswers(NbGraderPreprocessor):
@@ -208,8 +265,7 @@ class VerifyAnswers(NbGraderPreprocessor):
             src = gb.find_notebook(notebook_id, assignment_id)
             self._sources = {c.name: c.source for c in src.source_cells}
             expected = {c.name for c in src.solution_cells} | {c.name for c in src.grade_cells}
-        present = {c.metadata.nbgrader.get("grade_id") for c in nb.cells
-                   if "nbgrader" in c.metadata and c.metadata.nbgrader.get("grade_id")}
+        present = {(c.metadata.get("nbgrader") or {}).get("grade_id") for c in nb.cells} - {None}
         self._missing = sorted(expected - present)
         if self._missing:
             self.log.warning("%s/%s: cells missing from the submission: %s", resources["nbgrader"]["student"],
