@@ -55,14 +55,34 @@ def _check_duration(duration):
     return T
 
 
+def _fraction(value, name):
+    if isinstance(value, (bool, str)):
+        raise TypeError(f"{name}: expected a number (a fraction of the duration), got {value!r}")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: expected a number (a fraction of the duration), got {value!r}") from None
+
+
+def _finite_vector(value, n, name, what):
+    """A finite n-vector as floats, or a ValueError naming the field."""
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected {what}, got {value!r}") from None
+    if v.shape != (n,) or not np.all(np.isfinite(v)):
+        raise ValueError(f"{name}: expected {what}, got {v.tolist()}")
+    return v
+
+
 def _check_profile(profile, accel_fraction, blend):
     if profile not in PROFILES:
         raise ValueError(f"profile: unknown profile {profile!r}; use one of {', '.join(PROFILES)}")
-    f = float(accel_fraction)
+    f = _fraction(accel_fraction, "accel_fraction")
     if not 0 < f < 1:
         raise ValueError(f"accel_fraction: the acceleration phase is a fraction of the duration "
                          f"strictly between 0 and 1, got {accel_fraction!r}")
-    b = float(blend)
+    b = _fraction(blend, "blend")
     if not 0 < b <= 0.5:
         raise ValueError(f"blend: the trapezoid's acceleration (= deceleration) phase is a fraction "
                          f"of the duration in (0, 0.5], got {blend!r}")
@@ -111,7 +131,10 @@ def time_law(t, duration, profile="accel-decel", *, accel_fraction=0.5, blend=0.
     """
     T = _check_duration(duration)
     f, b = _check_profile(profile, accel_fraction, blend)
-    t = np.asarray(t, dtype=float)
+    try:
+        t = np.asarray(t, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"t: expected times in seconds (numbers), got {t!r}") from None
     if not np.all(np.isfinite(t)):
         raise ValueError("t: times must be finite")
     eps = 1e-12 * T
@@ -619,10 +642,8 @@ def line_trajectory(model, start, end, duration, *, profile="accel-decel", accel
     _require_numeric(model)
     T = _check_duration(duration)
     phases = profile_phases(T, profile, accel_fraction=accel_fraction, blend=blend)
-    p0, p1 = (np.asarray(v, dtype=float) for v in (start, end))
-    for nm, v in (("start", p0), ("end", p1)):
-        if v.shape != (3,) or not np.all(np.isfinite(v)):
-            raise ValueError(f"line {nm}: expected 3 finite coordinates (metres), got {v.tolist()}")
+    p0, p1 = (_finite_vector(v, 3, f"line {nm}", "3 finite coordinates (metres)")
+              for v, nm in ((start, "start"), (end, "end")))
     if np.linalg.norm(p1 - p0) == 0:
         raise ValueError("line: start and end coincide; a line needs two distinct points")
     t = _times(T, samples, phases)
@@ -686,13 +707,17 @@ def joint_trajectory(model, q_start, q_end, duration, *, profile="quintic", acce
     >>> tr.q.tolist(), tr.qd[1].tolist()
     ([[0.0, 0.0], [0.5, 1.0], [1.0, 2.0]], [0.9375, 1.875])
     """
-    n = model if isinstance(model, (int, np.integer)) else model.n
+    if isinstance(model, (int, np.integer)) and not isinstance(model, (bool, np.bool_)) and model >= 1:
+        n = int(model)
+    elif hasattr(model, "links") and hasattr(model, "n"):
+        n = model.n
+    else:
+        raise TypeError(f"model: expected a lelib Model or the number of joints (an integer >= 1), "
+                        f"got {model!r}")
     T = _check_duration(duration)
     phases = profile_phases(T, profile, accel_fraction=accel_fraction, blend=blend)
-    q0, q1 = (np.asarray(v, dtype=float) for v in (q_start, q_end))
-    for nm, v in (("q_start", q0), ("q_end", q1)):
-        if v.shape != (n,) or not np.all(np.isfinite(v)):
-            raise ValueError(f"{nm}: expected {n} finite joint values, got {v.tolist()}")
+    q0, q1 = (_finite_vector(v, n, nm, f"{n} finite joint values")
+              for v, nm in ((q_start, "q_start"), (q_end, "q_end")))
     t = _times(T, samples, phases)
     s, sd, sdd = time_law(t, T, profile, accel_fraction=accel_fraction, blend=blend)
     dq = q1 - q0

@@ -269,3 +269,27 @@ def test_other_bad_input(arm):
         line_trajectory(arm, START, END, 1.0, wrist="up")
     with pytest.raises(ValueError, match="closed form needs a point"):
         line_trajectory(arm, START, END, 1.0, point=(0.1, 0.05, 0), ik="closed-form")
+
+
+def test_wrong_types_name_the_field(arm):
+    """Strings and None where numbers belong: the field is named, no bare numpy/float() error."""
+    with pytest.raises(ValueError, match="line start: expected 3 finite coordinates.*'origin'"):
+        line_trajectory(arm, "origin", END, 1.0)
+    with pytest.raises(ValueError, match="line end: expected 3 finite coordinates"):
+        line_trajectory(arm, START, ["a", "b", "c"], 1.0)
+    with pytest.raises(TypeError, match="accel_fraction: expected a number.*'half'"):
+        line_trajectory(arm, START, END, 1.0, accel_fraction="half")
+    with pytest.raises(TypeError, match="accel_fraction: expected a number.*None"):
+        time_law([0.1], 1.0, accel_fraction=None)
+    with pytest.raises(TypeError, match="blend: expected a number"):
+        time_law([0.1], 1.0, "trapezoid", blend=[0.2])
+    with pytest.raises(TypeError, match="t: expected times in seconds"):
+        time_law(["soon"], 1.0)
+    with pytest.raises(ValueError, match="q_start: expected 3 finite joint values"):
+        joint_trajectory(arm, ["x", 0, 0], [1, 1, 1], 1.0)
+    for bad in ("3", True, 0, None):
+        with pytest.raises(TypeError, match="model: expected a lelib Model or the number of joints"):
+            joint_trajectory(bad, [0, 0, 0], [1, 1, 1], 1.0)
+    # a model, symbolic or numeric, and a plain joint count all work
+    for m in (arm, lelib.load_model("paper-3dof"), 3, np.int64(3)):
+        assert joint_trajectory(m, [0, 0, 0], [1, 2, 3], 1.0, samples=3).q[-1].tolist() == [1, 2, 3]
