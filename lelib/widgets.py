@@ -554,7 +554,8 @@ class _MotionBase(_Explorer):
         self.model = load_model(model) if not hasattr(model, "links") else model
         self.param_sliders = _param_sliders(self.model, () if self.model.is_numeric else params, {})
         self.duration = _slider("duration T [s]", 0.3, 6.0, duration)
-        self.profile = w.Dropdown(options=_PROFILES, value=profile, description="time law")
+        self.profile = w.Dropdown(options=_PROFILES, value=profile, description="time law",
+                                  layout=w.Layout(width="max-content"))
         self.accel_fraction = _slider("acceleration fraction", 0.1, 0.9, accel_fraction)
         self.start = np.asarray(DEFAULTS["line"]["start"] if start is None else start, float)
         self.end = np.asarray(DEFAULTS["line"]["end"] if end is None else end, float)
@@ -739,17 +740,21 @@ class AblationExplorer(_MotionBase):
         part = "acceleration phase" if "acceleration" in seg.phases and len(seg.phases) == 1 else "whole motion"
         self.fig.suptitle(f"Influence of the inertial forces on the drives — {part}, "
                           f"T = {self.duration.value:.3g} s", fontsize=10)
+        td = "<td style='padding:0 8px;text-align:right'>{}</td>"
+        head = ("<tr><th></th><th style='padding:0 8px'>peak |Q<sub>D</sub>|</th>"
+                + "".join(f"<th style='padding:0 8px'>{c}</th>" for c in ("tangential", "centrifugal",
+                                                                         "Coriolis", "gravity"))
+                + "<th style='padding:0 8px'>error of each ablation (of the peak)</th></tr>")
         rows = []
         for inf in d["influence"]:
             i = inf["drive"]
             abl = [v for v in d["ablations"].values() if v["drive"] == i]
-            err = " ".join(f"{v['label']}: {100 * (v['error_peak'] or 0):.1f} %" for v in abl)
-            sh = " ".join(f"{c[1:]} {100 * (inf['share_peak'][c] or 0):.0f}%" for c in self.EFFECTS)
-            rows.append(f"<tr><td>drive {i}</td><td style='text-align:right'>{inf['peak']['QD']:.4g} "
-                        f"{inf['unit']}</td><td>{sh}</td><td>{err}</td></tr>")
-        self.table.value = ("<table><tr><th></th><th>peak |Q<sub>D</sub>|</th><th>peak shares</th>"
-                            "<th>error of the ablation, relative to the peak</th></tr>"
-                            + "".join(rows) + "</table>")
+            err = ", ".join(f"{v['label']}: {100 * (v['error_peak'] or 0):.1f} %" for v in abl)
+            rows.append(f"<tr><th style='padding:0 8px'>drive {i}</th>"
+                        + td.format(f"{inf['peak']['QD']:.4g} {inf['unit']}")
+                        + "".join(td.format(f"{100 * (inf['share_peak'][c] or 0):.1f} %") for c in self.EFFECTS)
+                        + f"<td style='padding:0 8px'>{err}</td></tr>")
+        self.table.value = "<table>" + head + "".join(rows) + "</table>"
 
 
 class DesignExplorer(_MotionBase):

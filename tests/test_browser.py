@@ -9,8 +9,8 @@ Chromium is driven through Playwright (``executable_path``; no ``playwright inst
 It opens the notebook, waits until the kernel is really ready (the REST API reports it idle *and*
 the notebook shows it idle), runs all cells — retrying "Run All" if the first cell never got an
 execution count, the known way a command sent too early is lost — and waits for every code cell
-to finish. Then: a widget is rendered and visible, no error or stderr output is on the page, and a
-screenshot is saved. Teardown shuts the kernels down through the API and stops the server, its
+to finish. Then: a widget is rendered and visible, its figure is drawn and is redrawn when a slider
+moves, no error or stderr output is on the page, and a screenshot is saved. Teardown shuts the kernels down through the API and stops the server, its
 process group and every process it spawned (kernels run in sessions of their own), each by PID.
 """
 from __future__ import annotations
@@ -243,6 +243,15 @@ def test_run_all_in_jupyterlab(lab, tmp_path):
             image = page.locator(".jp-OutputArea-output .jupyter-widgets img").first
             image.wait_for(state="attached", timeout=30_000)
             assert image.evaluate("e => e.naturalWidth") > 100, "the explorer's figure did not render"
+
+            # the explorer is live: nudge its first slider from the keyboard, the figure is redrawn
+            src0 = image.evaluate("e => e.src")
+            handle = page.locator(".jp-OutputArea-output .jupyter-widgets .widget-slider .noUi-handle").first
+            handle.focus()
+            for _ in range(3):
+                page.keyboard.press("ArrowRight")
+            page.wait_for_function("([el, s]) => el.src !== s", arg=[image.element_handle(), src0],
+                                   timeout=30_000)
 
             stderr = page.locator(".jp-RenderedText[data-mime-type='application/vnd.jupyter.stderr']")
             texts = stderr.all_inner_texts()
