@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dynamics import Q_F_links, dynamics_terms, kinetostatics
+from .dynamics import Q_F_links, _as_rate, dynamics_terms, kinetostatics
 from .kinematics import as_q
 from .notation import Coefficient, pairs, parse_name
 
@@ -151,7 +151,13 @@ def parse_zero(model, zero):
             "QF": np.ones((n, n), bool)}
     if zero is None:
         return keep
-    items = [zero] if isinstance(zero, str) else list(zero)
+    if isinstance(zero, str):
+        items = [zero]
+    elif isinstance(zero, (list, tuple, set, frozenset)):
+        items = list(zero)
+    else:
+        raise TypeError(f"zero: expected a class or coefficient name, or a list of them "
+                        f"(e.g. 'k' or ['m22', 'm23']), got {zero!r}")
     for it in items:
         if not isinstance(it, str):
             raise TypeError(f"zero: expected class or coefficient names (strings), got {it!r}")
@@ -205,8 +211,7 @@ def ablate(model, traj, zero, *, loads=None):
     if qd is None:
         raise ValueError("traj: ablation needs q, q̇ and q̈ — pass a Trajectory or (q, qd, qdd)")
     qa, one = as_q(model, q)
-    qda, _ = as_q(model, qd, "qd")
-    qdda, _ = as_q(model, qdd, "qdd")
+    qda, qdda = _as_rate(model, qd, qa, "qd"), _as_rate(model, qdd, qa, "qdd")
     keep = parse_zero(model, zero)
     t = _terms(model, qa, qda, qdda, loads)
     out = (np.einsum("nkij,kij->ni", t["QM"], keep["QM"])
@@ -224,6 +229,7 @@ def paper_ablations(model, traj, *, loads=None, which=None):
     printed), ``label``, ``QD`` (the ablated drive force, (N,)), ``full`` (the drive force
     ``D_i``), and the error of the ablation relative to the drive force's peak and RMS
     (``error_peak = max|D − D*| / max|D|``, ``error_rms = rms(D − D*) / rms(D)``).
+    ``which``: one key or a list of keys (default all six).
 
     >>> import lelib
     >>> from lelib.trajectory import line_trajectory
@@ -233,7 +239,7 @@ def paper_ablations(model, traj, *, loads=None, which=None):
     >>> ab['D1*']['zero'], round(ab['D1*']['error_peak'], 3)   # neglecting Coriolis on drive 1
     (['k11', 'k12'], 0.306)
     """
-    keys = list(PAPER_ABLATIONS) if which is None else list(which)
+    keys = list(PAPER_ABLATIONS) if which is None else [which] if isinstance(which, str) else list(which)
     for k in keys:
         if k not in PAPER_ABLATIONS:
             raise ValueError(f"which: unknown ablation {k!r}; the paper's are {', '.join(PAPER_ABLATIONS)}")

@@ -176,3 +176,21 @@ def test_bad_input(arm, traj):
         paper_ablations(arm, traj, which=["D4"])
     with pytest.raises(TypeError, match="zero"):
         ablate(arm, traj, [3])
+
+
+def test_more_bad_input_names_the_field(arm, traj):
+    # an int instead of a name or a list: not "'int' object is not iterable"
+    with pytest.raises(TypeError, match=r"zero: expected a class or coefficient name, or a list"):
+        ablate(arm, traj, 3)
+    # rates that do not match the configurations: not a numpy broadcast error
+    with pytest.raises(ValueError, match=r"qd: shape \(2, 3\) does not match q's \(3, 3\)"):
+        ablate(arm, (traj.q[:3], traj.qd[:2], traj.qdd[:3]), "m")
+    # one key as a string is that key, not its characters 'D', '1', '*'
+    one = paper_ablations(arm, traj, which="D1*")
+    assert list(one) == ["D1*"]
+    assert np.array_equal(one["D1*"]["QD"], paper_ablations(arm, traj)["D1*"]["QD"])
+
+
+def test_one_rate_row_is_broadcast_like_lelib_Q_D(arm, traj):
+    q, qd, qdd = traj.q[:5], traj.qd[7], traj.qdd[7]
+    assert np.allclose(ablate(arm, (q, qd, qdd), []), lelib.Q_D(arm, q, qd, qdd), rtol=0, atol=1e-12)
