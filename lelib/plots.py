@@ -109,6 +109,7 @@ def coefficient_figure(model, traj, names, *, title=None, ax=None):
     ``names`` are paper names (``'m11'``, ``'m211'``, sums ``'m211+m311'``); values come
     from :func:`lelib.ablation.coefficient_history`.  Returns the Figure.
     """
+    _need_times(traj)
     names = [names] if isinstance(names, str) else list(names)
     hist = coefficient_history(model, traj, names)
     units = []
@@ -134,6 +135,13 @@ def coefficient_figure(model, traj, names, *, title=None, ax=None):
     return fig
 
 
+def _need_times(traj):
+    """Time histories need the sample times: a Trajectory, not bare joint values."""
+    if not hasattr(traj, "t"):
+        raise TypeError(f"traj: expected a lelib Trajectory (with times t), got {type(traj).__name__}; "
+                        "make one with lelib.trajectory.line_trajectory or joint_trajectory")
+
+
 def _mark_phases(axes, traj):
     ph = getattr(traj, "phases", {}) or {}
     for name, (a, b) in ph.items():
@@ -155,6 +163,9 @@ def drive_figure(model, traj, drive, *, ablations=None, loads=None, title=None, 
     if isinstance(drive, bool) or not isinstance(drive, (int, np.integer)) or not 1 <= drive <= model.n:
         raise ValueError(f"drive: expected 1..{model.n} (1-based), got {drive!r}")
     i = int(drive) - 1
+    _need_times(traj)
+    if isinstance(ablations, str):
+        ablations = [ablations]
     if ablations is None:
         ablations = [k for k, v in PAPER_ABLATIONS.items() if v["drive"] == drive]
     if isinstance(ablations, dict):
@@ -195,6 +206,7 @@ def surface_figure(model, name, box, *, joints=(2, 3), q_fixed=None, resolution=
     """
     from .extrema import surface
 
+    joints = (2, 3) if joints is None else joints
     X, Y, Z = surface(model, name, box, joints=joints, q_fixed=q_fixed, resolution=resolution)
     if ax is None:
         fig = new_figure(figsize=(7.0, 5.6), projection="3d")
@@ -206,7 +218,7 @@ def surface_figure(model, name, box, *, joints=(2, 3), q_fixed=None, resolution=
     floor = float(Z.min() - 0.15 * (Z.max() - Z.min() + 1e-300))
     ax.contour(X, Y, Z, levels=15, zdir="z", offset=floor, cmap="viridis", linewidths=0.7, zorder=0)
     ax.set_zlim(floor, float(Z.max()))
-    j1, j2 = (joints if joints is not None else (2, 3))
+    j1, j2 = joints
     unit = lambda j: "m" if model.kinds[j - 1] == "prismatic" else "rad"
     ax.set_xlabel(f"$q_{j1}$ [{unit(j1)}]")
     ax.set_ylabel(f"$q_{j2}$ [{unit(j2)}]")
