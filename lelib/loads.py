@@ -43,6 +43,7 @@ class Load:
     def __post_init__(self):
         if not isinstance(self.link, (int, np.integer)) or isinstance(self.link, bool):
             raise TypeError(f"load link: expected an integer (1-based), got {self.link!r}")
+        object.__setattr__(self, "link", int(self.link))      # np.int64 → int (repr, JSON)
         if self.frame not in ("world", "link"):
             raise ValueError(f"load frame: expected 'world' or 'link', got {self.frame!r}")
         for name in ("force", "moment", "point"):

@@ -105,3 +105,8 @@ def test_partly_symbolic_configuration():
     full = lelib.M(model).subs(model.q[1], sp.Rational(1, 10))
     assert sp.simplify(Mq - full) == sp.zeros(3, 3)
     assert lelib.dA(model, 2, [3]) == sp.zeros(4, 4)
+
+
+def test_numpy_integer_link_is_a_plain_int():
+    ld = lelib.Load(link=np.int64(3), force=(0, 0, -10.0))
+    assert type(ld.link) is int and repr(ld).startswith("Load(link=3,")
