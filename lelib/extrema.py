@@ -348,7 +348,10 @@ def classify(hess, *, rtol=1e-7, atol=1e-12):
     >>> classify(np.diag([2.0, -1.0])), classify(np.diag([2.0, 0.0]))
     ('saddle', 'degenerate')
     """
-    Hm = np.asarray(hess, dtype=float)
+    try:
+        Hm = np.asarray(hess, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"hessian: expected a square matrix of numbers (…, d, d), got {hess!r}") from None
     if Hm.ndim < 2 or Hm.shape[-1] != Hm.shape[-2]:
         raise ValueError(f"hessian: expected a square matrix (…, d, d), got shape {Hm.shape}")
     lam = np.linalg.eigvalsh(0.5 * (Hm + np.swapaxes(Hm, -1, -2)))

@@ -140,6 +140,8 @@ def test_classify():
     assert list(ex.classify(np.stack([np.eye(2), -np.eye(2)]))) == ["minimum", "maximum"]
     with pytest.raises(ValueError, match="square"):
         ex.classify(np.zeros((2, 3)))
+    with pytest.raises(TypeError, match="hessian: expected a square matrix of numbers"):
+        ex.classify("x")
 
 
 def test_newton_finds_the_minimum_of_m11(arm):
