@@ -203,13 +203,15 @@ def _as_scalar_expr(answer, name, ref_is_constant):
                                        "write it without quotes, in the symbols defined at the top.")
     if isinstance(answer, sp.MatrixBase) or isinstance(answer, (list, tuple, np.ndarray, dict, set)):
         return None, _type_error(name, f"got {_describe(answer)}; expected a single expression.")
-    if isinstance(answer, (numbers.Number, np.number)):
+    if isinstance(answer, (numbers.Number, np.number)) and not isinstance(answer, sp.Basic):
         if isinstance(answer, (complex, np.complexfloating)) and answer.imag != 0:
             return None, _type_error(name, f"got {_describe(answer)}; expected a real expression.")
+        if isinstance(answer, (numbers.Integral, np.integer)):
+            return sp.Integer(int(answer)), None      # 0 or 1 is an expression; diagnosed below
         if not ref_is_constant:
             return None, _type_error(name, f"got {_describe(answer)}; expected an expression in the "
                                            "problem's symbols, not a plain number.")
-        return sp.sympify(answer.real if isinstance(answer, complex) else answer), None
+        return sp.sympify(float(answer.real if isinstance(answer, complex) else answer)), None
     if isinstance(answer, sp.Basic):
         if isinstance(answer, sp.Equality) or isinstance(answer, sp.core.relational.Relational):
             return None, _type_error(name, "got an equation or inequality; assign only the expression "

@@ -1,0 +1,205 @@
+"""Grading parts on their own: the answer wire format, the grading kernel's limits, and
+SafeExecute surviving runaway cells (issue 5).  The whole nbgrader pipeline is in
+test_grading_pipeline.py."""
+import io
+import json
+import os
+import subprocess
+import sys
+import textwrap
+import time
+from contextlib import redirect_stdout
+
+import nbformat
+import numpy as np
+import pytest
+import sympy as sp
+
+from lelib import answers
+from lelib.answers import AnswerFormatError, decode, encode, find_answers, parse_srepr, submit_answer
+
+PY = sys.executable
+
+
+# ---------------------------------------------------------------------------------------
+# wire format
+# ---------------------------------------------------------------------------------------
+x = sp.Symbol("x", positive=True)
+q3 = sp.Symbol("q3", real=True)
+
+
+@pytest.mark.parametrize("value", [
+    sp.cos(q3) ** 2 / 3 + x, sp.Matrix([[x, sp.pi], [sp.sqrt(2) * sp.I, sp.Float(0.1)]]),
+    sp.Rational(-7, 3), sp.E ** x, sp.atan2(x, q3), sp.Abs(q3), sp.oo, sp.Integer(-5),
+    1, -2.5, 1 + 2j, "minimum", None, True, [1, x], (1.5, 2), np.array([[1.0, 2.0], [3.0, 4.0]]),
+])
+def test_roundtrip(value):
+    back = decode(json.loads(json.dumps(encode(value))))
+    if isinstance(value, np.ndarray):
+        assert np.array_equal(back, value)
+    elif isinstance(value, sp.MatrixBase):
+        assert sp.Matrix(back) == value
+    else:
+        assert back == value and type(back) in (type(value), sp.Integer, sp.Rational, sp.Float) or \
+            isinstance(value, sp.Basic) and back == value
+
+
+def test_unserializable_values_keep_their_type_name():
+    f = decode(encode(lambda: 0))
+    assert callable(f)
+    o = decode(encode(object()))
+    assert "object" in repr(o)
+    assert decode(encode(sp.Function("f")(x))).func.__name__ == "f"
+
+
+@pytest.mark.parametrize("text,why", [
+    ("__import__('os').system('true')", "only sympy constructors"),
+    ("Symbol('x').subs", "unexpected syntax"),
+    ("eval('1')", "'eval' is not a sympy constructor"),
+    ("lambda: 0", "unexpected syntax"),
+    ("[c for c in ()]", "unexpected syntax"),
+    ("Pow(Integer(3), Integer(1000000000))", "too large"),
+    ("Integer(10**10)", "malformed Integer"),
+    ("Symbol('a b')", "identifiers"),
+    ("Function('__import__')(Integer(1))", "function name"),
+    ("Symbol('x', evil=lambda: 0)", "unexpected keyword"),
+    ("Add(" * 500 + ")" * 500, "nested too deeply|not a valid"),
+    ("x" * (answers.MAX_CHARS + 1), "too large"),
+    ("Float('1', precision=10**9)", "literals"),
+    ("Float('1', precision=100000)", "precision"),
+])
+def test_parse_srepr_rejects_anything_but_sympy(text, why, tmp_path):
+    with pytest.raises(AnswerFormatError, match=why):
+        parse_srepr(text)
+
+
+def test_find_answers_reads_only_well_formed_marker_lines():
+    buf = io.StringIO()
+    with redirect_stdout(buf):
+        print("noise @@lelib-answer@@ {}")
+        submit_answer("m311", x ** 2)
+        print("@@lelib-answer@@ {not json")
+        print('@@lelib-answer@@ {"type": "str"}')            # no name
+        submit_answer("m311", x ** 3)                      # the last one wins
+        submit_answer("k", "max")
+    got = find_answers(buf.getvalue())
+    assert sorted(got) == ["k", "m311"]
+    assert decode(got["m311"]) == x ** 3
+
+
+def test_submit_answer_never_raises():
+    class Broken:
+        def __repr__(self):
+            raise RuntimeError("no")
+
+    buf = io.StringIO()
+    with redirect_stdout(buf):
+        submit_answer("a", Broken())
+        submit_answer("b", sp.Symbol("y") ** (10 ** 7) + 0 * x)   # big but serializable
+        submit_answer("c", "z" * 10 ** 6)
+    got = find_answers(buf.getvalue())
+    assert set(got) == {"a", "b", "c"}
+    assert got["a"]["type"] == "other"
+
+
+# ---------------------------------------------------------------------------------------
+# the grading kernel: limits, dies with its parent
+# ---------------------------------------------------------------------------------------
+def test_memory_limit_turns_a_hog_into_memory_error():
+    code = textwrap.dedent("""
+        from lelib.grading_kernel import apply_limits
+        apply_limits(memory_mb=600, cpu_s=60)
+        try:
+            hog = [b"x" * 2**26 for _ in range(40)]     # 2.5 GB, touched
+            print("no limit")
+        except MemoryError:
+            print("MemoryError")
+    """)
+    out = subprocess.run([PY, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.stdout.strip() == "MemoryError", out.stderr
+
+
+def test_kernel_dies_with_its_parent(tmp_path):
+    pidfile = tmp_path / "pid"
+    parent = textwrap.dedent(f"""
+        import subprocess, sys, time
+        child = subprocess.Popen([sys.executable, "-c",
+            "from lelib.grading_kernel import _die_with_parent; _die_with_parent();"
+            "import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); time.sleep(120)"])
+        open({str(pidfile)!r}, "w").write(str(child.pid))
+        time.sleep(1.0)
+    """)
+    subprocess.run([PY, "-c", parent], timeout=60)
+    pid = int(pidfile.read_text())
+    for _ in range(50):
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        os.kill(pid, 9)
+        pytest.fail("the kernel outlived the process that launched it")
+
+
+# ---------------------------------------------------------------------------------------
+# SafeExecute: a runaway cell costs that cell only
+# ---------------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_safe_execute_survives_hangs_crashes_and_hogs(tmp_path):
+    from lelib.nbgrader_plugins import GradingKernelManager, SafeExecute
+    from traitlets.config import Config
+    cells = [
+        "x = 41",
+        "import signal\nsignal.signal(signal.SIGINT, signal.SIG_IGN)\nwhile True:\n    pass",
+        "x += 1\nprint(x)",
+        "import os\nos._exit(3)",
+        "print(x)",
+        "hog = [b'x' * 2**26 for _ in range(40)]",
+        "print('alive', x)",
+        "while True:\n    pass",                                # interruptible: no restart
+        "print('still', x)",
+    ]
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(c) for c in cells])
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    cfg = Config()
+    cfg.Execute.timeout = 3
+    cfg.GradingKernelManager.memory_limit_mb = 1200
+    ex = SafeExecute(config=cfg)
+    t0 = time.monotonic()
+    nb, _ = ex.preprocess(nb, {"metadata": {"path": str(tmp_path)}})
+    took = time.monotonic() - t0
+
+    def text(i):
+        return "".join(o.get("text", "") for o in nb.cells[i].outputs if o.output_type == "stream")
+
+    def enames(i):
+        return [o.ename for o in nb.cells[i].outputs if o.output_type == "error"]
+
+    assert "CellTimeoutError" in enames(1)
+    assert text(2).strip() == "42"                      # the state before the hang was replayed
+    assert enames(3) == ["KernelDied"]
+    assert text(4).strip() == "42"
+    assert "MemoryError" in enames(5)
+    assert text(6).strip() == "alive 42"
+    assert enames(7) and "KernelDied" not in enames(7)
+    assert text(8).strip() == "still 42"
+    assert ex._restarts == 2
+    assert took < 120
+
+
+def test_grading_kernel_manager_launches_the_limited_kernel():
+    from lelib.nbgrader_plugins import GradingKernelManager
+    km = GradingKernelManager(kernel_name="python3")
+    spec = km.kernel_spec
+    assert spec.argv[:3] == [sys.executable, "-m", "lelib.grading_kernel"]
+    assert spec.env["LELIB_GRADING"] == "1" and spec.env["PYTHONWARNINGS"] == "ignore"
+    assert spec.env["LELIB_KERNEL_MEMORY_MB"] == "4096"
+
+
+def test_submitted_names_reads_the_instructor_source():
+    from lelib.nbgrader_plugins import submitted_names
+    src = '### BEGIN HIDDEN TESTS\nsubmit_answer("m111", m111)\nsubmit_answer(\'QG3\', QG3)\n' \
+          '### END HIDDEN TESTS\nassert_answer("m111", m111)'
+    assert submitted_names(src) == ["m111", "QG3"]
+    assert submitted_names("assert x == 1") == []
