@@ -58,7 +58,19 @@ def _figure(size, layout="constrained"):
 def _models(model, params):
     """(symbolic-or-numeric model, numeric model) from a name, a Model and overrides."""
     m = load_model(model) if not hasattr(model, "links") else model
+    names = {p.name for p in m.parameters}
+    unknown = sorted(set(params) - names)
+    if unknown:
+        raise ValueError(f"parameters: {unknown} are not parameters of model {m.name!r}; "
+                         f"its parameters are {sorted(names) or 'none (it is numeric)'}")
     return m, (m.numeric(params) if not m.is_numeric or params else m)
+
+
+def _choice(field, value, options):
+    """``value`` if it is one of ``options``, else a ValueError naming the field and the choices."""
+    if value not in options:
+        raise ValueError(f"{field}: expected one of {list(options)}, got {value!r}")
+    return value
 
 
 def _q_label(model, i):
@@ -116,8 +128,10 @@ def _esc(x):
 
 def _slider(desc, lo, hi, value, step=None):
     w = _widgets()
+    value = float(value)
+    lo, hi = min(lo, value), max(hi, value)          # widen rather than clip a start value
     step = step or (hi - lo) / 200
-    return w.FloatSlider(value=float(np.clip(value, lo, hi)), min=lo, max=hi, step=step,
+    return w.FloatSlider(value=value, min=lo, max=hi, step=step,
                          description=desc, continuous_update=False, readout_format=".3g",
                          style={"description_width": "initial"})
 
@@ -126,6 +140,9 @@ def _param_sliders(model, names, values):
     """Sliders for model parameters (``'m3'``, ``'l3'`` …): 0.1× … 3× the default value."""
     out = {}
     for name in names or ():
+        if name not in {p.name for p in model.parameters}:
+            raise ValueError(f"params: {name!r} is not a parameter of model {model.name!r}; "
+                             f"its parameters are {[p.name for p in model.parameters]}")
         s = model.symbol(name)
         v0 = float(values.get(name, model.defaults.get(s, 1.0)))
         unit = {"m": "kg", "l": "m", "R": "m", "a": "m", "g": "m/s²"}.get(name[0], "")
@@ -174,6 +191,8 @@ class PoseExplorer(_Explorer):
         self.ranges = joint_ranges(mn, rg)
         self.box = view_box(mn, self.ranges)
         q0 = np.zeros(mn.n) if q is None else np.asarray(q, float)
+        if q0.shape != (mn.n,) or not np.all(np.isfinite(q0)):
+            raise ValueError(f"q: expected {mn.n} finite joint values for model {mn.name!r}, got {q!r}")
         self.sliders = [_slider(_q_label(mn, i), lo, hi, q0[i]) for i, (lo, hi) in enumerate(self.ranges)]
         self.readout = tuple(readout)
         unknown = set(self.readout) - {"A", "M", "S", "K", "QG"}
@@ -282,7 +301,8 @@ class BodyExplorer(_Explorer):
 
     def __init__(self, kind="tube", *, figsize=(5.6, 5.0)):
         w = _widgets()
-        self.kind = w.Dropdown(options=list(_BODY_KINDS), value=kind, description="body")
+        self.kind = w.Dropdown(options=list(_BODY_KINDS), value=_choice("kind", kind, _BODY_KINDS),
+                               description="body")
         self.origin = w.Dropdown(options=["center", "start", "end"], value="start",
                                  description="frame at")
         self.sliders = {}
@@ -415,7 +435,8 @@ class CoefficientExplorer(_CoefficientBase):
                  names=None, samples=241, figsize=(6.4, 4.2)):
         w = _widgets()
         mn = self._init_model(model, name, params, ranges, names)
-        self.variable = w.Dropdown(options=[f"q{i + 1}" for i in range(mn.n)], value=variable,
+        opts = [f"q{i + 1}" for i in range(mn.n)]
+        self.variable = w.Dropdown(options=opts, value=_choice("variable", variable, opts),
                                    description="against")
         q0 = [0.5 * (lo + hi) if lo > 0 or hi < 0 else 0.0 for lo, hi in self.ranges]
         self.sliders = [_slider(_q_label(mn, i), lo, hi, q0[i]) for i, (lo, hi) in enumerate(self.ranges)]
@@ -490,8 +511,8 @@ class SurfaceExplorer(_CoefficientBase):
         w = _widgets()
         mn = self._init_model(model, name, params, ranges, names)
         opts = [f"q{i + 1}" for i in range(mn.n)]
-        self.x = w.Dropdown(options=opts, value=x, description="x axis")
-        self.y = w.Dropdown(options=opts, value=y, description="y axis")
+        self.x = w.Dropdown(options=opts, value=_choice("x", x, opts), description="x axis")
+        self.y = w.Dropdown(options=opts, value=_choice("y", y, opts), description="y axis")
         self.critical = w.Checkbox(value=critical, description="critical points")
         q0 = [0.5 * (lo + hi) if lo > 0 or hi < 0 else 0.0 for lo, hi in self.ranges]
         self.sliders = [_slider(_q_label(mn, i), lo, hi, q0[i]) for i, (lo, hi) in enumerate(self.ranges)]
@@ -553,6 +574,8 @@ class _MotionBase(_Explorer):
         w = _widgets()
         self.model = load_model(model) if not hasattr(model, "links") else model
         self.param_sliders = _param_sliders(self.model, () if self.model.is_numeric else params, {})
+        if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not 0 < duration < np.inf:
+            raise ValueError(f"duration: expected a positive number of seconds, got {duration!r}")
         self.duration = _slider("duration T [s]", 0.3, 6.0, duration)
         self.profile = w.Dropdown(options=_PROFILES, value=profile, description="time law",
                                   layout=w.Layout(width="max-content"))

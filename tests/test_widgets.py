@@ -222,3 +222,30 @@ def test_design_explorer_compares_with_the_baseline():
     np.testing.assert_allclose(ex.data["base"]["peak"], base)      # the baseline stays
     assert ex.data["alt"]["traj"].p[0][0] == pytest.approx(ex.start[0] - 0.1)
     assert "baseline peak" in ex.table.value
+
+
+def test_bad_input_names_the_field():
+    from lelib.widgets import AblationExplorer
+    cases = [
+        (lambda: PoseExplorer("paper-3dof", q=[0.1, 0.2]), "q: expected 3"),
+        (lambda: PoseExplorer("paper-3dof", m9=1.0), "parameters"),
+        (lambda: PoseExplorer("no-such-arm"), "model"),
+        (lambda: BodyExplorer("cone"), "kind"),
+        (lambda: CoefficientExplorer("paper-3dof", "m311", "q4"), "variable"),
+        (lambda: CoefficientExplorer("paper-3dof", "m311", params=("m7",)), "params"),
+        (lambda: SurfaceExplorer("paper-3dof", "m311", "q2", "q5"), "y"),
+        (lambda: AblationExplorer("paper-3dof", params=("mass",)), "params"),
+    ]
+    for make, field in cases:
+        with pytest.raises(ValueError, match=field):
+            make()
+
+
+def test_start_values_are_kept_not_clipped():
+    from lelib.widgets import AblationExplorer, TrajectoryExplorer
+    ex = TrajectoryExplorer("paper-3dof", duration=9.0)
+    assert ex.duration.value == 9.0 and ex.data["traj"].duration == pytest.approx(9.0)
+    pose = PoseExplorer("paper-3dof", q=[0.0, 0.9, 0.0])           # beyond the default q2 range
+    assert pose.q[1] == 0.9
+    with pytest.raises(ValueError, match="duration"):
+        AblationExplorer("paper-3dof", duration=0)
