@@ -23,8 +23,8 @@ install: $(VENV)/.installed-course
 install-test: $(VENV)/.installed-test
 
 lab: install
-	$(BIN)/jupyter lab --notebook-dir=course $(if $(filter 0,$(shell id -u)),--allow-root) \
-		--port=$(PORT) --ServerApp.default_url=/lab/tree/00-start-here.ipynb
+	cd course && $(abspath $(BIN))/jupyter lab 00-start-here.ipynb --port=$(PORT) --LabApp.default_url=/lab/tree/00-start-here.ipynb \
+		$(if $(filter 0,$(shell id -u)),--allow-root)
 
 test: install-test
 	$(BIN)/python -m pytest
