@@ -98,3 +98,12 @@ def test_main_in_process_and_models_listing(capsys):
     out = capsys.readouterr().out
     for name in lelib.builtin_models():
         assert name in out
+
+
+def test_output_into_a_closed_pipe_is_not_a_traceback():
+    """`lelib coefficients paper-3dof | head -1`: the reader stops early."""
+    p = subprocess.Popen([sys.executable, "-m", "lelib", "coefficients", "paper-3dof", "--json"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()                  # the reader is gone before lelib writes (imports take time)
+    err = p.stderr.read().decode()
+    assert p.wait() == 0 and "Traceback" not in err and "BrokenPipe" not in err, err
