@@ -105,6 +105,11 @@ def load_params(path=None, overrides=None):
         p = _merge(p, overrides)
     if not isinstance(p["parameters"], dict):
         raise ValueError("params: 'parameters' must map model parameter names to numbers, e.g. {\"m3\": 5}")
+    for key, lo in (("samples", 2), ("dpi", 1), ("surface.resolution", 2), ("extrema.grid", 3)):
+        parent, _, leaf = key.rpartition(".")
+        v = (p[parent] if parent else p)[leaf]
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+            raise ValueError(f"params: {key!r} must be an integer >= {lo}, got {v!r}")
     fm = p["formats"]
     if isinstance(fm, str) or not fm or any(f not in ("png", "svg", "pdf") for f in fm):
         raise ValueError(f"params: 'formats' must be a list from png, svg, pdf; got {fm!r}")
@@ -332,6 +337,12 @@ def _cmd(args):
 
     if args.params is not None and not os.path.exists(args.params):
         raise UsageError(f"--params: file {args.params!r} does not exist")
+    if os.path.exists(args.out) and not os.path.isdir(args.out):
+        raise UsageError(f"--out: {args.out!r} is a file, not a directory")
+    try:
+        os.makedirs(args.out, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"--out: cannot create the directory {args.out!r}: {e.strerror}") from None
     progress = (not args.quiet) and sys.stderr.isatty()
     r = reproduce(args.out, args.params, progress=progress)
     n = sum(len(f["files"]) for f in r["figures"].values()) + 2

@@ -108,6 +108,19 @@ def test_params_file_and_bad_input(tmp_path, capsys):
     assert p["parameters"] == {"m3": 5.0} and p["duration"] == 1.0 and p["samples"] == DEFAULTS["samples"]
     with pytest.raises(ValueError, match="formats"):
         load_params(None, {"formats": ["gif"]})
+    # integers: named, not int()'s "invalid literal" or matplotlib's "dpi must be positive"
+    bad.write_text('{"surface": {"resolution": "x"}}')
+    assert "params: 'surface.resolution' must be an integer >= 2, got 'x'" in err(
+        ["reproduce", "--out", out, "--params", str(bad)])
+    for over, key in (({"dpi": 0}, "dpi"), ({"samples": 2.5}, "samples"), ({"extrema": {"grid": True}},
+                                                                              "extrema.grid")):
+        with pytest.raises(ValueError, match=f"params: '{key}' must be an integer"):
+            load_params(None, over)
+    # --out: an existing file, or a directory that cannot be made — one line, no traceback
+    f = tmp_path / "a-file"
+    f.write_text("")
+    assert "--out: " in err(["reproduce", "--out", str(f)]) and "is a file" in err(["reproduce", "--out", str(f)])
+    assert "--out: cannot create the directory" in err(["reproduce", "--out", str(f / "sub")])
 
 
 @pytest.mark.slow
