@@ -235,8 +235,13 @@ def read_model_file(path) -> Model:
     path = os.fspath(path)
     if not os.path.exists(path):
         raise FileNotFoundError(f"model file {path!r} does not exist")
-    with open(path, encoding="utf-8") as fh:
-        text = fh.read()
+    if os.path.isdir(path):
+        raise ModelFileError(f"{path}: is a directory; give a model file (.yaml, .yml or .json)")
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except (OSError, UnicodeDecodeError) as e:
+        raise ModelFileError(f"{path}: cannot read the model file ({e})") from None
     ext = os.path.splitext(path)[1].lower()
     try:
         if ext == ".json":

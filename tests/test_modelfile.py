@@ -135,3 +135,12 @@ def test_hollow_flag_is_read_as_given():
         mn = model_from_dict(data, source="arm.yaml")
         # the sphere sits on the joint axis: m111 is its moment k m r²
         assert float(lelib.coefficient(mn, "m111")) == pytest.approx(k * 2.0 * 0.25)
+
+
+def test_unreadable_model_files_are_one_clear_error(tmp_path):
+    with pytest.raises(ModelFileError, match="is a directory; give a model file"):
+        lelib.load_model(str(tmp_path))
+    b = tmp_path / "arm.yaml"
+    b.write_bytes(b"\xff\xfe\x00links")
+    with pytest.raises(ModelFileError, match=r"arm.yaml: cannot read the model file"):
+        lelib.load_model(str(b))
