@@ -192,7 +192,8 @@ def _terms(model, q, qd, qdd, loads):
 
 
 def ablate(model, traj, zero, *, loads=None):
-    """Drive forces with some inertial effects or coefficients set to zero: (N, n).
+    """Drive forces of eq. (7) — ``Q_D = Q_M + Q_S + Q_K − Q_G − Q_F``, term by term as in
+    eq. (23) — with some inertial effects or coefficients set to zero: (N, n).
 
     ``zero`` — a class (``'m'``/``'QM'`` tangential, ``'s'`` centrifugal, ``'k'``
     Coriolis, ``'g'`` gravity, ``'f'`` loads), a coefficient name (total ``'m11'``,
@@ -223,7 +224,8 @@ def ablate(model, traj, zero, *, loads=None):
 
 
 def paper_ablations(model, traj, *, loads=None, which=None):
-    """The paper's dashed curves of Figs. 9–11: ``{key: {...}}`` for D1*, D1**, D2*, D2**, D3*, D3**.
+    """The paper's dashed curves of Figs. 9–11 — eq. (23) with the printed coefficients zeroed:
+    ``{key: {...}}`` for D1*, D1**, D2*, D2**, D3*, D3**.
 
     Each entry holds ``drive`` (1-based), ``zero`` (the coefficients set to zero, as
     printed), ``label``, ``QD`` (the ablated drive force, (N,)), ``full`` (the drive force

@@ -302,7 +302,7 @@ def derivatives(model, name, q=None, *, order=2, joints=None):
 
 
 def value(model, name, q=None):
-    """The coefficient itself, as the trace ``T(α, β)`` (equals :func:`lelib.coefficient`)."""
+    """The coefficient itself, eqs. (2)–(4), as the trace ``T(α, β)`` (equals :func:`lelib.coefficient`)."""
     return derivatives(model, name, q, order=0)["value"]
 
 
