@@ -41,7 +41,7 @@ from .kinematics import as_q
 from .model import Link, Model
 from .notation import pairs
 
-__all__ = ["compile_model", "CompiledModel", "cache_dir", "model_key", "TOTALS", "LINKS",
+__all__ = ["compile_model", "CompiledModel", "cache_directory", "model_key", "TOTALS", "LINKS",
            "OUTPUTS"]
 
 #: bump when the generated code or its row layout changes (part of the cache key)
@@ -56,7 +56,7 @@ _DEFAULT_CHUNK = 4096
 # =======================================================================================
 # cache
 # =======================================================================================
-def cache_dir(path=None) -> Path:
+def cache_directory(path=None) -> Path:
     """Where generated code is kept: ``path``, else ``$LELIB_CACHE_DIR``, else ``~/.cache/lelib``."""
     p = path or os.environ.get("LELIB_CACHE_DIR") or os.path.join(os.path.expanduser("~"),
                                                                     ".cache", "lelib")
@@ -158,7 +158,8 @@ def _symbolized(model):
         return consts[v]
 
     def conv(M):
-        return M.applyfunc(lambda e: e.xreplace({f: sym(f) for f in e.atoms(sp.Float)}))
+        # sorted: the constants' numbering (and so the generated code) is deterministic
+        return M.applyfunc(lambda e: e.xreplace({f: sym(f) for f in sorted(e.atoms(sp.Float))}))
 
     links = [Link(L.joint, Body(conv(L.body.H), L.body.label, False), conv(L.before),
                   conv(L.after), L.name, L.convention, L.dh) for L in model.links]
@@ -167,8 +168,40 @@ def _symbolized(model):
     return sm, {s: v for v, s in consts.items()}
 
 
-def _symbolic_rows(model, kernels):
-    """Expressions of every row of the requested kernels (unexpanded traces)."""
+class _Recorder:
+    """Names every entry of an intermediate matrix: ``w_k = <entry>``.
+
+    Passed as ``atom`` to lelib's symbolic machinery, it keeps every expression shallow
+    (the trees of nested unexpanded products otherwise grow exponentially), so building
+    and CSE stay linear in the number of operations.  Identical entries share a name;
+    ``sin q_i``, ``cos q_i`` become plain symbols (computed once per chunk).
+    """
+
+    def __init__(self, trig):
+        self.trig = trig
+        self.defs = []                               # [(symbol, expression)], in order
+        self.memo = {}
+
+    def expr(self, e):
+        return sp.sympify(e).xreplace(self.trig)
+
+    def entry(self, e):
+        e = self.expr(e)
+        if e.is_Atom or (e.is_Mul and len(e.args) == 2 and e.args[0] == -1 and e.args[1].is_Atom):
+            return e
+        s = self.memo.get(e)
+        if s is None:
+            s = sp.Dummy(f"w{len(self.defs)}")
+            self.defs.append((s, e))
+            self.memo[e] = s
+        return s
+
+    def __call__(self, M):
+        return M.applyfunc(self.entry)
+
+
+def _symbolic_rows(model, kernels, rec):
+    """Expressions of every row of the requested kernels (shallow, in ``rec``'s names)."""
     n = model.n
     qs = tuple(model.q)
     lay = _layouts(n)
@@ -176,7 +209,7 @@ def _symbolic_rows(model, kernels):
     need_links = any(k.endswith("_links") for ks in kernels for k in _KERNELS[ks])
     src = {}
     if need_tot:
-        Mt, h, G = _dyn._sym_composite(model, qs)
+        Mt, h, G = _dyn._sym_composite(model, qs, atom=rec)
         for i in range(n):
             src[("QG", i)] = G[i]
             for j in range(n):
@@ -184,7 +217,7 @@ def _symbolic_rows(model, kernels):
         for key, e in h.items():
             src[("h",) + key] = e
     if need_links:
-        ml, hl, gl = _dyn._sym_links(model, qs, False)
+        ml, hl, gl = _dyn._sym_links(model, qs, False, atom=rec)
         for k in range(n):
             for (i, j), e in ml[k].items():
                 src[("Ml", k, i, j)] = e
@@ -196,7 +229,7 @@ def _symbolic_rows(model, kernels):
     for kern in kernels:
         for part in _KERNELS[kern]:
             if part not in rows:
-                rows[part] = [sp.sympify(src.get(s, 0)) for _, s in lay[part]]
+                rows[part] = [rec.expr(src.get(s, 0)) for _, s in lay[part]]
     return rows
 
 
@@ -223,38 +256,44 @@ def _generate(model, kernels, params, consts, key):
     """Source of the module: constants, one function per kernel, CSE'd."""
     n = model.n
     qs = tuple(model.q)
-    rows = _symbolic_rows(model, kernels)
-    # joint variables: sin/cos as plain symbols (computed once per chunk)
-    cs = {sp.cos(q): sp.Dummy(f"c{i}") for i, q in enumerate(qs)}
-    ss = {sp.sin(q): sp.Dummy(f"s{i}") for i, q in enumerate(qs)}
-    trig = {**cs, **ss}
+    cs = [sp.Dummy(f"c{i}") for i in range(n)]
+    ss = [sp.Dummy(f"s{i}") for i in range(n)]
+    trig = {sp.cos(q): c for q, c in zip(qs, cs)}
+    trig.update({sp.sin(q): s for q, s in zip(qs, ss)})
+    rec = _Recorder(trig)
+    rows = _symbolic_rows(model, kernels, rec)
     parts = list(rows)
-    flat = [e.xreplace(trig) for p in parts for e in rows[p]]
-    repl, reduced = sp.cse(flat, symbols=sp.numbered_symbols("t", cls=sp.Dummy),
-                           optimizations=None, order="none")
+    flat = [e for p in parts for e in rows[p]]
+    nd = len(rec.defs)
+    repl, reduced = sp.cse([e for _, e in rec.defs] + flat,
+                           symbols=sp.numbered_symbols("t", cls=sp.Dummy),
+                           optimizations=None)
+    # every intermediate: CSE temporaries and the recorder's names, with their definitions
+    defs = dict(repl)
+    defs.update({w: reduced[j] for j, (w, _) in enumerate(rec.defs)})
+    outputs = reduced[nd:]
     names = {}
     for i, q in enumerate(qs):
-        names[q] = f"q{i}"
-        names[cs[sp.cos(q)]] = f"c{i}"
-        names[ss[sp.sin(q)]] = f"s{i}"
+        names[q], names[cs[i]], names[ss[i]] = f"q{i}", f"c{i}", f"s{i}"
     for j, s in enumerate(consts):
         names[s] = f"k{j}"
     for j, s in enumerate(params):
         names[s] = f"p{j}"
-    for j, (s, _) in enumerate(repl):
+    rank = {}
+    for j, s in enumerate(defs):
         names[s] = f"x{j}"
+        rank[s] = j
     pr = _Printer(names)
     offsets, o = {}, 0
     for p in parts:
         offsets[p] = (o, o + len(rows[p]))
         o += len(rows[p])
-    defs = {s: e for s, e in repl}
-    order = {s: j for j, (s, _) in enumerate(repl)}
-    head_syms = {}
+    head = {}
     for i, q in enumerate(qs):
-        head_syms[q] = f"q{i} = qT[{i}]"
-        head_syms[cs[sp.cos(q)]] = f"c{i} = numpy.cos(qT[{i}])"
-        head_syms[ss[sp.sin(q)]] = f"s{i} = numpy.sin(qT[{i}])"
+        head[q] = f"q{i} = qT[{i}]"
+        head[cs[i]] = f"c{i} = numpy.cos(qT[{i}])"
+        head[ss[i]] = f"s{i} = numpy.sin(qT[{i}])"
+    lay, shapes = _layouts(n), _shapes(n)
     out = [f'"""Generated by lelib.compiled (codegen {CODEGEN_VERSION}) for model {model.name!r}.',
            f"Key {key}.  Do not edit: regenerated when the model changes.", '"""',
            "import numpy", "",
@@ -263,42 +302,29 @@ def _generate(model, kernels, params, consts, key):
            "PARAMETERS = (" + "".join(f"{s.name!r}, " for s in params) + ")",
            "KERNELS = " + repr({k: list(_KERNELS[k]) for k in kernels}), ""]
     for kern in kernels:
-        idx = [r for p in _KERNELS[kern] for r in range(*offsets[p])]
-        # the subexpressions this kernel needs, in definition order
-        need, stack = set(), [reduced[r] for r in idx]
-        while stack:
-            e = stack.pop()
-            for s in e.free_symbols:
-                if s in defs and s not in need:
-                    need.add(s)
-                    stack.append(defs[s])
-        body = [(s, defs[s]) for s in sorted(need, key=order.get)]
-        lay, shapes = _layouts(n), _shapes(n)
         dest = []                                    # (output lhs, expression)
         for p in _KERNELS[kern]:
             shape = shapes[p]
             for (d, _), r in zip(lay[p], range(*offsets[p])):
-                e = reduced[r]
+                e = outputs[r]
                 if e == 0:
                     continue                         # the result starts as zeros
                 lhs = f"{p}[{int(np.ravel_multi_index(d, shape))}]"
                 if p in ("M", "M_links") and d[-1] != d[-2]:   # symmetric: mirror
                     lhs += f" = {p}[{int(np.ravel_multi_index(d[:-2] + (d[-1], d[-2]), shape))}]"
                 dest.append((lhs, e))
+        body = _toposort([e for _, e in dest], defs, rank)
         used = set()
-        for _, e in body:
-            used |= e.free_symbols
-        for _, e in dest:
+        for _, e in body + dest:
             used |= e.free_symbols
         args = ", ".join(_KERNELS[kern])
         lines = [f"def kernel_{kern}(qT, P, {args}):",
                  f'    """Write {args} (flat entries × configurations) for qT (n, N)."""']
-        ks = [names[s] for s in consts if s in used]
-        if ks:
+        if any(s in used for s in consts):
             lines.append(f"    ({', '.join(names[s] for s in consts)},) = CONSTANTS")
         if params:
             lines.append(f"    ({', '.join(names[s] for s in params)},) = P")
-        for s, line in head_syms.items():
+        for s, line in head.items():
             if s in used:
                 lines.append("    " + line)
         # free each temporary after its last use: bounded working set, cache-resident
@@ -320,6 +346,32 @@ def _generate(model, kernels, params, consts, key):
     return "\n".join(out)
 
 
+def _toposort(exprs, defs, rank):
+    """The definitions ``exprs`` need, each after the ones it uses: [(symbol, expression)].
+
+    Symbols are visited in ``rank`` order, so the same model gives the same code.
+    """
+    done, order = set(), []
+
+    def deps(e):
+        return sorted((s for s in e.free_symbols if s in defs and s not in done),
+                      key=rank.get, reverse=True)
+
+    for e0 in exprs:
+        stack = [(s, False) for s in deps(e0)]
+        while stack:
+            s, expanded = stack.pop()
+            if s in done:
+                continue
+            if expanded:
+                done.add(s)
+                order.append((s, defs[s]))
+                continue
+            stack.append((s, True))
+            stack.extend((d, False) for d in deps(defs[s]))
+    return order
+
+
 def _load(source, path):
     ns = {}
     exec(compile(source, str(path), "exec"), ns)
@@ -330,7 +382,7 @@ def _load(source, path):
 # public
 # =======================================================================================
 def compile_model(model, outputs=TOTALS, *, params="substitute", values=None, cache=True,
-                  cache_dir_=None, chunk=None):
+                  cache_dir=None, chunk=None):
     """Generate (or load from the cache) numpy code for ``outputs`` of ``model``.
 
     Parameters
@@ -341,8 +393,8 @@ def compile_model(model, outputs=TOTALS, *, params="substitute", values=None, ca
     params : ``'substitute'`` — the model's parameters become numbers (``model.numeric(values)``);
         ``'arguments'`` — they stay arguments of every method (defaults ``model.defaults``
         updated by ``values``).
-    cache : read and write the on-disk cache (:func:`cache_dir`).
-    cache_dir_ : override the cache directory.
+    cache : read and write the on-disk cache (:func:`cache_directory`).
+    cache_dir : override the cache directory.
     chunk : configurations per vector pass (bounded memory for any N; default 4096).
     """
     if params not in ("substitute", "arguments"):
@@ -368,7 +420,7 @@ def compile_model(model, outputs=TOTALS, *, params="substitute", values=None, ca
             defaults[name] = v
     key = model_key(target, outputs, params)
     kernels = _kernels_for(outputs)
-    path = cache_dir(cache_dir_) / f"{_safe(target.name)}-{key[:20]}.py"
+    path = cache_directory(cache_dir) / f"{_safe(target.name)}-{key[:20]}.py"
     t0 = time.perf_counter()
     source, from_cache = None, False
     if cache and path.exists():
@@ -476,8 +528,10 @@ class CompiledModel:
         P = self._values(N, values)
         parts = _KERNELS[kern]
         res = {p: np.empty((N,) + self._shapes[p]) for p in parts}
+        if N == 0:
+            return res
         flat = [res[p].reshape(N, -1) for p in parts]
-        ch = min(N, self.chunk)
+        ch = max(1, min(N, self.chunk))
         # the kernel writes each entry as a contiguous row (entries × configurations);
         # entries it never writes are structural zeros and stay zero from chunk to chunk
         bufs = [np.zeros((x.shape[1], ch)) for x in flat]

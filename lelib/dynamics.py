@@ -32,7 +32,8 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
-from .kinematics import _is_numeric_q, _numeric_chain, as_q, body_twists, symbolic_q, A as _A
+from .kinematics import (_chain_frames, _is_numeric_q, _numeric_chain, as_q, body_twists,
+                         symbolic_q, A as _A)
 from .loads import Load
 from .notation import coefficient_name, pairs, parse_name
 
@@ -91,49 +92,51 @@ def _sym_store(model):
     return c
 
 
-def _sym_links(model, qs, simplify):
+def _sym_links(model, qs, simplify, atom=None):
     """Per-link symbolic terms: m[k][i][j] (i ≤ j ≤ k), h[k][i][(j, l)], QG[k][i] (0-based).
 
     ``simplify`` True: each term tidied (:func:`tidy`); False: the traces exactly as built
-    from the body twists, unexpanded — fast, and what code generation wants.
+    from the body twists, unexpanded — fast, and what code generation wants.  ``atom``
+    (code generation) is applied to the intermediate matrices; results are then not cached.
     """
     key = (qs, bool(simplify))
-    store = _sym_store(model)
+    store = _sym_store(model) if atom is None else {}
     if key in store:
         return store[key]
     f = tidy if simplify else (lambda e: e)
+    at = atom or (lambda M: M)
     n = model.n
     g4 = sp.Matrix(list(model.gravity) + [0])
+    frames = _chain_frames(model, qs, atom) if any(g4) else None
     m_links, h_links, g_links = [], [], []
     for k in range(1, n + 1):
         H = model.links[k - 1].body.H
         if all(x == 0 for x in H):
             m_links.append({}); h_links.append({}); g_links.append({})
             continue
-        E = body_twists(model, k, qs, expand=bool(simplify))   # E_i, i = 1..k (frame k)
-        EH = [E[i] * H for i in range(k)]
+        E = body_twists(model, k, qs, expand=bool(simplify), atom=atom)   # E_i, frame k
+        EH = [at(E[i] * H) for i in range(k)]
         mk, hk, gk = {}, {}, {}
         # m_kij = tr(E_i H E_jᵀ), i ≤ j ≤ k (symmetric: the other half is mirrored)
         for i in range(k):
             for j in range(i, k):
                 mk[(i, j)] = f(_trace_abt(EH[i], E[j]))
         # h_kijl = tr(E_i H (E_j E_l)ᵀ), j ≤ l ≤ k: s_kij = h_kijj, k_kih = h_kilt
-        EE = {(j, l): E[j] * E[l] for j in range(k) for l in range(j, k)}
+        EE = {(j, l): at(E[j] * E[l]) for j in range(k) for l in range(j, k)}
         for i in range(k):
             for (j, l), P in EE.items():
                 hk[(i, j, l)] = f(_trace_abt(EH[i], P))
-        A0k = _A(model, k, qs)
-        He4 = H[:, 3]
         for i in range(k):
             # ∂A_0,k/∂q_i H e4 = A_0,k E_i H e4
-            gk[i] = f((g4.T * (A0k * (E[i] * He4)))[0, 0]) if any(g4) else sp.Integer(0)
+            gk[i] = (f((g4.T * (frames[k - 1] * (EH[i][:, 3])))[0, 0]) if frames is not None
+                     else sp.Integer(0))
         m_links.append(mk); h_links.append(hk); g_links.append(gk)
     out = (m_links, h_links, g_links)
     store[key] = out
     return out
 
 
-def _sym_composite(model, qs):
+def _sym_composite(model, qs, atom=None):
     """Totals (M upper half, h, Q_G) as composite traces in the links' own frames, unexpanded.
 
     The traces are frame-independent (every ``E`` has a zero last row, so
@@ -142,33 +145,35 @@ def _sym_composite(model, qs):
     ``W̄_m = H_m + A_m,m+1 W̄_m+1 A_m,m+1ᵀ`` (links m…n in frame m), then
     ``M_ij = tr(E^j_i W̄_j E^j_jᵀ)`` (i ≤ j), ``h_ijl = tr(E^m_i W̄_m (E^m_j E^m_l)ᵀ)``
     (j ≤ l, m = max(i, l)), ``Q_G,i = g̃ᵀ A_0,i E^i_i W̄_i e_4``.  O(n³) traces instead
-    of the per-link O(n⁴) — the symbolic twin of the numeric path's W̄ sums.
+    of the per-link O(n⁴) — the symbolic twin of the numeric path's W̄ sums.  ``atom`` as
+    in :func:`_sym_links`.
     """
     key = ("composite", qs)
-    store = _sym_store(model)
+    store = _sym_store(model) if atom is None else {}
     if key in store:
         return store[key]
+    at = atom or (lambda M: M)
     n = model.n
     Wb = [None] * n
     acc = sp.zeros(4, 4)
     for m in range(n - 1, -1, -1):
         if m < n - 1:
             T = model.links[m + 1].transform(qs[m + 1])          # A_m,m+1 (0-based m)
-            acc = T * acc * T.T
-        acc = acc + model.links[m].body.H
+            acc = at(T * acc * T.T)
+        acc = at(acc + model.links[m].body.H)
         Wb[m] = acc
     E = {}                                                   # E[m][i]: twist of joint i in frame m
 
     def twists(m):
         if m not in E:
-            E[m] = body_twists(model, m + 1, qs, expand=False)
+            E[m] = body_twists(model, m + 1, qs, expand=False, atom=atom)
         return E[m]
 
     EW = {}
 
     def ew(m, i):
         if (m, i) not in EW:
-            EW[(m, i)] = twists(m)[i] * Wb[m]
+            EW[(m, i)] = at(twists(m)[i] * Wb[m])
         return EW[(m, i)]
 
     EE = {}
@@ -182,13 +187,14 @@ def _sym_composite(model, qs):
             for l in range(j, n):
                 m = max(i, l)
                 if (m, j, l) not in EE:
-                    EE[(m, j, l)] = twists(m)[j] * twists(m)[l]
+                    EE[(m, j, l)] = at(twists(m)[j] * twists(m)[l])
                 h[(i, j, l)] = _trace_abt(ew(m, i), EE[(m, j, l)])
     g4 = sp.Matrix(list(model.gravity) + [0])
     G = sp.zeros(n, 1)
     if any(g4):
+        frames = _chain_frames(model, qs, atom)
         for i in range(n):
-            G[i] = (g4.T * _A(model, i + 1, qs) * (ew(i, i)[:, 3]))[0, 0]
+            G[i] = (g4.T * frames[i] * (ew(i, i)[:, 3]))[0, 0]
     out = (Mt, h, G)
     store[key] = out
     return out

@@ -175,25 +175,37 @@ def dA(model, k, wrt, q=None):
     return T
 
 
-def body_twists(model, k, q=None, *, expand=True):
+def body_twists(model, k, q=None, *, expand=True, atom=None):
     """``E_i = A_0,k⁻¹ ∂A_0,k/∂q_i`` for i = 1…k (symbolic), each depending on q_(i+1…k) only.
 
     ``∂A_0,k/∂q_i = A_0,k E_i`` and, for i ≤ j, ``∂²A_0,k/∂q_i∂q_j = A_0,k E_i E_j``:
     D-insertion written in link k's frame.  Since every ``E`` has a zero last row,
     ``tr(∂A H ∂Aᵀ) = tr(E_i H E_jᵀ)``: the paper's traces, free of the outer rotations.
-    ``expand=False`` keeps the products as built (shared subtrees, fast; for code
-    generation with common-subexpression elimination).
+    ``expand=False`` keeps the products as built (shared subtrees, fast).  ``atom``, if
+    given, is applied to every intermediate matrix (code generation passes one that names
+    each entry, so that expressions stay shallow).
     """
     k = _check_index(model, k, "link")
     qs = symbolic_q(model, q)
+    at = atom or (lambda M: M)
     out = [None] * k
     tail = sp.eye(4)  # product of the factors after joint i's insertion point, up to link k
     for i in range(k, 0, -1):
         L = model.links[i - 1]
-        tail = L.after * tail
+        tail = at(L.after * tail)
         E = inverse(tail) * L.joint.D * tail
-        out[i - 1] = E.applyfunc(sp.expand) if expand else E
-        tail = L.before * L.joint.motion(qs[i - 1]) * tail
+        out[i - 1] = E.applyfunc(sp.expand) if expand else at(E)
+        tail = at(L.before * L.joint.motion(qs[i - 1]) * tail)
+    return out
+
+
+def _chain_frames(model, qs, atom=None):
+    """Symbolic ``A_0,1 … A_0,n`` (5), each one product from the previous one."""
+    at = atom or (lambda M: M)
+    out, T = [], sp.eye(4)
+    for i, L in enumerate(model.links):
+        T = at(T * L.transform(qs[i]))
+        out.append(T)
     return out
 
 
