@@ -94,7 +94,9 @@ def pseudo_inertia(mass, com=(0, 0, 0), inertia=((0, 0, 0), (0, 0, 0), (0, 0, 0)
     ----------
     mass : number or sympy expression
     com : 3-vector, centre of mass in the link frame
-    inertia : 3×3, or ``[Ixx, Iyy, Izz, Ixy, Iyz, Ixz]``; about the centre of mass, link-frame axes
+    inertia : 3×3, or ``[Ixx, Iyy, Izz, Ixy, Iyz, Ixz]``; about the centre of mass, link-frame axes.
+        The entries are those of the inertia tensor (as in URDF and Pinocchio): the off-diagonal
+        ``Ixy = −∫(x − x̄)(y − ȳ) dm``, the negative of the product of inertia.
     check : validate a numeric body (see :func:`validate_pseudo_inertia`)
 
     >>> pseudo_inertia(1, (0, 0, 0), [1, 1, 1, 0, 0, 0])[:3, :3]

@@ -15,6 +15,7 @@
         mass: m1
         com: [-l1/2, 0, 0]    # link frame
         inertia: [0, m1*l1**2/12, m1*l1**2/12, 0, 0, 0]   # about the com: 3×3 or Ixx Iyy Izz Ixy Iyz Ixz
+                              # (tensor entries: Ixy = −∫ x y dm, as in URDF)
       - joint: revolute
         a: l2
         primitive: {type: slender_rod, mass: m2, length: l2, axis: x, origin: end}

@@ -114,3 +114,13 @@ def test_symbolic_body_is_validated_once_numbers_are_given():
     with pytest.raises(ValueError, match="triangle inequality"):
         b.subs({Ix: 5, m: 2})
     assert b.subs({Ix: 1, m: 2}).mass == 2
+
+
+def test_off_diagonal_inertia_is_the_tensor_entry():
+    """``Ixy`` is the inertia-tensor entry −∫xy dm (URDF, Pinocchio), not the product of inertia:
+    two point masses m/2 at ±(a, b, 0) have ∫xy dm = m a b, so Ixy = −m a b."""
+    a, b, m = 0.3, 0.2, 2.0
+    cloud = bodies.point_mass(m / 2, (a, b, 0)).H + bodies.point_mass(m / 2, (-a, -b, 0)).H
+    body = bodies.Body.from_inertia(m, (0, 0, 0), [m * b * b, m * a * a, m * (a * a + b * b), -m * a * b, 0, 0])
+    assert (body.H - cloud).norm() < 1e-14
+    assert float(body.H[0, 1]) == pytest.approx(m * a * b)
