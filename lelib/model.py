@@ -253,13 +253,16 @@ class Model:
         vals.update(kw)
         mapping = {}
         for k, v in vals.items():
-            s = k if isinstance(k, sp.Symbol) else None
+            name = k.name if isinstance(k, sp.Symbol) else str(k)
+            if name in {x.name for x in self.q}:
+                # the links hold no joint variable: substituting one would change nothing
+                raise ValueError(f"set: {name} is a joint variable, not a parameter; give joint "
+                                 f"values as q (e.g. lelib.M(model, q))")
+            # a Symbol is matched by name: sp.Symbol('m3') is the model's m3 whatever its assumptions
+            s = next((p for p in self.free_symbols if p.name == name), None)
             if s is None:
-                try:
-                    s = self.symbol(str(k))
-                except KeyError:
-                    raise ValueError(f"set: {k!r} is not a parameter of model {self.name!r}; "
-                                     f"its parameters are {[p.name for p in self.parameters]}") from None
+                raise ValueError(f"set: {k!r} is not a parameter of model {self.name!r}; "
+                                 f"its parameters are {[p.name for p in self.parameters]}")
             v = sp.sympify(v)
             if v.is_number and (not v.is_finite or not v.is_real):
                 raise ValueError(f"set: {s.name} must be a finite real number, got {v}")

@@ -162,6 +162,18 @@ def test_numeric_refuses_unknown_names_and_non_numbers():
                              [0, 0, 0]) == pytest.approx(5.0 * 0.25 ** 2)
 
 
+def test_subs_refuses_joint_variables_and_matches_symbols_by_name():
+    sym = load_model("paper-3dof")
+    # q2 is not stored in the links: substituting it used to be a silent no-op
+    with pytest.raises(ValueError, match="set: q2 is a joint variable, not a parameter"):
+        sym.subs(q2=0.1)
+    # a Symbol without the model's assumptions is still the model's m3 (was silently ignored)
+    m = sym.subs({sp.Symbol("m3"): 5})
+    assert sp.simplify(lelib.coefficient(m, "m333") - 5 * sym.symbol("l3") ** 2) == 0
+    with pytest.raises(ValueError, match="set: m9 is not a parameter"):
+        sym.subs({sp.Symbol("m9"): 1})
+
+
 def test_gravity_string_or_complex_is_refused():
     links = load_model("paper-3dof").numeric().links
     # a string used to become the symbolic gravity (a, b, c), character by character
