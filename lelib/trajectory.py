@@ -672,7 +672,7 @@ def line_trajectory(model, start, end, duration, *, profile="accel-decel", accel
     V[:, :3], A[:, :3] = Pd, Pdd
     qd, qdd = task_rates(model, q, V[:, sel], A[:, sel], point=point, link=link, components=comps,
                          singular_tol=singular_tol, t=t)
-    _check_continuity(t, q, qd, P)
+    _check_continuity(t, q, qd, qdd, P)
     info = dict(kind="line", profile=profile, duration=T, start=p0.tolist(), end=p1.tolist(),
                 accel_fraction=accel_fraction if profile == "accel-decel" else None,
                 blend=blend if profile == "trapezoid" else None, ik=ik, branch=branch,
@@ -681,20 +681,22 @@ def line_trajectory(model, start, end, duration, *, profile="accel-decel", accel
     return Trajectory(t, q, qd, qdd, P, Pd, Pdd, phases, info)
 
 
-def _check_continuity(t, q, qd, P):
+def _check_continuity(t, q, qd, qdd, P):
     """A branch switch or a passage through a singularity between samples shows as a jump of q
-    that the exact rates do not explain (trapezoidal rule on q̇)."""
+    that the exact rates do not explain: ``Δq ≈ h (q̇₀ + q̇₁)/2 + h² (q̈₀ − q̈₁)/12`` (the
+    corrected trapezoidal rule, exact for quartic q(t), so coarse sampling is not mistaken
+    for a jump)."""
     dt = np.diff(t)
     dq = np.diff(q, axis=0)
-    pred = 0.5 * (qd[1:] + qd[:-1]) * dt[:, None]
+    pred = 0.5 * (qd[1:] + qd[:-1]) * dt[:, None] + (qdd[:-1] - qdd[1:]) * dt[:, None] ** 2 / 12
     scale = np.abs(dq).max(axis=0) + 1e-9
     rel = np.abs(dq - pred) / scale
     bad = np.argwhere(rel > 0.5)
     if bad.size:
         i = int(bad[0, 0])
         raise ValueError(f"trajectory: q{bad[0, 1] + 1} jumps between t = {t[i]:.6g} s and "
-                         f"t = {t[i + 1]:.6g} s near the point {_pt(P[i])} m — a singular pass or a change of IK branch; use more "
-                         "samples or move the line")
+                         f"t = {t[i + 1]:.6g} s near the point {_pt(P[i])} m — a singular pass, a change of IK branch "
+                         "or too few samples to follow the motion; use more samples or move the line")
 
 
 def joint_trajectory(model, q_start, q_end, duration, *, profile="quintic", accel_fraction=0.5,

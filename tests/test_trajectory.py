@@ -293,3 +293,16 @@ def test_wrong_types_name_the_field(arm):
     # a model, symbolic or numeric, and a plain joint count all work
     for m in (arm, lelib.load_model("paper-3dof"), 3, np.int64(3)):
         assert joint_trajectory(m, [0, 0, 0], [1, 2, 3], 1.0, samples=3).q[-1].tolist() == [1, 2, 3]
+
+
+def test_coarse_sampling_is_not_mistaken_for_a_jump(arm):
+    """Three samples of a regular motion: no 'jump' error, and the samples are those of a
+    dense run at the same times (the closed-form IK does not depend on the sampling)."""
+    coarse = line_trajectory(arm, START, END, 1.5, profile="quintic", samples=3)
+    dense = line_trajectory(arm, START, END, 1.5, profile="quintic", samples=301)
+    sel = np.isin(dense.t, coarse.t)
+    assert sel.sum() == len(coarse)
+    assert np.abs(coarse.q - dense.q[sel]).max() < 1e-12
+    assert np.abs(coarse.qd - dense.qd[sel]).max() < 1e-12
+    with pytest.raises(ValueError, match="or too few samples to follow the motion"):
+        line_trajectory(arm, START, END, 1.5, samples=2)
