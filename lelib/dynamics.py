@@ -340,16 +340,34 @@ def dynamics_terms(model, q, *, per_link=False):
     """
     qa, one = as_q(model, q)
     out = _batched(model, qa, per_link)
+    if qa.shape[0] <= _MEMO_N:                 # the memo's arrays are shared: hand out copies
+        out = {k: v.copy() for k, v in out.items()}
     if one:
         out = {k: v[0] for k, v in out.items()}
     return out
 
 
+#: batches up to this size are remembered (last one per model): M(q), S(q), K(q), Q_G(q) at
+#: the same q — a slider's refresh — cost one evaluation
+_MEMO_N = 8
+
+
 def _batched(model, qa, per_link):
+    """All terms for qa (N, n), chunked; the arrays may be shared (memo) for N ≤ _MEMO_N:
+    callers that return them copy."""
     N, n = qa.shape
-    step = _chunk_size(n, per_link)
     keys = ["M", "S", "K", "QG", "h"] + (["M_links", "S_links", "K_links", "QG_links", "h_links"]
                                          if per_link else [])
+    if N <= _MEMO_N:
+        memo = model.__dict__.get("_lelib_memo")
+        tag = qa.tobytes()
+        if memo is not None and memo[0] == tag and (memo[1] or not per_link):
+            return memo[2]
+        r = _core(model, qa, per_link)
+        out = {k: r[k] for k in keys}
+        model.__dict__["_lelib_memo"] = (tag, per_link, out)
+        return out
+    step = _chunk_size(n, per_link)
     if N <= step:
         r = _core(model, qa, per_link)
         return {k: r[k] for k in keys}
@@ -363,9 +381,35 @@ def _batched(model, qa, per_link):
     return res
 
 
+def _map_chunks(model, qa, per_link, fn):
+    """``fn(terms, rows)`` chunk by chunk — ``terms`` of the configurations ``qa[rows]`` —
+    stacked along the batch axis: a quantity derived from the terms (Q_D, C, …) never holds
+    M, S, K for all N at once, so memory stays bounded for any N.  ``fn`` returns an array
+    or a dict of arrays with the chunk's rows first."""
+    N, n = qa.shape
+    step = _chunk_size(n, per_link)
+    if N <= max(step, _MEMO_N):
+        return fn(_batched(model, qa, per_link), slice(0, N))
+    out = None
+    for a in range(0, N, step):
+        rows = slice(a, min(N, a + step))
+        r = fn(_core(model, qa[rows], per_link), rows)
+        if out is None:
+            out = ({k: np.empty((N,) + v.shape[1:]) for k, v in r.items()} if isinstance(r, dict)
+                   else np.empty((N,) + r.shape[1:]))
+        if isinstance(r, dict):
+            for k, v in r.items():
+                out[k][rows] = v
+        else:
+            out[rows] = r
+    return out
+
+
 def _numeric(model, q, key, per_link=False):
     qa, one = as_q(model, q)
-    r = _batched(model, qa, per_link)[key]
+    r = _map_chunks(model, qa, per_link, lambda t, rows: t[key])
+    if qa.shape[0] <= _MEMO_N:                 # the memo's array: hand out a copy
+        r = r.copy()
     return r[0] if one else r
 
 
@@ -562,8 +606,8 @@ def velocity_terms(model, q=None, qd=None, *, simplify=True):
     if _is_numeric_q(model, q):
         qa, one = as_q(model, q)
         qda = _as_rate(model, qd, qa, "qd")
-        h = _batched(model, qa, False)["h"]
-        r = np.einsum("nip,np->ni", h, _pair_weights_numeric(model, qda))
+        w = _pair_weights_numeric(model, qda)
+        r = _map_chunks(model, qa, False, lambda t, rows: np.einsum("nip,np->ni", t["h"], w[rows]))
         return r[0] if one else r
     qs = symbolic_q(model, q)
     qds = _sym_rate(model, qd, "qd")
@@ -582,9 +626,8 @@ def christoffel_symbols(model, q=None, *, simplify=True):
     n = model.n
     if _is_numeric_q(model, q):
         qa, one = as_q(model, q)
-        h = _batched(model, qa, False)["h"]
         full = _index(n)[4]
-        G = h[:, :, full]                                  # (N, i, j, l)
+        G = _map_chunks(model, qa, False, lambda t, rows: t["h"][:, :, full])   # (N, i, j, l)
         return G[0] if one else G
     _, h, _ = _sym_totals(model, symbolic_q(model, q), simplify)
     return [[[_h_get(h, i, j, l) for l in range(n)] for j in range(n)] for i in range(n)]
@@ -599,8 +642,9 @@ def C(model, q=None, qd=None, *, simplify=True):
     if _is_numeric_q(model, q):
         qa, one = as_q(model, q)
         qda = _as_rate(model, qd, qa, "qd")
-        G = christoffel_symbols(model, qa)
-        r = np.einsum("nijl,nl->nij", G, qda)
+        full = _index(n)[4]
+        r = _map_chunks(model, qa, False, lambda t, rows: np.einsum(
+            "nijl,nl->nij", t["h"][:, :, full], qda[rows]))
         return r[0] if one else r
     qs = symbolic_q(model, q)
     qds = _sym_rate(model, qd, "qd")
@@ -671,19 +715,24 @@ def kinetostatics(model, q=None, qd=None, qdd=None, loads=None, *, simplify=True
         qa, one = as_q(model, q)
         qda = _as_rate(model, qd, qa, "qd")
         qdda = _as_rate(model, qdd, qa, "qdd")
-        r = _batched(model, qa, True)
         sq = qda ** 2
         L, T = np.array([p[0] - 1 for p in pr], int), np.array([p[1] - 1 for p in pr], int)
         pp = qda[:, L] * qda[:, T]
-        lk = {
-            "QM": np.einsum("nkij,nj->nki", r["M_links"], qdda),
-            "QS": np.einsum("nkij,nj->nki", r["S_links"], sq),
-            "QK": 2 * np.einsum("nkih,nh->nki", r["K_links"], pp),
-            "QG": r["QG_links"],
-            "QF": (_qf_numeric(model, _numeric_chain(model, qa), loads, qa.shape[0]) if loads
-                   else np.zeros((qa.shape[0], n, n))),
-        }
-        lk["QD"] = lk["QM"] + lk["QS"] + lk["QK"] - lk["QG"] - lk["QF"]
+
+        def parts(r, rows):
+            m = rows.stop - rows.start
+            lk = {
+                "QM": np.einsum("nkij,nj->nki", r["M_links"], qdda[rows]),
+                "QS": np.einsum("nkij,nj->nki", r["S_links"], sq[rows]),
+                "QK": 2 * np.einsum("nkih,nh->nki", r["K_links"], pp[rows]),
+                "QG": r["QG_links"].copy(),
+                "QF": (_qf_numeric(model, _numeric_chain(model, qa[rows]), loads, m) if loads
+                       else np.zeros((m, n, n))),
+            }
+            lk["QD"] = lk["QM"] + lk["QS"] + lk["QK"] - lk["QG"] - lk["QF"]
+            return lk
+
+        lk = _map_chunks(model, qa, True, parts)
         tot = {k: v.sum(axis=1) for k, v in lk.items()}
         if one:
             lk = {k: v[0] for k, v in lk.items()}
@@ -720,13 +769,16 @@ def Q_D(model, q=None, qd=None, qdd=None, loads=None, *, simplify=True):
         qa, one = as_q(model, q)
         qda = _as_rate(model, qd, qa, "qd")
         qdda = _as_rate(model, qdd, qa, "qdd")
-        r = _batched(model, qa, False)
-        out = _drive_forces(model, r["M"], r["h"], r["QG"], qda, qdda)
-        if loads:
-            out -= _qf_numeric(model, _numeric_chain(model, qa), loads, qa.shape[0]).sum(axis=1)
+        def drive(r, rows):
+            out = _drive_forces(model, r["M"], r["h"], r["QG"], qda[rows], qdda[rows])
+            if loads:
+                out -= _qf_numeric(model, _numeric_chain(model, qa[rows]), loads,
+                                   rows.stop - rows.start).sum(axis=1)
+            return out
+
+        out = _map_chunks(model, qa, False, drive)
         return out[0] if one else out
-    ks = kinetostatics(model, q, qd, qdd, loads, simplify=simplify)
-    return ks.QD.applyfunc(sp.expand) if not simplify else ks.QD
+    return kinetostatics(model, q, qd, qdd, loads, simplify=simplify).QD
 
 
 # =======================================================================================
@@ -737,8 +789,8 @@ def kinetic_energy(model, q, qd):
     if _is_numeric_q(model, q):
         qa, one = as_q(model, q)
         qda = _as_rate(model, qd, qa, "qd")
-        Mq = _batched(model, qa, False)["M"]
-        r = 0.5 * np.einsum("ni,nij,nj->n", qda, Mq, qda)
+        r = _map_chunks(model, qa, False, lambda t, rows: 0.5 * np.einsum(
+            "ni,nij,nj->n", qda[rows], t["M"], qda[rows]))
         return r[0] if one else r
     qds = sp.Matrix(_sym_rate(model, qd, "qd"))
     return sp.expand((qds.T * M(model, q) * qds)[0, 0] / 2)

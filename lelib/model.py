@@ -330,6 +330,10 @@ class Model:
         Ts[:, :3, :3] = r * K
         Tc[:, :3, :3] = r * (K @ K)
         Tq[:, :3, 3] = (1 - r[:, 0]) * axes
+        # the generators D (lelib.transforms.generator) from the axes, without sympy
+        D = np.zeros((n, 4, 4))
+        D[:, :3, :3] = r * K
+        D[:, :3, 3] = (1 - r[:, 0]) * axes
         return _Arrays(
             before=before,
             after=np.stack([f(L.after) for L in self.links]),
@@ -337,7 +341,7 @@ class Model:
             axes=axes,
             revolute=revolute,
             gravity=np.array([float(x) for x in self.gravity]),
-            D=np.stack([f(L.joint.D) for L in self.links]),
+            D=D,
             motion=np.stack([before, before @ Ts, before @ Tc, before @ Tq], axis=1),
         )
 

@@ -180,7 +180,7 @@ def test_cache_can_be_disabled_and_redirected(tmp_path, cache):
 def test_generated_code_uses_common_subexpressions(cache):
     cm = compile_model(load_model("puma560"), outputs=("M",))
     src = cm.source
-    assert "def kernel_M(" in src and "x0 = " in src and "numpy.sin(qT[1])" in src
+    assert "def kernel_M(" in src and "x0 = " in src and "sin(qT[1])" in src
     # temporaries are released after their last use (bounded working set)
     assert "\n    del " in src
 

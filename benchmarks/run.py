@@ -1,0 +1,492 @@
+#!/usr/bin/env python
+"""lelib speed benchmarks — one entry point.
+
+    python benchmarks/run.py [--quick | --smoke] [--json FILE] [--all]
+
+Measures, in µs per configuration with the spread over repeats, each operation × each
+implementation — lelib's direct (batched numpy) path, lelib's compiled path
+(:mod:`lelib.compiled`), Pinocchio (from Python, one call per configuration, as a user
+loops), roboticstoolbox-python where installed — on PUMA 560; the interactive cost of one
+configuration; the paper arm's drive forces along a 500-sample trajectory; the growth of
+M, S, K with the number of joints (fitted exponent); symbolic and compile times.  Every
+reference is measured in the same run, interleaved with lelib (round-robin over the
+implementations in each repeat) so that load from other processes hits all alike.
+
+Prints a table and writes JSON (default ``benchmarks/results/latest.json``) with
+``machine``, ``results``, ``ratios`` (``direct_vs_pinocchio``, ``compiled_vs_pinocchio``:
+PUMA 560, N = 10⁴, M + S + K + Q_G against crba + computeCoriolisMatrix +
+computeGeneralizedGravity), ``growth_exponent`` and ``targets``.
+
+``--quick`` (under two minutes) uses fewer repeats; ``--smoke`` (seconds) only proves the
+script works; ``--all`` also runs ``benchmarks/analysis.py`` and ``benchmarks/grading.py``
+when present.  See benchmarks/README.md (OPENBLAS_CORETYPE note included).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+
+import peers  # noqa: E402
+
+MODES = {
+    #          N (PUMA)  repeats  N=1 calls  growth N  growth n            traj repeats
+    "smoke": dict(N=200, R=2, calls=20, gN=200, gn=range(2, 6), gR=2, tR=3, sym=False),
+    "quick": dict(N=10_000, R=7, calls=300, gN=3000, gn=range(2, 13), gR=5, tR=15, sym=True),
+    "full": dict(N=10_000, R=15, calls=1000, gN=10_000, gn=range(2, 13), gR=9, tR=41, sym=True),
+}
+TARGETS = {  # name: (limit, unit, description)
+    "direct_vs_pinocchio": (5.0, "×", "direct M+S+K+Q_G, N=10⁴, vs Pinocchio"),
+    "compiled_vs_pinocchio": (1.0, "×", "compiled M+S+K+Q_G, N=10⁴, vs Pinocchio"),
+    "interactive_us": (150.0, "µs", "direct M, S, K, Q_G at one configuration"),
+    "trajectory_ms": (20.0, "ms", "paper-3dof Q_D over 500 trajectory samples"),
+    "growth_exponent": (3.0, "", "cost of M, S, K per configuration ∝ n^p"),
+    "paper_coefficients_s": (2.0, "s", "all paper-3dof coefficients, simplified (incl. import)"),
+    "puma_symbolic_cse_s": (20.0, "s", "PUMA 560 symbolic M, S, K unsimplified + CSE"),
+    "puma_compile_s": (20.0, "s", "compile PUMA 560 (M, S, K, Q_G, Q_D, per-link parts)"),
+}
+
+
+# =======================================================================================
+# measuring
+# =======================================================================================
+def _stats(samples, per):
+    a = np.asarray(samples, float) / per * 1e6
+    q1, med, q3 = np.percentile(a, [25, 50, 75])
+    return {"median": float(med), "q1": float(q1), "q3": float(q3), "min": float(a.min()),
+            "max": float(a.max()), "repeats": int(a.size)}
+
+
+def round_robin(fns, repeats, per):
+    """Time every ``fns[name]()`` ``repeats`` times, interleaved; µs per configuration."""
+    for f in fns.values():                      # warm-up (caches, first-call costs)
+        f()
+    samples = {k: [] for k in fns}
+    for _ in range(repeats):
+        for k, f in fns.items():
+            t = time.perf_counter()
+            f()
+            samples[k].append(time.perf_counter() - t)
+    return {k: _stats(v, per) for k, v in samples.items()}
+
+
+def machine():
+    info = {"python": platform.python_version(), "platform": platform.platform(),
+            "cores": os.cpu_count(), "processor": platform.processor() or platform.machine()}
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                info["cpu"] = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    for dist in ("numpy", "sympy", "pin", "roboticstoolbox-python", "lelib"):
+        info[dist.replace("-", "_")] = peers.version(dist) or "not installed"
+    try:
+        blas = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
+        info["blas"] = f"{blas.get('name')} {blas.get('version')}"
+    except Exception:  # pragma: no cover - numpy without the dict form
+        info["blas"] = "unknown"
+    info["OPENBLAS_CORETYPE"] = os.environ.get("OPENBLAS_CORETYPE")
+    info["OPENBLAS_L2_SIZE"] = os.environ.get("OPENBLAS_L2_SIZE")
+    if peers.available("threadpoolctl"):
+        from threadpoolctl import threadpool_info
+        info["threadpools"] = [{k: d.get(k) for k in ("internal_api", "version", "architecture",
+                                                      "num_threads")} for d in threadpool_info()]
+    info["load_average_start"] = list(os.getloadavg())
+    return info
+
+
+# =======================================================================================
+# sections
+# =======================================================================================
+NOT_INSTALLED = "not installed"
+
+
+def puma_batch(cfg, results):
+    """PUMA 560, N configurations: every operation × implementation."""
+    import lelib
+    from lelib.compiled import compile_model
+    from lelib.dynamics import dynamics_terms
+    from lelib.models import load_model
+
+    m = load_model("puma560")
+    N, R = cfg["N"], cfg["R"]
+    rng = np.random.default_rng(0)
+    Q, Qd, Qdd = rng.uniform(-np.pi, np.pi, (3, N, 6))
+    cm = compile_model(m, outputs=("M", "S", "K", "QG", "QD"))
+    ops = {
+        "M": {"lelib direct": lambda: lelib.M(m, Q), "lelib compiled": lambda: cm.M(Q)},
+        "S": {"lelib direct": lambda: lelib.S(m, Q), "lelib compiled": lambda: cm.S(Q)},
+        "K": {"lelib direct": lambda: lelib.K(m, Q), "lelib compiled": lambda: cm.K(Q)},
+        "Q_G": {"lelib direct": lambda: lelib.Q_G(m, Q), "lelib compiled": lambda: cm.Q_G(Q)},
+        "M+S+K+Q_G": {"lelib direct": lambda: dynamics_terms(m, Q),
+                      "lelib compiled": lambda: cm.terms(Q)},
+        "C (Christoffel)": {"lelib direct": lambda: lelib.C(m, Q, Qd)},
+        "Q_D (inverse dynamics)": {"lelib direct": lambda: lelib.Q_D(m, Q, Qd, Qdd),
+                                   "lelib compiled": lambda: cm.Q_D(Q, Qd, Qdd)},
+    }
+    if peers.available("pinocchio"):
+        import pinocchio as pin
+        pm = peers.pinocchio_model(m)
+        d = pm.createData()
+
+        def loop(f):
+            def run():
+                for i in range(N):
+                    f(Q[i], Qd[i], Qdd[i])
+            return run
+
+        crba = loop(lambda q, v, a: pin.crba(pm, d, q))
+        cor = loop(lambda q, v, a: pin.computeCoriolisMatrix(pm, d, q, v))
+        grav = loop(lambda q, v, a: pin.computeGeneralizedGravity(pm, d, q))
+
+        def three(q, v, a):
+            pin.crba(pm, d, q)
+            pin.computeCoriolisMatrix(pm, d, q, v)
+            pin.computeGeneralizedGravity(pm, d, q)
+
+        ops["M"]["Pinocchio"] = crba
+        ops["C (Christoffel)"]["Pinocchio"] = cor
+        ops["Q_G"]["Pinocchio"] = grav
+        ops["M+S+K+Q_G"]["Pinocchio"] = loop(three)
+        ops["Q_D (inverse dynamics)"]["Pinocchio"] = loop(lambda q, v, a: pin.rnea(pm, d, q, v, a))
+    rtb = peers.rtb_puma560()
+    if rtb is not None:  # pragma: no cover - not installed on the reference machine
+        ops["M"]["roboticstoolbox"] = lambda: rtb.inertia(Q)
+        ops["C (Christoffel)"]["roboticstoolbox"] = lambda: rtb.coriolis(Q, Qd)
+        ops["Q_G"]["roboticstoolbox"] = lambda: rtb.gravload(Q)
+        ops["Q_D (inverse dynamics)"]["roboticstoolbox"] = lambda: rtb.rne(Q, Qd, Qdd)
+    impls = ["lelib direct", "lelib compiled", "Pinocchio", "roboticstoolbox"]
+    for op, fns in ops.items():
+        st = round_robin(fns, R, N)
+        for impl in impls:
+            row = {"section": "puma560 batch", "model": "puma560", "operation": op,
+                   "implementation": impl, "N": N}
+            if impl in st:
+                row.update(status="ok", us_per_config=st[impl])
+            elif impl == "Pinocchio" and not peers.available("pinocchio"):
+                row.update(status=NOT_INSTALLED)
+            elif impl == "roboticstoolbox" and rtb is None:
+                row.update(status=NOT_INSTALLED)
+            else:
+                row.update(status="n/a")
+            results.append(row)
+    return {"compile_seconds_or_load": cm.seconds, "compiled_from_cache": cm.from_cache}
+
+
+def interactive(cfg, results):
+    """One configuration at a time (sliders): the direct path's fixed costs."""
+    import lelib
+    from lelib.compiled import compile_model
+    from lelib.dynamics import dynamics_terms
+    from lelib.models import load_model
+
+    m = load_model("puma560")
+    calls = cfg["calls"]
+    # a new configuration at every call (a slider moving): nothing is reused between calls
+    Q = np.random.default_rng(1).uniform(-np.pi, np.pi, (calls, 6))
+    V = np.full((calls, 6), 0.3)
+    cm = compile_model(m, outputs=("M", "S", "K", "QG"))
+
+    def rep(f):
+        def run():
+            for i in range(calls):
+                f(Q[i], V[i])
+        return run
+
+    fns = {
+        "lelib direct: dynamics_terms": rep(lambda q, v: dynamics_terms(m, q)),
+        "lelib direct: M, S, K, Q_G (4 calls)": rep(
+            lambda q, v: (lelib.M(m, q), lelib.S(m, q), lelib.K(m, q), lelib.Q_G(m, q))),
+        "lelib compiled: terms": rep(lambda q, v: cm.terms(q)),
+    }
+    if peers.available("pinocchio"):
+        import pinocchio as pin
+        pm = peers.pinocchio_model(m)
+        d = pm.createData()
+        fns["Pinocchio: crba + Coriolis + gravity"] = rep(lambda q, v: (
+            pin.crba(pm, d, q), pin.computeCoriolisMatrix(pm, d, q, v),
+            pin.computeGeneralizedGravity(pm, d, q)))
+    st = round_robin(fns, cfg["R"], calls)
+    for k, s in st.items():
+        impl, op = k.split(": ")
+        results.append({"section": "interactive (N = 1)", "model": "puma560", "operation": op,
+                        "implementation": impl, "N": 1, "status": "ok", "us_per_config": s})
+    # the first call on a fresh model (its float arrays are built then)
+    first = []
+    for i in range(max(3, cfg["R"])):
+        fresh = load_model("puma560")
+        t = time.perf_counter()
+        dynamics_terms(fresh, Q[i])
+        first.append(time.perf_counter() - t)
+    fs = _stats(first, 1)
+    results.append({"section": "interactive (N = 1)", "model": "puma560",
+                    "operation": "first call on a fresh model", "implementation": "lelib direct",
+                    "N": 1, "status": "ok", "us_per_config": fs})
+    return {"interactive_us": st["lelib direct: dynamics_terms"]["median"],
+            "interactive_4calls_us": st["lelib direct: M, S, K, Q_G (4 calls)"]["median"],
+            "first_call_us": fs["median"]}
+
+
+def trajectory(cfg, results):
+    """paper-3dof drive forces along the paper's straight-line motion, 500 samples."""
+    import lelib
+    from lelib.compiled import compile_model
+    from lelib.models import load_model
+    from lelib.trajectory import line_trajectory
+
+    sym = load_model("paper-3dof")
+    arm = sym.numeric()
+    tr = line_trajectory(arm, (0.6, -0.2, 0.5), (0.25, 0.5, 0.75), duration=1.5, samples=500)
+    cm = compile_model(sym, outputs=("QD",), params="arguments")
+    fns = {"lelib direct: Q_D": lambda: lelib.Q_D(arm, tr.q, tr.qd, tr.qdd),
+           "lelib direct: kinetostatics (per link)": lambda: lelib.kinetostatics(
+               arm, tr.q, tr.qd, tr.qdd),
+           "lelib compiled: Q_D": lambda: cm.Q_D(tr.q, tr.qd, tr.qdd)}
+    st = round_robin(fns, cfg["tR"], 1)          # per call of 500 samples
+    for k, s in st.items():
+        impl, op = k.split(": ")
+        results.append({"section": "trajectory", "model": "paper-3dof", "operation": op + " (500 samples)",
+                        "implementation": impl, "N": 500, "status": "ok", "us_per_call": s})
+    return {"trajectory_ms": st["lelib direct: Q_D"]["median"] / 1e3,
+            "trajectory_kinetostatics_ms": st["lelib direct: kinetostatics (per link)"]["median"] / 1e3,
+            "trajectory_compiled_ms": st["lelib compiled: Q_D"]["median"] / 1e3}
+
+
+def growth(cfg, results):
+    """Random chains n = 2 … 12: per-configuration cost of M, S, K; log-log fit."""
+    from lelib.dynamics import dynamics_terms
+
+    rng = np.random.default_rng(12)
+    ns, direct, pin_t = [], [], []
+    N = cfg["gN"]
+    have_pin = peers.available("pinocchio")
+    if have_pin:
+        import pinocchio as pin
+    for n in cfg["gn"]:
+        model = peers.random_chain(rng, n)
+        Q, Qd = rng.uniform(-np.pi, np.pi, (2, N, n))
+        fns = {"direct": lambda: dynamics_terms(model, Q)}
+        if have_pin:
+            pm = peers.pinocchio_model(model)
+            d = pm.createData()
+
+            def three(pm=pm, d=d):
+                for i in range(N):
+                    pin.crba(pm, d, Q[i])
+                    pin.computeCoriolisMatrix(pm, d, Q[i], Qd[i])
+            fns["Pinocchio"] = three
+        st = round_robin(fns, cfg["gR"], N)
+        ns.append(n)
+        direct.append(st["direct"]["median"])
+        results.append({"section": "growth", "model": f"random-{n}", "operation": "M+S+K (+Q_G)",
+                        "implementation": "lelib direct", "N": N, "n": n, "status": "ok",
+                        "us_per_config": st["direct"]})
+        if have_pin:
+            pin_t.append(st["Pinocchio"]["median"])
+            results.append({"section": "growth", "model": f"random-{n}",
+                            "operation": "crba + Coriolis", "implementation": "Pinocchio", "N": N,
+                            "n": n, "status": "ok", "us_per_config": st["Pinocchio"]})
+    x = np.log(ns)
+    out = {"n": ns, "direct_us": direct, "exponent": float(np.polyfit(x, np.log(direct), 1)[0])}
+    big = [i for i, n in enumerate(ns) if n >= 6]
+    if len(big) >= 2:
+        out["exponent_n_ge_6"] = float(np.polyfit(x[big], np.log(np.array(direct)[big]), 1)[0])
+    if pin_t:
+        out["pinocchio_us"] = pin_t
+        out["pinocchio_exponent"] = float(np.polyfit(x, np.log(pin_t), 1)[0])
+    return out
+
+
+def symbolic(cfg):
+    """Symbolic and code-generation times (fresh models, no cache)."""
+    import sympy as sp
+    import lelib
+    from lelib.compiled import compile_model
+    from lelib.models import load_model
+
+    out = {}
+    # all paper-3dof coefficients, simplified, in a fresh interpreter (import included)
+    code = ("import time; t = time.perf_counter(); import lelib; "
+            "from lelib.models import load_model; c = lelib.coefficients(load_model('paper-3dof')); "
+            "print(time.perf_counter() - t, len(c))")
+    runs = []
+    for _ in range(3 if cfg["sym"] else 1):
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           check=True, cwd=ROOT)
+        secs, count = r.stdout.split()
+        runs.append(float(secs))
+    out["paper_coefficients_s"] = float(np.median(runs))
+    out["paper_coefficients_count"] = int(count)
+    if not cfg["sym"]:
+        return out
+    p = load_model("puma560")
+    t = time.perf_counter()
+    Ms, Ss, Ks = (lelib.M(p, simplify=False), lelib.S(p, simplify=False),
+                  lelib.K(p, simplify=False))
+    t1 = time.perf_counter()
+    repl, red = sp.cse(list(Ms) + list(Ss) + list(Ks))
+    t2 = time.perf_counter()
+    out.update(puma_symbolic_build_s=t1 - t, puma_cse_s=t2 - t1, puma_symbolic_cse_s=t2 - t,
+               puma_cse_subexpressions=len(repl))
+    t = time.perf_counter()
+    compile_model(load_model("puma560"), outputs="all", cache=False)
+    out["puma_compile_s"] = time.perf_counter() - t
+    t = time.perf_counter()
+    compile_model(load_model("puma560"), cache=False)
+    out["puma_compile_totals_s"] = time.perf_counter() - t
+    return out
+
+
+def extras(quick):
+    """``--all``: the other helpers' standalone benchmark scripts, when present."""
+    out = {}
+    for name in ("analysis.py", "grading.py"):
+        path = HERE / name
+        if not path.exists():
+            out[name] = {"status": "absent"}
+            continue
+        t = time.perf_counter()
+        r = subprocess.run([sys.executable, str(path)], capture_output=True, text=True, cwd=ROOT)
+        out[name] = {"status": "ok" if r.returncode == 0 else f"exit {r.returncode}",
+                     "seconds": time.perf_counter() - t, "stdout_tail": r.stdout[-4000:]}
+    return out
+
+
+# =======================================================================================
+# report
+# =======================================================================================
+def _cell(row):
+    if row["status"] != "ok":
+        return row["status"]
+    s = row.get("us_per_config") or row.get("us_per_call")
+    return f"{s['median']:.3g} [{s['q1']:.3g}–{s['q3']:.3g}]"
+
+
+def table(results, sections):
+    lines = []
+    for sec in sections:
+        rows = [r for r in results if r["section"] == sec]
+        if not rows:
+            continue
+        impls = list(dict.fromkeys(r["implementation"] for r in rows))
+        unit = "µs per call" if "us_per_call" in rows[0] else "µs per configuration"
+        lines.append(f"\n## {sec} — {unit}, median [IQR] over repeats")
+        keyname = "model" if sec == "growth" else "operation"
+        keys = list(dict.fromkeys((r[keyname], r["operation"]) if sec == "growth" else r[keyname]
+                                  for r in rows))
+        w0 = max(len(str(k if sec != "growth" else f"{k[0]}: {k[1]}")) for k in keys) + 2
+        head = "".ljust(w0) + "".join(i.ljust(26) for i in impls)
+        lines.append(head)
+        for k in keys:
+            if sec == "growth":
+                sel = [r for r in rows if (r["model"], r["operation"]) == k]
+                label = f"{k[0]}: {k[1]}"
+            else:
+                sel = [r for r in rows if r["operation"] == k]
+                label = k
+            cells = {r["implementation"]: _cell(r) for r in sel}
+            lines.append(label.ljust(w0) + "".join(cells.get(i, "").ljust(26) for i in impls))
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--quick", action="store_true", help="fewer repeats (under two minutes)")
+    g.add_argument("--smoke", action="store_true", help="tiny sizes: proves the script runs")
+    ap.add_argument("--json", default=str(HERE / "results" / "latest.json"),
+                    help="where to write the JSON report (default: %(default)s)")
+    ap.add_argument("--all", action="store_true",
+                    help="also run benchmarks/analysis.py and benchmarks/grading.py")
+    a = ap.parse_args(argv)
+    mode = "smoke" if a.smoke else "quick" if a.quick else "full"
+    cfg = MODES[mode]
+    t0 = time.perf_counter()
+    report = {"mode": mode, "machine": machine(),
+              "config": {k: (list(v) if isinstance(v, range) else v) for k, v in cfg.items()},
+              "results": []}
+    res = report["results"]
+    report["puma560_batch"] = puma_batch(cfg, res)
+    report["interactive"] = interactive(cfg, res)
+    report["trajectory"] = trajectory(cfg, res)
+    report["growth"] = growth(cfg, res)
+    report["symbolic"] = symbolic(cfg)
+    if a.all:
+        report["extras"] = extras(mode != "full")
+
+    def med(op, impl):
+        for r in res:
+            if (r["section"], r["operation"], r["implementation"]) == ("puma560 batch", op, impl):
+                return r["us_per_config"]["median"] if r["status"] == "ok" else None
+        return None
+
+    pin_ref = med("M+S+K+Q_G", "Pinocchio")
+    d, c = med("M+S+K+Q_G", "lelib direct"), med("M+S+K+Q_G", "lelib compiled")
+    report["ratios"] = {
+        "direct_vs_pinocchio": d / pin_ref if pin_ref else None,
+        "compiled_vs_pinocchio": c / pin_ref if pin_ref else None,
+        "reference": "Pinocchio crba + computeCoriolisMatrix + computeGeneralizedGravity, "
+                     f"PUMA 560, N = {cfg['N']}, medians",
+    }
+    report["growth_exponent"] = report["growth"]["exponent"]
+    values = {"direct_vs_pinocchio": report["ratios"]["direct_vs_pinocchio"],
+              "compiled_vs_pinocchio": report["ratios"]["compiled_vs_pinocchio"],
+              "interactive_us": report["interactive"]["interactive_us"],
+              "trajectory_ms": report["trajectory"]["trajectory_ms"],
+              "growth_exponent": report["growth_exponent"],
+              **{k: report["symbolic"].get(k) for k in ("paper_coefficients_s",
+                                                          "puma_symbolic_cse_s", "puma_compile_s")}}
+    report["targets"] = [
+        {"name": k, "value": values[k], "limit": lim, "unit": unit, "what": what,
+         "met": (values[k] is not None and values[k] <= lim) if values[k] is not None else None}
+        for k, (lim, unit, what) in TARGETS.items()]
+    report["machine"]["load_average_end"] = list(os.getloadavg())
+    report["seconds"] = time.perf_counter() - t0
+
+    m = report["machine"]
+    print(f"lelib benchmarks ({mode}) — {m.get('cpu', m['processor'])}, {m['cores']} cores, "
+          f"Python {m['python']}, numpy {m['numpy']}, sympy {m['sympy']}, Pinocchio {m['pin']}, "
+          f"roboticstoolbox {m['roboticstoolbox_python']}; load average "
+          f"{m['load_average_start'][0]:.2f} → {m['load_average_end'][0]:.2f}")
+    print(table(res, ["puma560 batch", "interactive (N = 1)", "trajectory", "growth"]))
+    print("\n## ratios (PUMA 560, M+S+K+Q_G vs Pinocchio, medians)")
+    for k in ("direct_vs_pinocchio", "compiled_vs_pinocchio"):
+        v = report["ratios"][k]
+        print(f"  {k}: {v:.2f}" if v is not None else f"  {k}: n/a")
+    gr = report["growth"]
+    print(f"\n## growth: per-configuration cost ∝ n^{gr['exponent']:.2f} (n = {gr['n'][0]}…"
+          f"{gr['n'][-1]}, N = {cfg['gN']})"
+          + (f"; n ≥ 6: n^{gr['exponent_n_ge_6']:.2f}" if "exponent_n_ge_6" in gr else "")
+          + (f"; Pinocchio n^{gr['pinocchio_exponent']:.2f}" if "pinocchio_exponent" in gr else ""))
+    print("\n## symbolic / compile")
+    for k, v in report["symbolic"].items():
+        print(f"  {k}: {v:.3g}" if isinstance(v, float) else f"  {k}: {v}")
+    print("\n## targets")
+    for t in report["targets"]:
+        v = t["value"]
+        mark = "—" if t["met"] is None else ("met" if t["met"] else "NOT met")
+        vs = "n/a" if v is None else f"{v:.3g}"
+        print(f"  {t['what']}: {vs} {t['unit']} (limit {t['limit']:g} {t['unit']}) {mark}")
+    print(f"\n({report['seconds']:.1f} s)")
+    out = Path(a.json)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=1))
+    print(f"JSON: {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

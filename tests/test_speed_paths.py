@@ -1,0 +1,185 @@
+"""The fast paths agree with the plain ones: batched == one configuration at a time,
+chunked == unchunked, the small-batch memo never leaks, the unexpanded symbolic path ==
+the tidied one, memory stays bounded at N = 10⁵ (peak RSS of a child process), and the
+benchmark script runs and writes the JSON it promises.  No test here asserts a time.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import lelib
+import lelib.dynamics as dyn
+from lelib.dynamics import dynamics_terms
+from lelib.kinematics import body_twists
+from lelib.models import load_model
+
+ROOT = Path(__file__).resolve().parent.parent
+KEYS = ("M", "S", "K", "QG", "h")
+LINK_KEYS = ("M_links", "S_links", "K_links", "QG_links", "h_links")
+
+
+def _models(rng, chain):
+    return [load_model("puma560"), load_model("paper-3dof").numeric(), chain(rng, 5)[0],
+            chain(rng, 7, "explicit")[0]]
+
+
+def test_batched_equals_one_configuration_at_a_time(rng, chain, rel):
+    for m in _models(rng, chain):
+        Q = rng.uniform(-np.pi, np.pi, (23, m.n))
+        batch = dynamics_terms(m, Q, per_link=True)
+        for i in (0, 7, 22):
+            one = dynamics_terms(m, Q[i], per_link=True)
+            for k in KEYS + LINK_KEYS:
+                assert one[k].shape == batch[k].shape[1:]
+                rel(one[k], batch[k][i], rtol=1e-13, atol=1e-15)
+        # the public single-quantity functions are the same batch
+        rel(lelib.M(m, Q), batch["M"], rtol=1e-13, atol=1e-15)
+        rel(lelib.K_links(m, Q), batch["K_links"], rtol=1e-13, atol=1e-15)
+
+
+@pytest.mark.parametrize("per_link", [False, True])
+def test_chunked_equals_unchunked(rng, chain, monkeypatch, per_link):
+    for m in _models(rng, chain)[:3]:
+        Q = rng.uniform(-np.pi, np.pi, (41, m.n))
+        whole = dynamics_terms(m, Q, per_link=per_link)
+        # a budget of a few configurations per chunk: 41 = several chunks and a remainder
+        per = dyn._CHUNK_BYTES // dyn._chunk_size(m.n, per_link)
+        monkeypatch.setattr(dyn, "_CHUNK_BYTES", 3 * per)
+        assert dyn._chunk_size(m.n, per_link) == 3
+        parts = dynamics_terms(m, Q, per_link=per_link)
+        monkeypatch.undo()
+        for k in whole:
+            np.testing.assert_allclose(parts[k], whole[k], rtol=1e-14, atol=1e-15)
+
+
+def test_small_batch_memo_never_leaks(rng):
+    m = load_model("puma560")
+    q1, q2 = rng.uniform(-1, 1, (2, 6))
+    M1 = lelib.M(m, q1)
+    M1[:] = 0.0                                # the caller's copy, not the memo's
+    assert np.abs(lelib.M(m, q1)).max() > 0.1
+    np.testing.assert_array_equal(lelib.M(m, q1), dynamics_terms(m, q1)["M"])
+    S2 = lelib.S(m, q2)                        # another configuration is computed afresh
+    ref = dyn._core(m, q2[None], False)
+    np.testing.assert_array_equal(S2, ref["S"][0])
+    # per-link parts after totals at the same q: computed, not served from the totals memo
+    np.testing.assert_array_equal(lelib.M_links(m, q2), dyn._core(m, q2[None], True)["M_links"][0])
+    d = dynamics_terms(m, q2)
+    d["QG"][:] = 7.0
+    assert not np.any(lelib.Q_G(m, q2) == 7.0)
+
+
+def test_unexpanded_symbolic_path_equals_tidied(rng):
+    arm = load_model("paper-3dof")
+    for raw, tidy_ in ((lelib.M(arm, simplify=False), lelib.M(arm)),
+                       (lelib.S(arm, simplify=False), lelib.S(arm)),
+                       (lelib.K(arm, simplify=False), lelib.K(arm)),
+                       (lelib.Q_G(arm, simplify=False), lelib.Q_G(arm))):
+        assert raw.shape == tidy_.shape
+        assert all(sp.simplify(a - b) == 0 for a, b in zip(raw, tidy_))
+    for f in (lelib.M_links, lelib.S_links, lelib.K_links, lelib.Q_G_links):
+        for a, b in zip(f(arm, simplify=False), f(arm)):
+            assert all(sp.simplify(x - y) == 0 for x, y in zip(a, b))
+    E_raw = body_twists(arm, 3, expand=False)
+    E = body_twists(arm, 3)
+    assert all(sp.expand(x - y) == 0 for P, R in zip(E_raw, E) for x, y in zip(P, R))
+
+
+def test_unexpanded_puma_symbolic_totals_match_numeric(rng, rel):
+    p = load_model("puma560")
+    Ms, Ss, Ks, Gs = (lelib.M(p, simplify=False), lelib.S(p, simplify=False),
+                      lelib.K(p, simplify=False), lelib.Q_G(p, simplify=False))
+    f = sp.lambdify(p.q, [Ms, Ss, Ks, Gs], "numpy")
+    for q in rng.uniform(-np.pi, np.pi, (3, 6)):
+        vals = f(*q)
+        ref = dynamics_terms(p, q)
+        for v, k in zip(vals, ("M", "S", "K", "QG")):
+            rel(np.asarray(v, float).reshape(ref[k].shape), ref[k], rtol=1e-12, atol=1e-14)
+
+
+_MEMORY_CHILD = textwrap.dedent("""
+    import resource, tracemalloc
+    import numpy as np
+    import lelib
+    from lelib.dynamics import dynamics_terms
+    from lelib.models import load_model
+    m = load_model('puma560')
+    N = 100_000
+    rng = np.random.default_rng(0)
+    Q, Qd, Qdd = rng.uniform(-3, 3, (3, N, 6))
+    tracemalloc.start()                    # numpy reports its buffers to tracemalloc
+
+    def working(f):
+        tracemalloc.reset_peak()
+        base = tracemalloc.get_traced_memory()[0]
+        r = f()
+        peak = tracemalloc.get_traced_memory()[1]
+        arrays = r.values() if isinstance(r, dict) else [r]
+        return peak - base - sum(a.nbytes for a in arrays), r
+
+    w_terms, r = working(lambda: dynamics_terms(m, Q))
+    del r
+    w_qd, qd = working(lambda: lelib.Q_D(m, Q, Qd, Qdd))
+    w_g, g = working(lambda: lelib.Q_G(m, Q))
+    w_c, c = working(lambda: lelib.C(m, Q, Qd))
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    print(peak, w_terms, w_qd, w_g, w_c, qd.shape[0], g.shape[0], c.shape[0])
+""")
+
+
+def test_memory_bounded_at_1e5_configurations():
+    """PUMA 560, N = 10⁵: the peak RSS of the whole process (interpreter and sympy
+    included) stays under 2 GB, and what each evaluation allocates beyond its own result
+    is bounded by the chunks, not by N (Q_D and C never hold M, S, K for all N)."""
+    r = subprocess.run([sys.executable, "-c", _MEMORY_CHILD], capture_output=True, text=True,
+                       timeout=600, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    peak, *work, nqd, ng, nc = (int(x) for x in r.stdout.split())
+    assert nqd == ng == nc == 100_000
+    assert peak < 2 * 2 ** 30, f"peak RSS {peak / 2 ** 30:.2f} GiB"
+    for name, w in zip(("dynamics_terms", "Q_D", "Q_G", "C"), work):
+        assert w < 160 * 2 ** 20, f"{name}: {w / 2 ** 20:.0f} MiB beyond its result"
+
+
+def test_benchmark_script_smoke(tmp_path):
+    out = tmp_path / "bench.json"
+    env = dict(os.environ, LELIB_CACHE_DIR=str(tmp_path / "cache"))
+    r = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "run.py"), "--smoke",
+                        "--json", str(out)], capture_output=True, text=True, timeout=600,
+                       cwd=ROOT, env=env)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "direct_vs_pinocchio" in r.stdout and "growth" in r.stdout
+    rep = json.loads(out.read_text())
+    assert rep["mode"] == "smoke"
+    for k in ("cpu", "cores", "python", "numpy", "sympy", "pin", "roboticstoolbox_python"):
+        assert k in rep["machine"], k
+    assert set(rep["ratios"]) >= {"direct_vs_pinocchio", "compiled_vs_pinocchio"}
+    assert rep["ratios"]["direct_vs_pinocchio"] > 0 and rep["ratios"]["compiled_vs_pinocchio"] > 0
+    assert isinstance(rep["growth_exponent"], float) and np.isfinite(rep["growth_exponent"])
+    rows = rep["results"]
+    impls = {r["implementation"] for r in rows}
+    assert {"lelib direct", "lelib compiled", "Pinocchio", "roboticstoolbox"} <= impls
+    batch = [r for r in rows if r["section"] == "puma560 batch"]
+    ops = {r["operation"] for r in batch}
+    assert {"M", "S", "K", "Q_G", "M+S+K+Q_G", "Q_D (inverse dynamics)"} <= ops
+    for row in batch:
+        if row["status"] == "ok":
+            s = row["us_per_config"]
+            assert s["min"] <= s["q1"] <= s["median"] <= s["q3"] <= s["max"]
+            assert s["repeats"] >= 2
+    rtb = [r for r in batch if r["implementation"] == "roboticstoolbox"]
+    from importlib.util import find_spec
+    if find_spec("roboticstoolbox") is None:
+        assert rtb and all(r["status"] == "not installed" for r in rtb)
+    names = {t["name"] for t in rep["targets"]}
+    assert {"direct_vs_pinocchio", "compiled_vs_pinocchio", "interactive_us", "trajectory_ms",
+            "growth_exponent"} <= names
