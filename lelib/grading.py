@@ -115,6 +115,8 @@ def _worker_main():
     from nbgrader.apps import NbGraderAPI
     from nbgrader.coursedir import CourseDirectory
     from nbgrader.utils import temp_attrs
+    proto.write(json.dumps({"ready": True}) + "\n")    # the time limits start from here
+    proto.flush()
     api = None
     for line in sys.stdin:
         job = json.loads(line)
@@ -154,9 +156,19 @@ class _Worker:
             start_new_session=True, env=env, text=True, bufsize=1)
         self.job = None
         self.started = 0.0
-        self._buf = ""
+        self.ready = False
+
+    def wait_ready(self, timeout=300):
+        """Block until the worker has imported nbgrader (not counted in any job's time)."""
+        if not self.ready:
+            r, _, _ = select.select([self], [], [], timeout)
+            line = self.proc.stdout.readline() if r else ""
+            if not line or not json.loads(line).get("ready"):
+                raise OSError("the grading worker did not start")
+            self.ready = True
 
     def send(self, job):
+        self.wait_ready()
         self.job = job
         self.started = time.monotonic()
         self.proc.stdin.write(json.dumps(job) + "\n")

@@ -61,6 +61,10 @@ def submitted_names(source):
     return seen
 
 
+# errors of cells that ran away; they are not re-run after a restart
+_RUNAWAY = {"CellTimeoutError", "KeyboardInterrupt", "KernelDied", "NotRun"}
+
+
 def _error(ename, text):
     return nbformat.v4.new_output("error", ename=ename, evalue=text, traceback=[f"{ename}: {text}"])
 
@@ -187,6 +191,8 @@ class SafeExecute(Execute):
             c = self.nb.cells[j]
             if c.cell_type != "code" or j in self._broken or not c.source.strip():
                 continue
+            if any(o.output_type == "error" and o.get("ename") in _RUNAWAY for o in c.get("outputs", [])):
+                continue                  # an interrupted loop would only loop again
             msg_id = await ensure_async(self.kc.execute(c.source, silent=True, store_history=False,
                                                         allow_stdin=False))
             if await self._reply(msg_id, self._get_timeout(c)) is None:

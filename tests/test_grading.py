@@ -159,6 +159,8 @@ def test_safe_execute_survives_hangs_crashes_and_hogs(tmp_path):
         "print('alive', x)",
         "while True:\n    pass",                                # interruptible: no restart
         "print('still', x)",
+        "import ctypes\nctypes.string_at(0)",                     # segfault
+        "print('after segfault', x)",
     ]
     nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(c) for c in cells])
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
@@ -184,7 +186,9 @@ def test_safe_execute_survives_hangs_crashes_and_hogs(tmp_path):
     assert text(6).strip() == "alive 42"
     assert enames(7) and "KernelDied" not in enames(7)
     assert text(8).strip() == "still 42"
-    assert ex._restarts == 2
+    assert enames(9) == ["KernelDied"]
+    assert text(10).strip() == "after segfault 42"
+    assert ex._restarts == 3
     assert took < 120
 
 

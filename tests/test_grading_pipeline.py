@@ -20,7 +20,8 @@ deleted    answer+test m322 and test m333 deleted, test m111 copied 14
 invalid    not JSON                                                 — (0)
 ========== ======================================================== =========
 
-then a manual grade and a re-run: the manual grade and earlier scores survive.
+then a manual grade and re-runs: the manual grade and earlier scores survive a regrade, a
+broken resubmission, and a submission killed at its time limit (the batch goes on).
 """
 import copy
 import csv
@@ -31,6 +32,7 @@ import re
 import shutil
 import subprocess
 import sys
+import time
 
 import nbformat
 import pytest
@@ -259,7 +261,22 @@ def pipeline(tmp_path_factory):
         fh.write("2099-01-01 00:00:00.000000 UTC")
     rerun = _run(lelib + ["grade", A, "--course-dir", course, "--workers", "2", "--student", "ref",
                           "--student", "partial", "--force"], env, course, timeout=600)
-    return dict(course=course, tmp=tmp, graded=graded, answers=answers, rerun=rerun, fetched=fetched, first=first,
+    # a submission over the time limit: its worker is killed, the next one is graded
+    jobs_tmp = str(tmp / "grade-tmp")
+    os.makedirs(jobs_tmp)
+    killed = _run(lelib + ["grade", A, "--course-dir", course, "--workers", "1", "--student", "runaway",
+                           "--student", "tamper", "--force", "--timeout", "5", "--no-feedback"],
+                  dict(env, TMPDIR=jobs_tmp), course, timeout=600)
+    time.sleep(2.5)                                   # orphaned kernels notice within ~1 s
+    leftovers = []
+    for pid in os.listdir("/proc"):
+        try:
+            if os.readlink(f"/proc/{pid}/cwd").startswith(jobs_tmp):
+                leftovers.append(open(f"/proc/{pid}/cmdline").read().replace("\0", " "))
+        except (OSError, ValueError):
+            pass
+    return dict(course=course, tmp=tmp, graded=graded, answers=answers, rerun=rerun, killed=killed,
+                leftovers=leftovers, fetched=fetched, first=first,
                 totals=_rows(os.path.join(course, "grades.csv")),
                 cells=_rows(os.path.join(course, "grades-cells.csv")), sols=sols)
 
@@ -352,3 +369,12 @@ def test_rerun_keeps_manual_grades_and_earlier_scores(pipeline):
         before = {r["cell"]: r["score"] for r in pipeline["first"]["cells"] if r["student_id"] == s}
         after = {r["cell"]: r["score"] for r in pipeline["cells"] if r["student_id"] == s}
         assert before == after
+
+
+def test_a_submission_over_the_time_limit_does_not_stop_the_batch(pipeline):
+    out = pipeline["killed"].stdout
+    assert re.search(r"runaway\s+FAILED: exceeded the time limit of 5 s per submission", out)
+    assert re.search(r"tamper\s+3 / 17", out)                     # graded by a fresh worker
+    assert pipeline["leftovers"] == []                             # no kernel outlived its worker
+    totals = {r["student_id"]: r for r in pipeline["totals"] if r["assignment"] == A}
+    assert float(totals["runaway"]["score"]) == 12                 # the earlier score stands
