@@ -24,3 +24,4 @@ dependencies:
   - hypothesis>=6.90
   - pinocchio>=3.0
   - playwright>=1.40
+  - tomli>=2.0

@@ -245,7 +245,8 @@ def paper_ablations(model, traj, *, loads=None, which=None):
     for k in keys:
         if k not in PAPER_ABLATIONS:
             raise ValueError(f"which: unknown ablation {k!r}; the paper's are {', '.join(PAPER_ABLATIONS)}")
-    if model.n < 3:
+    if model.n != 3:
+        # D1* zeroes k11, k12 — "no Coriolis" only when n = 3 (K has C(3,2) = 3 columns)
         raise ValueError(f"paper ablations: defined for the paper's 3-joint arm; model {model.name!r} "
                          f"has {model.n} joints — use ablate() with your own names")
     full = ablate(model, traj, [], loads=loads)

@@ -1,6 +1,9 @@
 """environment.yml and pyproject.toml name the same packages; the README's quick start holds."""
 import re
-import tomllib
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
 from pathlib import Path
 
 import yaml
@@ -35,7 +38,8 @@ def test_environment_yml_agrees_with_pyproject():
 def test_version_floors_agree():
     py = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     reqs = list(py["dependencies"]) + [r for e in py["optional-dependencies"].values() for r in e]
-    floors = {CONDA_NAMES.get(_name(r), _name(r)): r.split(">=")[1] for r in reqs if ">=" in r}
+    floors = {CONDA_NAMES.get(_name(r), _name(r)): r.split(";")[0].split(">=")[1].strip()
+              for r in reqs if ">=" in r}
     env = yaml.safe_load((ROOT / "environment.yml").read_text())
     for dep in env["dependencies"]:
         if isinstance(dep, str) and ">=" in dep and _name(dep) in floors:
