@@ -353,13 +353,15 @@ def symbolic(cfg):
 def extras(quick):
     """``--all``: the other helpers' standalone benchmark scripts, when present."""
     out = {}
+    args = {"analysis.py": [], "grading.py": ["--students", "8"] if quick else []}
     for name in ("analysis.py", "grading.py"):
         path = HERE / name
         if not path.exists():
             out[name] = {"status": "absent"}
             continue
         t = time.perf_counter()
-        r = subprocess.run([sys.executable, str(path)], capture_output=True, text=True, cwd=ROOT)
+        r = subprocess.run([sys.executable, str(path)] + args[name], capture_output=True,
+                           text=True, cwd=ROOT)
         out[name] = {"status": "ok" if r.returncode == 0 else f"exit {r.returncode}",
                      "seconds": time.perf_counter() - t, "stdout_tail": r.stdout[-4000:]}
     return out

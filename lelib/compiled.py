@@ -16,11 +16,11 @@ configuration).
 
 Examples
 --------
->>> import numpy as np
->>> from lelib.models import load_model
->>> cm = compile_model(load_model('paper-3dof'), params='arguments', cache=False)
+>>> import numpy as np, lelib
+>>> arm = lelib.load_model('paper-3dof')
+>>> cm = compile_model(arm, params='arguments', cache=False)
 >>> q = np.array([0.1, 0.2, 0.3])
->>> bool(np.allclose(cm.M(q, m3=3.0), M(load_model('paper-3dof').numeric(m3=3.0), q)))
+>>> bool(np.allclose(cm.M(q, m3=3.0), lelib.M(arm.numeric(m3=3.0), q)))
 True
 """
 from __future__ import annotations
@@ -37,7 +37,6 @@ from sympy.printing.numpy import NumPyPrinter
 
 from . import dynamics as _dyn
 from .bodies import Body
-from .dynamics import M  # noqa: F401  (doctest)
 from .kinematics import as_q
 from .model import Link, Model
 from .notation import pairs

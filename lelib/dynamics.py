@@ -70,8 +70,10 @@ def tidy(expr):
     if e == 0:
         return sp.Integer(0)
     best = min((e, sp.factor(e)), key=sp.count_ops)
-    # angle sums (cos q1 cos q2 − sin q1 sin q2 → cos(q1 + q2)) for expressions of readable size
-    if best.has(sp.sin, sp.cos) and sp.count_ops(best) <= 80:
+    # angle sums (cos q1 cos q2 − sin q1 sin q2 → cos(q1 + q2)) for expressions of readable size;
+    # they need two angles or more (trigsimp is the costliest step: skipped otherwise)
+    angles = {a for f in best.atoms(sp.sin, sp.cos) for a in f.args[0].free_symbols}
+    if len(angles) >= 2 and sp.count_ops(best) <= 80:
         t = sp.factor(sp.trigsimp(best))
         if sp.count_ops(t) < sp.count_ops(best):
             best = t

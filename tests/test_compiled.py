@@ -249,3 +249,10 @@ def test_outputs_all_and_repr(cache):
     assert set(cm.outputs) == set(OUTPUTS)
     assert "planar-2r" in repr(cm)
     assert cm.seconds >= 0
+
+
+def test_docstring_examples(cache):
+    import doctest
+    import lelib.compiled
+    res = doctest.testmod(lelib.compiled, optionflags=doctest.ELLIPSIS)
+    assert res.attempted > 0 and res.failed == 0, res
