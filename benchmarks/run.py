@@ -370,11 +370,15 @@ def extras(quick):
 # =======================================================================================
 # report
 # =======================================================================================
+def _num(x):
+    return f"{x:,.0f}" if x >= 100 else f"{x:.1f}" if x >= 10 else f"{x:.3g}"
+
+
 def _cell(row):
     if row["status"] != "ok":
         return row["status"]
     s = row.get("us_per_config") or row.get("us_per_call")
-    return f"{s['median']:.3g} [{s['q1']:.3g}–{s['q3']:.3g}]"
+    return f"{_num(s['median'])} [{_num(s['q1'])}–{_num(s['q3'])}]"
 
 
 def table(results, sections):
@@ -390,8 +394,10 @@ def table(results, sections):
         keys = list(dict.fromkeys((r[keyname], r["operation"]) if sec == "growth" else r[keyname]
                                   for r in rows))
         w0 = max(len(str(k if sec != "growth" else f"{k[0]}: {k[1]}")) for k in keys) + 2
-        head = "".ljust(w0) + "".join(i.ljust(26) for i in impls)
-        lines.append(head)
+        cells_all = [_cell(r) for r in rows]
+        w = max([len(i) for i in impls] + [len(c) for c in cells_all]) + 2
+        head = "".ljust(w0) + "".join(i.ljust(w) for i in impls)
+        lines.append(head.rstrip())
         for k in keys:
             if sec == "growth":
                 sel = [r for r in rows if (r["model"], r["operation"]) == k]
@@ -400,7 +406,7 @@ def table(results, sections):
                 sel = [r for r in rows if r["operation"] == k]
                 label = k
             cells = {r["implementation"]: _cell(r) for r in sel}
-            lines.append(label.ljust(w0) + "".join(cells.get(i, "").ljust(26) for i in impls))
+            lines.append((label.ljust(w0) + "".join(cells.get(i, "").ljust(w) for i in impls)).rstrip())
     return "\n".join(lines)
 
 

@@ -523,23 +523,29 @@ class CompiledModel:
             out.append(a)
         return tuple(out)
 
-    def _run(self, kern, q, values):
+    def _check(self, kern):
         if kern not in self._kernels:
             need = [o for o in OUTPUTS if kern == o or (kern == "terms" and o in TOTALS)
                     or (kern == "dynamics" and o == "QD") or (kern == "links" and o in LINKS)]
             raise ValueError(f"outputs: {need or kern} not compiled for this model; use "
                              f"compile_model(model, outputs={tuple(self.outputs) + tuple(need)!r})")
+
+    def _run(self, kern, q, values):
+        self._check(kern)
         qa, one = as_q(self.model, q)
+        res = self._eval(kern, qa, self._values(qa.shape[0], values))
+        return {p: v[0] for p, v in res.items()} if one else res
+
+    def _eval(self, kern, qa, P):
+        """Run kernel ``kern`` on validated configurations qa (N, n) and parameters P."""
         N = qa.shape[0]
-        P = self._values(N, values)
         parts = _KERNELS[kern]
         if N == 1:
             # one configuration: the scalar kernel on Python floats into Python lists
             outs = [[0.0] * int(np.prod(self._shapes[p])) for p in parts]
             self._scalar[kern](qa[0].tolist(), tuple(float(np.reshape(x, -1)[0]) for x in P),
                                *outs)
-            res = {p: np.array(o).reshape((1,) + self._shapes[p]) for p, o in zip(parts, outs)}
-            return {p: v[0] for p, v in res.items()} if one else res
+            return {p: np.array(o).reshape((1,) + self._shapes[p]) for p, o in zip(parts, outs)}
         res = {p: np.empty((N,) + self._shapes[p]) for p in parts}
         if N == 0:
             return res
@@ -557,8 +563,6 @@ class CompiledModel:
             f(qT, Pc, *views)
             for x, B in zip(flat, views):
                 x[a:b] = B.T
-        if one:
-            res = {p: v[0] for p, v in res.items()}
         return res
 
     def M(self, q, **values):
@@ -591,11 +595,20 @@ class CompiledModel:
 
     def Q_D(self, q, qd, qdd, loads=None, **values):
         """Drive forces ``Q_D = M q̈ + S q̇² + 2K q̇_lq̇_t − Q_G − Q_F`` (eqs. (1), (6))."""
+        self._check("dynamics")
         qa, one = as_q(self.model, q)
         qda = _dyn._as_rate(self.model, qd, qa, "qd")
         qdda = _dyn._as_rate(self.model, qdd, qa, "qdd")
-        r = self._run("dynamics", qa, values)
-        out = _dyn._drive_forces(self.model, r["M"], r["h"], r["QG"], qda, qdda)
+        N = qa.shape[0]
+        P = self._values(N, values)
+        out = np.empty((N, self.n))
+        # chunk by chunk: M, h, Q_G are never held for all N at once
+        for a in range(0, max(N, 1), self.chunk):
+            rows = slice(a, min(N, a + self.chunk))
+            Pc = tuple(x[rows] if isinstance(x, np.ndarray) else x for x in P)
+            r = self._eval("dynamics", qa[rows], Pc)
+            out[rows] = _dyn._drive_forces(self.model, r["M"], r["h"], r["QG"], qda[rows],
+                                           qdda[rows])
         if loads:
             # external loads by the direct path (scalar parameter values only)
             nm = self.model if not self.parameters else self.model.numeric({**self.defaults,

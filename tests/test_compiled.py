@@ -192,7 +192,11 @@ def test_memory_bounded_by_chunks(rng, cache):
     whole = compile_model(m, chunk=1000).terms(Q)
     for key, v in cm.terms(Q).items():
         np.testing.assert_array_equal(v, whole[key])
-    _close(cm.terms(Q)["K"], dynamics_terms(m, Q)["K"], float(np.abs(whole["M"]).max()))
+    sM = float(np.abs(whole["M"]).max())
+    _close(cm.terms(Q)["K"], dynamics_terms(m, Q)["K"], sM)
+    qd, qdd = rng.uniform(-1, 1, (2, 45, 4))
+    cq = compile_model(m, outputs=("QD",), chunk=7)
+    _close(cq.Q_D(Q, qd, qdd), lelib.Q_D(m, Q, qd, qdd), sM)
     assert cm.M(np.empty((0, 4))).shape == (0, 4, 4)
 
 

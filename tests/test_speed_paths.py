@@ -131,22 +131,31 @@ _MEMORY_CHILD = textwrap.dedent("""
     w_qd, qd = working(lambda: lelib.Q_D(m, Q, Qd, Qdd))
     w_g, g = working(lambda: lelib.Q_G(m, Q))
     w_c, c = working(lambda: lelib.C(m, Q, Qd))
+    del c
+    from lelib.compiled import compile_model
+    cm = compile_model(m, outputs=('M', 'S', 'K', 'QG', 'QD'))
+    w_ct, ct = working(lambda: cm.terms(Q))
+    del ct
+    w_cd, cd = working(lambda: cm.Q_D(Q, Qd, Qdd))
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-    print(peak, w_terms, w_qd, w_g, w_c, qd.shape[0], g.shape[0], c.shape[0])
+    print(peak, w_terms, w_qd, w_g, w_c, w_ct, w_cd, qd.shape[0], g.shape[0], cd.shape[0])
 """)
 
 
-def test_memory_bounded_at_1e5_configurations():
+def test_memory_bounded_at_1e5_configurations(tmp_path):
     """PUMA 560, N = 10⁵: the peak RSS of the whole process (interpreter and sympy
-    included) stays under 2 GB, and what each evaluation allocates beyond its own result
-    is bounded by the chunks, not by N (Q_D and C never hold M, S, K for all N)."""
+    included) stays under 2 GB, and what each evaluation — direct and compiled — allocates
+    beyond its own result is bounded by the chunks, not by N (Q_D and C never hold M, S, K
+    for all N)."""
+    env = dict(os.environ, LELIB_CACHE_DIR=str(tmp_path))
     r = subprocess.run([sys.executable, "-c", _MEMORY_CHILD], capture_output=True, text=True,
-                       timeout=600, cwd=ROOT)
+                       timeout=600, cwd=ROOT, env=env)
     assert r.returncode == 0, r.stderr
     peak, *work, nqd, ng, nc = (int(x) for x in r.stdout.split())
     assert nqd == ng == nc == 100_000
     assert peak < 2 * 2 ** 30, f"peak RSS {peak / 2 ** 30:.2f} GiB"
-    for name, w in zip(("dynamics_terms", "Q_D", "Q_G", "C"), work):
+    for name, w in zip(("dynamics_terms", "Q_D", "Q_G", "C", "compiled terms", "compiled Q_D"),
+                       work):
         assert w < 160 * 2 ** 20, f"{name}: {w / 2 ** 20:.0f} MiB beyond its result"
 
 
