@@ -112,6 +112,10 @@ def _worker_main():
     proto = os.fdopen(os.dup(1), "w", buffering=1)
     os.dup2(2, 1)                              # nothing else may write on the protocol
     _quiet()
+    if os.environ.get("LELIB_WARM_KERNELS", "1") == "1":
+        from .grading_kernel import start_zygote
+        _, sock = start_zygote(tempfile.mkdtemp(prefix="zyg-", dir=os.environ.get("LELIB_RUN_DIR")))
+        os.environ["LELIB_KERNEL_ZYGOTE"] = sock
     from nbgrader.apps import NbGraderAPI
     from nbgrader.coursedir import CourseDirectory
     from nbgrader.utils import temp_attrs
@@ -148,7 +152,7 @@ class _Worker:
 
     def __init__(self, run_dir, index):
         self.log_path = os.path.join(run_dir, f"worker-{index}.log")
-        env = dict(os.environ, PYTHONWARNINGS="ignore",
+        env = dict(os.environ, PYTHONWARNINGS="ignore", LELIB_RUN_DIR=run_dir,
                    JUPYTER_RUNTIME_DIR=os.path.join(run_dir, "runtime"))
         self.proc = subprocess.Popen(
             [sys.executable, "-c", "from lelib.grading import _worker_main; _worker_main()"],

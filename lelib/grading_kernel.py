@@ -16,6 +16,14 @@ after
 
 It is launched by :class:`lelib.nbgrader_plugins.GradingKernelManager`; it is not a
 sandbox (the kernel still runs as the grading user — see assignments/README.md).
+
+**Warm kernels** (``lelib grade``): ``python -m lelib.grading_kernel zygote SOCKET``
+starts a *zygote* that imports ipykernel, sympy, numpy and lelib once and then forks
+one fresh kernel per request.  The kernel manager launches ``lelib/_kernel_proxy.py``
+instead of a whole interpreter: the proxy asks the zygote for a kernel, forwards
+signals to it (interrupts) and exits with it; when the proxy is killed the zygote kills
+the kernel.  Every kernel is a fresh child of a process that never ran student code,
+so nothing leaks from one submission to the next — only the imports are saved.
 """
 from __future__ import annotations
 
@@ -80,9 +88,7 @@ def _die_with_parent():
     threading.Thread(target=watch, name="lelib-parent-watchdog", daemon=True).start()
 
 
-def main(argv=None):
-    """Apply the limits, then run ipykernel with ``argv``."""
-    argv = sys.argv[1:] if argv is None else argv
+def _environment():
     os.environ.setdefault("PYTHONWARNINGS", "ignore")
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")                 # parallel graders share the cores
@@ -93,10 +99,140 @@ def main(argv=None):
     # ipykernel's "running over TCP without encryption" notice: the kernel talks only to
     # the local grader, and stderr noise is what this launcher exists to avoid
     logging.getLogger("IPKernelApp").addFilter(lambda r: "without encryption" not in r.getMessage())
+
+
+def main(argv=None):
+    """Apply the limits, then run ipykernel with ``argv``."""
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["zygote"]:
+        return serve_zygote(argv[1])
+    _environment()
     apply_limits()
     _die_with_parent()
     from ipykernel import kernelapp
     kernelapp.launch_new_instance(argv=argv)
+
+
+# =======================================================================================
+# warm kernels: a zygote that forks them
+# =======================================================================================
+PRELOAD = ("ipykernel.kernelapp", "ipykernel.ipkernel", "IPython.core.interactiveshell", "numpy",
+           "sympy", "lelib", "lelib.checker", "lelib.answers", "lelib.exercises")
+PROXY = os.path.join(os.path.dirname(os.path.abspath(__file__)), "_kernel_proxy.py")
+
+
+def _child(conn_fds, request):
+    """In the forked child: become a fresh grading kernel for ``request``."""
+    import random
+    import signal
+    for fd in conn_fds:
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    os.setsid()                                     # its own group: kill takes its children too
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGCHLD, signal.SIGPIPE):
+        signal.signal(sig, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    os.chdir(request["cwd"])
+    os.environ.clear()
+    os.environ.update(request["env"])
+    random.seed()                                   # not the zygote's sequence
+    if "numpy" in sys.modules:
+        sys.modules["numpy"].random.seed()
+    apply_limits()
+    _die_with_parent()
+    sys.argv = ["lelib-grading-kernel"] + list(request["argv"])
+    from ipykernel import kernelapp
+    try:
+        kernelapp.launch_new_instance(argv=list(request["argv"]))
+    finally:
+        os._exit(0)
+
+
+def serve_zygote(path):
+    """Preload, then fork a kernel for every proxy that connects to the unix socket ``path``."""
+    import importlib
+    import json
+    import select
+    import signal
+    import socket
+    _environment()
+    for mod in PRELOAD:
+        importlib.import_module(mod)
+    _die_with_parent()
+    srv = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    srv.bind(path + ".tmp")
+    os.rename(path + ".tmp", path)                  # appears only once it is ready
+    srv.listen(16)
+    kids = {}                                       # conn -> pid
+    while True:
+        ready, _, _ = select.select([srv] + list(kids), [], [], 0.2)
+        for s in ready:
+            if s is srv:
+                conn, _ = srv.accept()
+                buf = b""
+                while not buf.endswith(b"\n"):
+                    chunk = conn.recv(1 << 16)
+                    if not chunk:
+                        break
+                    buf += chunk
+                try:
+                    request = json.loads(buf)
+                except ValueError:
+                    conn.close()
+                    continue
+                pid = os.fork()
+                if pid == 0:
+                    _child([srv.fileno(), conn.fileno()] + [c.fileno() for c in kids], request)
+                kids[conn] = pid
+                conn.sendall(json.dumps({"pid": pid}).encode() + b"\n")
+            else:                                   # the proxy went away: so does its kernel
+                if not s.recv(1):
+                    _kill_group(kids.pop(s))
+                    s.close()
+        while True:                                 # reap, and tell the proxies
+            try:
+                pid, status = os.waitpid(-1, os.WNOHANG)
+            except ChildProcessError:
+                break
+            if pid == 0:
+                break
+            for c, p in list(kids.items()):
+                if p == pid:
+                    try:
+                        c.sendall(json.dumps({"exit": os.waitstatus_to_exitcode(status)}).encode() + b"\n")
+                    except OSError:
+                        pass
+                    c.close()
+                    del kids[c]
+
+
+def _kill_group(pid):
+    import signal
+    for kill in (os.killpg, os.kill):
+        try:
+            kill(pid, signal.SIGKILL)
+            return
+        except OSError:
+            continue
+
+
+def start_zygote(directory):
+    """Start a zygote whose socket lives in ``directory``; returns (Popen, socket path)."""
+    import subprocess
+    import tempfile
+    path = os.path.join(directory, "zygote.sock")
+    if len(path) > 100:                             # AF_UNIX path limit
+        path = os.path.join(tempfile.mkdtemp(prefix="lz", dir="/tmp"), "z.sock")
+    proc = subprocess.Popen([sys.executable, "-m", "lelib.grading_kernel", "zygote", path])
+    deadline = time.monotonic() + 120
+    while not os.path.exists(path):
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            raise RuntimeError("the warm-kernel zygote did not start")
+        time.sleep(0.02)
+    return proc, path
 
 
 if __name__ == "__main__":

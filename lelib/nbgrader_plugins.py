@@ -10,7 +10,8 @@ Configured in ``assignments/nbgrader_config.py``; plain ``nbgrader autograde`` a
   cell is still graded.  Without it nbgrader drops the whole submission.  Output is
   capped per cell while it streams in (an output flood cannot exhaust the grader).
 * :class:`GradingKernelManager` — launches kernels through :mod:`lelib.grading_kernel`
-  (memory and CPU limits, dies with the grader, warnings off).
+  (memory and CPU limits, dies with the grader, warnings off); forked from a warm
+  zygote when ``LELIB_KERNEL_ZYGOTE`` names one (``lelib grade`` workers do).
 * :class:`VerifyAnswers` — runs after execution and re-scores every autograded test
   cell **outside the student's kernel**: the hidden line ``submit_answer(name, value)``
   of the instructor's test (read from the gradebook, never from the submission) names
@@ -81,8 +82,15 @@ class GradingKernelManager(AsyncKernelManager):
     @property
     def kernel_spec(self):
         if self._kernel_spec is None:
+            import os
+            from .grading_kernel import PROXY
+            zygote = os.environ.get("LELIB_KERNEL_ZYGOTE", "")
+            if zygote and os.path.exists(zygote):      # warm kernels, forked (lelib grade)
+                argv = [sys.executable, "-S", PROXY, "-f", "{connection_file}"]
+            else:
+                argv = [sys.executable, "-m", "lelib.grading_kernel", "-f", "{connection_file}"]
             self._kernel_spec = KernelSpec(
-                argv=[sys.executable, "-m", "lelib.grading_kernel", "-f", "{connection_file}"],
+                argv=argv,
                 display_name="Python 3 (lelib grading)", language="python", interrupt_mode="signal",
                 env={"PYTHONWARNINGS": "ignore", "LELIB_GRADING": "1",
                      "LELIB_KERNEL_MEMORY_MB": str(self.memory_limit_mb),

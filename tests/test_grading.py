@@ -145,10 +145,26 @@ def test_kernel_dies_with_its_parent(tmp_path):
 # ---------------------------------------------------------------------------------------
 # SafeExecute: a runaway cell costs that cell only
 # ---------------------------------------------------------------------------------------
+@pytest.fixture
+def zygote(tmp_path, monkeypatch):
+    """A warm-kernel zygote, as lelib grade's workers start one."""
+    from lelib.grading_kernel import start_zygote
+    proc, sock = start_zygote(str(tmp_path))
+    monkeypatch.setenv("LELIB_KERNEL_ZYGOTE", sock)
+    yield proc
+    proc.kill()
+    proc.wait()
+
+
 @pytest.mark.slow
-def test_safe_execute_survives_hangs_crashes_and_hogs(tmp_path):
+@pytest.mark.parametrize("warm", [False, True], ids=["cold", "warm"])
+def test_safe_execute_survives_hangs_crashes_and_hogs(tmp_path, warm, request, monkeypatch):
     from lelib.nbgrader_plugins import GradingKernelManager, SafeExecute
     from traitlets.config import Config
+    if warm:
+        request.getfixturevalue("zygote")
+    else:
+        monkeypatch.delenv("LELIB_KERNEL_ZYGOTE", raising=False)
     cells = [
         "x = 41",
         "import signal\nsignal.signal(signal.SIGINT, signal.SIG_IGN)\nwhile True:\n    pass",
@@ -192,7 +208,47 @@ def test_safe_execute_survives_hangs_crashes_and_hogs(tmp_path):
     assert took < 120
 
 
-def test_grading_kernel_manager_launches_the_limited_kernel():
+@pytest.mark.slow
+def test_warm_kernels_are_fresh_and_die_with_their_proxy(zygote, tmp_path):
+    """Each forked kernel starts clean (no state, own random stream) and dies when killed."""
+    import asyncio
+    from lelib.nbgrader_plugins import GradingKernelManager
+
+    async def one():
+        km = GradingKernelManager(kernel_name="python3")
+        assert km.kernel_spec.argv[2].endswith("_kernel_proxy.py")
+        await km.start_kernel(cwd=str(tmp_path))
+        kc = km.client()
+        kc.start_channels()
+        await kc.wait_for_ready(timeout=60)
+        code = ("import os, random, sys; print(globals().get('leak'), 'sympy' in sys.modules, "
+                "random.random(), os.environ.get('LELIB_GRADING'), os.getcwd()); leak = 1")
+        out = []
+        await kc.execute_interactive(code, output_hook=lambda m: out.append(m["content"].get("text", "")),
+                                     timeout=60)
+        kc.stop_channels()
+        await km.shutdown_kernel(now=True)              # kills the proxy: the zygote kills the kernel
+        return "".join(out).split()
+
+    def kernels():
+        r = subprocess.run(["ps", "-o", "pid=", "--ppid", str(zygote.pid)], capture_output=True, text=True)
+        return r.stdout.split()
+
+    seen = []
+    for _ in range(2):
+        seen.append(asyncio.run(one()))
+        for _ in range(40):
+            if not kernels():
+                break
+            time.sleep(0.1)
+        assert kernels() == []
+    for words in seen:
+        assert words[0] == "None" and words[1] == "True" and words[3] == "1" and words[4] == str(tmp_path)
+    assert seen[0][2] != seen[1][2]
+
+
+def test_grading_kernel_manager_launches_the_limited_kernel(monkeypatch):
+    monkeypatch.delenv("LELIB_KERNEL_ZYGOTE", raising=False)
     from lelib.nbgrader_plugins import GradingKernelManager
     km = GradingKernelManager(kernel_name="python3")
     spec = km.kernel_spec
