@@ -29,6 +29,8 @@ import hashlib
 import math
 import os
 import time
+import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -38,7 +40,7 @@ from sympy.printing.numpy import NumPyPrinter
 from . import dynamics as _dyn
 from .bodies import Body
 from .kinematics import as_q
-from .model import Link, Model
+from .model import Model
 from .notation import pairs
 
 __all__ = ["compile_model", "CompiledModel", "cache_directory", "model_key", "TOTALS", "LINKS",
@@ -161,8 +163,8 @@ def _symbolized(model):
         # sorted: the constants' numbering (and so the generated code) is deterministic
         return M.applyfunc(lambda e: e.xreplace({f: sym(f) for f in sorted(e.atoms(sp.Float))}))
 
-    links = [Link(L.joint, Body(conv(L.body.H), L.body.label, False), conv(L.before),
-                  conv(L.after), L.name, L.convention, L.dh) for L in model.links]
+    links = [replace(L, body=Body(conv(L.body.H), L.body.label, False), before=conv(L.before),
+                     after=conv(L.after)) for L in model.links]
     g = conv(model.gravity)
     sm = Model(links, tuple(g), model.name)
     return sm, {s: v for v, s in consts.items()}
@@ -440,10 +442,14 @@ def compile_model(model, outputs=TOTALS, *, params="substitute", values=None, ca
             raise ValueError(f"model {model.name!r}: unexpected symbols {leftover}")
         source = _generate(smodel, kernels, plist, consts, key)
         if cache:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
-            tmp.write_text(source)
-            os.replace(tmp, path)
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                tmp = path.with_suffix(f".{os.getpid()}.tmp")   # atomic: readers never see half
+                tmp.write_text(source)
+                os.replace(tmp, path)
+            except OSError as e:
+                warnings.warn(f"lelib.compiled: cannot write the cache file {path} ({e}); "
+                              "set LELIB_CACHE_DIR to a writable directory", stacklevel=2)
     ns = _load(source, path)
     return CompiledModel(target, outputs, params, defaults, ns, source,
                          path if cache else None, key, from_cache,

@@ -260,3 +260,12 @@ def test_docstring_examples(cache):
     import lelib.compiled
     res = doctest.testmod(lelib.compiled, optionflags=doctest.ELLIPSIS)
     assert res.attempted > 0 and res.failed == 0, res
+
+
+def test_unwritable_cache_warns_and_still_compiles(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    m = load_model("planar-2r").numeric()
+    with pytest.warns(UserWarning, match="LELIB_CACHE_DIR"):
+        cm = compile_model(m, cache_dir=blocker / "sub")
+    np.testing.assert_allclose(cm.M([0.3, 0.4]), lelib.M(m, [0.3, 0.4]), rtol=1e-12)
