@@ -257,10 +257,11 @@ class _Pool:
                     slots[slots.index(w)] = None
                     on_result(job, None, f"exceeded the time limit of {self.timeout:g} s per submission")
 
-    def close(self):
+    def close(self, now=False):
+        """Let the workers finish and exit (``now``: kill them and their kernels)."""
         for w in self.slots:
             if w is not None:
-                w.close()
+                w.kill() if now else w.close()
         self.slots = [None] * self.n
 
 
@@ -366,10 +367,12 @@ def grade(assignment, course_dir="assignments", *, workers=None, timeout=600.0, 
     if main_db is None:
         raise ValueError(f"gradebook: lelib grade needs a SQLite gradebook, the course uses {main_url}; "
                          "use nbgrader autograde instead")
+    if not os.path.exists(main_db):
+        raise FileNotFoundError(f"gradebook: {main_db} does not exist; run 'nbgrader generate_assignment "
+                                f"{assignment}' in {course_dir} first")
     try:
         with Gradebook(main_url) as gb:
-            a = gb.find_assignment(assignment)
-            notebooks = [nb.name for nb in a.notebooks]
+            gb.find_assignment(assignment)
     except MissingEntry:
         raise ValueError(f"assignment {assignment!r} is not in the gradebook; run "
                          f"'nbgrader generate_assignment {assignment}' in {course_dir} first") from None
@@ -414,7 +417,11 @@ def grade(assignment, course_dir="assignments", *, workers=None, timeout=600.0, 
     def copy_db(job):
         _copy_db(main_db, _sqlite_path(job["db_url"]))   # the gradebook as merged so far
 
-    jobs = [prepare(i, s) for i, s in enumerate(todo)]
+    try:
+        jobs = [prepare(i, s) for i, s in enumerate(todo)]
+    except BaseException:
+        shutil.rmtree(run_dir, ignore_errors=True)
+        raise
 
     def on_autograde(job, res, reason):
         s = job["student"]
@@ -444,15 +451,18 @@ def grade(assignment, course_dir="assignments", *, workers=None, timeout=600.0, 
         graded = [s for s, r in report.results.items() if r.status == "graded"]
         if feedback and graded:
             _feedback(pool, graded, assignment, course_dir, main_url, cd, report, out)
-    finally:
         pool.close()
+    except BaseException:                 # Ctrl-C included: no worker or kernel left behind
+        pool.close(now=True)
+        raise
+    finally:
+        shutil.rmtree(run_dir, ignore_errors=True)
 
     if export:
         report.exports = _export(main_url, assignment, course_dir)
         print("exported: " + ", ".join(report.exports), file=out, flush=True)
-    shutil.rmtree(run_dir, ignore_errors=True)
     report.seconds = time.monotonic() - t_start
-    _summary(out, report, notebooks)
+    _summary(out, report)
     return report
 
 
@@ -498,8 +508,7 @@ def _progress(out, k, n, r):
     print(line, file=out, flush=True)
 
 
-def _summary(out, report, notebooks):
-    n = len(report.results)
+def _summary(out, report):
     g = sum(r.status == "graded" for r in report.results.values())
     sk = sum(r.status == "skipped" for r in report.results.values())
     f = len(report.failed)
@@ -507,7 +516,6 @@ def _summary(out, report, notebooks):
     for r in report.failed:
         print(f"  {r.student}: {r.message} — nothing in the gradebook was changed for this student",
               file=out, flush=True)
-    del n, notebooks
 
 
 # =======================================================================================
@@ -529,7 +537,12 @@ def register(subparsers):
 
 
 def _cmd_grade(args):
-    grade(args.assignment, args.course_dir, workers=args.workers, timeout=args.timeout,
-          students=args.student, force=args.force, feedback=not args.no_feedback,
-          export=not args.no_export)
+    try:
+        grade(args.assignment, args.course_dir, workers=args.workers, timeout=args.timeout,
+              students=args.student, force=args.force, feedback=not args.no_feedback,
+              export=not args.no_export)
+    except KeyboardInterrupt:
+        print("lelib grade: interrupted; the submissions finished so far are in the gradebook",
+              file=sys.stderr)
+        return 130
     return 0

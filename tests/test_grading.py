@@ -263,3 +263,18 @@ def test_submitted_names_reads_the_instructor_source():
           '### END HIDDEN TESTS\nassert_answer("m111", m111)'
     assert submitted_names(src) == ["m111", "QG3"]
     assert submitted_names("assert x == 1") == []
+
+
+def test_lelib_grade_bad_input_is_one_line_and_exit_2(tmp_path):
+    def run(*args):
+        r = subprocess.run([PY, "-m", "lelib", "grade", *args], capture_output=True, text=True, timeout=120)
+        return r.returncode, r.stderr.strip()
+
+    code, err = run("ps3-coefficients", "--course-dir", str(tmp_path / "nope"))
+    assert code == 2 and err.count("\n") == 0 and "is not a directory" in err
+    code, err = run("ps3-coefficients", "--course-dir", str(tmp_path))
+    assert code == 2 and "gradebook.db does not exist" in err and "generate_assignment" in err
+    code, err = run("ps3 coefficients", "--course-dir", str(tmp_path))
+    assert code == 2 and "assignment id" in err
+    code, err = run("ps3-coefficients", "--course-dir", str(tmp_path), "--workers", "0")
+    assert code == 2 and "--workers" in err
