@@ -42,9 +42,11 @@ import peers  # noqa: E402
 
 MODES = {
     #          N (PUMA)  repeats  N=1 calls  growth N  growth n            traj repeats
-    "smoke": dict(N=200, R=2, calls=20, gN=200, gn=range(2, 6), gR=2, tR=3, sym=False),
-    "quick": dict(N=10_000, R=7, calls=300, gN=3000, gn=range(2, 13), gR=5, tR=15, sym=True),
-    "full": dict(N=10_000, R=15, calls=1000, gN=10_000, gn=range(2, 13), gR=9, tR=41, sym=True),
+    "smoke": dict(N=200, R=2, calls=20, gN=200, gn=range(2, 6), gR=2, tR=3, sym=False, gc=False),
+    "quick": dict(N=10_000, R=7, calls=300, gN=3000, gn=range(2, 13), gR=5, tR=15, sym=True,
+                  gc=False),
+    "full": dict(N=10_000, R=15, calls=1000, gN=10_000, gn=range(2, 13), gR=9, tR=41, sym=True,
+                 gc=True),
 }
 TARGETS = {  # name: (limit, unit, description)
     "direct_vs_pinocchio": (5.0, "×", "direct M+S+K+Q_G, N=10⁴, vs Pinocchio"),
@@ -267,10 +269,11 @@ def trajectory(cfg, results):
 
 def growth(cfg, results):
     """Random chains n = 2 … 12: per-configuration cost of M, S, K; log-log fit."""
+    from lelib.compiled import compile_model
     from lelib.dynamics import dynamics_terms
 
     rng = np.random.default_rng(12)
-    ns, direct, pin_t = [], [], []
+    ns, direct, pin_t, comp, comp_s = [], [], [], [], []
     N = cfg["gN"]
     have_pin = peers.available("pinocchio")
     if have_pin:
@@ -279,6 +282,10 @@ def growth(cfg, results):
         model = peers.random_chain(rng, n)
         Q, Qd = rng.uniform(-np.pi, np.pi, (2, N, n))
         fns = {"direct": lambda: dynamics_terms(model, Q)}
+        if cfg["gc"]:                               # full mode: the compiled path too
+            cm = compile_model(model)
+            comp_s.append(cm.seconds)
+            fns["compiled"] = lambda cm=cm: cm.terms(Q)
         if have_pin:
             pm = peers.pinocchio_model(model)
             d = pm.createData()
@@ -294,6 +301,11 @@ def growth(cfg, results):
         results.append({"section": "growth", "model": f"random-{n}", "operation": "M+S+K (+Q_G)",
                         "implementation": "lelib direct", "N": N, "n": n, "status": "ok",
                         "us_per_config": st["direct"]})
+        if cfg["gc"]:
+            comp.append(st["compiled"]["median"])
+            results.append({"section": "growth", "model": f"random-{n}", "operation": "M+S+K (+Q_G)",
+                            "implementation": "lelib compiled", "N": N, "n": n, "status": "ok",
+                            "us_per_config": st["compiled"]})
         if have_pin:
             pin_t.append(st["Pinocchio"]["median"])
             results.append({"section": "growth", "model": f"random-{n}",
@@ -304,6 +316,10 @@ def growth(cfg, results):
     big = [i for i, n in enumerate(ns) if n >= 6]
     if len(big) >= 2:
         out["exponent_n_ge_6"] = float(np.polyfit(x[big], np.log(np.array(direct)[big]), 1)[0])
+    if comp:
+        out["compiled_us"] = comp
+        out["compiled_compile_or_load_s"] = comp_s
+        out["compiled_exponent"] = float(np.polyfit(x, np.log(comp), 1)[0])
     if pin_t:
         out["pinocchio_us"] = pin_t
         out["pinocchio_exponent"] = float(np.polyfit(x, np.log(pin_t), 1)[0])
@@ -478,6 +494,7 @@ def main(argv=None):
     print(f"\n## growth: per-configuration cost ∝ n^{gr['exponent']:.2f} (n = {gr['n'][0]}…"
           f"{gr['n'][-1]}, N = {cfg['gN']})"
           + (f"; n ≥ 6: n^{gr['exponent_n_ge_6']:.2f}" if "exponent_n_ge_6" in gr else "")
+          + (f"; compiled n^{gr['compiled_exponent']:.2f}" if "compiled_exponent" in gr else "")
           + (f"; Pinocchio n^{gr['pinocchio_exponent']:.2f}" if "pinocchio_exponent" in gr else ""))
     print("\n## symbolic / compile")
     for k, v in report["symbolic"].items():

@@ -771,6 +771,7 @@ def Q_D(model, q=None, qd=None, qdd=None, loads=None, *, simplify=True):
         qa, one = as_q(model, q)
         qda = _as_rate(model, qd, qa, "qd")
         qdda = _as_rate(model, qdd, qa, "qdd")
+
         def drive(r, rows):
             out = _drive_forces(model, r["M"], r["h"], r["QG"], qda[rows], qdda[rows])
             if loads:
