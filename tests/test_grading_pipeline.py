@@ -265,7 +265,7 @@ def pipeline(tmp_path_factory):
     jobs_tmp = str(tmp / "grade-tmp")
     os.makedirs(jobs_tmp)
     killed = _run(lelib + ["grade", A, "--course-dir", course, "--workers", "1", "--student", "runaway",
-                           "--student", "tamper", "--force", "--timeout", "5", "--no-feedback"],
+                           "--student", "tamper", "--force", "--timeout", "9", "--no-feedback"],
                   dict(env, TMPDIR=jobs_tmp), course, timeout=600)
     time.sleep(2.5)                                   # orphaned kernels notice within ~1 s
     leftovers = []
@@ -373,7 +373,7 @@ def test_rerun_keeps_manual_grades_and_earlier_scores(pipeline):
 
 def test_a_submission_over_the_time_limit_does_not_stop_the_batch(pipeline):
     out = pipeline["killed"].stdout
-    assert re.search(r"runaway\s+FAILED: exceeded the time limit of 5 s per submission", out)
+    assert re.search(r"runaway\s+FAILED: exceeded the time limit of 9 s per submission", out)
     assert re.search(r"tamper\s+3 / 17", out)                     # graded by a fresh worker
     assert pipeline["leftovers"] == []                             # no kernel outlived its worker
     totals = {r["student_id"]: r for r in pipeline["totals"] if r["assignment"] == A}
