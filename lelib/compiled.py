@@ -52,7 +52,7 @@ CODEGEN_VERSION = 2
 TOTALS = ("M", "S", "K", "QG")
 LINKS = ("M_links", "S_links", "K_links", "QG_links")
 OUTPUTS = TOTALS + ("QD",) + LINKS
-_DEFAULT_CHUNK = 4096
+_DEFAULT_CHUNK = 1024        # configurations per vector pass: temporaries stay in cache
 
 
 # =======================================================================================
@@ -401,7 +401,7 @@ def compile_model(model, outputs=TOTALS, *, params="substitute", values=None, ca
         updated by ``values``).
     cache : read and write the on-disk cache (:func:`cache_directory`).
     cache_dir : override the cache directory.
-    chunk : configurations per vector pass (bounded memory for any N; default 4096).
+    chunk : configurations per vector pass (bounded memory for any N; default 1024).
     """
     if params not in ("substitute", "arguments"):
         raise ValueError(f"params: expected 'substitute' or 'arguments', got {params!r}")

@@ -43,7 +43,9 @@ __all__ = [
     "coefficient", "coefficients", "kinetic_energy", "potential_energy", "tidy", "dynamics_terms",
 ]
 
-_CHUNK_BYTES = 32 * 2 ** 20
+# working set of one chunk: a few MB keeps the intermediates in cache (faster than big
+# chunks: 7.5 vs 10.5 µs per PUMA 560 configuration at 6 vs 32 MB) and bounds memory for any N
+_CHUNK_BYTES = 6 * 2 ** 20
 
 
 # =======================================================================================
