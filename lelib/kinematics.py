@@ -46,7 +46,15 @@ def symbolic_q(model, q):
                          f"got nested sequences{hint}")
     if len(vals) != model.n:
         raise ValueError(f"q: expected {model.n} joint values for model {model.name!r}, got {len(vals)}")
-    return tuple(sp.sympify(v) for v in vals)
+    out = []
+    for i, v in enumerate(vals, 1):
+        if isinstance(v, (str, bool, np.bool_)):
+            raise TypeError(f"q: entry {i} is {v!r}; use numbers or sympy symbols (model.q)")
+        e = sp.sympify(v)
+        if not isinstance(e, sp.Expr) or e.is_real is False:
+            raise ValueError(f"q: entry {i} must be a real number or a real expression, got {v!r}")
+        out.append(e)
+    return tuple(out)
 
 
 def as_q(model, q, name="q"):
@@ -54,10 +62,15 @@ def as_q(model, q, name="q"):
     if isinstance(q, (sp.Basic, sp.MatrixBase)):
         raise TypeError(f"{name}: got a sympy object; pass a numeric array for numeric evaluation")
     try:
+        raw = np.asarray(q)
+        if raw.dtype.kind in "bUSO" and raw.dtype.kind != "O" or \
+                (raw.dtype.kind == "O" and any(isinstance(v, (str, bool)) for v in raw.ravel())):
+            raise TypeError
         arr = np.asarray(q, dtype=float)
     except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected numbers of shape ({model.n},) or (N, {model.n}), "
-                        f"got {type(q).__name__}") from None
+        raise TypeError(f"{name}: expected real numbers of shape ({model.n},) or (N, {model.n}), "
+                        f"got {type(q).__name__}"
+                        + _dtype_note(q)) from None
     if arr.ndim == 1:
         one = True
         arr = arr[None, :]
@@ -65,6 +78,8 @@ def as_q(model, q, name="q"):
         one = False
     else:
         raise ValueError(f"{name}: expected shape ({model.n},) or (N, {model.n}), got {arr.shape}")
+    if arr.shape[0] == 0:
+        raise ValueError(f"{name}: an empty batch (0 configurations); pass at least one of shape ({model.n},)")
     if arr.shape[1] != model.n:
         raise ValueError(f"{name}: expected {model.n} values per configuration for model "
                          f"{model.name!r}, got shape {arr.shape if not one else arr.shape[1:]}")
@@ -72,6 +87,14 @@ def as_q(model, q, name="q"):
         bad = np.argwhere(~np.isfinite(arr))[0]
         raise ValueError(f"{name}: values must be finite; {name}[{bad[0]}, {bad[1]}] = {arr[tuple(bad)]}")
     return arr, one
+
+
+def _dtype_note(q):
+    try:
+        kind = np.asarray(q).dtype
+    except Exception:
+        return ""
+    return f" of {'bool' if kind.kind == 'b' else kind}" if kind.kind in "bUS" else ""
 
 
 def _check_index(model, idx, what="index"):
@@ -148,7 +171,8 @@ def dA(model, k, wrt, q=None):
     index greater than k gives the exact zero matrix without computing anything.
     """
     k = _check_index(model, k, "link")
-    wrt = [_check_index(model, i, "wrt") for i in (wrt if not isinstance(wrt, int) else [wrt])]
+    wrt = [_check_index(model, i, "wrt")
+           for i in (wrt if not isinstance(wrt, (int, np.integer)) else [wrt])]
     numeric = _is_numeric_q(model, q)
     if any(i > k for i in wrt):
         if numeric:

@@ -234,9 +234,9 @@ def test_rates_of_wrong_shape(arm):
         lelib.C(arm, [0.0, 0.0, 0.0], [0.0, 0.0])
     with pytest.raises(ValueError, match="qd: required for numeric evaluation"):
         lelib.C(arm, [0.0, 0.0, 0.0])
-    with pytest.raises(ValueError, match=r"qd: shape \(3, 3\) does not match q's \(4, 3\)"):
+    with pytest.raises(ValueError, match=r"qd: 3 configuration\(s\) do not match q's 4; give qd the shape of q"):
         lelib.Q_D(arm, np.zeros((4, 3)), np.zeros((3, 3)), np.zeros((4, 3)))
-    with pytest.raises(TypeError, match="q: expected numbers"):
+    with pytest.raises(TypeError, match="q: expected real numbers"):
         lelib.kinematics.frames(arm, object())
 
 
@@ -336,3 +336,38 @@ def test_simulate_bad_input(arm):
         lelib.simulate(arm, q, q, 0.1, 0.01, drive=lambda t, q, qd: np.zeros(2))
     with pytest.raises(ValueError, match=r"drive\(t, q, qd\): values must be finite"):
         lelib.simulate(arm, q, q, 0.1, 0.01, drive=lambda t, q, qd: np.full(3, np.nan))
+
+
+def test_q_entries_must_be_real_numbers_or_expressions(arm):
+    sym = lelib.load_model("paper-3dof")
+    for model in (arm, sym):
+        with pytest.raises(TypeError, match=r"q: entry 1 is 'a'"):
+            lelib.M(model, ["a", "b", "c"])
+        with pytest.raises(ValueError, match=r"q: entry 1 must be a real number"):
+            lelib.M(model, [1j, 0, 0])
+        with pytest.raises(TypeError, match=r"q: (entry 1 is True|expected real numbers .* of bool)"):
+            lelib.M(model, [True, False, True])
+    with pytest.raises(ValueError, match=r"q: an empty batch"):
+        lelib.M(arm, np.zeros((0, 3)))
+    with pytest.raises(TypeError, match=r"q: expected real numbers .* of <U1"):
+        lelib.M(arm, np.array(["1", "2", "3"]))
+    with pytest.raises(TypeError, match=r"qd: expected 3 values, got the string"):
+        lelib.C(sym, None, "abc")
+
+
+def test_numeric_index_types_and_scalar_results(arm):
+    assert lelib.dA(arm, 2, np.int64(1), [0.1, 0.2, 0.3]).shape == (4, 4)
+    v = lelib.coefficient(arm, "m311", [0.0, 0.1, 0.2])
+    assert isinstance(v, float) and abs(v - 2.0 * (0.3 + 0.1 + 0.25 * np.cos(0.2)) ** 2) < 1e-12
+    assert isinstance(lelib.coefficient(arm, "QG3", [0.0, 0.1, 0.2]), float)
+
+
+def test_load_values_must_fit_the_batch(arm):
+    import sympy as sp
+    q = np.zeros((4, 3))
+    with pytest.raises(ValueError, match=r"load force: shape \(5, 3\) does not fit 4 configuration"):
+        lelib.Q_F(arm, q, lelib.Load(3, force=np.ones((5, 3))))
+    with pytest.raises(TypeError, match=r"load force: symbolic values need the symbolic path"):
+        lelib.Q_F(arm, q, lelib.Load(3, force=(sp.Symbol("F"), 0, 0)))
+    with pytest.raises(ValueError, match=r"load moment: a batch \(N, 3\) needs numeric q"):
+        lelib.Q_F(lelib.load_model("paper-3dof"), None, lelib.Load(3, moment=np.ones((4, 3))))
