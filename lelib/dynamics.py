@@ -51,6 +51,10 @@ _CHUNK_BYTES = 6 * 2 ** 20
 # =======================================================================================
 # symbolic helpers
 # =======================================================================================
+#: entries with more terms than this are left expanded by :func:`tidy`
+TIDY_MAX_TERMS = 40
+
+
 def tidy(expr):
     """Readable form of a coefficient: powers of sin reduced with sin² = 1 − cos², then factored.
 
@@ -71,6 +75,10 @@ def tidy(expr):
     e = sp.expand(e.replace(lambda x: x.is_Pow and isinstance(x.base, sp.sin), red))
     if e == 0:
         return sp.Integer(0)
+    if len(sp.Add.make_args(e)) > TIDY_MAX_TERMS:
+        # factoring a long trigonometric polynomial (a 6-DOF arm's) costs minutes and reads no
+        # better: such entries stay expanded
+        return e
     best = min((e, sp.factor(e)), key=sp.count_ops)
     # angle sums (cos q1 cos q2 − sin q1 sin q2 → cos(q1 + q2)) for expressions of readable size;
     # they need two angles or more (trigsimp is the costliest step: skipped otherwise)
@@ -80,13 +88,6 @@ def tidy(expr):
         if sp.count_ops(t) < sp.count_ops(best):
             best = t
     return best
-
-
-class _SymbolicCache:
-    """Per-model cache of the symbolic per-link terms for a given q tuple."""
-
-    def __init__(self):
-        self.store = {}
 
 
 def _sym_store(model):
@@ -282,8 +283,9 @@ def _chunk_size(n, per_link=False):
     return max(1, _CHUNK_BYTES // per)
 
 
-def _core(model, q, need_links=False):
-    """All numeric terms for q of shape (N, n) (one chunk)."""
+def _core(model, q, need_links=False, need_h=True):
+    """All numeric terms for q of shape (N, n) (one chunk); ``need_h=False`` stops at M and
+    Q_G (and their per-link parts): the velocity products are the costly part."""
     arr = model.arrays
     N, n = q.shape
     ch = _numeric_chain(model, q)
@@ -299,14 +301,17 @@ def _core(model, q, need_links=False):
     Yf = Y.reshape(N, n, 12)
     Mu = Df @ np.swapaxes(Yf, 1, 2)                        # <Δ_i, Δ_j W̄_j>, valid for i ≤ j
     Mt = np.where(iu, Mu, np.swapaxes(Mu, 1, 2))           # symmetry: mirror the upper half
-    P = D3[:, J] @ Dl[:, L]                                # Δ_j Δ_l, j ≤ l (3×4 blocks)
-    G = P @ Wb[:, L]                                       # Δ_j Δ_l W̄_l
-    R1 = Df @ np.swapaxes(G.reshape(N, -1, 12), 1, 2)      # <Δ_i W̄_l, Δ_jΔ_l>  (i ≤ l)
-    R2 = Yf @ np.swapaxes(P.reshape(N, -1, 12), 1, 2)      # <Δ_i W̄_i, Δ_jΔ_l>  (i > l)
-    h = np.where(i_le_l, R1, R2)                           # (N, n, npf)
     # Σ_{k≥i} A_0,k H_k e4 is W̄_i's last column (A_0,kᵀ e4 = e4)
     QG = (D3 @ Wb[..., 3:])[..., 0] @ arr.gravity         # g̃ᵀ Δ_i W̄_i e4
-    out = {"M": Mt, "h": h, "QG": QG, "S": h[:, :, s_cols], "K": h[:, :, k_cols]}
+    out = {"M": Mt, "QG": QG}
+    P = None
+    if need_h:
+        P = D3[:, J] @ Dl[:, L]                            # Δ_j Δ_l, j ≤ l (3×4 blocks)
+        G = P @ Wb[:, L]                                   # Δ_j Δ_l W̄_l
+        R1 = Df @ np.swapaxes(G.reshape(N, -1, 12), 1, 2)  # <Δ_i W̄_l, Δ_jΔ_l>  (i ≤ l)
+        R2 = Yf @ np.swapaxes(P.reshape(N, -1, 12), 1, 2)  # <Δ_i W̄_i, Δ_jΔ_l>  (i > l)
+        h = np.where(i_le_l, R1, R2)                       # (N, n, npf)
+        out.update(h=h, S=h[:, :, s_cols], K=h[:, :, k_cols])
     if need_links:
         c = A0 @ Hs[None, :, :, 3:4]                       # A_0,k H_k e4 : (N, n, 4, 1)
         out.update(_core_links(model, Dl, D3, W, P, c, J, L, s_cols, k_cols))
@@ -323,16 +328,18 @@ def _core_links(model, Dl, D3, W, P, c, J, L, s_cols, k_cols):
     mk = np.einsum("nia,nkja->nkij", Df, Yk.reshape(N, n, n, 12))
     mask_m = (ar[:, None, None] >= ar[None, :, None]) & (ar[:, None, None] >= ar[None, None, :])
     mk = np.where(mask_m, mk, 0.0)
-    # h_kijl = <Δ_i, Δ_jΔ_l W_k> for i ≤ k, l ≤ k
-    Gk = P[:, None] @ W[:, :, None]                        # (N, k, p, 3, 4)
-    hk = np.einsum("nia,nkpa->nkip", Df, Gk.reshape(N, n, -1, 12))
-    mask_h = (ar[:, None, None] >= ar[None, :, None]) & (ar[:, None, None] >= L[None, None, :])
-    hk = np.where(mask_h, hk, 0.0)
     g = model.arrays.gravity
     qg = np.einsum("a,niab,nkb->nki", g, Dl[:, :, :3, :], c[..., 0])
     qg = np.where(ar[:, None] >= ar[None, :], qg, 0.0)
-    return {"M_links": mk, "h_links": hk, "S_links": hk[..., s_cols], "K_links": hk[..., k_cols],
-            "QG_links": qg}
+    out = {"M_links": mk, "QG_links": qg}
+    if P is not None:
+        # h_kijl = <Δ_i, Δ_jΔ_l W_k> for i ≤ k, l ≤ k
+        Gk = P[:, None] @ W[:, :, None]                    # (N, k, p, 3, 4)
+        hk = np.einsum("nia,nkpa->nkip", Df, Gk.reshape(N, n, -1, 12))
+        mask_h = (ar[:, None, None] >= ar[None, :, None]) & (ar[:, None, None] >= L[None, None, :])
+        hk = np.where(mask_h, hk, 0.0)
+        out.update(h_links=hk, S_links=hk[..., s_cols], K_links=hk[..., k_cols])
+    return out
 
 
 def dynamics_terms(model, q, *, per_link=False):
@@ -356,28 +363,34 @@ def dynamics_terms(model, q, *, per_link=False):
 _MEMO_N = 8
 
 
-def _batched(model, qa, per_link):
+def _keys(per_link, need_h=True):
+    k = ["M", "QG"] + (["S", "K", "h"] if need_h else [])
+    if per_link:
+        k += ["M_links", "QG_links"] + (["S_links", "K_links", "h_links"] if need_h else [])
+    return k
+
+
+def _batched(model, qa, per_link, need_h=True):
     """All terms for qa (N, n), chunked; the arrays may be shared (memo) for N ≤ _MEMO_N:
-    callers that return them copy."""
+    callers that return them copy.  The memo always holds every term (h included)."""
     N, n = qa.shape
-    keys = ["M", "S", "K", "QG", "h"] + (["M_links", "S_links", "K_links", "QG_links", "h_links"]
-                                         if per_link else [])
     if N <= _MEMO_N:
         memo = model.__dict__.get("_lelib_memo")
         tag = qa.tobytes()
         if memo is not None and memo[0] == tag and (memo[1] or not per_link):
             return memo[2]
         r = _core(model, qa, per_link)
-        out = {k: r[k] for k in keys}
+        out = {k: r[k] for k in _keys(per_link)}
         model.__dict__["_lelib_memo"] = (tag, per_link, out)
         return out
+    keys = _keys(per_link, need_h)
     step = _chunk_size(n, per_link)
     if N <= step:
-        r = _core(model, qa, per_link)
+        r = _core(model, qa, per_link, need_h)
         return {k: r[k] for k in keys}
     res = None
     for a in range(0, N, step):
-        r = _core(model, qa[a:a + step], per_link)
+        r = _core(model, qa[a:a + step], per_link, need_h)
         if res is None:
             res = {k: np.empty((N,) + r[k].shape[1:]) for k in keys}
         for k in keys:
@@ -385,7 +398,7 @@ def _batched(model, qa, per_link):
     return res
 
 
-def _map_chunks(model, qa, per_link, fn):
+def _map_chunks(model, qa, per_link, fn, need_h=True):
     """``fn(terms, rows)`` chunk by chunk — ``terms`` of the configurations ``qa[rows]`` —
     stacked along the batch axis: a quantity derived from the terms (Q_D, C, …) never holds
     M, S, K for all N at once, so memory stays bounded for any N.  ``fn`` returns an array
@@ -393,11 +406,11 @@ def _map_chunks(model, qa, per_link, fn):
     N, n = qa.shape
     step = _chunk_size(n, per_link)
     if N <= max(step, _MEMO_N):
-        return fn(_batched(model, qa, per_link), slice(0, N))
+        return fn(_batched(model, qa, per_link, need_h), slice(0, N))
     out = None
     for a in range(0, N, step):
         rows = slice(a, min(N, a + step))
-        r = fn(_core(model, qa[rows], per_link), rows)
+        r = fn(_core(model, qa[rows], per_link, need_h), rows)
         if out is None:
             out = ({k: np.empty((N,) + v.shape[1:]) for k, v in r.items()} if isinstance(r, dict)
                    else np.empty((N,) + r.shape[1:]))
@@ -411,14 +424,11 @@ def _map_chunks(model, qa, per_link, fn):
 
 def _numeric(model, q, key, per_link=False):
     qa, one = as_q(model, q)
-    r = _map_chunks(model, qa, per_link, lambda t, rows: t[key])
+    need_h = key not in ("M", "QG", "M_links", "QG_links")
+    r = _map_chunks(model, qa, per_link, lambda t, rows: t[key], need_h)
     if qa.shape[0] <= _MEMO_N:                 # the memo's array: hand out a copy
         r = r.copy()
     return r[0] if one else r
-
-
-def _check_sym_model(model, q):
-    return symbolic_q(model, q)
 
 
 # =======================================================================================
@@ -518,7 +528,8 @@ def Q_G(model, q=None, *, gravity=None, simplify=True):
 
 
 def Q_G_links(model, q=None, *, gravity=None, simplify=True):
-    """Gravity forces of each link separately: (…, n_links, n) or a list of n×1 Matrices."""
+    """Gravity forces of each link separately (the Q_G of eq. (6) per link): (…, n_links, n) or a list
+    of n×1 Matrices."""
     model = _with_gravity(model, gravity)
     if _is_numeric_q(model, q):
         return _numeric(model, q, "QG_links", True)
@@ -539,14 +550,25 @@ def _check_loads(model, loads):
     return loads
 
 
+def _load_vector(ld, field, N):
+    """A load's force or moment as (N, 3) floats; (3,) is held constant over the batch."""
+    try:
+        v = np.asarray(getattr(ld, field), dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"load {field}: symbolic values need the symbolic path (q=None or sympy q)") from None
+    if v.shape not in ((3,), (N, 3)):
+        raise ValueError(f"load {field}: shape {v.shape} does not fit {N} configuration(s); "
+                         f"use (3,) or ({N}, 3)")
+    return np.broadcast_to(v, (N, 3))
+
+
 def _qf_numeric(model, ch, loads, N):
     n = model.n
     out = np.zeros((N, n, n))                              # [batch, link, joint]
     A0, Dl = ch["A"], ch["Delta"]
     for ld in loads:
         k = ld.link - 1
-        f = np.broadcast_to(np.asarray(ld.force, dtype=float), (N, 3))
-        tau = np.broadcast_to(np.asarray(ld.moment, dtype=float), (N, 3))
+        f, tau = _load_vector(ld, "force", N), _load_vector(ld, "moment", N)
         if ld.frame == "link":
             R = A0[:, k, :3, :3]
             f = np.einsum("nab,nb->na", R, f)
@@ -562,6 +584,9 @@ def _qf_symbolic(model, qs, loads):
     n = model.n
     out = [sp.zeros(n, 1) for _ in range(n)]
     for ld in loads:
+        for field in ("force", "moment"):
+            if isinstance(getattr(ld, field), np.ndarray) and getattr(ld, field).ndim > 1:
+                raise ValueError(f"load {field}: a batch (N, 3) needs numeric q of shape (N, n)")
         k = ld.link
         A0k = _A(model, k, qs)
         E = body_twists(model, k, qs)
@@ -579,7 +604,8 @@ def _qf_symbolic(model, qs, loads):
 
 
 def Q_F_links(model, q=None, loads=None):
-    """Generalized forces of external loads, per loaded link: (…, n_links, n) or list of Matrices."""
+    """Generalized forces of external loads (the Q_F of eq. (6)) per loaded link: (…, n_links, n) or a
+    list of Matrices."""
     loads = _check_loads(model, loads)
     if _is_numeric_q(model, q):
         qa, one = as_q(model, q)
@@ -606,7 +632,8 @@ def _pair_weights_numeric(model, qd):
 
 
 def velocity_terms(model, q=None, qd=None, *, simplify=True):
-    """``S {q̇²} + 2 K {q̇_l q̇_t}`` (centrifugal plus Coriolis): (…, n) or n×1 Matrix."""
+    """Velocity terms of eq. (1): ``S {q̇²} + 2 K {q̇_l q̇_t}`` (centrifugal plus Coriolis), (…, n) or
+    an n×1 Matrix."""
     if _is_numeric_q(model, q):
         qa, one = as_q(model, q)
         qda = _as_rate(model, qd, qa, "qd")
@@ -638,7 +665,7 @@ def christoffel_symbols(model, q=None, *, simplify=True):
 
 
 def C(model, q=None, qd=None, *, simplify=True):
-    """Christoffel form of the velocity terms: ``C(q, q̇) q̇ = S q̇² + 2K q̇_iq̇_j``.
+    """Christoffel form of the velocity terms of eq. (1): ``C(q, q̇) q̇ = S q̇² + 2K q̇_iq̇_j``.
 
     ``C_ij = Σ_l Γ_ijl q̇_l``; with this choice ``Ṁ − 2C`` is skew-symmetric.
     """
@@ -663,17 +690,22 @@ def _as_rate(model, v, qa, name):
     if arr.shape[0] == 1 and qa.shape[0] > 1:
         arr = np.broadcast_to(arr, qa.shape)
     if arr.shape != qa.shape:
-        raise ValueError(f"{name}: shape {arr.shape} does not match q's {qa.shape}")
+        raise ValueError(f"{name}: {arr.shape[0]} configuration(s) do not match q's {qa.shape[0]}; "
+                         f"give {name} the shape of q")
     return arr
 
 
 def _sym_rate(model, v, name):
     if v is None:
-        sym = {"qd": "\\dot{q}", "qdd": "\\ddot{q}"}.get(name, name)
         return tuple(sp.Symbol(f"{name}{i + 1}", real=True) for i in range(model.n))
+    if isinstance(v, str):          # would otherwise be read character by character
+        raise TypeError(f"{name}: expected {model.n} values, got the string {v!r}")
     vals = list(v)
     if len(vals) != model.n:
         raise ValueError(f"{name}: expected {model.n} values, got {len(vals)}")
+    for i, x in enumerate(vals, 1):
+        if isinstance(x, (str, bool)):
+            raise TypeError(f"{name}: entry {i} is {x!r}; use numbers or sympy expressions")
     return tuple(sp.sympify(x) for x in vals)
 
 
@@ -795,7 +827,7 @@ def kinetic_energy(model, q, qd):
         qa, one = as_q(model, q)
         qda = _as_rate(model, qd, qa, "qd")
         r = _map_chunks(model, qa, False, lambda t, rows: 0.5 * np.einsum(
-            "ni,nij,nj->n", qda[rows], t["M"], qda[rows]))
+            "ni,nij,nj->n", qda[rows], t["M"], qda[rows]), need_h=False)
         return r[0] if one else r
     qds = sp.Matrix(_sym_rate(model, qd, "qd"))
     return sp.expand((qds.T * M(model, q) * qds)[0, 0] / 2)
@@ -816,7 +848,8 @@ def potential_energy(model, q):
 
 
 def coefficient(model, name, q=None, *, simplify=True):
-    """Evaluate a coefficient by its paper name: ``'m311'``, ``'m11'``, ``'s21'``, ``'k312'``, ``'QG3'``.
+    """A coefficient of eqs. (2)–(4) or Q_G by its paper name: ``'m311'``, ``'m11'``, ``'s21'``,
+    ``'k312'``, ``'QG3'``.
 
     Symbolic (q None) returns an expression; numeric q (n,) or (N, n) returns a float or (N,).
     """
@@ -824,18 +857,24 @@ def coefficient(model, name, q=None, *, simplify=True):
     i = c.i - 1
     if c.kind == "QG":
         G = Q_G(model, q, simplify=simplify)
-        return G[..., i] if isinstance(G, np.ndarray) else G[i]
+        if isinstance(G, np.ndarray):
+            return float(G[i]) if G.ndim == 1 else G[:, i]
+        return G[i]
     j = c.j - 1
     if c.link is None:
         mat = {"m": M, "s": S, "k": K}[c.kind](model, q, simplify=simplify)
     else:
         mat = {"m": M_links, "s": S_links, "k": K_links}[c.kind](model, q, simplify=simplify)
         mat = mat[..., c.link - 1, :, :] if isinstance(mat, np.ndarray) else mat[c.link - 1]
-    return mat[..., i, j] if isinstance(mat, np.ndarray) else mat[i, j]
+    if isinstance(mat, np.ndarray):
+        r = mat[..., i, j]
+        return float(r) if r.ndim == 0 else r
+    return mat[i, j]
 
 
 def coefficients(model, *, per_link=True, totals=True, gravity=True, simplify=True):
-    """Every non-zero symbolic coefficient by name: ``{'m111': m1*R1**2, …, 'QG3': …}``.
+    """Every non-zero symbolic coefficient of eqs. (2)–(4) and Q_G by name:
+    ``{'m111': m1*R1**2, …, 'QG3': …}``.
 
     Per-link ones first (m, s, k; link, i, j order), then totals, then gravity; zero
     entries are omitted (M's lower half too: ``m_kji = m_kij``).
