@@ -197,7 +197,9 @@ def test_memory_bounded_by_chunks(rng, cache):
     qd, qdd = rng.uniform(-1, 1, (2, 45, 4))
     cq = compile_model(m, outputs=("QD",), chunk=7)
     _close(cq.Q_D(Q, qd, qdd), lelib.Q_D(m, Q, qd, qdd), sM)
-    assert cm.M(np.empty((0, 4))).shape == (0, 4, 4)
+    # an empty batch is refused as by the direct path (same validation)
+    with pytest.raises(ValueError, match="empty batch"):
+        cm.M(np.empty((0, 4)))
 
 
 def test_outputs_not_compiled_name_the_fix(cache):

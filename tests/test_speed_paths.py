@@ -56,9 +56,20 @@ def test_chunked_equals_unchunked(rng, chain, monkeypatch, per_link):
         monkeypatch.setattr(dyn, "_CHUNK_BYTES", 3 * per)
         assert dyn._chunk_size(m.n, per_link) == 3
         parts = dynamics_terms(m, Q, per_link=per_link)
+        # the single quantities (M and Q_G skip the velocity products) and a reduction
+        single = {"M": lelib.M(m, Q), "QG": lelib.Q_G(m, Q), "K": lelib.K(m, Q)}
+        if per_link:
+            single.update(M_links=lelib.M_links(m, Q), QG_links=lelib.Q_G_links(m, Q),
+                          S_links=lelib.S_links(m, Q))
+        qd = np.linspace(-1, 1, 41 * m.n).reshape(41, m.n)
+        Ts = lelib.kinetic_energy(m, Q, qd)
         monkeypatch.undo()
         for k in whole:
             np.testing.assert_allclose(parts[k], whole[k], rtol=1e-14, atol=1e-15)
+        for k, v in single.items():
+            np.testing.assert_allclose(v, whole[k], rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(Ts, 0.5 * np.einsum("ni,nij,nj->n", qd, whole["M"], qd),
+                                   rtol=1e-13)
 
 
 def test_small_batch_memo_never_leaks(rng):
