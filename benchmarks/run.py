@@ -260,10 +260,11 @@ def trajectory(cfg, results):
     st = round_robin(fns, cfg["tR"], 1)          # per call of 500 samples
     for k, s in st.items():
         impl, op = k.split(": ")
-        results.append({"section": "trajectory", "model": "paper-3dof", "operation": op + " (500 samples)",
-                        "implementation": impl, "N": 500, "status": "ok", "us_per_call": s})
+        results.append({"section": "trajectory", "model": "paper-3dof",
+                        "operation": op + " (500 samples)", "implementation": impl, "N": 500, "status": "ok", "us_per_call": s})
     return {"trajectory_ms": st["lelib direct: Q_D"]["median"] / 1e3,
-            "trajectory_kinetostatics_ms": st["lelib direct: kinetostatics (per link)"]["median"] / 1e3,
+            "trajectory_kinetostatics_ms":
+                st["lelib direct: kinetostatics (per link)"]["median"] / 1e3,
             "trajectory_compiled_ms": st["lelib compiled: Q_D"]["median"] / 1e3}
 
 
@@ -303,8 +304,8 @@ def growth(cfg, results):
                         "us_per_config": st["direct"]})
         if cfg["gc"]:
             comp.append(st["compiled"]["median"])
-            results.append({"section": "growth", "model": f"random-{n}", "operation": "M+S+K (+Q_G)",
-                            "implementation": "lelib compiled", "N": N, "n": n, "status": "ok",
+            results.append({"section": "growth", "model": f"random-{n}",
+                            "operation": "M+S+K (+Q_G)", "implementation": "lelib compiled", "N": N, "n": n, "status": "ok",
                             "us_per_config": st["compiled"]})
         if have_pin:
             pin_t.append(st["Pinocchio"]["median"])
@@ -336,7 +337,8 @@ def symbolic(cfg):
     out = {}
     # all paper-3dof coefficients, simplified, in a fresh interpreter (import included)
     code = ("import time; t = time.perf_counter(); import lelib; "
-            "from lelib.models import load_model; c = lelib.coefficients(load_model('paper-3dof')); "
+            "from lelib.models import load_model; "
+            "c = lelib.coefficients(load_model('paper-3dof')); "
             "print(time.perf_counter() - t, len(c))")
     runs = []
     for _ in range(3 if cfg["sym"] else 1):
@@ -422,7 +424,8 @@ def table(results, sections):
                 sel = [r for r in rows if r["operation"] == k]
                 label = k
             cells = {r["implementation"]: _cell(r) for r in sel}
-            lines.append((label.ljust(w0) + "".join(cells.get(i, "").ljust(w) for i in impls)).rstrip())
+            row = label.ljust(w0) + "".join(cells.get(i, "").ljust(w) for i in impls)
+            lines.append(row.rstrip())
     return "\n".join(lines)
 
 

@@ -59,7 +59,8 @@ _DEFAULT_CHUNK = 1024        # configurations per vector pass: temporaries stay 
 # cache
 # =======================================================================================
 def cache_directory(path=None) -> Path:
-    """Where generated code is kept: ``path``, else ``$LELIB_CACHE_DIR``, else ``~/.cache/lelib``."""
+    """Where generated code is kept: ``path``, else ``$LELIB_CACHE_DIR``, else
+    ``~/.cache/lelib``."""
     p = path or os.environ.get("LELIB_CACHE_DIR") or os.path.join(os.path.expanduser("~"),
                                                                     ".cache", "lelib")
     return Path(p)
@@ -600,7 +601,7 @@ class CompiledModel:
         return out
 
     def Q_D(self, q, qd, qdd, loads=None, **values):
-        """Drive forces ``Q_D = M q̈ + S q̇² + 2K q̇_lq̇_t − Q_G − Q_F`` (eqs. (1), (6))."""
+        """Drive forces ``Q_D = M q̈ + S q̇² + 2K q̇_lq̇_t − Q_G − Q_F``, eqs. (1), (6)."""
         self._check("dynamics")
         qa, one = as_q(self.model, q)
         qda = _dyn._as_rate(self.model, qd, qa, "qd")
