@@ -261,7 +261,8 @@ def trajectory(cfg, results):
     for k, s in st.items():
         impl, op = k.split(": ")
         results.append({"section": "trajectory", "model": "paper-3dof",
-                        "operation": op + " (500 samples)", "implementation": impl, "N": 500, "status": "ok", "us_per_call": s})
+                        "operation": op + " (500 samples)", "implementation": impl, "N": 500,
+                        "status": "ok", "us_per_call": s})
     return {"trajectory_ms": st["lelib direct: Q_D"]["median"] / 1e3,
             "trajectory_kinetostatics_ms":
                 st["lelib direct: kinetostatics (per link)"]["median"] / 1e3,
@@ -305,8 +306,8 @@ def growth(cfg, results):
         if cfg["gc"]:
             comp.append(st["compiled"]["median"])
             results.append({"section": "growth", "model": f"random-{n}",
-                            "operation": "M+S+K (+Q_G)", "implementation": "lelib compiled", "N": N, "n": n, "status": "ok",
-                            "us_per_config": st["compiled"]})
+                            "operation": "M+S+K (+Q_G)", "implementation": "lelib compiled",
+                            "N": N, "n": n, "status": "ok", "us_per_config": st["compiled"]})
         if have_pin:
             pin_t.append(st["Pinocchio"]["median"])
             results.append({"section": "growth", "model": f"random-{n}",
