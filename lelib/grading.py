@@ -112,26 +112,29 @@ def _worker_main():
     proto = os.fdopen(os.dup(1), "w", buffering=1)
     os.dup2(2, 1)                              # nothing else may write on the protocol
     _quiet()
-    if os.environ.get("LELIB_WARM_KERNELS", "1") == "1":
+    zygote = None
+    if os.environ.get("LELIB_WARM_KERNELS", "1") == "1":     # it preloads while nbgrader imports
         from .grading_kernel import start_zygote
-        _, sock = start_zygote(tempfile.mkdtemp(prefix="zyg-", dir=os.environ.get("LELIB_RUN_DIR")))
-        os.environ["LELIB_KERNEL_ZYGOTE"] = sock
+        zygote = start_zygote(tempfile.mkdtemp(prefix="zyg-", dir=os.environ.get("LELIB_RUN_DIR")),
+                              wait=False)
+    import logging
     from nbgrader.apps import NbGraderAPI
     from nbgrader.coursedir import CourseDirectory
     from nbgrader.utils import temp_attrs
+    course = sys.argv[1] if len(sys.argv) > 1 else os.getcwd()
+    cfg, _ = _load_config(course)
+    cfg.CourseDirectory.root = course
+    api = NbGraderAPI(coursedir=CourseDirectory(config=cfg), config=cfg)
+    api.log.setLevel(logging.WARNING)
+    if zygote is not None:
+        from .grading_kernel import wait_zygote
+        wait_zygote(*zygote)
+        os.environ["LELIB_KERNEL_ZYGOTE"] = zygote[1]
     proto.write(json.dumps({"ready": True}) + "\n")    # the time limits start from here
     proto.flush()
-    api = None
     for line in sys.stdin:
         job = json.loads(line)
         t0 = time.monotonic()
-        if api is None:
-            cfg, _ = _load_config(job["course"])
-            cfg.CourseDirectory.root = job["course"]
-            coursedir = CourseDirectory(config=cfg)
-            api = NbGraderAPI(coursedir=coursedir, config=cfg)
-            import logging
-            api.log.setLevel(logging.WARNING)
         try:
             with temp_attrs(api.coursedir, root=job["root"], db_url=job["db_url"]):
                 if job["kind"] == "autograde":
@@ -150,12 +153,12 @@ def _worker_main():
 class _Worker:
     """A worker subprocess in its own process group."""
 
-    def __init__(self, run_dir, index):
+    def __init__(self, run_dir, index, course):
         self.log_path = os.path.join(run_dir, f"worker-{index}.log")
         env = dict(os.environ, PYTHONWARNINGS="ignore", LELIB_RUN_DIR=run_dir,
                    JUPYTER_RUNTIME_DIR=os.path.join(run_dir, "runtime"))
         self.proc = subprocess.Popen(
-            [sys.executable, "-c", "from lelib.grading import _worker_main; _worker_main()"],
+            [sys.executable, "-c", "from lelib.grading import _worker_main; _worker_main()", course],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=open(self.log_path, "ab"),
             start_new_session=True, env=env, text=True, bufsize=1)
         self.job = None
@@ -207,54 +210,69 @@ class _Pool:
     """Up to n workers; a worker that dies or exceeds the time limit on a job is killed
     (process group) and a fresh one takes its slot for the remaining jobs."""
 
-    def __init__(self, run_dir, n, timeout):
-        self.run_dir, self.n, self.timeout = run_dir, n, timeout
+    def __init__(self, run_dir, n, timeout, course):
+        self.run_dir, self.n, self.timeout, self.course = run_dir, n, timeout, course
         self.slots = [None] * n
         self.spawned = 0
 
+    def prestart(self):
+        """Spawn the workers now: their imports overlap with the caller's preparations."""
+        for i in range(self.n):
+            if self.slots[i] is None:
+                self.spawned += 1
+                self.slots[i] = _Worker(self.run_dir, self.spawned, self.course)
+
     def run(self, jobs, on_result, before_send=None):
-        """Run ``jobs``; ``on_result(job, result_or_None, reason)`` as each one ends."""
+        """Run ``jobs``; ``on_result(job, result_or_None, reason)`` as each one ends.
+
+        A worker gets its next job *before* the result of its last one is handled, so it
+        never waits for the merging.
+        """
         pending = list(jobs)
         slots = self.slots
-        while True:
-            for i in range(min(len(slots), len(jobs))):
-                if not pending or (slots[i] is not None and slots[i].job is not None):
-                    continue
+
+        def feed(i):
+            while pending and (slots[i] is None or slots[i].job is None):
                 if slots[i] is None:
                     self.spawned += 1
-                    slots[i] = _Worker(self.run_dir, self.spawned)
+                    slots[i] = _Worker(self.run_dir, self.spawned, self.course)
                 job = pending.pop(0)
                 if before_send:
                     before_send(job)
                 try:
                     slots[i].send(job)
+                    return
                 except OSError:                 # died before taking the job
                     slots[i].kill()
                     slots[i] = None
                     on_result(job, None, "the grading process crashed")
+
+        for i in range(min(len(slots), len(jobs))):
+            feed(i)
+        while True:
             busy = [w for w in slots if w is not None and w.job is not None]
             if not busy:
-                if pending:
-                    continue
                 return
             now = time.monotonic()
             wait = min(w.started + self.timeout - now for w in busy)
             ready, _, _ = select.select(busy, [], [], max(0.05, min(wait, 1.0)))
             for w in ready:
+                i = slots.index(w)
                 res = w.read_result()
                 job, w.job = w.job, None
                 if res is None:
                     w.kill()
-                    slots[slots.index(w)] = None
-                    on_result(job, None, "the grading process crashed")
-                else:
-                    on_result(job, res, "")
+                    slots[i] = None
+                feed(i)
+                on_result(job, res, "" if res is not None else "the grading process crashed")
             now = time.monotonic()
             for w in busy:
                 if w.job is not None and now - w.started > self.timeout:
+                    i = slots.index(w)
                     job, w.job = w.job, None
                     w.kill()
-                    slots[slots.index(w)] = None
+                    slots[i] = None
+                    feed(i)
                     on_result(job, None, f"exceeded the time limit of {self.timeout:g} s per submission")
 
     def close(self, now=False):
@@ -357,6 +375,23 @@ def grade(assignment, course_dir="assignments", *, workers=None, timeout=600.0, 
     if not timeout > 0:
         raise ValueError("--timeout: must be a positive number of seconds")
 
+    # the workers import nbgrader while this process does the same and lists the class
+    run_dir = tempfile.mkdtemp(prefix="lelib-grade-")
+    os.makedirs(os.path.join(run_dir, "runtime"), exist_ok=True)
+    pool = _Pool(run_dir, workers, timeout, course_dir)
+    try:
+        pool.prestart()
+        return _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, force,
+                      feedback, export, out, t_start)
+    except BaseException:                 # Ctrl-C included: no worker or kernel left behind
+        pool.close(now=True)
+        raise
+    finally:
+        shutil.rmtree(run_dir, ignore_errors=True)
+
+
+def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, force, feedback, export,
+           out, t_start):
     from nbgrader.api import Gradebook, MissingEntry
     from nbgrader.coursedir import CourseDirectory
     cfg, _ = _load_config(course_dir)
@@ -399,8 +434,6 @@ def grade(assignment, course_dir="assignments", *, workers=None, timeout=600.0, 
 
     print(f"lelib grade {assignment}: {len(found)} submission(s), {len(todo)} to autograde with "
           f"{min(workers, max(1, len(todo)))} worker(s), {timeout:g} s each at most", file=out, flush=True)
-    run_dir = tempfile.mkdtemp(prefix="lelib-grade-")
-    os.makedirs(os.path.join(run_dir, "runtime"), exist_ok=True)
     source_dir = os.path.join(course_dir, cd.source_directory, assignment)
     done = [0]
 
@@ -417,11 +450,7 @@ def grade(assignment, course_dir="assignments", *, workers=None, timeout=600.0, 
     def copy_db(job):
         _copy_db(main_db, _sqlite_path(job["db_url"]))   # the gradebook as merged so far
 
-    try:
-        jobs = [prepare(i, s) for i, s in enumerate(todo)]
-    except BaseException:
-        shutil.rmtree(run_dir, ignore_errors=True)
-        raise
+    jobs = [prepare(i, s) for i, s in enumerate(todo)]
 
     def on_autograde(job, res, reason):
         s = job["student"]
@@ -445,18 +474,15 @@ def grade(assignment, course_dir="assignments", *, workers=None, timeout=600.0, 
         report.results[s] = r
         _progress(out, done[0], len(jobs), r)
 
-    pool = _Pool(run_dir, min(workers, max(1, len(jobs))), timeout)
-    try:
-        pool.run(jobs, on_autograde, before_send=copy_db)
-        graded = [s for s, r in report.results.items() if r.status == "graded"]
-        if feedback and graded:
-            _feedback(pool, graded, assignment, course_dir, main_url, cd, report, out)
-        pool.close()
-    except BaseException:                 # Ctrl-C included: no worker or kernel left behind
-        pool.close(now=True)
-        raise
-    finally:
-        shutil.rmtree(run_dir, ignore_errors=True)
+    for i in range(min(workers, max(1, len(jobs))), pool.n):   # more workers than submissions
+        if pool.slots[i] is not None:
+            pool.slots[i].kill()
+            pool.slots[i] = None
+    pool.run(jobs, on_autograde, before_send=copy_db)
+    graded = [s for s, r in report.results.items() if r.status == "graded"]
+    if feedback and graded:
+        _feedback(pool, graded, assignment, course_dir, main_url, cd, report, out)
+    pool.close()
 
     if export:
         report.exports = _export(main_url, assignment, course_dir)

@@ -64,8 +64,9 @@ def apply_limits(memory_mb=None, cpu_s=None):
         pass
 
 
-def _die_with_parent():
-    parent = os.getppid()
+def _die_with_parent(parent=None):
+    """End this process when ``parent`` (default: the current parent) dies."""
+    parent = os.getppid() if parent is None else parent
     if sys.platform.startswith("linux"):
         try:
             import ctypes
@@ -116,12 +117,16 @@ def main(argv=None):
 # =======================================================================================
 # warm kernels: a zygote that forks them
 # =======================================================================================
-PRELOAD = ("ipykernel.kernelapp", "ipykernel.ipkernel", "IPython.core.interactiveshell", "numpy",
-           "sympy", "lelib", "lelib.checker", "lelib.answers", "lelib.exercises")
+PRELOAD = ("ipykernel.kernelapp", "ipykernel.ipkernel", "ipykernel.debugger",
+           "IPython.core.interactiveshell", "IPython.core.completerlib", "IPython.core.debugger",
+           "IPython.core.logger", "IPython.core.oinspect", "IPython.extensions.storemagic",
+           "tornado.locks", "tornado.queues", "tornado.platform.asyncio", "psutil", "sqlite3", "pdb",
+           "pydoc", "xmlrpc.client", "xmlrpc.server", "numpy", "numpy.random", "sympy", "lelib",
+           "lelib.checker", "lelib.answers", "lelib.exercises")
 PROXY = os.path.join(os.path.dirname(os.path.abspath(__file__)), "_kernel_proxy.py")
 
 
-def _child(conn_fds, request):
+def _child(conn_fds, request, zygote):
     """In the forked child: become a fresh grading kernel for ``request``."""
     import random
     import signal
@@ -137,11 +142,11 @@ def _child(conn_fds, request):
     os.chdir(request["cwd"])
     os.environ.clear()
     os.environ.update(request["env"])
+    os.environ["JPY_PARENT_PID"] = str(zygote)      # ipykernel watches its real parent
     random.seed()                                   # not the zygote's sequence
-    if "numpy" in sys.modules:
-        sys.modules["numpy"].random.seed()
+    sys.modules["numpy"].random.seed()
     apply_limits()
-    _die_with_parent()
+    _die_with_parent(zygote)
     sys.argv = ["lelib-grading-kernel"] + list(request["argv"])
     from ipykernel import kernelapp
     try:
@@ -157,10 +162,14 @@ def serve_zygote(path):
     import select
     import signal
     import socket
+    _die_with_parent()                              # armed before the slow imports
     _environment()
+    # no debugger in grading kernels: importing debugpy is half of a kernel's start-up
+    if "debugpy" not in sys.modules:
+        sys.modules["debugpy"] = None
     for mod in PRELOAD:
         importlib.import_module(mod)
-    _die_with_parent()
+    me = os.getpid()
     srv = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     srv.bind(path + ".tmp")
     os.rename(path + ".tmp", path)                  # appears only once it is ready
@@ -184,7 +193,7 @@ def serve_zygote(path):
                     continue
                 pid = os.fork()
                 if pid == 0:
-                    _child([srv.fileno(), conn.fileno()] + [c.fileno() for c in kids], request)
+                    _child([srv.fileno(), conn.fileno()] + [c.fileno() for c in kids], request, me)
                 kids[conn] = pid
                 conn.sendall(json.dumps({"pid": pid}).encode() + b"\n")
             else:                                   # the proxy went away: so does its kernel
@@ -218,21 +227,30 @@ def _kill_group(pid):
             continue
 
 
-def start_zygote(directory):
-    """Start a zygote whose socket lives in ``directory``; returns (Popen, socket path)."""
+def start_zygote(directory, wait=True):
+    """Start a zygote whose socket lives in ``directory``; returns (Popen, socket path).
+
+    ``wait=False`` returns at once (see :func:`wait_zygote`): it preloads meanwhile.
+    """
     import subprocess
     import tempfile
     path = os.path.join(directory, "zygote.sock")
     if len(path) > 100:                             # AF_UNIX path limit
         path = os.path.join(tempfile.mkdtemp(prefix="lz", dir="/tmp"), "z.sock")
     proc = subprocess.Popen([sys.executable, "-m", "lelib.grading_kernel", "zygote", path])
-    deadline = time.monotonic() + 120
+    if wait:
+        wait_zygote(proc, path)
+    return proc, path
+
+
+def wait_zygote(proc, path, timeout=120):
+    """Block until the zygote started by :func:`start_zygote` listens on ``path``."""
+    deadline = time.monotonic() + timeout
     while not os.path.exists(path):
         if proc.poll() is not None or time.monotonic() > deadline:
             proc.kill()
             raise RuntimeError("the warm-kernel zygote did not start")
         time.sleep(0.02)
-    return proc, path
 
 
 if __name__ == "__main__":

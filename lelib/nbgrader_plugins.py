@@ -272,6 +272,9 @@ class VerifyAnswers(NbGraderPreprocessor):
     enabled = Bool(True).tag(config=True)
     time_limit = Float(30.0, help="seconds to check one answer").tag(config=True)
 
+    # verdicts are pure functions of (name, serialized answer): a class mostly repeats a few
+    _verdicts = {}
+
     def preprocess(self, nb, resources):
         notebook_id = resources["nbgrader"]["notebook"]
         assignment_id = resources["nbgrader"]["assignment"]
@@ -314,7 +317,6 @@ class VerifyAnswers(NbGraderPreprocessor):
         return cell, resources
 
     def _verdict(self, name, payload, errors):
-        from . import answers, checker
         if payload is None:
             if f"answer_{name}" in self._missing:
                 return False, (f"{name}: no answer — its answer cell answer_{name} is missing from "
@@ -326,19 +328,31 @@ class VerifyAnswers(NbGraderPreprocessor):
                     return False, f"{name}: no answer — {why} (run its answer cell; did it raise an error?)"
                 return False, f"{name}: no answer — the test stopped with {why}"
             return False, f"{name}: no answer was received (the test cell did not run as written)."
+        import json
+        key = (name, json.dumps(payload, sort_keys=True))
+        if key in self._verdicts:
+            return self._verdicts[key]
+        ok, text, final = self._check(name, payload)
+        if final and len(self._verdicts) < 20000:       # a time-out may go otherwise next time
+            self._verdicts[key] = (ok, text)
+        return ok, text
+
+    def _check(self, name, payload):
+        from . import answers, checker
         try:
             value = answers.decode(payload)
         except answers.AnswerFormatError as e:
-            return False, f"{name}: the answer could not be read ({str(e).removeprefix('answer: ')})."
+            return False, f"{name}: the answer could not be read ({str(e).removeprefix('answer: ')}).", True
         try:
             with checker._time_limit(self.time_limit):
                 res = checker.check(name, value)
         except checker._Timeout:
-            return False, f"{name}: the answer could not be checked within {self.time_limit:g} s (too complicated)."
+            return (False, f"{name}: the answer could not be checked within {self.time_limit:g} s "
+                           "(too complicated).", False)
         except Exception as e:
             self.log.warning("checking %s failed: %s: %s", name, type(e).__name__, e)
-            return False, f"{name}: the answer could not be checked ({type(e).__name__})."
-        return res.ok, res.message
+            return False, f"{name}: the answer could not be checked ({type(e).__name__}).", False
+        return res.ok, res.message, True
 
 
 # =======================================================================================
