@@ -7,7 +7,8 @@ nbgrader, places a class of N submissions (reference answers and some with mista
 then autogrades the class twice from identical copies:
 
 * plain ``nbgrader autograde ps3-coefficients`` — nbgrader's serial loop, one process;
-* ``lelib grade ps3-coefficients --no-feedback --no-export`` — parallel workers.
+* ``lelib grade ps3-coefficients --no-feedback --no-export`` — parallel workers, each
+  forking warm kernels from a preloaded zygote (the speed-up is both).
 
 Both use the course's ``nbgrader_config.py``, so they execute the same preprocessors.
 Prints the median autograde time of one submission (from lelib grade's per-submission

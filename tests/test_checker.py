@@ -315,3 +315,12 @@ def test_probing_is_reproducible_and_respects_ranges():
     assert check_expression(sp.sqrt(l2 - 3), sp.sqrt(l2 - 3), ranges={"l2": (3.5, 5)}, name="x").ok
     with pytest.raises(ValueError, match="unknown kind"):
         check_expression(l2, l2, ranges={"l2": "weird"})
+
+
+@pytest.mark.parametrize("module", ["checker", "exercises", "answers"])
+def test_docstring_examples(module):
+    import doctest
+    import importlib
+    mod = importlib.import_module(f"lelib.{module}")
+    res = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.IGNORE_EXCEPTION_DETAIL)
+    assert res.attempted > 0 and res.failed == 0, res
