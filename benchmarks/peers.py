@@ -1,9 +1,8 @@
 """Peer implementations measured beside lelib in the same run.
 
-* Pinocchio: the twin of a numeric lelib chain is built by the reference tests'
-  converter (``tests/conftest.py``: ``spec_from_model`` → ``pinocchio_model``), which uses
-  only the chain's parameters, never a quantity lelib computed — one converter for the
-  tests and the benchmarks.
+* Pinocchio: the twin of a numeric lelib chain is built by ``lelib.peers.to_pinocchio``,
+  which uses only the chain's parameters, never a quantity lelib computed — one converter
+  for the tests, the benchmarks and the course.
 * roboticstoolbox-python: its own PUMA 560 (``rtb.models.DH.Puma560``, Corke's
   parameters *with* motor inertia, so its numbers differ; only its speed is compared).
 """
@@ -39,8 +38,8 @@ def _conftest():
 
 def pinocchio_model(model):
     """A ``pinocchio.Model`` with the kinematics, inertias and gravity of a numeric ``model``."""
-    c = _conftest()
-    return c.pinocchio_model(c.spec_from_model(model))
+    from lelib.peers import to_pinocchio
+    return to_pinocchio(model)
 
 
 def random_chain(rng, n):

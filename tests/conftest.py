@@ -10,6 +10,10 @@ import sympy as sp
 import lelib
 from lelib.bodies import Body
 from lelib.model import Link, Model
+# The Pinocchio twin is built from the parameters alone (lelib.peers); Pinocchio's own
+# recursive algorithms then compute everything the tests compare with.
+from lelib.peers import model_spec as spec_from_model
+from lelib.peers import pinocchio_from_spec as pinocchio_model
 
 
 # ---------------------------------------------------------------------------------------
@@ -109,73 +113,6 @@ def _tr(x, y, z):
     T = np.eye(4)
     T[:3, 3] = x, y, z
     return T
-
-
-def spec_from_model(model):
-    """The parameters of a numeric lelib model (fixed transforms, axes, pseudo-inertias) as
-    plain arrays, for models whose parameters are published (PUMA 560)."""
-    f = lambda M: np.array(sp.Matrix(M).evalf().tolist(), dtype=float)
-    links = [dict(kind=L.kind, axis=np.array(L.joint.axis, float), before=f(L.before),
-                  after=f(L.after), body=None, H=f(L.body.H)) for L in model.links]
-    return dict(links=links, gravity=np.array([float(x) for x in model.gravity]))
-
-
-# ---------------------------------------------------------------------------------------
-# Pinocchio twin
-# ---------------------------------------------------------------------------------------
-def pinocchio_model(spec):
-    """A ``pinocchio.Model`` of the chain in ``spec``.
-
-    lelib writes ``A_(i-1),i = B_i · exp(D_i q_i) · F_i`` and puts body i in the frame
-    after ``F_i``; Pinocchio writes ``oMi = oMparent · placement_i · motion_i(q_i)`` and
-    puts the body in joint i's frame (right after the motion).  So joint i's placement is
-    ``F_(i-1) · B_i`` (with ``F_0 = 1``), and body i sits in joint frame i at ``F_i``.
-    A body given only as a pseudo-inertia (``H``) is converted by its definition.
-    """
-    import pinocchio as pin
-
-    pm = pin.Model()
-    parent = 0
-    F_prev = np.eye(4)
-    for i, L in enumerate(spec["links"]):
-        u = np.asarray(L["axis"], float)
-        if L["kind"] == "revolute":
-            jm = pin.JointModelRevoluteUnaligned(u)
-        else:
-            jm = pin.JointModelPrismaticUnaligned(u)
-        P = F_prev @ L["before"]
-        parent = pm.addJoint(parent, jm, pin.SE3(P[:3, :3], P[:3, 3]), f"j{i + 1}")
-        F = L["after"]
-        if L.get("H") is not None:
-            inertia = _pin_inertia_from_H(L["H"])
-        elif L["body"] is None:
-            inertia = pin.Inertia.Zero()
-        else:
-            m, c, Ic = L["body"]
-            inertia = pin.Inertia(m, np.asarray(c, float), np.asarray(Ic, float))
-        pm.appendBodyToJoint(parent, pin.SE3(F[:3, :3], F[:3, 3]).act(inertia), pin.SE3.Identity())
-        F_prev = F
-    pm.gravity = pin.Motion(np.asarray(spec["gravity"], float), np.zeros(3))
-    return pm
-
-
-def _pin_inertia_from_H(H):
-    """Spatial inertia from ``H = ∫ r rᵀ dm``: m = H44, m c = H[:3, 3], I_o = tr(J) 1 − J."""
-    import pinocchio as pin
-
-    H = np.asarray(H, float)
-    m = H[3, 3]
-    if m == 0:
-        # a massless body with a rotational inertia (published PUMA link 1): build the
-        # 6×6 matrix directly
-        J = H[:3, :3]
-        I_o = np.trace(J) * np.eye(3) - J
-        return pin.Inertia(0.0, np.zeros(3), I_o)
-    c = H[:3, 3] / m
-    J = H[:3, :3]
-    I_o = np.trace(J) * np.eye(3) - J
-    I_c = I_o - m * (c @ c * np.eye(3) - np.outer(c, c))
-    return pin.Inertia(m, c, I_c)
 
 
 def assert_rel(actual, reference, rtol=1e-9, atol=1e-12):
