@@ -32,8 +32,8 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
-from .kinematics import (_chain_frames, _is_numeric_q, _numeric_chain, as_q, body_twists,
-                         symbolic_q, A as _A)
+from .kinematics import (_chain_frames, _is_numeric_q, _numeric_chain, angular_columns, as_q,
+                         body_twists, symbolic_q, A as _A)
 from .loads import Load
 from .notation import coefficient_name, pairs, parse_name
 
@@ -283,6 +283,18 @@ def _chunk_size(n, per_link=False):
     return max(1, _CHUNK_BYTES // per)
 
 
+def base_inertias(A0, H):
+    """Pseudo-inertias in the base frame, ``W_k = A_0,k H_k A_0,kᵀ``, and their sums from the
+    tip, ``W̄_m = Σ_{k≥m} W_k`` — every trace of (2)–(4) is ``tr(X W Yᵀ)`` with one of them.
+
+    ``A0`` (N, n, 4, 4), ``H`` (n, 4, 4) → ``(W, W̄)``, each (N, n, 4, 4).
+    """
+    N, n = A0.shape[:2]
+    W = A0 @ H[None] @ np.swapaxes(A0, -1, -2)
+    Wb = (_masks(n)[2] @ W.reshape(N, n, 16)).reshape(N, n, 4, 4)
+    return W, Wb
+
+
 def _core(model, q, need_links=False, need_h=True):
     """All numeric terms for q of shape (N, n) (one chunk); ``need_h=False`` stops at M and
     Q_G (and their per-link parts): the velocity products are the costly part."""
@@ -291,9 +303,8 @@ def _core(model, q, need_links=False, need_h=True):
     ch = _numeric_chain(model, q)
     A0, Dl = ch["A"], ch["Delta"]
     Hs = arr.H
-    W = A0 @ Hs[None] @ np.swapaxes(A0, -1, -2)            # A_0,k H_k A_0,kᵀ
+    W, Wb = base_inertias(A0, Hs)
     iu, i_le_l, U = _masks(n)
-    Wb = (U @ W.reshape(N, n, 16)).reshape(N, n, 4, 4)     # W̄_m = Σ_{k≥m} W_k
     D3 = Dl[:, :, :3, :]                                   # Δ has a zero last row
     Df = D3.reshape(N, n, 12)
     J, L, s_cols, k_cols, full = _index(n)
@@ -575,7 +586,7 @@ def _qf_numeric(model, ch, loads, N):
             tau = np.einsum("nab,nb->na", R, tau)
         p = A0[:, k] @ np.append(np.asarray(ld.point, dtype=float), 1.0)   # (N, 4) world point
         v = np.einsum("niab,nb->nia", Dl[:, :k + 1, :3, :], p)               # ∂p/∂q_i, i ≤ k
-        w = np.stack([Dl[:, :k + 1, 2, 1], Dl[:, :k + 1, 0, 2], Dl[:, :k + 1, 1, 0]], -1)  # ω_i
+        w = angular_columns(Dl[:, :k + 1])                                   # ω_i
         out[:, k, :k + 1] += np.einsum("na,nia->ni", f, v) + np.einsum("na,nia->ni", tau, w)
     return out
 

@@ -36,7 +36,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 import sympy as sp
 
-from .dynamics import tidy
+from .dynamics import base_inertias, tidy
 from .kinematics import _numeric_chain, as_q, body_twists, symbolic_q, A as _A
 from .notation import Coefficient, pair_of, parse_name
 
@@ -115,9 +115,9 @@ class _Numeric:
 
     def _links(self):
         if self._W is None:
-            W = self.A @ self.H[None] @ np.swapaxes(self.A, -1, -2)      # A_0,k H_k A_0,kᵀ
-            c = np.einsum("nkab,kb->nka", self.A, self.H[:, :, 3])        # A_0,k H_k e4
-            self._W = (W, np.cumsum(W[:, ::-1], axis=1)[:, ::-1], c)
+            W, Wb = base_inertias(self.A, self.H)                        # W_k, W̄_m
+            c = W[..., 3]                                                 # A_0,k H_k e4
+            self._W = (W, Wb, c)
         return self._W
 
     def _mass(self, m, link):

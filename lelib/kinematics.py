@@ -26,7 +26,7 @@ import sympy as sp
 from .transforms import inverse, is_symbolic
 
 __all__ = ["as_q", "link_transform", "A", "dA", "D", "frames", "twists", "body_twists",
-           "symbolic_q"]
+           "symbolic_q", "angular_columns"]
 
 
 # ---------------------------------------------------------------------------------------
@@ -271,6 +271,14 @@ def _numeric_chain(model, q):
     Finv[..., 3, 3] = 1.0
     Delta = (F @ arr.D) @ Finv
     return {"links": links, "A": A0, "Delta": Delta}
+
+
+def angular_columns(Delta):
+    """Angular-velocity columns ``ω_i = vee(Δ_i[:3, :3])`` of twists (…, k, 4, 4) → (…, k, 3).
+
+    Zero for prismatic joints; ``ω = Σ_i ω_i q̇_i`` for the links i ≤ k move.
+    """
+    return np.stack([Delta[..., 2, 1], Delta[..., 0, 2], Delta[..., 1, 0]], -1)
 
 
 def frames(model, q):

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .kinematics import _numeric_chain, as_q
+from .kinematics import _numeric_chain, angular_columns, as_q
 
 __all__ = ["PROFILES", "Trajectory", "time_law", "profile_phases", "line_trajectory",
            "joint_trajectory", "point_position", "point_jacobian", "point_bias",
@@ -273,17 +273,12 @@ def point_position(model, q, point=None, link=None):
     return p[0] if one else p
 
 
-def _omega(Dl):
-    """Angular-velocity columns ω_i = vee(Δ_i[:3,:3]) (zero for prismatic joints)."""
-    return np.stack([Dl[..., 2, 1], Dl[..., 0, 2], Dl[..., 1, 0]], -1)
-
-
 def _jac_full(model, Dl, v):
     """6×n task Jacobian rows (x, y, z, rx, ry, rz): ∂p/∂q_i = Δ_i p̃, ω_i."""
     N, k = v.shape[:2]
     J = np.zeros((N, 6, model.n))
     J[:, :3, :k] = np.swapaxes(v[..., :3], 1, 2)
-    J[:, 3:, :k] = np.swapaxes(_omega(Dl), 1, 2)
+    J[:, 3:, :k] = np.swapaxes(angular_columns(Dl), 1, 2)
     return J
 
 
@@ -312,7 +307,7 @@ def _bias_full(Dl, v, qd):
     wt = np.triu(np.full((k, k), 2.0), 1) + np.eye(k)
     lin = np.einsum("nija,ij,ni,nj->na", DD, wt, w, w)
     # ω̇ = Σ ω_i q̈_i + Σ_{a<b} q̇_a q̇_b ω_a × ω_b
-    om = _omega(Dl)
+    om = angular_columns(Dl)
     cr = np.cross(om[:, :, None, :], om[:, None, :, :])           # ω_a × ω_b
     ang = np.einsum("nija,ij,ni,nj->na", cr, np.triu(np.ones((k, k)), 1), w, w)
     return np.concatenate([lin, ang], axis=1)
