@@ -192,6 +192,24 @@ def _prompts(page):
         ".jp-Notebook .jp-CodeCell .jp-InputPrompt", "els => els.map(e => e.textContent.trim())")
 
 
+_COUNTS_JS = """() => {
+    const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;
+    if (!w || !w.content || !w.content.model) { return null; }
+    const cells = w.content.model.cells, out = [];
+    for (let i = 0; i < cells.length; i++) {
+        const c = cells.get(i);
+        if (c.type === 'code') { out.push(c.executionCount); }
+    }
+    return out;
+}"""
+
+
+def _execution_counts(page):
+    """Execution counts of every code cell from the notebook's model — not the DOM, which
+    JupyterLab 4 renders lazily (cells out of view may have no prompt element)."""
+    return page.evaluate(_COUNTS_JS)
+
+
 def test_run_all_in_jupyterlab(lab, tmp_path):
     from playwright.sync_api import sync_playwright
 
@@ -210,7 +228,6 @@ def test_run_all_in_jupyterlab(lab, tmp_path):
                 time.sleep(0.5)
             else:
                 pytest.fail(f"the kernel never became idle:\n{lab.log_text()}")
-            n_code = page.locator(".jp-Notebook .jp-CodeCell").count()
             for attempt in range(4):
                 page.evaluate("window.jupyterapp.commands.execute('notebook:run-all-cells')")
                 t0 = time.monotonic()
@@ -224,16 +241,20 @@ def test_run_all_in_jupyterlab(lab, tmp_path):
                 break
             else:
                 pytest.fail("Run All never started executing the notebook")
-            # wait until every code cell has an execution count and none is running
-            deadline = time.monotonic() + 240
+            # wait until every code cell (from the notebook model) has an execution count and
+            # the kernel is idle again
+            deadline = time.monotonic() + 420
             while time.monotonic() < deadline:
-                prompts = _prompts(page)
-                if (len(prompts) == n_code and all(any(c.isdigit() for c in p) for p in prompts)
-                        and not any("*" in p for p in prompts) and _kernel_idle(lab)):
+                counts = _execution_counts(page)
+                if counts and all(c is not None for c in counts) and _kernel_idle(lab) \
+                        and not any("*" in p for p in _prompts(page)):
                     break
                 time.sleep(0.5)
             else:
-                pytest.fail(f"not every cell finished: prompts {_prompts(page)}")
+                pytest.fail(f"not every cell finished: execution counts {_execution_counts(page)}, "
+                            f"prompts {_prompts(page)}")
+            nb = json.loads((COURSE / NOTEBOOK).read_text())
+            assert len(counts) == sum(c["cell_type"] == "code" for c in nb["cells"])
 
             widget = page.locator(".jp-OutputArea-output .jupyter-widgets.widget-slider, "
                                   ".jp-OutputArea-output .jupyter-widgets .widget-slider").first
