@@ -32,7 +32,7 @@ import numpy as np
 
 from .dynamics import Q_F_links, _as_rate, dynamics_terms, kinetostatics
 from .kinematics import as_q
-from .notation import Coefficient, pairs, parse_name
+from .notation import Coefficient, pairs, parse_name, parse_sum
 
 __all__ = ["EFFECTS", "EFFECT_NAMES", "PAPER_ABLATIONS", "coefficient_history", "drive_forces",
            "ablate", "paper_ablations", "influence", "force_unit", "parse_zero"]
@@ -74,15 +74,6 @@ def force_unit(model, i):
 # =======================================================================================
 # coefficient histories (Figs. 4–8)
 # =======================================================================================
-def _parse_sum(name, n):
-    if not isinstance(name, str):
-        raise TypeError(f"coefficient name must be a string, got {type(name).__name__}")
-    parts = [p.strip() for p in name.split("+")]
-    if any(not p for p in parts):
-        raise ValueError(f"coefficient {name!r}: empty term in the sum; write e.g. 'm211+m311'")
-    return [parse_name(p, n) for p in parts]
-
-
 def _pick(r, c: Coefficient):
     i = c.i - 1
     if c.kind == "QG":
@@ -112,7 +103,7 @@ def coefficient_history(model, traj, names):
         raise ValueError("names: give at least one coefficient name, e.g. ['m11', 'm211']")
     q, _, _ = _qqdqdd(model, traj)
     qa, _ = as_q(model, q)
-    parsed = {nm: _parse_sum(nm, model.n) for nm in lst}
+    parsed = {nm: parse_sum(nm, model.n) for nm in lst}
     per_link = any(c.link is not None for cs in parsed.values() for c in cs)
     r = dynamics_terms(model, qa, per_link=per_link)
     out = {nm: sum(_pick(r, c) for c in cs) for nm, cs in parsed.items()}

@@ -38,7 +38,7 @@ import sympy as sp
 
 from .dynamics import base_inertias, tidy
 from .kinematics import _numeric_chain, as_q, body_twists, symbolic_q, A as _A
-from .notation import Coefficient, pair_of, parse_name
+from .notation import Coefficient, pair_of, parse_sum
 
 __all__ = ["value", "gradient", "hessian", "derivatives", "classify", "newton", "find_extrema",
            "critical_points_symbolic", "surface", "ExtremumResult", "ExtremaSearch", "KINDS"]
@@ -51,12 +51,7 @@ KINDS = ("minimum", "maximum", "saddle", "degenerate")
 # =======================================================================================
 def _terms(model, name):
     """A coefficient name, or a sum 'm211+m311', as a list of parsed Coefficients."""
-    if not isinstance(name, str):
-        raise TypeError(f"coefficient name must be a string, got {type(name).__name__}")
-    parts = [p.strip() for p in name.split("+")]
-    if any(not p for p in parts):
-        raise ValueError(f"coefficient {name!r}: empty term in the sum; write e.g. 'm211+m311'")
-    return [parse_name(p, model.n) for p in parts]
+    return parse_sum(name, model.n)
 
 
 def _multisets(model, c: Coefficient):

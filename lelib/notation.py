@@ -19,8 +19,8 @@ import re
 from dataclasses import dataclass
 from itertools import combinations
 
-__all__ = ["pairs", "pair_of", "pair_index", "Coefficient", "parse_name", "coefficient_name",
-           "coefficient_unit", "KINDS"]
+__all__ = ["pairs", "pair_of", "pair_index", "Coefficient", "parse_name", "parse_sum",
+           "coefficient_name", "coefficient_unit", "KINDS"]
 
 KINDS = ("m", "s", "k", "QG")
 
@@ -134,3 +134,17 @@ def coefficient_unit(name: str, kinds) -> str:
     idx = {"m": (c.i, c.j), "s": (c.i, c.j, c.j), "k": (c.i,) + pair_of(len(kinds), c.j)}[c.kind]
     e = 2 - sum(prism(i) for i in idx)
     return {2: "kg·m²", 1: "kg·m", 0: "kg", -1: "kg/m"}.get(e, f"kg·m^{e}")
+
+
+def parse_sum(name: str, n: int):
+    """A name or a sum of names, ``'m211+m311'`` (Fig. 4's m11 split by link), as Coefficients.
+
+    >>> [c.name for c in parse_sum('m211 + m311', 3)]
+    ['m211', 'm311']
+    """
+    if not isinstance(name, str):
+        raise TypeError(f"coefficient name must be a string, got {type(name).__name__}")
+    parts = [p.strip() for p in name.split("+")]
+    if any(not p for p in parts):
+        raise ValueError(f"coefficient {name!r}: empty term in the sum; write e.g. 'm211+m311'")
+    return [parse_name(p, n) for p in parts]
