@@ -254,7 +254,10 @@ def test_outputs_all_and_repr(cache):
     cm = compile_model(load_model("planar-2r").numeric(), outputs="all")
     assert set(cm.outputs) == set(OUTPUTS)
     assert "planar-2r" in repr(cm)
-    assert cm.seconds >= 0
+    # a cold compile reports the time it took; the second call is a cache hit
+    assert not cm.from_cache and cm.seconds > 0
+    again = compile_model(load_model("planar-2r").numeric(), outputs="all")
+    assert again.from_cache and again.key == cm.key
 
 
 def test_docstring_examples(cache):
