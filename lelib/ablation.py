@@ -35,7 +35,7 @@ from .kinematics import as_q
 from .notation import Coefficient, pairs, parse_name, parse_sum
 
 __all__ = ["EFFECTS", "EFFECT_NAMES", "PAPER_ABLATIONS", "coefficient_history", "drive_forces",
-           "ablate", "paper_ablations", "influence", "force_unit", "parse_zero"]
+           "ablate", "ablate_many", "paper_ablations", "influence", "force_unit", "parse_zero"]
 
 EFFECTS = ("QM", "QS", "QK", "QG", "QF")
 EFFECT_NAMES = {"QM": "tangential (M q̈)", "QS": "centrifugal (S q̇²)",
@@ -199,19 +199,34 @@ def ablate(model, traj, zero, *, loads=None):
     >>> bool(np.allclose(full, nok))          # q̇2 = q̇3 = 0: no Coriolis force at all
     True
     """
+    return ablate_many(model, traj, [zero], loads=loads)[0]
+
+
+def ablate_many(model, traj, zeros, *, loads=None):
+    """:func:`ablate` for several choices of ``zero`` at once: the dynamics along ``traj``
+    are evaluated once and each choice only re-sums the terms of (7).  A list of (N, n)."""
+    keeps = [parse_zero(model, z) for z in zeros]
+    t, one = _trajectory_terms(model, traj, loads)
+    return [(lambda r: r[0] if one else r)(_kept_sum(t, keep)) for keep in keeps]
+
+
+def _trajectory_terms(model, traj, loads):
+    """The terms of (7) along ``traj`` (see :func:`_terms`) and whether it was one configuration."""
     q, qd, qdd = _qqdqdd(model, traj)
     if qd is None:
         raise ValueError("traj: ablation needs q, q̇ and q̈ — pass a Trajectory or (q, qd, qdd)")
     qa, one = as_q(model, q)
     qda, qdda = _as_rate(model, qd, qa, "qd"), _as_rate(model, qdd, qa, "qdd")
-    keep = parse_zero(model, zero)
-    t = _terms(model, qa, qda, qdda, loads)
-    out = (np.einsum("nkij,kij->ni", t["QM"], keep["QM"])
-           + np.einsum("nkij,kij->ni", t["QS"], keep["QS"])
-           + np.einsum("nkih,kih->ni", t["QK"], keep["QK"])
-           - np.einsum("nki,ki->ni", t["QG"], keep["QG"])
-           - np.einsum("nki,ki->ni", t["QF"], keep["QF"]))
-    return out[0] if one else out
+    return _terms(model, qa, qda, qdda, loads), one
+
+
+def _kept_sum(t, keep):
+    """``Q_D`` of (7) from the terms that ``keep`` (see :func:`parse_zero`) retains: (N, n)."""
+    return (np.einsum("nkij,kij->ni", t["QM"], keep["QM"])
+            + np.einsum("nkij,kij->ni", t["QS"], keep["QS"])
+            + np.einsum("nkih,kih->ni", t["QK"], keep["QK"])
+            - np.einsum("nki,ki->ni", t["QG"], keep["QG"])
+            - np.einsum("nki,ki->ni", t["QF"], keep["QF"]))
 
 
 def paper_ablations(model, traj, *, loads=None, which=None):
@@ -240,13 +255,14 @@ def paper_ablations(model, traj, *, loads=None, which=None):
         # D1* zeroes k11, k12 — "no Coriolis" only when n = 3 (K has C(3,2) = 3 columns)
         raise ValueError(f"paper ablations: defined for the paper's 3-joint arm; model {model.name!r} "
                          f"has {model.n} joints — use ablate() with your own names")
-    full = ablate(model, traj, [], loads=loads)
-    full = np.atleast_2d(full)
+    full, *ablated = (np.atleast_2d(x) for x in
+                      ablate_many(model, traj, [[]] + [PAPER_ABLATIONS[k]["zero"] for k in keys],
+                                  loads=loads))
     out = {}
-    for k in keys:
+    for k, abl in zip(keys, ablated):
         spec = PAPER_ABLATIONS[k]
         i = spec["drive"] - 1
-        abl = np.atleast_2d(ablate(model, traj, spec["zero"], loads=loads))[:, i]
+        abl = abl[:, i]
         d = full[:, i] - abl
         out[k] = dict(spec, zero=list(spec["zero"]), QD=abl, full=full[:, i],
                       error_peak=_ratio(np.abs(d).max(), np.abs(full[:, i]).max()),

@@ -32,7 +32,7 @@ import re
 
 import numpy as np
 
-from .ablation import PAPER_ABLATIONS, ablate, coefficient_history, force_unit
+from .ablation import PAPER_ABLATIONS, ablate_many, coefficient_history, force_unit
 from .notation import coefficient_unit
 
 __all__ = ["PAPER_FIGURES", "tex_name", "coefficient_figure", "drive_figure", "surface_figure",
@@ -179,12 +179,12 @@ def drive_figure(model, traj, drive, *, ablations=None, loads=None, title=None, 
                 raise ValueError(f"ablations: {k} belongs to drive {PAPER_ABLATIONS[k]['drive']}, not {drive}")
             specs.append((PAPER_ABLATIONS[k]["label"] + "  [" + ", ".join(PAPER_ABLATIONS[k]["zero"])
                           + " = 0]", PAPER_ABLATIONS[k]["zero"]))
-    full = np.atleast_2d(ablate(model, traj, [], loads=loads))[:, i]
+    full, *curves = (np.atleast_2d(x)[:, i] for x in
+                     ablate_many(model, traj, [[]] + [zero for _, zero in specs], loads=loads))
     fig, axes = _axes_list(ax, 1)
     a = axes[0]
     a.plot(traj.t, full, "-", color="black", lw=2.0, label=f"$D_{drive}$ = $Q_{{D{drive}}}$")
-    for k, (lab, zero) in enumerate(specs):
-        y = np.atleast_2d(ablate(model, traj, zero, loads=loads))[:, i]
+    for k, ((lab, _), y) in enumerate(zip(specs, curves)):
         a.plot(traj.t, y, ["--", "-."][k % 2], lw=1.6, label=lab)
     a.axhline(0, color="0.7", lw=0.6)
     a.set_xlabel("time t [s]")
