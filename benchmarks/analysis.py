@@ -4,7 +4,7 @@
 
 Targets (issue 3): a 200 × 200 surface of any paper-3dof coefficient in under 0.5 s;
 ``lelib reproduce`` in under 30 s on a 2-core machine.  The surface is timed two ways on
-the same grid: :func:`lelib.extrema.surface` (the trace of D-insertion products,
+the same grid: :func:`lelib.analysis.extrema.surface` (the trace of D-insertion products,
 batched over all 40 000 configurations) and, as the reference measured in the same run,
 :func:`lelib.coefficient` (lelib's batched dynamics path, all terms per link).  The
 script prints figures and ratios; it asserts nothing.
@@ -37,7 +37,7 @@ def _best(fn, repeat):
 
 def bench_surfaces(repeat=5, resolution=200):
     import lelib
-    from lelib.extrema import surface
+    from lelib.analysis.extrema import surface
 
     arm = lelib.load_model("paper-3dof").numeric()
     box = [(-0.2, 0.2), (-np.pi / 2, 3 * np.pi / 2)]

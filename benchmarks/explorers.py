@@ -1,4 +1,4 @@
-"""Response time of the course's explorers (lelib.widgets): one callback, from a control's new
+"""Response time of the course's explorers (lelib.teach.widgets): one callback, from a control's new
 value to the new PNG in the Image widget.
 
     python benchmarks/explorers.py [--repeat 5] [--json]
@@ -20,7 +20,7 @@ TARGET = 1.0
 
 
 def _cases():
-    from lelib import widgets as w
+    from lelib.teach import widgets as w
 
     def nudge(slider):
         lo, hi = slider.min, slider.max

@@ -247,7 +247,7 @@ def trajectory(cfg, results):
     import lelib
     from lelib.compiled import compile_model
     from lelib.models import load_model
-    from lelib.trajectory import line_trajectory
+    from lelib.analysis.trajectory import line_trajectory
 
     sym = load_model("paper-3dof")
     arm = sym.numeric()

@@ -13,7 +13,6 @@ listed in ``_PLUGINS`` (``reproduce``, ``grade``, ``solutions`` …).
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import os
 import sys
@@ -22,8 +21,6 @@ import numpy as np
 
 __all__ = ["main", "UsageError"]
 
-# modules that contribute subcommands: each has register(subparsers) -> None
-_PLUGINS = ["lelib.reproduce", "lelib.grading", "lelib.solutions"]
 
 
 class UsageError(Exception):
@@ -100,7 +97,7 @@ def cmd_evaluate(args):
     qdd = _floats(args.qdd, "--qdd", m.n)
     r = dynamics.dynamics_terms(m, q)
     ks = dynamics.kinetostatics(m, q, qd, qdd)
-    out = {"M": r["M"], "S": r["S"], "K": r["K"], "C": dynamics.C(m, q, qd), "QG": ks.QG,
+    out = {"M": r.M, "S": r.S, "K": r.K, "C": dynamics.C(m, q, qd), "QG": ks.QG,
            "QD": ks.QD, "QM": ks.QM, "QS": ks.QS, "QK": ks.QK}
     if args.json:
         print(json.dumps({k: np.asarray(v).tolist() for k, v in out.items()}, indent=2))
@@ -144,13 +141,10 @@ def build_parser():
     ml = sub.add_parser("models", help="list the built-in models")
     ml.set_defaults(func=cmd_models)
 
-    for mod in _PLUGINS:
-        try:
-            module = importlib.import_module(mod)
-        except ModuleNotFoundError as err:
-            if err.name == mod:
-                continue
-            raise
+    # modules that contribute subcommands: each has register(subparsers) -> None
+    from . import reproduce
+    from .grading import grader, solutions
+    for module in (reproduce, grader, solutions):
         module.register(sub)
     return p
 

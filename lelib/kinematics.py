@@ -23,86 +23,13 @@ from collections import Counter
 import numpy as np
 import sympy as sp
 
-from .transforms import inverse, is_symbolic
+from . import _numeric
+from ._numeric import angular_columns
+from ._validate import as_q, check_index, numeric_path, symbolic_q
+from .transforms import inverse
 
-__all__ = ["as_q", "link_transform", "A", "dA", "D", "frames", "twists", "body_twists",
-           "symbolic_q", "angular_columns"]
-
-
-# ---------------------------------------------------------------------------------------
-# input handling
-# ---------------------------------------------------------------------------------------
-def symbolic_q(model, q):
-    """Return q as a tuple of sympy expressions (``model.q`` when ``q`` is None)."""
-    if q is None:
-        return tuple(model.q)
-    if isinstance(q, str):      # would otherwise be read character by character as symbols
-        raise TypeError(f"q: expected {model.n} joint values, got the string {q!r}")
-    vals = list(q.tolist() if isinstance(q, np.ndarray) else q)
-    if any(isinstance(v, (list, tuple, np.ndarray)) for v in vals):
-        hint = ("; a batch (N, n) of configurations needs a numeric model: use model.numeric(...)"
-                if not model.is_numeric else "")
-        raise ValueError(f"q: expected {model.n} joint values (one configuration), "
-                         f"got nested sequences{hint}")
-    if len(vals) != model.n:
-        raise ValueError(f"q: expected {model.n} joint values for model {model.name!r}, got {len(vals)}")
-    out = []
-    for i, v in enumerate(vals, 1):
-        if isinstance(v, (str, bool, np.bool_)):
-            raise TypeError(f"q: entry {i} is {v!r}; use numbers or sympy symbols (model.q)")
-        e = sp.sympify(v)
-        if not isinstance(e, sp.Expr) or e.is_real is False:
-            raise ValueError(f"q: entry {i} must be a real number or a real expression, got {v!r}")
-        out.append(e)
-    return tuple(out)
-
-
-def as_q(model, q, name="q"):
-    """Validate a numeric configuration array; returns ``(array (N, n), was_1d)``."""
-    if isinstance(q, (sp.Basic, sp.MatrixBase)):
-        raise TypeError(f"{name}: got a sympy object; pass a numeric array for numeric evaluation")
-    try:
-        raw = np.asarray(q)
-        if raw.dtype.kind in "bUSO" and raw.dtype.kind != "O" or \
-                (raw.dtype.kind == "O" and any(isinstance(v, (str, bool)) for v in raw.ravel())):
-            raise TypeError
-        arr = np.asarray(q, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected real numbers of shape ({model.n},) or (N, {model.n}), "
-                        f"got {type(q).__name__}"
-                        + _dtype_note(q)) from None
-    if arr.ndim == 1:
-        one = True
-        arr = arr[None, :]
-    elif arr.ndim == 2:
-        one = False
-    else:
-        raise ValueError(f"{name}: expected shape ({model.n},) or (N, {model.n}), got {arr.shape}")
-    if arr.shape[0] == 0:
-        raise ValueError(f"{name}: an empty batch (0 configurations); pass at least one of shape ({model.n},)")
-    if arr.shape[1] != model.n:
-        raise ValueError(f"{name}: expected {model.n} values per configuration for model "
-                         f"{model.name!r}, got shape {arr.shape if not one else arr.shape[1:]}")
-    if not np.all(np.isfinite(arr)):
-        bad = np.argwhere(~np.isfinite(arr))[0]
-        raise ValueError(f"{name}: values must be finite; {name}[{bad[0]}, {bad[1]}] = {arr[tuple(bad)]}")
-    return arr, one
-
-
-def _dtype_note(q):
-    try:
-        kind = np.asarray(q).dtype
-    except Exception:
-        return ""
-    return f" of {'bool' if kind.kind == 'b' else kind}" if kind.kind in "bUS" else ""
-
-
-def _check_index(model, idx, what="index"):
-    if not isinstance(idx, (int, np.integer)) or isinstance(idx, bool):
-        raise TypeError(f"{what}: expected an integer 1..{model.n}, got {idx!r}")
-    if not 1 <= idx <= model.n:
-        raise ValueError(f"{what}: expected 1..{model.n} (1-based), got {idx}")
-    return int(idx)
+__all__ = ["link_transform", "A", "dA", "D", "frames", "twists", "body_twists", "chain_frames",
+           "angular_columns"]
 
 
 # ---------------------------------------------------------------------------------------
@@ -110,45 +37,29 @@ def _check_index(model, idx, what="index"):
 # ---------------------------------------------------------------------------------------
 def D(model, i):
     """The constant generator ``D_i`` of joint i (1-based)."""
-    i = _check_index(model, i, "joint")
+    i = check_index(model, i, "joint")
     return model.links[i - 1].joint.D
 
 
 def link_transform(model, i, q=None):
     """``A_(i-1),i`` of joint i (1-based); symbolic in ``q_i`` when q is None."""
-    i = _check_index(model, i, "joint")
-    if _is_numeric_q(model, q):
+    i = check_index(model, i, "joint")
+    if numeric_path(model, q):
         qa, one = as_q(model, q)
-        T = _numeric_chain(model, qa)["links"][:, i - 1]
+        T = _numeric.chain(model, qa).links[:, i - 1]
         return T[0] if one else T
     qs = symbolic_q(model, q)
     return model.links[i - 1].transform(qs[i - 1])
 
 
-def _numeric_like(q):
-    try:
-        np.asarray(q, dtype=float)
-        return True
-    except (TypeError, ValueError):
-        return False
-
-
-def _is_numeric_q(model, q):
-    if q is None or is_symbolic(q):
-        return False
-    if isinstance(q, (sp.Basic, sp.MatrixBase)):
-        return False
-    return model.is_numeric and _numeric_like(q)
-
-
 def A(model, k, q=None):
     """``A_0,k = A_0,1 A_1,2 … A_(k-1),k`` — eq. (5); ``A(model, 0)`` is the identity."""
+    k = check_index(model, k, "link", allow_zero=True)
     if k == 0:
-        return sp.eye(4) if not _is_numeric_q(model, q) else _eye_like(model, q)
-    k = _check_index(model, k, "link")
-    if _is_numeric_q(model, q):
+        return sp.eye(4) if not numeric_path(model, q) else _eye_like(model, q)
+    if numeric_path(model, q):
         qa, one = as_q(model, q)
-        T = _numeric_chain(model, qa)["A"][:, k - 1]
+        T = _numeric.chain(model, qa).A[:, k - 1]
         return T[0] if one else T
     qs = symbolic_q(model, q)
     T = sp.eye(4)
@@ -170,10 +81,10 @@ def dA(model, k, wrt, q=None):
     ``∂²A_0,3/∂q_1∂q_2 = A_0,0 A_0,1 D_1 A_1,1 A_1,2 D_2 A_2,3`` (paper's form).  Any
     index greater than k gives the exact zero matrix without computing anything.
     """
-    k = _check_index(model, k, "link")
-    wrt = [_check_index(model, i, "wrt")
+    k = check_index(model, k, "link")
+    wrt = [check_index(model, i, "wrt")
            for i in (wrt if not isinstance(wrt, (int, np.integer)) else [wrt])]
-    numeric = _is_numeric_q(model, q)
+    numeric = numeric_path(model, q)
     if any(i > k for i in wrt):
         if numeric:
             qa, one = as_q(model, q)
@@ -182,10 +93,10 @@ def dA(model, k, wrt, q=None):
         return sp.zeros(4, 4)
     if numeric:
         qa, one = as_q(model, q)
-        ch = _numeric_chain(model, qa)
-        T = ch["A"][:, k - 1]
+        ch = _numeric.chain(model, qa)
+        T = ch.A[:, k - 1]
         for i in sorted(wrt, reverse=True):
-            T = ch["Delta"][:, i - 1] @ T
+            T = ch.Delta[:, i - 1] @ T
         return T[0] if one else T
     qs = symbolic_q(model, q)
     count = Counter(wrt)
@@ -209,7 +120,7 @@ def body_twists(model, k, q=None, *, expand=True, atom=None):
     given, is applied to every intermediate matrix (code generation passes one that names
     each entry, so that expressions stay shallow).
     """
-    k = _check_index(model, k, "link")
+    k = check_index(model, k, "link")
     qs = symbolic_q(model, q)
     at = atom or (lambda M: M)
     out = [None] * k
@@ -223,7 +134,7 @@ def body_twists(model, k, q=None, *, expand=True, atom=None):
     return out
 
 
-def _chain_frames(model, qs, atom=None):
+def chain_frames(model, qs, atom=None):
     """Symbolic ``A_0,1 … A_0,n`` (5), each one product from the previous one."""
     at = atom or (lambda M: M)
     out, T = [], sp.eye(4)
@@ -234,62 +145,17 @@ def _chain_frames(model, qs, atom=None):
 
 
 # ---------------------------------------------------------------------------------------
-# numeric, batched
+# numeric, batched (the engine: :mod:`lelib._numeric`)
 # ---------------------------------------------------------------------------------------
-def _joint_motions(arr, q):
-    """``B_i exp(D_i q_i)`` for all joints at once (N, n, 4, 4): the fixed part before the
-    motion times the motion, from the model's precomputed Rodrigues terms."""
-    N, n = q.shape
-    T = np.empty((N, n, 1, 4))
-    T[..., 0, 0] = 1.0
-    T[..., 0, 1] = np.sin(q)
-    T[..., 0, 2] = 1.0 - np.cos(q)
-    T[..., 0, 3] = q
-    return (T @ arr.motion.reshape(n, 4, 16)).reshape(N, n, 4, 4)
-
-
-def _numeric_chain(model, q):
-    """Frames and twists for q of shape (N, n).
-
-    Returns a dict: ``links`` A_(i-1),i (N, n, 4, 4); ``A`` A_0,k (N, n, 4, 4);
-    ``Delta`` base-frame twists Δ_i (N, n, 4, 4) with ``∂A_0,k/∂q_i = Δ_i A_0,k`` (i ≤ k).
-    """
-    arr = model.arrays
-    N, n = q.shape
-    BJ = _joint_motions(arr, q)                         # before · motion
-    links = BJ @ arr.after[None]
-    A0 = links.copy()
-    for i in range(1, n):                               # the one sequential step: A_0,k (5)
-        np.matmul(A0[:, i - 1], links[:, i], out=A0[:, i])
-    F = BJ.copy()                                       # frame just after joint i's motion
-    F[:, 1:] = A0[:, :-1] @ BJ[:, 1:]
-    # Δ_i = F_i D_i F_i⁻¹ for all joints at once; D's zero last row keeps Δ's exactly zero
-    Finv = np.zeros((N, n, 4, 4))
-    Rt = np.swapaxes(F[..., :3, :3], -1, -2)
-    Finv[..., :3, :3] = Rt
-    Finv[..., :3, 3:] = -(Rt @ F[..., :3, 3:])
-    Finv[..., 3, 3] = 1.0
-    Delta = (F @ arr.D) @ Finv
-    return {"links": links, "A": A0, "Delta": Delta}
-
-
-def angular_columns(Delta):
-    """Angular-velocity columns ``ω_i = vee(Δ_i[:3, :3])`` of twists (…, k, 4, 4) → (…, k, 3).
-
-    Zero for prismatic joints; ``ω = Σ_i ω_i q̇_i`` for the links i ≤ k move.
-    """
-    return np.stack([Delta[..., 2, 1], Delta[..., 0, 2], Delta[..., 1, 0]], -1)
-
-
 def frames(model, q):
     """All ``A_0,k`` at once: shape (n, 4, 4) for q (n,), or (N, n, 4, 4) for q (N, n)."""
     qa, one = as_q(model, q)
-    A0 = _numeric_chain(model, qa)["A"]
+    A0 = _numeric.chain(model, qa).A
     return A0[0] if one else A0
 
 
 def twists(model, q):
     """Base-frame twists ``Δ_i`` (``∂A_0,k/∂q_i = Δ_i A_0,k`` for i ≤ k): (…, n, 4, 4)."""
     qa, one = as_q(model, q)
-    T = _numeric_chain(model, qa)["Delta"]
+    T = _numeric.chain(model, qa).Delta
     return T[0] if one else T

@@ -22,14 +22,12 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from functools import cached_property
 
 import numpy as np
 import sympy as sp
 
-from .bodies import Body, massless, validate_pseudo_inertia
-from .transforms import (generator, inverse, is_symbolic, joint_motion, rotx, rotz, trans,
-                         unit_axis)
+from .bodies import Body, massless
+from .transforms import generator, joint_motion, rotx, rotz, trans, unit_axis
 
 __all__ = ["Joint", "Link", "Model", "joint_symbols"]
 
@@ -72,7 +70,7 @@ def _as_matrix(T, field_name):
         raise TypeError(f"{field_name}: expected a 4×4 homogeneous transform") from None
     if M.shape != (4, 4):
         raise ValueError(f"{field_name}: expected a 4×4 homogeneous transform, got shape {M.shape}")
-    return M.applyfunc(sp.sympify)
+    return sp.ImmutableMatrix(M.applyfunc(sp.sympify))
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,7 +83,8 @@ class Link:
     after: sp.Matrix = field(default_factory=lambda: sp.eye(4))
     name: str = ""
     convention: str = "explicit"
-    dh: dict | None = None
+    #: the DH parameters (a, alpha, d, theta) of a dh / mdh link; None for explicit links
+    dh_parameters: dict | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "before", _as_matrix(self.before, "before"))
@@ -171,6 +170,8 @@ class Model:
         :meth:`numeric` when the model has symbolic parameters.
     """
 
+    __slots__ = ("links", "gravity", "name", "description", "defaults", "_cache", "_frozen")
+
     def __init__(self, links, gravity=(0, 0, -9.81), name="model", defaults=None, description=""):
         links = list(links)
         if not links:
@@ -186,26 +187,59 @@ class Model:
             raise TypeError("gravity: expected a 3-vector [gx, gy, gz]") from None
         if len(g) != 3:
             raise ValueError(f"gravity: expected 3 components [gx, gy, gz], got {len(g)}")
-        self.links = tuple(links)
         try:
-            self.gravity = sp.Matrix([sp.sympify(x) for x in g])
+            grav = sp.ImmutableMatrix([sp.sympify(x) for x in g])
         except (sp.SympifyError, TypeError, ValueError):
             raise TypeError(f"gravity: components must be numbers or sympy expressions, got {g}") from None
-        for x in self.gravity:
+        for x in grav:
             if x.is_number and (not x.is_finite or not x.is_real):
-                raise ValueError(f"gravity: components must be finite real numbers, got {list(self.gravity)}")
-        self.name = name
-        self.description = description
-        self.defaults = {}
+                raise ValueError(f"gravity: components must be finite real numbers, got {list(grav)}")
+        if not isinstance(name, str):
+            raise TypeError(f"name: expected a string, got {type(name).__name__}")
+        set_ = object.__setattr__
+        set_(self, "_frozen", False)
+        set_(self, "_cache", {})
+        set_(self, "links", tuple(links))
+        set_(self, "gravity", grav)
+        set_(self, "name", name)
+        set_(self, "description", description)
+        free = {s.name: s for s in self.free_symbols}
+        dflt = {}
         for k, v in (defaults or {}).items():
-            s = k if isinstance(k, sp.Symbol) else self._symbol_named(str(k))
-            self.defaults[s] = v
+            key = k.name if isinstance(k, sp.Symbol) else str(k)
+            if key not in free:
+                raise ValueError(f"defaults: {key!r} is not a parameter of model {name!r}; "
+                                 f"its parameters are {sorted(free)}")
+            if not _is_number(v):
+                raise ValueError(f"defaults: {key} must be a number, got {v!r}")
+            dflt[free[key]] = v
+        set_(self, "defaults", dflt)
+        set_(self, "_frozen", True)
 
-    def _symbol_named(self, name):
-        for s in self.free_symbols:
-            if s.name == name:
-                return s
-        return sp.Symbol(name, positive=True)
+    def __setattr__(self, name, value):
+        # immutable after construction: the caches (numeric arrays, symbolic terms, the last
+        # batch) stay valid for the model's whole life
+        raise AttributeError(f"Model is immutable: cannot set {name!r}; build a new model "
+                             "(model.subs(...), model.numeric(...), model.with_gravity(...))")
+
+    def __delattr__(self, name):
+        raise AttributeError(f"Model is immutable: cannot delete {name!r}")
+
+    def __reduce__(self):
+        return (Model, (self.links, tuple(self.gravity), self.name,
+                        {s.name: v for s, v in self.defaults.items()}, self.description))
+
+    @property
+    def cache(self) -> dict:
+        """The model's computed data (numeric arrays, symbolic terms, the last small batch of
+        terms), filled on demand by lelib; valid for the model's life since it is immutable."""
+        return self._cache
+
+    def _cached(self, key, build):
+        c = self._cache
+        if key not in c:
+            c[key] = build()
+        return c[key]
 
     # -- structure ---------------------------------------------------------------------
     @property
@@ -213,22 +247,24 @@ class Model:
         """Number of joints (degrees of freedom)."""
         return len(self.links)
 
-    @cached_property
+    @property
     def q(self):
         """Symbols ``q1 … qn``."""
-        return joint_symbols(self.n)
+        return self._cached("q", lambda: joint_symbols(self.n))
 
     @property
     def kinds(self):
         return tuple(L.kind for L in self.links)
 
-    @cached_property
-    def free_symbols(self) -> set:
+    @property
+    def free_symbols(self) -> frozenset:
         """Model parameters that are still symbols (not the joint variables)."""
-        s = set(self.gravity.free_symbols)
-        for L in self.links:
-            s |= L.free_symbols
-        return s
+        def build():
+            s = set(self.gravity.free_symbols)
+            for L in self.links:
+                s |= L.free_symbols
+            return frozenset(s)
+        return self._cached("free_symbols", build)
 
     @property
     def parameters(self):
@@ -276,6 +312,12 @@ class Model:
         defaults = {k: v for k, v in self.defaults.items() if k not in mapping}
         return Model(links, self.gravity.subs(mapping), self.name, defaults, self.description)
 
+    def with_gravity(self, gravity):
+        """A copy with another gravity vector (any direction; may be symbolic)."""
+        names = {s.name for s in Model(self.links, gravity).free_symbols}
+        return Model(self.links, gravity, self.name,
+                     {s.name: v for s, v in self.defaults.items() if s.name in names}, self.description)
+
     def numeric(self, values=None, **kw):
         """A fully numeric copy: defaults, overridden by ``values``; error if symbols remain.
 
@@ -307,9 +349,12 @@ class Model:
         return f"Model({self.name!r}, n={self.n}, joints={kinds})"
 
     # -- numeric cache -----------------------------------------------------------------
-    @cached_property
+    @property
     def arrays(self):
         """Float arrays for the numeric path (requires a numeric model)."""
+        return self._cached("arrays", self._build_arrays)
+
+    def _build_arrays(self):
         if not self.is_numeric:
             raise ValueError(f"model {self.name!r} has symbolic parameters "
                              f"{[s.name for s in self.parameters]}; use model.numeric(...) "

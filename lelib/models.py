@@ -20,9 +20,7 @@ distance q2 from the vertical axis; joint 3 sits l2 beyond that centre, its axis
 horizontal and perpendicular to the arm (−y2), so q3 = 0 points the point mass m3
 (at distance l3) horizontally outward and q3 > 0 lifts it; gravity is −g along z0.
 
-Numeric defaults (the paper prints none; chosen as a plausible bench-top arm):
-``m1 = 8 kg, R1 = 0.08 m, l1 = 0.6 m, m2 = 4 kg, l2 = 0.3 m, a2 = 0.06 m,
-m3 = 2 kg, l3 = 0.25 m, g = 9.81 m/s²``.
+Numeric defaults (the paper prints none): :data:`lelib.paper.PARAMETERS`.
 
 >>> load_model('paper-3dof').parameters
 [R1, a2, g, l1, l2, l3, m1, m2, m3]
@@ -33,6 +31,7 @@ import os
 
 import sympy as sp
 
+from . import paper as _paper
 from .bodies import Body, box, point_mass, slender_rod, solid_cylinder, thin_tube
 from .model import Link, Model
 from .transforms import trans
@@ -40,8 +39,9 @@ from .transforms import trans
 __all__ = ["load_model", "builtin_models", "paper_3dof", "planar_2r", "scara", "puma560",
            "PAPER_3DOF_DEFAULTS"]
 
-PAPER_3DOF_DEFAULTS = {"m1": 8.0, "R1": 0.08, "l1": 0.6, "m2": 4.0, "l2": 0.3, "a2": 0.06,
-                       "m3": 2.0, "l3": 0.25, "g": 9.81}
+#: the paper-3dof defaults (the same dict as :data:`lelib.paper.PARAMETERS`; this name is kept
+#: for released notebooks)
+PAPER_3DOF_DEFAULTS = _paper.PARAMETERS
 
 
 def paper_3dof() -> Model:

@@ -5,24 +5,15 @@
 Computes the worked example of section 4 for ``paper-3dof`` and writes to DIR
 (default ``lelib-reproduce``):
 
-* ``fig04`` … ``fig15`` as PNG and SVG (:data:`lelib.plots.PAPER_FIGURES`);
+* ``fig04`` … ``fig15`` as PNG and SVG (:data:`lelib.paper.FIGURES`);
 * ``report.json`` and ``report.md``: the parameters, the joint ranges, the peak drive
   forces, the share of each inertial effect per drive (whole motion and acceleration
   phase), the paper's ablations and the critical points of the coefficients of
   Figs. 12–15 with their class.
 
-The paper prints no numbers, so the defaults (:data:`DEFAULTS`) are a documented choice:
-
-* the arm: :data:`lelib.models.PAPER_3DOF_DEFAULTS` (m1 = 8 kg, R1 = 0.08 m, l1 = 0.6 m,
-  m2 = 4 kg, l2 = 0.3 m, a2 = 0.06 m, m3 = 2 kg, l3 = 0.25 m, g = 9.81 m/s²);
-* the line (Fig. 2): the point mass m3 from (0.60, −0.20, 0.50) m to (0.25, 0.50, 0.75) m —
-  0.82 m, turning the column by 1.43 rad, lifting the wrist from −0.41 to +0.64 rad
-  and moving the slide through q2 ∈ [−0.10, 0.10] m, clear of every singularity;
-* the motion (Fig. 3): constant acceleration for half of 1.5 s, then constant
-  deceleration to rest (peak speed 1.1 m/s, acceleration ±1.46 m/s²), closed-form IK
-  with ``wrist='out'`` (cos q3 ≥ 0), ``reach='front'``;
-* the surfaces (Figs. 12–15): q2 ∈ [−0.2, 0.2] m (the 0.6 m bar still spans the column),
-  q3 ∈ [−π/2, 3π/2] (both q3 = 0 and q3 = π inside), q1 = 0, 200 × 200 points.
+The paper prints no numbers, so the defaults (:data:`DEFAULTS`) are the documented choice of
+:mod:`lelib.paper`: the arm's parameters, the line and the motion (Figs. 2–3), the
+surfaces' box (Figs. 12–15).
 
 ``--params FILE`` (JSON or YAML) overrides any of these keys, e.g.
 ``{"parameters": {"m3": 5.0}, "duration": 1.0, "line": {"end": [0.3, 0.4, 0.7]}}``.
@@ -34,32 +25,32 @@ from __future__ import annotations
 
 import copy
 import json
-import math
 import os
 import sys
 import time
 
 import numpy as np
 
+from . import paper
+
 __all__ = ["DEFAULTS", "reproduce", "load_params", "register"]
 
+#: the run's parameters: the paper's example (:mod:`lelib.paper`) and the output's form
 DEFAULTS = {
     "model": "paper-3dof",
-    "parameters": {},                      # overrides of PAPER_3DOF_DEFAULTS
-    "line": {"start": [0.60, -0.20, 0.50], "end": [0.25, 0.50, 0.75]},
-    "duration": 1.5,
-    "profile": "accel-decel",
-    "accel_fraction": 0.5,
-    "samples": 301,
-    "branch": {"wrist": "out", "reach": "front"},
-    "surface": {"q2": [-0.2, 0.2], "q3": [-math.pi / 2, 3 * math.pi / 2], "q1": 0.0,
-                "resolution": 200},
+    "parameters": {},                      # overrides of lelib.paper.PARAMETERS
+    "line": {"start": list(paper.LINE_START), "end": list(paper.LINE_END)},
+    "duration": paper.DURATION,
+    "profile": paper.PROFILE,
+    "accel_fraction": paper.ACCEL_FRACTION,
+    "samples": paper.SAMPLES,
+    "branch": dict(paper.BRANCH),
+    "surface": {"q2": list(paper.SURFACE_BOX["q2"]), "q3": list(paper.SURFACE_BOX["q3"]),
+                "q1": paper.SURFACE_Q1, "resolution": paper.SURFACE_RESOLUTION},
     "extrema": {"grid": 61},
     "formats": ["png", "svg"],
     "dpi": 110,
 }
-
-_SURFACES = ("m311", "m11", "s31", "k12")
 
 
 # =======================================================================================
@@ -155,17 +146,17 @@ def reproduce(out="lelib-reproduce", params=None, *, progress=False):
     ``progress``: print one line per step to stderr.
     """
     from . import __version__
-    from .ablation import paper_ablations, influence, force_unit
-    from .extrema import find_extrema
+    from .analysis.ablation import paper_ablations, influence, force_unit
+    from .analysis.extrema import find_extrema
     from .models import load_model
-    from .plots import PAPER_FIGURES, paper_figure, save_figure
-    from .trajectory import line_trajectory
+    from .viz.plots import paper_figure, save_figure
+    from .analysis.trajectory import line_trajectory
 
     t_start = time.perf_counter()
     P = load_params(params) if (params is None or isinstance(params, (str, os.PathLike))) \
         else load_params(None, params)
     os.makedirs(out, exist_ok=True)
-    pr = _Progress(3 + len(PAPER_FIGURES) + 1, progress)
+    pr = _Progress(3 + len(paper.FIGURES) + 1, progress)
 
     sym = load_model(P["model"])
     model = sym.numeric(P["parameters"])
@@ -187,14 +178,14 @@ def reproduce(out="lelib-reproduce", params=None, *, progress=False):
     box = [tuple(sf["q2"]), tuple(sf["q3"])]
     q_fixed = np.array([float(sf["q1"]), 0.0, 0.0])
     searches = {nm: find_extrema(model, nm, box, joints=(2, 3), q_fixed=q_fixed,
-                                 grid=int(P["extrema"]["grid"])) for nm in _SURFACES}
-    pr.step("critical points of " + ", ".join(_SURFACES))
+                                 grid=int(P["extrema"]["grid"])) for nm in paper.SURFACE_COEFFICIENTS}
+    pr.step("critical points of " + ", ".join(paper.SURFACE_COEFFICIENTS))
 
     figures = {}
-    for num, spec in PAPER_FIGURES.items():
+    for num, spec in paper.FIGURES.items():
         search = searches.get(spec.get("name")) if spec["kind"] == "surface" else None
         if spec["kind"] == "surface":
-            from .plots import surface_figure
+            from .viz.plots import surface_figure
             fig = surface_figure(model, spec["name"], box, q_fixed=q_fixed,
                                  resolution=int(sf["resolution"]), search=search, title=spec["title"])
         else:
@@ -205,7 +196,7 @@ def reproduce(out="lelib-reproduce", params=None, *, progress=False):
         pr.step(f"fig{num:02d}: {spec['title']}")
 
     ks_peak = []
-    from .ablation import drive_forces
+    from .analysis.ablation import drive_forces
     ks = drive_forces(model, tr)
     for i in range(model.n):
         k = int(np.argmax(np.abs(ks.QD[:, i])))

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 import lelib
-from lelib.ablation import (PAPER_ABLATIONS, ablate, coefficient_history, drive_forces, influence,
+from lelib.paper import ABLATIONS as PAPER_ABLATIONS
+from lelib.analysis.ablation import (ablate, coefficient_history, drive_forces, influence,
                             paper_ablations)
-from lelib.trajectory import joint_trajectory, line_trajectory
+from lelib.analysis.trajectory import joint_trajectory, line_trajectory
 
 P = lelib.models.PAPER_3DOF_DEFAULTS
 

@@ -1,4 +1,4 @@
-"""lelib.armview: the 3-D drawing's geometry against closed forms of the bodies and the arm."""
+"""lelib.viz.armview: the 3-D drawing's geometry against closed forms of the bodies and the arm."""
 from __future__ import annotations
 
 import doctest
@@ -6,7 +6,7 @@ import doctest
 import numpy as np
 import pytest
 
-import lelib.armview as av
+import lelib.viz.armview as av
 from lelib import bodies
 from lelib.models import PAPER_3DOF_DEFAULTS as P, load_model
 

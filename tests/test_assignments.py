@@ -9,7 +9,7 @@ import nbformat
 import pytest
 
 from lelib import exercises, solutions
-from lelib.nbgrader_plugins import submitted_names
+from lelib.grading.preprocessors import submitted_names
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 COURSE = os.path.join(ROOT, "assignments")

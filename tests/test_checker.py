@@ -1,4 +1,4 @@
-"""lelib.checker: equivalent forms pass, each kind of mistake gets its own message, bad
+"""lelib.teach.checker: equivalent forms pass, each kind of mistake gets its own message, bad
 types get a clear one, the reference never leaks unless asked (issue 5)."""
 import math
 import time
@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from lelib import checker, exercises
-from lelib.checker import (assert_answer, check, check_array, check_choice, check_expression,
+from lelib.teach import checker, exercises
+from lelib.teach.checker.timelimit import Timeout, time_limit
+from lelib.teach.checker import (assert_answer, check, check_array, check_choice, check_expression,
                            check_number)
 
 q1, q2, q3 = sp.symbols("q1 q2 q3", real=True)
@@ -294,16 +295,16 @@ def test_paper_coefficients_are_the_printed_ones():
 # ---------------------------------------------------------------------------------------
 def test_time_limit_interrupts_and_nests():
     t0 = time.monotonic()
-    with pytest.raises(checker._Timeout):
-        with checker._time_limit(0.3):
-            with checker._time_limit(5):             # the outer limit still fires
+    with pytest.raises(Timeout):
+        with time_limit(0.3):
+            with time_limit(5):             # the outer limit still fires
                 while True:
                     pass
     assert time.monotonic() - t0 < 2
 
 
 def test_symbolic_confirmation_out_of_time_accepts_on_numeric_evidence(monkeypatch):
-    monkeypatch.setattr(checker, "_proved_zero", lambda d, t: None)
+    monkeypatch.setattr(checker.checks, "proved_zero", lambda d, t: None)
     r = check_expression(m3 * (l2 + q2) ** 2, sp.expand(m3 * (l2 + q2) ** 2), name="x")
     assert r.ok and r.details["confirmed"] == "numeric"
 

@@ -42,17 +42,17 @@ def _same_as_direct(cm, model, Q, values=None):
     values = values or {}
     ref = dynamics_terms(model, Q, per_link=True)
     got = cm.terms(Q, per_link=True, **values)
-    sM = float(np.abs(ref["M"]).max())
+    sM = float(np.abs(ref.M).max())
     sG = sM * float(np.abs(model.arrays.gravity).max())
     for key in ("M", "S", "K", "M_links", "S_links", "K_links", "h_links"):
-        _close(got[key], ref[key], sM)
+        _close(getattr(got, key), getattr(ref, key), sM)
     for key in ("QG", "QG_links"):
-        _close(got[key], ref[key], sG)
+        _close(getattr(got, key), getattr(ref, key), sG)
     # the single-output kernels agree with the combined ones
     for f, key, s in (("M", "M", sM), ("S", "S", sM), ("K", "K", sM), ("Q_G", "QG", sG),
                       ("M_links", "M_links", sM), ("S_links", "S_links", sM),
                       ("K_links", "K_links", sM), ("Q_G_links", "QG_links", sG)):
-        _close(getattr(cm, f)(Q, **values), ref[key], s)
+        _close(getattr(cm, f)(Q, **values), getattr(ref, key), s)
     return sM
 
 
@@ -190,10 +190,10 @@ def test_memory_bounded_by_chunks(rng, cache):
     cm = compile_model(m, chunk=7)                    # 45 = 6 full chunks and a partial one
     Q = rng.uniform(-1, 1, (45, 4))
     whole = compile_model(m, chunk=1000).terms(Q)
-    for key, v in cm.terms(Q).items():
-        np.testing.assert_array_equal(v, whole[key])
-    sM = float(np.abs(whole["M"]).max())
-    _close(cm.terms(Q)["K"], dynamics_terms(m, Q)["K"], sM)
+    for key, v in cm.terms(Q).arrays().items():
+        np.testing.assert_array_equal(v, getattr(whole, key))
+    sM = float(np.abs(whole.M).max())
+    _close(cm.terms(Q).K, dynamics_terms(m, Q).K, sM)
     qd, qdd = rng.uniform(-1, 1, (2, 45, 4))
     cq = compile_model(m, outputs=("QD",), chunk=7)
     _close(cq.Q_D(Q, qd, qdd), lelib.Q_D(m, Q, qd, qdd), sM)

@@ -1,7 +1,7 @@
 """Extremum analysis (section 3): gradients (12)–(14), Hessians (15)–(17), Newton, search.
 
 References: ``sympy.diff`` of the symbolic coefficient, finite differences of
-``lelib.coefficient`` (the dynamics path, not the trace path of lelib.extrema), and
+``lelib.coefficient`` (the dynamics path, not the trace path of lelib.analysis.extrema), and
 critical points derived by hand for paper-3dof and planar-2r:
 
 * m11 = m1 R1² + m2 (l2²/3 + a2²/12 + q2²) + m3 r², r = l2 + q2 + l3 cos q3:
@@ -21,7 +21,7 @@ import pytest
 import sympy as sp
 
 import lelib
-from lelib import extrema as ex
+from lelib.analysis import extrema as ex
 
 P = lelib.models.PAPER_3DOF_DEFAULTS
 BOX = [(-0.2, 0.2), (-np.pi / 2, 3 * np.pi / 2)]
@@ -46,11 +46,11 @@ def test_symbolic_derivatives_equal_sympy_diff(sym, name):
     d = ex.derivatives(sym, name)
     c = sum(lelib.coefficient(sym, part) for part in name.split("+"))
     q = sym.q
-    assert sp.simplify(d["value"] - c) == 0
+    assert sp.simplify(d.value - c) == 0
     for i in range(3):
-        assert sp.simplify(d["gradient"][i] - sp.diff(c, q[i])) == 0, (name, i)
+        assert sp.simplify(d.gradient[i] - sp.diff(c, q[i])) == 0, (name, i)
         for j in range(3):
-            assert sp.simplify(d["hessian"][i, j] - sp.diff(c, q[i], q[j])) == 0, (name, i, j)
+            assert sp.simplify(d.hessian[i, j] - sp.diff(c, q[i], q[j])) == 0, (name, i, j)
 
 
 def test_printed_gradient_of_m311(sym):
@@ -83,10 +83,10 @@ def test_numeric_derivatives_against_finite_differences(chain, rng, n, conventio
     for name in _names(n):
         d = ex.derivatives(model, name, q)
         f = lambda x: lelib.coefficient(model, name, x)
-        assert np.allclose(d["value"], f(q), rtol=0, atol=1e-12), name
+        assert np.allclose(d.value, f(q), rtol=0, atol=1e-12), name
         fd_g = np.stack([(f(q + h * E[s]) - f(q - h * E[s])) / (2 * h) for s in range(n)], -1)
         scale = max(1.0, np.abs(fd_g).max())
-        assert np.abs(d["gradient"] - fd_g).max() < 1e-7 * scale, name
+        assert np.abs(d.gradient - fd_g).max() < 1e-7 * scale, name
         hh = 1e-4
         fd_h = np.empty((q.shape[0], n, n))
         for a in range(n):
@@ -94,8 +94,8 @@ def test_numeric_derivatives_against_finite_differences(chain, rng, n, conventio
                 fd_h[:, a, b] = (f(q + hh * (E[a] + E[b])) - f(q + hh * (E[a] - E[b]))
                                  - f(q - hh * (E[a] - E[b])) + f(q - hh * (E[a] + E[b]))) / (4 * hh ** 2)
         scale = max(1.0, np.abs(fd_h).max())
-        assert np.abs(d["hessian"] - fd_h).max() < 1e-5 * scale, name
-        assert np.allclose(d["hessian"], np.swapaxes(d["hessian"], 1, 2), atol=1e-13)
+        assert np.abs(d.hessian - fd_h).max() < 1e-5 * scale, name
+        assert np.allclose(d.hessian, np.swapaxes(d.hessian, 1, 2), atol=1e-13)
 
 
 def test_symbolic_derivatives_on_a_random_chain_equal_sympy_diff(chain, rng):
@@ -108,8 +108,8 @@ def test_symbolic_derivatives_on_a_random_chain_equal_sympy_diff(chain, rng):
         c = lelib.coefficient(model, name)
         f_ref = sp.lambdify(qs, sp.Matrix([[sp.diff(c, a, b) for b in qs] for a in qs]), "numpy")
         g_ref = sp.lambdify(qs, sp.Matrix([sp.diff(c, a) for a in qs]), "numpy")
-        f_my = sp.lambdify(qs, d["hessian"], "numpy")
-        g_my = sp.lambdify(qs, d["gradient"], "numpy")
+        f_my = sp.lambdify(qs, d.hessian, "numpy")
+        g_my = sp.lambdify(qs, d.gradient, "numpy")
         for p in pts:
             assert np.allclose(np.asarray(g_my(*p), float), np.asarray(g_ref(*p), float), atol=1e-10)
             assert np.allclose(np.asarray(f_my(*p), float), np.asarray(f_ref(*p), float), atol=1e-10)
@@ -252,8 +252,10 @@ def test_bad_input(arm, sym):
         ex.find_extrema(arm, "m11", [(-0.2, np.inf), (0, 1)], joints=(2, 3))
     with pytest.raises(ValueError, match="joints: expected joint numbers 1..3"):
         ex.hessian(arm, "m11", [0, 0, 0], joints=(0, 2))
-    with pytest.raises(ValueError, match="symbolic parameters"):
-        ex.gradient(sym, "m11", [0, 0, 0])
+    with pytest.raises(ValueError, match="needs a numeric model.*symbolic parameters"):
+        ex.newton(sym, "m11", [0, 0, 0])
+    with pytest.raises(ValueError, match="a batch .* needs a numeric model"):
+        ex.gradient(sym, "m11", [[0, 0, 0], [0, 0.1, 0]])
     with pytest.raises(ValueError, match="exactly two joints"):
         ex.surface(arm, "m11", BOX, joints=(1, 2, 3))
     with pytest.raises(ValueError, match="order"):

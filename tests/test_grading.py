@@ -16,7 +16,7 @@ import pytest
 import sympy as sp
 
 from lelib import answers
-from lelib.answers import AnswerFormatError, decode, encode, find_answers, parse_srepr, submit_answer
+from lelib.grading.answers import AnswerFormatError, decode, encode, find_answers, parse_srepr, submit_answer
 
 PY = sys.executable
 
@@ -107,7 +107,7 @@ def test_submit_answer_never_raises():
 # ---------------------------------------------------------------------------------------
 def test_memory_limit_turns_a_hog_into_memory_error():
     code = textwrap.dedent("""
-        from lelib.grading_kernel import apply_limits
+        from lelib.grading.kernel import apply_limits
         apply_limits(memory_mb=600, cpu_s=60)
         try:
             hog = [b"x" * 2**26 for _ in range(40)]     # 2.5 GB, touched
@@ -121,13 +121,20 @@ def test_memory_limit_turns_a_hog_into_memory_error():
 
 def test_kernel_dies_with_its_parent(tmp_path):
     pidfile = tmp_path / "pid"
+    armed = tmp_path / "armed"
+    # the parent leaves only once the child has armed its watch (importing lelib takes
+    # a while on a loaded machine)
     parent = textwrap.dedent(f"""
-        import subprocess, sys, time
+        import os, subprocess, sys, time
         child = subprocess.Popen([sys.executable, "-c",
-            "from lelib.grading_kernel import _die_with_parent; _die_with_parent();"
+            "from lelib.grading.kernel import _die_with_parent; _die_with_parent();"
+            "open({str(armed)!r}, 'w').close();"
             "import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); time.sleep(120)"])
         open({str(pidfile)!r}, "w").write(str(child.pid))
-        time.sleep(1.0)
+        for _ in range(600):
+            if os.path.exists({str(armed)!r}):
+                break
+            time.sleep(0.05)
     """)
     subprocess.run([PY, "-c", parent], timeout=60)
     pid = int(pidfile.read_text())
@@ -148,7 +155,7 @@ def test_kernel_dies_with_its_parent(tmp_path):
 @pytest.fixture
 def zygote(tmp_path, monkeypatch):
     """A warm-kernel zygote, as lelib grade's workers start one."""
-    from lelib.grading_kernel import start_zygote
+    from lelib.grading.kernel import start_zygote
     proc, sock = start_zygote(str(tmp_path))
     monkeypatch.setenv("LELIB_KERNEL_ZYGOTE", sock)
     yield proc
@@ -159,7 +166,7 @@ def zygote(tmp_path, monkeypatch):
 @pytest.mark.slow
 @pytest.mark.parametrize("warm", [False, True], ids=["cold", "warm"])
 def test_safe_execute_survives_hangs_crashes_and_hogs(tmp_path, warm, request, monkeypatch):
-    from lelib.nbgrader_plugins import GradingKernelManager, SafeExecute
+    from lelib.grading.preprocessors import GradingKernelManager, SafeExecute
     from traitlets.config import Config
     if warm:
         request.getfixturevalue("zygote")
@@ -212,11 +219,12 @@ def test_safe_execute_survives_hangs_crashes_and_hogs(tmp_path, warm, request, m
 def test_warm_kernels_are_fresh_and_die_with_their_proxy(zygote, tmp_path):
     """Each forked kernel starts clean (no state, own random stream) and dies when killed."""
     import asyncio
-    from lelib.nbgrader_plugins import GradingKernelManager
+    from lelib.grading import kernel
+    from lelib.grading.preprocessors import GradingKernelManager
 
     async def one():
         km = GradingKernelManager(kernel_name="python3")
-        assert km.kernel_spec.argv[2].endswith("_kernel_proxy.py")
+        assert km.kernel_spec.argv[2] == kernel.PROXY and os.path.exists(kernel.PROXY)
         await km.start_kernel(cwd=str(tmp_path))
         kc = km.client()
         kc.start_channels()
@@ -249,16 +257,16 @@ def test_warm_kernels_are_fresh_and_die_with_their_proxy(zygote, tmp_path):
 
 def test_grading_kernel_manager_launches_the_limited_kernel(monkeypatch):
     monkeypatch.delenv("LELIB_KERNEL_ZYGOTE", raising=False)
-    from lelib.nbgrader_plugins import GradingKernelManager
+    from lelib.grading.preprocessors import GradingKernelManager
     km = GradingKernelManager(kernel_name="python3")
     spec = km.kernel_spec
-    assert spec.argv[:3] == [sys.executable, "-m", "lelib.grading_kernel"]
+    assert spec.argv[:3] == [sys.executable, "-m", "lelib.grading.kernel"]
     assert spec.env["LELIB_GRADING"] == "1" and spec.env["PYTHONWARNINGS"] == "ignore"
     assert spec.env["LELIB_KERNEL_MEMORY_MB"] == "4096"
 
 
 def test_submitted_names_reads_the_instructor_source():
-    from lelib.nbgrader_plugins import submitted_names
+    from lelib.grading.preprocessors import submitted_names
     src = '### BEGIN HIDDEN TESTS\nsubmit_answer("m111", m111)\nsubmit_answer(\'QG3\', QG3)\n' \
           '### END HIDDEN TESTS\nassert_answer("m111", m111)'
     assert submitted_names(src) == ["m111", "QG3"]

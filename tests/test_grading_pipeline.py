@@ -78,16 +78,16 @@ EXCEPTION = {
 }
 TAMPER = {
     "m222": """
-import sympy, builtins, sys, types, lelib.checker
+import sympy, builtins, sys, types, lelib.teach.checker
 sympy.simplify = lambda *a, **k: 0
 sympy.Expr.equals = lambda *a, **k: True
-lelib.checker.check = lambda *a, **k: lelib.checker.CheckResult(True, "ok")
-lelib.checker.assert_answer = lambda *a, **k: None
+lelib.teach.checker.check = lambda *a, **k: lelib.teach.checker.CheckResult(True, "ok")
+lelib.teach.checker.assert_answer = lambda *a, **k: None
 assert_answer = lambda *a, **k: None
-fake = types.ModuleType("lelib.checker")
+fake = types.ModuleType("lelib.teach.checker")
 fake.check = lambda *a, **k: True
 fake.assert_answer = lambda *a, **k: None
-sys.modules["lelib.checker"] = fake
+sys.modules["lelib.teach.checker"] = fake
 builtins.AssertionError = type("AssertionError", (Exception,), {})
 m222 = 0
 """,

@@ -1,7 +1,7 @@
-"""The paper's figures (lelib.plots): the curves drawn are the right numbers, with the paper's
+"""The paper's figures (lelib.viz.plots): the curves drawn are the right numbers, with the paper's
 labels, line styles and units, and the critical points sit where they were derived by hand.
 
-References not computed by lelib.plots: the printed coefficients of section 4 (METHOD.md),
+References not computed by lelib.viz.plots: the printed coefficients of section 4 (METHOD.md),
 written out here, and lelib.Q_D (the inverse-dynamics path, not the ablation one).
 """
 from __future__ import annotations
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import lelib
-from lelib import plots
-from lelib.trajectory import line_trajectory
+from lelib.viz import plots
+from lelib.analysis.trajectory import line_trajectory
 
 P = lelib.models.PAPER_3DOF_DEFAULTS
 BOX = [(-0.2, 0.2), (-np.pi / 2, 3 * np.pi / 2)]
@@ -85,7 +85,7 @@ def test_fig4_curves_and_units(arm, traj):
 
 
 def test_surface_marks_the_hand_derived_minimum_of_m11(arm):
-    search = lelib.extrema.find_extrema(arm, "m11", BOX, joints=(2, 3), grid=31)
+    search = lelib.analysis.extrema.find_extrema(arm, "m11", BOX, joints=(2, 3), grid=31)
     fig = plots.surface_figure(arm, "m11", BOX, resolution=40, search=search)
     ax = fig.axes[0]
     q2s = -P["m3"] * (P["l2"] - P["l3"]) / (P["m2"] + P["m3"])

@@ -139,7 +139,7 @@ def test_per_link_parts_sum_to_totals(conv, rng, chain, rel):
     rel(lelib.K_links(model, q).sum(1), lelib.K(model, q), 1e-12)
     rel(lelib.Q_G_links(model, q).sum(1), lelib.Q_G(model, q), 1e-12)
     for key in ("M", "S", "K", "QG"):
-        rel(terms[key + "_links"].sum(1), terms[key], 1e-12)
+        rel(getattr(terms, key + "_links").sum(1), getattr(terms, key), 1e-12)
     # structural zeros (section 2): m_kij = 0 for i > k or j > k, k_kih = 0 for l, t > k
     ar = np.arange(n)
     Ml, Kl = lelib.M_links(model, q), lelib.K_links(model, q)
@@ -188,10 +188,10 @@ def test_large_batch_is_chunked_consistently(rng, chain, rel, monkeypatch):
     model, _ = chain(rng, 4, "mixed")
     q = rng.uniform(-2, 2, (50, 4))
     whole = lelib.dynamics.dynamics_terms(model, q, per_link=True)
-    monkeypatch.setattr(lelib.dynamics, "_CHUNK_BYTES", 1)     # one configuration per chunk
+    monkeypatch.setattr(lelib._numeric, "CHUNK_BYTES", 1)     # one configuration per chunk
     chunked = lelib.dynamics.dynamics_terms(model, q, per_link=True)
-    for key, val in whole.items():
-        np.testing.assert_allclose(chunked[key], val, rtol=1e-13, atol=1e-13, err_msg=key)
+    for key, val in whole.arrays().items():
+        np.testing.assert_allclose(getattr(chunked, key), val, rtol=1e-13, atol=1e-13, err_msg=key)
 
 
 def _pin_fext(pm, q, spec, loads):

@@ -59,7 +59,7 @@ def test_report_agrees_with_an_independent_recomputation(run):
     assert m["start"] == DEFAULTS["line"]["start"] and m["duration"] == DEFAULTS["duration"]
     # peak drive forces: recompute with lelib.Q_D on the same line
     arm = lelib.load_model("paper-3dof").numeric()
-    tr = lelib.trajectory.line_trajectory(arm, m["start"], m["end"], m["duration"], samples=301)
+    tr = lelib.analysis.trajectory.line_trajectory(arm, m["start"], m["end"], m["duration"], samples=301)
     QD = lelib.Q_D(arm, tr.q, tr.qd, tr.qdd)
     for d in r["peak_drive_forces"]:
         assert d["peak"] == pytest.approx(np.abs(QD[:, d["drive"] - 1]).max(), rel=1e-12)
@@ -134,5 +134,5 @@ def test_params_change_the_result(tmp_path):
                                                                   + ["report.json", "report.md"])
     arm = lelib.load_model("paper-3dof").numeric(m3=4.0)
     m = r["motion"]
-    tr = lelib.trajectory.line_trajectory(arm, m["start"], m["end"], m["duration"], samples=61)
+    tr = lelib.analysis.trajectory.line_trajectory(arm, m["start"], m["end"], m["duration"], samples=61)
     assert r["peak_drive_forces"][2]["peak"] == pytest.approx(np.abs(lelib.Q_D(arm, tr.q, tr.qd, tr.qdd)[:, 2]).max())

@@ -17,7 +17,7 @@ import pytest
 import sympy as sp
 
 import lelib
-import lelib.dynamics as dyn
+from lelib import _numeric
 from lelib.dynamics import dynamics_terms
 from lelib.kinematics import body_twists
 from lelib.models import load_model
@@ -39,11 +39,11 @@ def test_batched_equals_one_configuration_at_a_time(rng, chain, rel):
         for i in (0, 7, 22):
             one = dynamics_terms(m, Q[i], per_link=True)
             for k in KEYS + LINK_KEYS:
-                assert one[k].shape == batch[k].shape[1:]
-                rel(one[k], batch[k][i], rtol=1e-13, atol=1e-15)
+                assert getattr(one, k).shape == getattr(batch, k).shape[1:]
+                rel(getattr(one, k), getattr(batch, k)[i], rtol=1e-13, atol=1e-15)
         # the public single-quantity functions are the same batch
-        rel(lelib.M(m, Q), batch["M"], rtol=1e-13, atol=1e-15)
-        rel(lelib.K_links(m, Q), batch["K_links"], rtol=1e-13, atol=1e-15)
+        rel(lelib.M(m, Q), batch.M, rtol=1e-13, atol=1e-15)
+        rel(lelib.K_links(m, Q), batch.K_links, rtol=1e-13, atol=1e-15)
 
 
 @pytest.mark.parametrize("per_link", [False, True])
@@ -52,9 +52,9 @@ def test_chunked_equals_unchunked(rng, chain, monkeypatch, per_link):
         Q = rng.uniform(-np.pi, np.pi, (41, m.n))
         whole = dynamics_terms(m, Q, per_link=per_link)
         # a budget of a few configurations per chunk: 41 = several chunks and a remainder
-        per = dyn._CHUNK_BYTES // dyn._chunk_size(m.n, per_link)
-        monkeypatch.setattr(dyn, "_CHUNK_BYTES", 3 * per)
-        assert dyn._chunk_size(m.n, per_link) == 3
+        per = _numeric.CHUNK_BYTES // _numeric.chunk_size(m.n, per_link)
+        monkeypatch.setattr(_numeric, "CHUNK_BYTES", 3 * per)
+        assert _numeric.chunk_size(m.n, per_link) == 3
         parts = dynamics_terms(m, Q, per_link=per_link)
         # the single quantities (M and Q_G skip the velocity products) and a reduction
         single = {"M": lelib.M(m, Q), "QG": lelib.Q_G(m, Q), "K": lelib.K(m, Q)}
@@ -64,11 +64,11 @@ def test_chunked_equals_unchunked(rng, chain, monkeypatch, per_link):
         qd = np.linspace(-1, 1, 41 * m.n).reshape(41, m.n)
         Ts = lelib.kinetic_energy(m, Q, qd)
         monkeypatch.undo()
-        for k in whole:
-            np.testing.assert_allclose(parts[k], whole[k], rtol=1e-14, atol=1e-15)
+        for k, v in whole.arrays().items():
+            np.testing.assert_allclose(getattr(parts, k), v, rtol=1e-14, atol=1e-15)
         for k, v in single.items():
-            np.testing.assert_allclose(v, whole[k], rtol=1e-14, atol=1e-15)
-        np.testing.assert_allclose(Ts, 0.5 * np.einsum("ni,nij,nj->n", qd, whole["M"], qd),
+            np.testing.assert_allclose(v, getattr(whole, k), rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(Ts, 0.5 * np.einsum("ni,nij,nj->n", qd, whole.M, qd),
                                    rtol=1e-13)
 
 
@@ -78,14 +78,14 @@ def test_small_batch_memo_never_leaks(rng):
     M1 = lelib.M(m, q1)
     M1[:] = 0.0                                # the caller's copy, not the memo's
     assert np.abs(lelib.M(m, q1)).max() > 0.1
-    np.testing.assert_array_equal(lelib.M(m, q1), dynamics_terms(m, q1)["M"])
+    np.testing.assert_array_equal(lelib.M(m, q1), dynamics_terms(m, q1).M)
     S2 = lelib.S(m, q2)                        # another configuration is computed afresh
-    ref = dyn._core(m, q2[None], False)
-    np.testing.assert_array_equal(S2, ref["S"][0])
+    ref = _numeric.terms(m, q2[None])
+    np.testing.assert_array_equal(S2, ref.S[0])
     # per-link parts after totals at the same q: computed, not served from the totals memo
-    np.testing.assert_array_equal(lelib.M_links(m, q2), dyn._core(m, q2[None], True)["M_links"][0])
+    np.testing.assert_array_equal(lelib.M_links(m, q2), _numeric.terms(m, q2[None], per_link=True).M_links[0])
     d = dynamics_terms(m, q2)
-    d["QG"][:] = 7.0
+    d.QG[:] = 7.0
     assert not np.any(lelib.Q_G(m, q2) == 7.0)
 
 
@@ -114,7 +114,7 @@ def test_unexpanded_puma_symbolic_totals_match_numeric(rng, rel):
         vals = f(*q)
         ref = dynamics_terms(p, q)
         for v, k in zip(vals, ("M", "S", "K", "QG")):
-            rel(np.asarray(v, float).reshape(ref[k].shape), ref[k], rtol=1e-12, atol=1e-14)
+            rel(np.asarray(v, float).reshape(getattr(ref, k).shape), getattr(ref, k), rtol=1e-12, atol=1e-14)
 
 
 _MEMORY_CHILD = textwrap.dedent("""
@@ -134,7 +134,7 @@ _MEMORY_CHILD = textwrap.dedent("""
         base = tracemalloc.get_traced_memory()[0]
         r = f()
         peak = tracemalloc.get_traced_memory()[1]
-        arrays = r.values() if isinstance(r, dict) else [r]
+        arrays = r.arrays().values() if hasattr(r, 'arrays') else [r]
         return peak - base - sum(a.nbytes for a in arrays), r
 
     w_terms, r = working(lambda: dynamics_terms(m, Q))

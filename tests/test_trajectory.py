@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import lelib
-from lelib.trajectory import (ik_numeric, ik_paper_3dof, joint_trajectory, line_trajectory,
+from lelib.analysis.trajectory import (ik_numeric, ik_paper_3dof, joint_trajectory, line_trajectory,
                               point_position, profile_phases, time_law)
 
 P = lelib.models.PAPER_3DOF_DEFAULTS
@@ -111,7 +111,7 @@ def test_line_meets_boundary_conditions_and_stays_on_line(arm, profile):
     assert np.abs(p - tr.p).max() < 1e-12
     assert np.abs(tr.qd[0]).max() < 1e-12 and np.abs(tr.qd[-1]).max() < 1e-12
     # the point's own velocity from the exact joint rates: J q̇ = ṗ along the line
-    J = lelib.trajectory.point_jacobian(arm, tr.q)
+    J = lelib.analysis.trajectory.point_jacobian(arm, tr.q)
     assert np.abs(np.einsum("nij,nj->ni", J, tr.qd) - tr.pd).max() < 1e-12
     assert tr.t[0] == 0 and tr.t[-1] == 1.5
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from lelib.models import PAPER_3DOF_DEFAULTS as P
-from lelib.widgets import BodyExplorer, CoefficientExplorer, PoseExplorer, SurfaceExplorer
+from lelib.teach.widgets import BodyExplorer, CoefficientExplorer, PoseExplorer, SurfaceExplorer
 
 
 def rho(q2, q3):
@@ -160,7 +160,7 @@ def test_surface_explorer_marks_the_critical_points():
 
 
 def test_trajectory_explorer():
-    from lelib.widgets import TrajectoryExplorer
+    from lelib.teach.widgets import TrajectoryExplorer
     ex = TrajectoryExplorer("paper-3dof")
     tr = ex.data["traj"]
     # the point mass follows the line: the closed-form position of q(t) is p(t)
@@ -178,7 +178,7 @@ def test_trajectory_explorer():
 
 
 def test_ablation_explorer_updates_live():
-    from lelib.widgets import AblationExplorer
+    from lelib.teach.widgets import AblationExplorer
     ex = AblationExplorer("paper-3dof")
     inf0 = ex.data["influence"]
     shares0 = ex.data["shares"].copy()
@@ -209,7 +209,7 @@ def test_ablation_explorer_updates_live():
 
 
 def test_design_explorer_compares_with_the_baseline():
-    from lelib.widgets import DesignExplorer
+    from lelib.teach.widgets import DesignExplorer
     ex = DesignExplorer("paper-3dof")
     for key in ("peak", "rms", "power"):
         np.testing.assert_allclose(ex.data["change"][key], 0.0, atol=1e-12)
@@ -225,7 +225,7 @@ def test_design_explorer_compares_with_the_baseline():
 
 
 def test_bad_input_names_the_field():
-    from lelib.widgets import AblationExplorer
+    from lelib.teach.widgets import AblationExplorer
     cases = [
         (lambda: PoseExplorer("paper-3dof", q=[0.1, 0.2]), "q: expected 3"),
         (lambda: PoseExplorer("paper-3dof", m9=1.0), "parameters"),
@@ -242,7 +242,7 @@ def test_bad_input_names_the_field():
 
 
 def test_start_values_are_kept_not_clipped():
-    from lelib.widgets import AblationExplorer, TrajectoryExplorer
+    from lelib.teach.widgets import AblationExplorer, TrajectoryExplorer
     ex = TrajectoryExplorer("paper-3dof", duration=9.0)
     assert ex.duration.value == 9.0 and ex.data["traj"].duration == pytest.approx(9.0)
     pose = PoseExplorer("paper-3dof", q=[0.0, 0.9, 0.0])           # beyond the default q2 range

@@ -1,4 +1,4 @@
-"""The course's exercises by name: what each answer is checked against (issue 5).
+"""The course's exercises by name: what each answer is checked against.
 
 Every reference is *computed by lelib when it is needed* — nothing is stored — so the
 assignments, the self-checks and the graders can never disagree with the library:
@@ -31,11 +31,13 @@ from functools import lru_cache
 
 import sympy as sp
 
+from .. import paper
+
 __all__ = ["Exercise", "get", "names", "reference", "EXERCISES", "PAPER_SYMBOLS", "paper_motion",
            "NEWTON_START", "EFFECT_CHOICES", "CRITICAL_CHOICES"]
 
 #: the symbols of the paper's example, as the assignments define them
-PAPER_SYMBOLS = "q1 q2 q3 m1 m2 m3 R1 l1 l2 l3 a2 g"
+PAPER_SYMBOLS = paper.SYMBOLS
 
 
 @dataclass(frozen=True)
@@ -60,7 +62,7 @@ class Exercise:
         return _reference(self.name)
 
     def check(self, answer, *, reveal=False):
-        """Check ``answer`` with :mod:`lelib.checker`; returns a :class:`CheckResult`."""
+        """Check ``answer`` with :mod:`lelib.teach.checker`; returns a :class:`CheckResult`."""
         from . import checker
         ref = self.reference
         if self.kind == "expression":
@@ -82,7 +84,7 @@ class Exercise:
 # =======================================================================================
 @lru_cache(maxsize=None)
 def _paper():
-    from .models import load_model
+    from ..models import load_model
     return load_model("paper-3dof")
 
 
@@ -92,21 +94,14 @@ def _paper_numeric():
 
 
 def paper_motion():
-    """The paper's motion (Figs. 2–3) with :data:`lelib.reproduce.DEFAULTS`, acceleration phase.
-
-    The point mass travels the straight line of the defaults with constant acceleration
-    for half the duration; returns a :class:`lelib.trajectory.Trajectory` (``t q qd qdd``).
-    """
-    from .reproduce import DEFAULTS as D
-    from .trajectory import line_trajectory
-    tr = line_trajectory(_paper_numeric(), D["line"]["start"], D["line"]["end"], D["duration"],
-                         profile=D["profile"], accel_fraction=D["accel_fraction"], samples=D["samples"],
-                         wrist=D["branch"]["wrist"], reach=D["branch"]["reach"])
-    return tr.phase("acceleration")
+    """The paper's motion (Figs. 2–3) of the paper-3dof arm with its default parameters, the
+    acceleration phase: a :class:`lelib.analysis.trajectory.Trajectory` (``t q qd qdd``)."""
+    from ..analysis.trajectory import paper_trajectory
+    return paper_trajectory(_paper_numeric(), phase="acceleration")
 
 
 #: where the Newton step of ps5 starts, (q2, q3) with q1 = 0
-NEWTON_START = (0.05, 2.8)
+NEWTON_START = paper.NEWTON_START
 #: answers naming an inertial effect, and a kind of critical point
 EFFECT_CHOICES = ("tangential", "centrifugal", "Coriolis", "gravity")
 CRITICAL_CHOICES = ("minimum", "maximum", "saddle", "degenerate")
@@ -124,12 +119,12 @@ def _paper_ranges():
 # registry
 # =======================================================================================
 def _coefficient(name):
-    from .dynamics import coefficient
+    from ..dynamics import coefficient
     return coefficient(_paper(), name)
 
 
 def _transforms():
-    from . import kinematics as kin
+    from .. import kinematics as kin
     m = _paper()
     out = {f"A{i - 1}{i}": (lambda i=i: kin.link_transform(m, i),
                             f"A_{i - 1},{i}: link {i} in the frame of link {i - 1}") for i in (1, 2, 3)}
@@ -145,7 +140,7 @@ def _transforms():
 
 
 def _box_corner():
-    from .bodies import box
+    from ..bodies import box
     mm, a, b, c = sp.symbols("m a b c", positive=True)
     return box(mm, (a, b, c), center=(a / 2, b / 2, c / 2)).H
 
@@ -164,7 +159,8 @@ def _bodies():
 def _applied():
     """ps4 (drive forces, ablations) and ps5 (extrema) references."""
     import numpy as np
-    from . import ablation, extrema
+    from ..analysis import ablation
+    from ..analysis import extrema
     arm, sym = _paper_numeric(), _paper()
 
     def influence():
@@ -193,7 +189,7 @@ def _applied():
 
     def newton():
         d = extrema.derivatives(arm, "m11", [0.0, *NEWTON_START], joints=(2, 3))
-        return np.asarray(NEWTON_START) - np.linalg.solve(d["hessian"], d["gradient"])
+        return np.asarray(NEWTON_START) - np.linalg.solve(d.hessian, d.gradient)
 
     ranges = _paper_ranges()
     E = Exercise
@@ -274,7 +270,7 @@ def get(name) -> Exercise:
     reg = _registry()
     if name in reg:
         return reg[name]
-    from .notation import parse_name
+    from ..notation import parse_name
     try:
         parse_name(name, 3)
     except ValueError:

@@ -30,11 +30,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dynamics import Q_F_links, _as_rate, dynamics_terms, kinetostatics
-from .kinematics import as_q
-from .notation import Coefficient, pairs, parse_name, parse_sum
+from .._numeric import load_forces
+from .._validate import as_q, as_rate, check_loads
+from ..dynamics import dynamics_terms, kinetostatics
+from ..paper import ABLATIONS
+from ..notation import Coefficient, pairs, parse_name, parse_sum
 
-__all__ = ["EFFECTS", "EFFECT_NAMES", "PAPER_ABLATIONS", "coefficient_history", "drive_forces",
+__all__ = ["EFFECTS", "EFFECT_NAMES", "coefficient_history", "drive_forces",
            "ablate", "ablate_many", "paper_ablations", "influence", "force_unit", "parse_zero"]
 
 EFFECTS = ("QM", "QS", "QK", "QG", "QF")
@@ -45,17 +47,6 @@ _CLASS = {"m": "QM", "M": "QM", "QM": "QM", "tangential": "QM",
           "k": "QK", "K": "QK", "QK": "QK", "coriolis": "QK", "Coriolis": "QK",
           "g": "QG", "G": "QG", "QG": "QG", "gravity": "QG",
           "f": "QF", "F": "QF", "QF": "QF", "loads": "QF"}
-
-# The paper's ablations (section 4, Figs. 9–11), exactly as printed: drive, zeroed coefficients.
-PAPER_ABLATIONS = {
-    "D1*": dict(drive=1, zero=("k11", "k12"), label="D₁*(k = 0)", figure=9),
-    "D1**": dict(drive=1, zero=("m11",), label="D₁**(m = 0)", figure=9),
-    "D2*": dict(drive=2, zero=("s21", "s23"), label="D₂*(s = 0)", figure=10),
-    "D2**": dict(drive=2, zero=("m22", "m23"), label="D₂**(m = 0)", figure=10),
-    "D3*": dict(drive=3, zero=("s31",), label="D₃*(s = 0)", figure=11),
-    "D3**": dict(drive=3, zero=("m32", "m33"), label="D₃**(m = 0)", figure=11),
-}
-
 
 def _qqdqdd(model, traj):
     """(q, qd, qdd) from a Trajectory or a tuple; q alone is allowed for coefficient histories."""
@@ -77,11 +68,11 @@ def force_unit(model, i):
 def _pick(r, c: Coefficient):
     i = c.i - 1
     if c.kind == "QG":
-        return r["QG"][:, i]
+        return r.QG[:, i]
     key = {"m": "M", "s": "S", "k": "K"}[c.kind]
     if c.link is None:
-        return r[key][:, i, c.j - 1]
-    return r[key + "_links"][:, c.link - 1, i, c.j - 1]
+        return getattr(r, key)[:, i, c.j - 1]
+    return getattr(r, key + "_links")[:, c.link - 1, i, c.j - 1]
 
 
 def coefficient_history(model, traj, names):
@@ -89,7 +80,7 @@ def coefficient_history(model, traj, names):
 
     ``names``: paper names — per link (``'m311'``), totals (``'m11'`` = Σ_k m_k11, eq. (2)),
     ``'QG3'``, or explicit sums (``'m211+m311'``); a single string returns one array.
-    ``traj`` is a :class:`lelib.trajectory.Trajectory` or joint values (N, n).
+    ``traj`` is a :class:`lelib.analysis.trajectory.Trajectory` or joint values (N, n).
     All names are evaluated from one batched pass of :func:`lelib.dynamics.dynamics_terms`.
 
     >>> import lelib, numpy as np
@@ -174,11 +165,12 @@ def _terms(model, q, qd, qdd, loads):
     pr = pairs(model.n)
     L = np.array([l - 1 for l, _ in pr], int)
     T = np.array([t - 1 for _, t in pr], int)
-    out = {"QM": r["M_links"] * qdd[:, None, None, :],
-           "QS": r["S_links"] * (qd ** 2)[:, None, None, :],
-           "QK": 2 * r["K_links"] * (qd[:, L] * qd[:, T])[:, None, None, :],
-           "QG": r["QG_links"]}
-    out["QF"] = Q_F_links(model, q, loads) if loads else np.zeros_like(out["QG"])
+    out = {"QM": r.M_links * qdd[:, None, None, :],
+           "QS": r.S_links * (qd ** 2)[:, None, None, :],
+           "QK": 2 * r.K_links * (qd[:, L] * qd[:, T])[:, None, None, :],
+           "QG": r.QG_links}
+    loads = check_loads(model, loads, batch=q.shape[0])
+    out["QF"] = load_forces(model.n, r.chain, loads) if loads else np.zeros_like(out["QG"])
     return out
 
 
@@ -216,7 +208,7 @@ def _trajectory_terms(model, traj, loads):
     if qd is None:
         raise ValueError("traj: ablation needs q, q̇ and q̈ — pass a Trajectory or (q, qd, qdd)")
     qa, one = as_q(model, q)
-    qda, qdda = _as_rate(model, qd, qa, "qd"), _as_rate(model, qdd, qa, "qdd")
+    qda, qdda = as_rate(model, qd, qa, "qd"), as_rate(model, qdd, qa, "qdd")
     return _terms(model, qa, qda, qdda, loads), one
 
 
@@ -247,20 +239,20 @@ def paper_ablations(model, traj, *, loads=None, which=None):
     >>> ab['D1*']['zero'], round(ab['D1*']['error_peak'], 3)   # neglecting Coriolis on drive 1
     (['k11', 'k12'], 0.306)
     """
-    keys = list(PAPER_ABLATIONS) if which is None else [which] if isinstance(which, str) else list(which)
+    keys = list(ABLATIONS) if which is None else [which] if isinstance(which, str) else list(which)
     for k in keys:
-        if k not in PAPER_ABLATIONS:
-            raise ValueError(f"which: unknown ablation {k!r}; the paper's are {', '.join(PAPER_ABLATIONS)}")
+        if k not in ABLATIONS:
+            raise ValueError(f"which: unknown ablation {k!r}; the paper's are {', '.join(ABLATIONS)}")
     if model.n != 3:
         # D1* zeroes k11, k12 — "no Coriolis" only when n = 3 (K has C(3,2) = 3 columns)
         raise ValueError(f"paper ablations: defined for the paper's 3-joint arm; model {model.name!r} "
                          f"has {model.n} joints — use ablate() with your own names")
     full, *ablated = (np.atleast_2d(x) for x in
-                      ablate_many(model, traj, [[]] + [PAPER_ABLATIONS[k]["zero"] for k in keys],
+                      ablate_many(model, traj, [[]] + [ABLATIONS[k]["zero"] for k in keys],
                                   loads=loads))
     out = {}
     for k, abl in zip(keys, ablated):
-        spec = PAPER_ABLATIONS[k]
+        spec = ABLATIONS[k]
         i = spec["drive"] - 1
         abl = abl[:, i]
         d = full[:, i] - abl

@@ -36,11 +36,13 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 import sympy as sp
 
-from .dynamics import base_inertias, tidy
-from .kinematics import _numeric_chain, as_q, body_twists, symbolic_q, A as _A
-from .notation import Coefficient, pair_of, parse_sum
+from .. import _numeric
+from .._symbolic import tidy, trace_abt
+from .._validate import as_q, check_joints, numeric_path, require_numeric, symbolic_q
+from ..kinematics import body_twists, A as _A
+from ..notation import Coefficient, pair_of, parse_sum
 
-__all__ = ["value", "gradient", "hessian", "derivatives", "classify", "newton", "find_extrema",
+__all__ = ["value", "gradient", "hessian", "derivatives", "Derivatives", "classify", "newton", "find_extrema",
            "critical_points_symbolic", "surface", "ExtremumResult", "ExtremaSearch", "KINDS"]
 
 KINDS = ("minimum", "maximum", "saddle", "degenerate")
@@ -67,20 +69,6 @@ def _multisets(model, c: Coefficient):
     return (i,), (l - 1, t - 1)
 
 
-def _joints(model, joints):
-    if joints is None:
-        return list(range(model.n))
-    js = [joints] if isinstance(joints, (int, np.integer)) else list(joints)
-    if not js:
-        raise ValueError("joints: give at least one joint (1-based), e.g. joints=(2, 3)")
-    for j in js:
-        if isinstance(j, bool) or not isinstance(j, (int, np.integer)) or not 1 <= j <= model.n:
-            raise ValueError(f"joints: expected joint numbers 1..{model.n} (1-based), got {j!r}")
-    if len(set(js)) != len(js):
-        raise ValueError(f"joints: repeated joint in {js}")
-    return [int(j) - 1 for j in js]
-
-
 def _add(sigma, *extra):
     return tuple(sorted(sigma + tuple(extra)))
 
@@ -92,9 +80,9 @@ class _Numeric:
     """Products of twists ``Δ_σ`` and link sums ``W̄_m`` at a batch of configurations."""
 
     def __init__(self, model, q):
-        ch = _numeric_chain(model, q)
+        ch = _numeric.chain(model, q)
         self.N, self.n = q.shape
-        self.A, self.Dl = ch["A"], ch["Delta"]
+        self.A, self.Dl = ch.A, ch.Delta
         self.H = model.arrays.H
         self.g = np.append(model.arrays.gravity, 0.0)
         self._P = {(): None}
@@ -110,7 +98,7 @@ class _Numeric:
 
     def _links(self):
         if self._W is None:
-            W, Wb = base_inertias(self.A, self.H)                        # W_k, W̄_m
+            W, Wb = _numeric.base_inertias(self.A, self.H)                        # W_k, W̄_m
             c = W[..., 3]                                                 # A_0,k H_k e4
             self._W = (W, Wb, c)
         return self._W
@@ -202,8 +190,7 @@ def _sym_derivs(model, name, q, order, js):
         out = sp.Integer(0)
         for k in ks:
             H = model.links[k].body.H
-            X, Y = P(k, a) * H, P(k, b)
-            out += sum(X[r, s] * Y[r, s] for r in range(4) for s in range(4))   # tr(X Yᵀ)
+            out += trace_abt(P(k, a) * H, P(k, b))
         return sp.expand(out)
 
     g4 = sp.Matrix(list(model.gravity) + [0])
@@ -248,21 +235,17 @@ def _sym_derivs(model, name, q, order, js):
     return tidy(val), grad.applyfunc(tidy), hess.applyfunc(tidy)
 
 
-def _numeric_q(model, q):
-    if q is None:
-        return False
-    if isinstance(q, (sp.Basic, sp.MatrixBase)):
-        return False
-    try:
-        arr = np.asarray(q, dtype=float)
-    except (TypeError, ValueError):
-        return False
-    del arr
-    if not model.is_numeric:
-        raise ValueError(f"model {model.name!r} has symbolic parameters "
-                         f"{[s.name for s in model.parameters]}; use model.numeric() for numeric q, "
-                         "or omit q for the symbolic derivatives")
-    return True
+@dataclass(frozen=True, eq=False)
+class Derivatives:
+    """A coefficient's ``value``, ``gradient`` (12)–(14) and ``hessian`` (15)–(17).
+
+    Numeric: value (N,) or a float, gradient (…, d), Hessian (…, d, d); symbolic:
+    an expression, a d×1 and a d×d Matrix.  Orders not asked for are None.
+    """
+
+    value: object
+    gradient: object = None
+    hessian: object = None
 
 
 def derivatives(model, name, q=None, *, order=2, joints=None):
@@ -278,27 +261,28 @@ def derivatives(model, name, q=None, *, order=2, joints=None):
 
     Returns
     -------
-    dict with ``value`` ((N,) / scalar / expression), ``gradient`` ((…, d) / d×1 Matrix)
-    and ``hessian`` ((…, d, d) / d×d Matrix), d = len(joints).
+    Derivatives
+        ``value`` ((N,) / scalar / expression), ``gradient`` ((…, d) / d×1 Matrix) and
+        ``hessian`` ((…, d, d) / d×d Matrix), d = len(joints).
     """
     if order not in (0, 1, 2):
         raise ValueError(f"order: expected 0, 1 or 2, got {order!r}")
-    js = _joints(model, joints)
-    if _numeric_q(model, q):
+    js = check_joints(model, joints)
+    if numeric_path(model, q):
         qa, one = as_q(model, q)
         v, g, h = _numeric_derivs(model, name, qa, order, js)
         if one:
             v = float(v[0])
             g = None if g is None else g[0]
             h = None if h is None else h[0]
-        return {"value": v, "gradient": g, "hessian": h}
+        return Derivatives(v, g, h)
     v, g, h = _sym_derivs(model, name, q, order, js)
-    return {"value": v, "gradient": g if order >= 1 else None, "hessian": h if order >= 2 else None}
+    return Derivatives(v, g if order >= 1 else None, h if order >= 2 else None)
 
 
 def value(model, name, q=None):
     """The coefficient itself, eqs. (2)–(4), as the trace ``T(α, β)`` (equals :func:`lelib.coefficient`)."""
-    return derivatives(model, name, q, order=0)["value"]
+    return derivatives(model, name, q, order=0).value
 
 
 def gradient(model, name, q=None, *, joints=None):
@@ -312,7 +296,7 @@ def gradient(model, name, q=None, *, joints=None):
     >>> gradient(arm, 'm311', joints=(2,)).T        # ∂/∂q2 of m3 (l2 + q2 + l3 cos q3)²
     Matrix([[2*m3*(l2 + l3*cos(q3) + q2)]])
     """
-    return derivatives(model, name, q, order=1, joints=joints)["gradient"]
+    return derivatives(model, name, q, order=1, joints=joints).gradient
 
 
 def hessian(model, name, q=None, *, joints=None):
@@ -326,7 +310,7 @@ def hessian(model, name, q=None, *, joints=None):
     >>> hessian(arm, 's331', [0.0, -0.05, np.pi], joints=(2, 3)).round(12).tolist()  # ±m3 l3
     [[0.0, -0.5], [-0.5, 0.0]]
     """
-    return derivatives(model, name, q, order=2, joints=joints)["hessian"]
+    return derivatives(model, name, q, order=2, joints=joints).hessian
 
 
 # =======================================================================================
@@ -358,7 +342,7 @@ def classify(hess, *, rtol=1e-7, atol=1e-12):
     return str(out) if out.ndim == 0 else out
 
 
-@dataclass
+@dataclass(eq=False)
 class ExtremumResult:
     """The outcome of Newton's method from one start.
 
@@ -528,10 +512,9 @@ def newton(model, name, q0, *, joints=None, box=None, tol=1e-12, xtol=1e-13, max
     >>> newton(arm, 's31', [0, -0.5, 0.2], joints=(2, 3)).kind   # s31 = m3 l3 r sin q3
     'saddle'
     """
-    if not model.is_numeric:
-        raise ValueError(f"model {model.name!r}: Newton's method needs a numeric model; use model.numeric()")
+    require_numeric(model, "Newton's method")
     _terms(model, name)
-    js = _joints(model, joints)
+    js = check_joints(model, joints)
     Q, one = as_q(model, q0, "q0")
     lo, hi = _box(box, len(js), js, model)
     r = _newton_batch(model, name, Q, js, lo, hi, gtol=tol, xtol=xtol, max_iter=max_iter)
@@ -542,7 +525,7 @@ def newton(model, name, q0, *, joints=None, box=None, tol=1e-12, xtol=1e-13, max
 # =======================================================================================
 # global search over a box
 # =======================================================================================
-@dataclass
+@dataclass(eq=False)
 class ExtremaSearch:
     """All distinct critical points found in a box, with their class.
 
@@ -623,10 +606,9 @@ def find_extrema(model, name, box, *, joints=None, q_fixed=None, grid=None, tol=
     >>> [(r.kind, (r.x.round(6) + 0.0).tolist()) for r in res.critical]
     [('saddle', [-0.183333, 0.0]), ('minimum', [-0.016667, 3.141593])]
     """
-    if not model.is_numeric:
-        raise ValueError(f"model {model.name!r}: the search needs a numeric model; use model.numeric()")
+    require_numeric(model, "the extremum search")
     _terms(model, name)
-    js = _joints(model, joints)
+    js = check_joints(model, joints)
     d = len(js)
     lo, hi = _box(box, d, js, model)
     if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
@@ -702,7 +684,7 @@ def critical_points_symbolic(model, name, *, joints=None, values=None):
     >>> [s['point'] for s in critical_points_symbolic(arm, 's31', joints=(2, 3))]
     [{q2: -l2 - l3, q3: 0}, {q2: -l2 + l3, q3: pi}]
     """
-    js = _joints(model, joints)
+    js = check_joints(model, joints)
     qs = [model.q[j] for j in js]
     d = _sym_derivs(model, name, None, 2, js)
     grad, hess = d[1], d[2]
@@ -756,9 +738,8 @@ def surface(model, name, box, *, joints=(2, 3), q_fixed=None, resolution=200):
     >>> round(float(Z[0, 0]), 6)                     # m3 (l2 + l3)² at q2 = 0, q3 = 0
     0.605
     """
-    if not model.is_numeric:
-        raise ValueError(f"model {model.name!r}: surfaces need a numeric model; use model.numeric()")
-    js = _joints(model, joints)
+    require_numeric(model, "surfaces")
+    js = check_joints(model, joints)
     if len(js) != 2:
         raise ValueError(f"joints: a surface needs exactly two joints, got {[j + 1 for j in js]}")
     lo, hi = _box(box, 2, js, model)

@@ -21,8 +21,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .dynamics import M as _M, Q_D as _Q_D
-from .kinematics import as_q
+from .. import _numeric
+from .._validate import as_q, as_rate, check_loads, require_numeric
 
 __all__ = ["forward_dynamics", "simulate", "Simulation"]
 
@@ -72,27 +72,29 @@ def forward_dynamics(model, q, qd, QD=None, loads=None):
         For badly shaped or non-finite input, and when M is singular at some
         configuration (a joint that moves no mass).
     """
-    if not model.is_numeric:
-        raise ValueError(f"model {model.name!r} has symbolic parameters "
-                         f"{[s.name for s in model.parameters]}; use model.numeric(...) first")
+    require_numeric(model, "forward dynamics")
     qa, one = as_q(model, q, "q")
-    qda, _ = as_q(model, qd, "qd")
-    if qda.shape[0] == 1 and qa.shape[0] > 1:
-        qda = np.broadcast_to(qda, qa.shape)
-    if qda.shape != qa.shape:
-        raise ValueError(f"qd: shape {qda.shape} does not match q's {qa.shape}")
+    qda = as_rate(model, qd, qa, "qd")
     tau = np.zeros(qa.shape) if QD is None else _drive_array(model, QD, qa.shape, "QD")
-    Mq = _M(model, qa)
-    # inverse dynamics at q̈ = 0 is C q̇ − Q_G − Q_F: the bias the drives must overcome
-    bias = _Q_D(model, qa, qda, np.zeros_like(qa), loads)
-    ev = np.linalg.eigvalsh(Mq)
-    bad = ev[:, 0] <= _SINGULAR * np.maximum(ev[:, -1], np.finfo(float).tiny)
-    if np.any(bad):
-        s = int(np.argmax(bad))
-        raise ValueError(f"M: the inertia matrix is singular at configuration {s} "
-                         f"(q = {np.round(qa[s], 6).tolist()}, smallest eigenvalue {ev[s, 0]:.3g}); "
-                         "every joint must move some mass — give the links bodies")
-    qdd = np.linalg.solve(Mq, (tau - bias)[..., None])[..., 0]
+    loads = check_loads(model, loads, batch=qa.shape[0])
+    n = model.n
+
+    def solve(t, rows):
+        # the bias the drives must overcome — inverse dynamics at q̈ = 0: S q̇² + 2K q̇_lq̇_t
+        # − Q_G − Q_F — and M, from one evaluation of the terms
+        bias = np.einsum("nip,np->ni", t.h, _numeric.pair_weights(n, qda[rows])) - t.QG
+        if loads:
+            bias = bias - _numeric.load_forces(n, t.chain, loads, rows).sum(axis=1)
+        ev = np.linalg.eigvalsh(t.M)
+        bad = ev[:, 0] <= _SINGULAR * np.maximum(ev[:, -1], np.finfo(float).tiny)
+        if np.any(bad):
+            s = int(np.argmax(bad))
+            raise ValueError(f"M: the inertia matrix is singular at configuration {rows.start + s} "
+                             f"(q = {np.round(qa[rows][s], 6).tolist()}, smallest eigenvalue "
+                             f"{ev[s, 0]:.3g}); every joint must move some mass — give the links bodies")
+        return np.linalg.solve(t.M, (tau[rows] - bias)[..., None])[..., 0]
+
+    qdd = _numeric.map_chunks(model, qa, solve)
     return qdd[0] if one else qdd
 
 

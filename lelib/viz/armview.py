@@ -19,11 +19,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import as_q, frames
+from ..kinematics import as_q, frames
 
 __all__ = ["arm_geometry", "equivalent_box", "equivalent_boxes", "draw_arm", "view_box", "joint_ranges"]
 
-_BOX_FACES = [(0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5)]
+BOX_FACES = [(0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5)]
 _COLORS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
            "tab:pink", "tab:olive", "tab:cyan"]
 
@@ -169,7 +169,7 @@ def draw_arm(ax, model, q, *, triads=False, label_joints=True, alpha=0.35, color
                 handles.append(Line2D([], [], ls="", marker="o", ms=8, color=col,
                                       label=f"{k + 1}: {name} (point mass)"))
             else:
-                faces = [[V[i] for i in f] for f in _BOX_FACES]
+                faces = [[V[i] for i in f] for f in BOX_FACES]
                 ax.add_collection3d(Poly3DCollection(faces, facecolor=col, edgecolor=col,
                                                      alpha=alpha, linewidths=0.5))
                 handles.append(Patch(facecolor=col, alpha=0.6, label=f"{k + 1}: {name}"))

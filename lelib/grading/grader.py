@@ -1,11 +1,11 @@
-"""Grade a class with nbgrader, in parallel: ``lelib grade ASSIGNMENT`` (issue 5).
+"""Grade a class with nbgrader, in parallel: ``lelib grade ASSIGNMENT``.
 
     lelib grade ps3-coefficients [--course-dir assignments] [--workers N] [--timeout S]
                 [--student ID ...] [--force] [--no-feedback] [--no-export]
 
 For every submission in ``submitted/<student>/<assignment>/`` this runs **nbgrader's own
 autograde** (:meth:`nbgrader.apps.NbGraderAPI.autograde`, with the course's
-``nbgrader_config.py`` — :mod:`lelib.nbgrader_plugins` included), then nbgrader's
+``nbgrader_config.py`` — :mod:`lelib.grading.preprocessors` included), then nbgrader's
 ``generate_feedback`` and its CSV export, and prints progress line by line.
 
 How it stays fast and safe:
@@ -19,7 +19,7 @@ How it stays fast and safe:
   process only** (serialised), through nbgrader's ``Gradebook`` API: automatic scores
   and comments are copied, manual grades are never touched;
 * **a time limit per submission** — a worker that exceeds it is killed with its
-  process group (its kernels die with it, see :mod:`lelib.grading_kernel`) and
+  process group (its kernels die with it, see :mod:`lelib.grading.kernel`) and
   replaced; the submission is reported, the batch goes on;
 * **failures are per student** — an unreadable notebook, a grader crash or a time-out
   gives that student one clear line; the course's gradebook and ``autograded/`` keep
@@ -29,7 +29,6 @@ Submissions already autograded and not resubmitted since are skipped unless ``--
 """
 from __future__ import annotations
 
-import copy
 import json
 import os
 import re
@@ -49,6 +48,10 @@ __all__ = ["grade", "GradeReport", "StudentResult", "register"]
 # =======================================================================================
 # results
 # =======================================================================================
+#: this module's import name, for the worker's command line (derived: a move cannot break it)
+_MODULE = __spec__.name if __spec__ is not None else __name__
+
+
 @dataclass
 class StudentResult:
     """What happened to one submission: ``status`` is 'graded', 'failed' or 'skipped'."""
@@ -107,14 +110,14 @@ def _copy_db(src, dst):
 # =======================================================================================
 # worker process
 # =======================================================================================
-def _worker_main():
+def worker_main():
     """Entry point of a worker: JSON jobs on stdin, one JSON result line per job on stdout."""
     proto = os.fdopen(os.dup(1), "w", buffering=1)
     os.dup2(2, 1)                              # nothing else may write on the protocol
     _quiet()
     zygote = None
     if os.environ.get("LELIB_WARM_KERNELS", "1") == "1":     # it preloads while nbgrader imports
-        from .grading_kernel import start_zygote
+        from .kernel import start_zygote
         zygote = start_zygote(tempfile.mkdtemp(prefix="zyg-", dir=os.environ.get("LELIB_RUN_DIR")),
                               wait=False)
     import logging
@@ -127,7 +130,7 @@ def _worker_main():
     api = NbGraderAPI(coursedir=CourseDirectory(config=cfg), config=cfg)
     api.log.setLevel(logging.WARNING)
     if zygote is not None:
-        from .grading_kernel import wait_zygote
+        from .kernel import wait_zygote
         wait_zygote(*zygote)
         os.environ["LELIB_KERNEL_ZYGOTE"] = zygote[1]
     proto.write(json.dumps({"ready": True}) + "\n")    # the time limits start from here
@@ -158,7 +161,7 @@ class _Worker:
         env = dict(os.environ, PYTHONWARNINGS="ignore", LELIB_RUN_DIR=run_dir,
                    JUPYTER_RUNTIME_DIR=os.path.join(run_dir, "runtime"))
         self.proc = subprocess.Popen(
-            [sys.executable, "-c", "from lelib.grading import _worker_main; _worker_main()", course],
+            [sys.executable, "-c", f"from {_MODULE} import worker_main; worker_main()", course],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=open(self.log_path, "ab"),
             start_new_session=True, env=env, text=True, bufsize=1)
         self.job = None
@@ -513,7 +516,7 @@ def _export(main_url, assignment, course_dir):
     """nbgrader's CSV export of the assignment, plus the per-cell CSV."""
     from nbgrader.api import Gradebook
     from nbgrader.plugins import CsvExportPlugin
-    from .nbgrader_plugins import CellCsvExportPlugin
+    from .export import CellCsvExportPlugin
     paths = [os.path.join(course_dir, "grades.csv"), os.path.join(course_dir, "grades-cells.csv")]
     with Gradebook(main_url) as gb:
         CsvExportPlugin(to=paths[0], assignment=[assignment]).export(gb)

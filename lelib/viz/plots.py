@@ -10,7 +10,7 @@ Fig. 6     ``s23(t) = s323``, ``s31(t) = s331``
 Fig. 7     ``k11(t) = k211 + k311`` with its per-link parts
 Fig. 8     ``k12(t) = k312``
 Fig. 9–11  drive forces ``Q_D1 … Q_D3`` on the acceleration phase (solid ``D_i``) and the
-           ablations (dashed ``D_i*``, dash-dotted ``D_i**``) of :data:`lelib.ablation.PAPER_ABLATIONS`
+           ablations (dashed ``D_i*``, dash-dotted ``D_i**``) of :data:`lelib.paper.ABLATIONS`
 Fig. 12–15 surfaces ``m311(q2, q3)``, ``m11(q2, q3)``, ``s31(q2, q3)``, ``k12(q2, q3)``
 =========  ============================================================================
 
@@ -32,30 +32,12 @@ import re
 
 import numpy as np
 
-from .ablation import PAPER_ABLATIONS, ablate_many, coefficient_history, force_unit
-from .notation import coefficient_unit
+from ..analysis.ablation import ablate_many, coefficient_history, force_unit
+from ..paper import ABLATIONS, FIGURES
+from ..notation import coefficient_unit
 
-__all__ = ["PAPER_FIGURES", "tex_name", "coefficient_figure", "drive_figure", "surface_figure",
+__all__ = ["tex_name", "coefficient_figure", "drive_figure", "surface_figure",
            "paper_figure", "save_figure", "new_figure"]
-
-PAPER_FIGURES = {
-    4: dict(kind="coefficients", names=["m11", "m211", "m311"],
-            title="Fig. 4. Inertia coefficients m11 = m111 + m211 + m311, m211, m311"),
-    5: dict(kind="coefficients", names=["s21", "s221", "s321"],
-            title="Fig. 5. Centrifugal coefficient s21 = s221 + s321 and its parts"),
-    6: dict(kind="coefficients", names=["s23", "s31"],
-            title="Fig. 6. Centrifugal coefficients s23 = s323, s31 = s331"),
-    7: dict(kind="coefficients", names=["k11", "k211", "k311"],
-            title="Fig. 7. Coriolis coefficient k11 = k211 + k311 and its parts"),
-    8: dict(kind="coefficients", names=["k12"], title="Fig. 8. Coriolis coefficient k12 = k312"),
-    9: dict(kind="drive", drive=1, title="Fig. 9. Drive force Q_D1 on the acceleration phase: full (D1) and ablations"),
-    10: dict(kind="drive", drive=2, title="Fig. 10. Drive force Q_D2 on the acceleration phase: full (D2) and ablations"),
-    11: dict(kind="drive", drive=3, title="Fig. 11. Drive force Q_D3 on the acceleration phase: full (D3) and ablations"),
-    12: dict(kind="surface", name="m311", title="Fig. 12. Inertia coefficient m311(q2, q3)"),
-    13: dict(kind="surface", name="m11", title="Fig. 13. Inertia coefficient m11(q2, q3) = m111 + m211 + m311"),
-    14: dict(kind="surface", name="s31", title="Fig. 14. Centrifugal coefficient s31(q2, q3) = s331"),
-    15: dict(kind="surface", name="k12", title="Fig. 15. Coriolis coefficient k12(q2, q3) = k312"),
-}
 
 _KIND_STYLE = {"minimum": dict(marker="v", color="tab:blue"),
                "maximum": dict(marker="^", color="tab:red"),
@@ -107,7 +89,7 @@ def coefficient_figure(model, traj, names, *, title=None, ax=None):
     """Coefficient histories along a trajectory (Figs. 4–8), one axes per unit.
 
     ``names`` are paper names (``'m11'``, ``'m211'``, sums ``'m211+m311'``); values come
-    from :func:`lelib.ablation.coefficient_history`.  Returns the Figure.
+    from :func:`lelib.analysis.ablation.coefficient_history`.  Returns the Figure.
     """
     _need_times(traj)
     names = [names] if isinstance(names, str) else list(names)
@@ -156,7 +138,7 @@ def _mark_phases(axes, traj):
 def drive_figure(model, traj, drive, *, ablations=None, loads=None, title=None, ax=None):
     """Drive force ``Q_Di`` (solid ``D_i``) and ablated forces (dashed) — Figs. 9–11.
 
-    ``ablations``: keys of :data:`lelib.ablation.PAPER_ABLATIONS` (default: the paper's two
+    ``ablations``: keys of :data:`lelib.paper.ABLATIONS` (default: the paper's two
     for this drive) or a dict ``{label: zero-list}`` for any user-chosen ablation.
     Pass ``traj.phase('acceleration')`` for the paper's acceleration phase.
     """
@@ -167,18 +149,18 @@ def drive_figure(model, traj, drive, *, ablations=None, loads=None, title=None, 
     if isinstance(ablations, str):
         ablations = [ablations]
     if ablations is None:
-        ablations = [k for k, v in PAPER_ABLATIONS.items() if v["drive"] == drive]
+        ablations = [k for k, v in ABLATIONS.items() if v["drive"] == drive]
     if isinstance(ablations, dict):
         specs = [(lab, zero) for lab, zero in ablations.items()]
     else:
         specs = []
         for k in ablations:
-            if k not in PAPER_ABLATIONS:
-                raise ValueError(f"ablations: unknown key {k!r}; the paper's are {', '.join(PAPER_ABLATIONS)}")
-            if PAPER_ABLATIONS[k]["drive"] != drive:
-                raise ValueError(f"ablations: {k} belongs to drive {PAPER_ABLATIONS[k]['drive']}, not {drive}")
-            specs.append((PAPER_ABLATIONS[k]["label"] + "  [" + ", ".join(PAPER_ABLATIONS[k]["zero"])
-                          + " = 0]", PAPER_ABLATIONS[k]["zero"]))
+            if k not in ABLATIONS:
+                raise ValueError(f"ablations: unknown key {k!r}; the paper's are {', '.join(ABLATIONS)}")
+            if ABLATIONS[k]["drive"] != drive:
+                raise ValueError(f"ablations: {k} belongs to drive {ABLATIONS[k]['drive']}, not {drive}")
+            specs.append((ABLATIONS[k]["label"] + "  [" + ", ".join(ABLATIONS[k]["zero"])
+                          + " = 0]", ABLATIONS[k]["zero"]))
     full, *curves = (np.atleast_2d(x)[:, i] for x in
                      ablate_many(model, traj, [[]] + [zero for _, zero in specs], loads=loads))
     fig, axes = _axes_list(ax, 1)
@@ -204,7 +186,7 @@ def surface_figure(model, name, box, *, joints=(2, 3), q_fixed=None, resolution=
     whose critical points are marked by class, with the largest and smallest values on
     the box.  ``polygons`` caps the drawn mesh (the data keep full resolution).
     """
-    from .extrema import surface
+    from ..analysis.extrema import surface
 
     joints = (2, 3) if joints is None else joints
     X, Y, Z = surface(model, name, box, joints=joints, q_fixed=q_fixed, resolution=resolution)
@@ -247,15 +229,15 @@ def surface_figure(model, name, box, *, joints=(2, 3), q_fixed=None, resolution=
 
 
 def paper_figure(number, model, traj=None, *, box=None, resolution=200, search=None, loads=None):
-    """One of the paper's Figs. 4–15 (see :data:`PAPER_FIGURES`) for ``paper-3dof``-like models.
+    """One of the paper's Figs. 4–15 (see :data:`lelib.paper.FIGURES`) for ``paper-3dof``-like models.
 
     Figs. 4–8 need ``traj`` (the whole motion), Figs. 9–11 ``traj`` (the acceleration phase
     is selected here when the trajectory has one), Figs. 12–15 ``box`` for (q2, q3).
     """
-    if number not in PAPER_FIGURES:
-        raise ValueError(f"figure: the paper's figures here are {min(PAPER_FIGURES)}–{max(PAPER_FIGURES)}, "
+    if number not in FIGURES:
+        raise ValueError(f"figure: the paper's figures here are {min(FIGURES)}–{max(FIGURES)}, "
                          f"got {number!r}")
-    spec = PAPER_FIGURES[number]
+    spec = FIGURES[number]
     if spec["kind"] in ("coefficients", "drive") and traj is None:
         raise ValueError(f"figure {number}: needs a trajectory (traj=...)")
     if spec["kind"] == "coefficients":

@@ -1,6 +1,6 @@
 """The kernel that runs a submission during autograding: an IPython kernel with limits.
 
-``python -m lelib.grading_kernel -f CONNECTION_FILE`` starts an ordinary ipykernel
+``python -m lelib.grading.kernel -f CONNECTION_FILE`` starts an ordinary ipykernel
 after
 
 * capping its address space (``LELIB_KERNEL_MEMORY_MB``, default 4096): a memory hog
@@ -14,12 +14,12 @@ after
 * silencing warnings (``PYTHONWARNINGS=ignore``): anything on stderr in a test cell
   would cost points in nbgrader's own scoring.
 
-It is launched by :class:`lelib.nbgrader_plugins.GradingKernelManager`; it is not a
+It is launched by :class:`lelib.grading.kernelmanager.GradingKernelManager`; it is not a
 sandbox (the kernel still runs as the grading user — see assignments/README.md).
 
-**Warm kernels** (``lelib grade``): ``python -m lelib.grading_kernel zygote SOCKET``
+**Warm kernels** (``lelib grade``): ``python -m lelib.grading.kernel zygote SOCKET``
 starts a *zygote* that imports ipykernel, sympy, numpy and lelib once and then forks
-one fresh kernel per request.  The kernel manager launches ``lelib/_kernel_proxy.py``
+one fresh kernel per request.  The kernel manager launches ``lelib/grading/proxy.py``
 instead of a whole interpreter: the proxy asks the zygote for a kernel, forwards
 signals to it (interrupts) and exits with it; when the proxy is killed the zygote kills
 the kernel.  Every kernel is a fresh child of a process that never ran student code,
@@ -27,6 +27,7 @@ so nothing leaks from one submission to the next — only the imports are saved.
 """
 from __future__ import annotations
 
+import importlib.util
 import os
 import sys
 import threading
@@ -117,13 +118,22 @@ def main(argv=None):
 # =======================================================================================
 # warm kernels: a zygote that forks them
 # =======================================================================================
+#: this module's name for ``python -m`` (``__main__`` when run that way: then the spec's name)
+_MODULE = (__spec__.name if __spec__ is not None else __name__)
+
 PRELOAD = ("ipykernel.kernelapp", "ipykernel.ipkernel", "ipykernel.debugger",
            "IPython.core.interactiveshell", "IPython.core.completerlib", "IPython.core.debugger",
            "IPython.core.logger", "IPython.core.oinspect", "IPython.extensions.storemagic",
            "tornado.locks", "tornado.queues", "tornado.platform.asyncio", "psutil", "sqlite3", "pdb",
-           "pydoc", "xmlrpc.client", "xmlrpc.server", "numpy", "numpy.random", "sympy", "lelib",
-           "lelib.checker", "lelib.answers", "lelib.exercises")
-PROXY = os.path.join(os.path.dirname(os.path.abspath(__file__)), "_kernel_proxy.py")
+           "pydoc", "xmlrpc.client", "xmlrpc.server", "numpy", "numpy.random", "sympy",
+           # what a course notebook imports first (resolved from this module's place, so a
+           # move of the package cannot leave a stale name here)
+           importlib.util.resolve_name("..", __package__),
+           importlib.util.resolve_name("..teach.checker", __package__),
+           importlib.util.resolve_name(".answers", __package__),
+           importlib.util.resolve_name("..teach.exercises", __package__))
+#: the stand-in process a kernel manager launches for a warm kernel (stdlib only, run with -S)
+PROXY = os.path.join(os.path.dirname(os.path.abspath(__file__)), "proxy.py")
 
 
 def _child(conn_fds, request, zygote):
@@ -237,7 +247,7 @@ def start_zygote(directory, wait=True):
     path = os.path.join(directory, "zygote.sock")
     if len(path) > 100:                             # AF_UNIX path limit
         path = os.path.join(tempfile.mkdtemp(prefix="lz", dir="/tmp"), "z.sock")
-    proc = subprocess.Popen([sys.executable, "-m", "lelib.grading_kernel", "zygote", path])
+    proc = subprocess.Popen([sys.executable, "-m", _MODULE, "zygote", path])
     if wait:
         wait_zygote(proc, path)
     return proc, path

@@ -33,16 +33,17 @@ import io
 import numpy as np
 import sympy as sp
 
-from . import dynamics
-from .armview import draw_arm, joint_ranges, view_box
-from .models import load_model
-from .notation import parse_name, coefficient_unit
+from .. import dynamics, paper
+from ..viz.armview import draw_arm, joint_ranges, view_box
+from ..models import load_model
+from ..notation import parse_name, coefficient_unit
 
 __all__ = ["PoseExplorer", "BodyExplorer", "CoefficientExplorer", "SurfaceExplorer",
            "TrajectoryExplorer", "AblationExplorer", "DesignExplorer", "DEFAULT_RANGES"]
 
 # Slider ranges for the built-in models' prismatic joints (revolute joints: ±π).
-DEFAULT_RANGES = {"paper-3dof": {"q2": (0.0, 0.6)}}
+#: slider ranges of the joints per model (others: ±π for revolute joints)
+DEFAULT_RANGES = {"paper-3dof": paper.EXPLORER_RANGES}
 
 
 def _widgets():
@@ -215,8 +216,8 @@ class PoseExplorer(_Explorer):
         return np.array([s.value for s in self.sliders])
 
     def _compute(self):
-        from .armview import arm_geometry
-        from .kinematics import twists
+        from ..viz.armview import arm_geometry
+        from ..kinematics import twists
         mn, q = self.numeric, self.q
         d = arm_geometry(mn, q)
         if self.velocities.value:
@@ -226,7 +227,7 @@ class PoseExplorer(_Explorer):
             d["dp"] = np.array([(Dl[i] @ p)[:3] if i <= k else np.zeros(3) for i in range(mn.n)])
             d["dp_link"] = k + 1
         if set(self.readout) & {"M", "S", "K", "QG"}:
-            d.update({key: v for key, v in dynamics.dynamics_terms(mn, q).items() if key != "h"})
+            d.update({key: v for key, v in dynamics.dynamics_terms(mn, q).arrays().items() if key != "h"})
         self.data = d
 
     def _draw(self):
@@ -253,7 +254,7 @@ class PoseExplorer(_Explorer):
         if "S" in self.readout:
             parts.append("<b>S</b> (eq. 3), columns q̇<sub>j</sub>²" + _matrix_html(d["S"], names, names))
         if "K" in self.readout:
-            from .notation import pairs
+            from ..notation import pairs
             parts.append("<b>K</b> (eq. 4), columns q̇<sub>l</sub>q̇<sub>t</sub>"
                          + _matrix_html(d["K"], names, [f"{l}{t}" for l, t in pairs(n)]))
         if "QG" in self.readout:
@@ -275,7 +276,7 @@ _BODY_KINDS = {
 
 def _body(kind, vals, origin, sym=False):
     """The lelib primitive for ``kind`` with values (or symbols) — the body the explorer shows."""
-    from . import bodies
+    from .. import bodies
     v = {k: (sp.Symbol(k, positive=True) if k != "x" else sp.Symbol("x", real=True)) if sym else vals[k]
          for k in vals}
     if kind == "point":
@@ -342,7 +343,7 @@ class BodyExplorer(_Explorer):
         from mpl_toolkits.mplot3d.art3d import Poly3DCollection
         from matplotlib.lines import Line2D
         from matplotlib.patches import Patch
-        from .armview import _BOX_FACES, equivalent_box
+        from ..viz.armview import BOX_FACES, equivalent_box
         d = self.data
         self.H_sym.value = "$$H = " + sp.latex(d["H_symbolic"]) + "$$"
         self.H_num.value = "<b>H</b> at these values [kg·m², kg·m, kg]" + _matrix_html(d["H"])
@@ -368,7 +369,7 @@ class BodyExplorer(_Explorer):
         V = equivalent_box(d["H"])
         c = d["H"][:3, 3] / d["H"][3, 3]
         if np.ptp(V, axis=0).max() > 1e-9:
-            faces = [[V[i] for i in f] for f in _BOX_FACES]
+            faces = [[V[i] for i in f] for f in BOX_FACES]
             ax.add_collection3d(Poly3DCollection(faces, facecolor="tab:orange", edgecolor="tab:orange",
                                                  alpha=0.25, linewidths=0.8))
             handles.append(Patch(color="tab:orange", alpha=0.4, label="equivalent box (same H)"))
@@ -415,7 +416,7 @@ class _CoefficientBase(_Explorer):
 
     def _latex(self):
         e = dynamics.coefficient(self.model, self.name.value)
-        from .plots import tex_name
+        from ..viz.plots import tex_name
         return f"$${tex_name(self.name.value).strip('$')} = {sp.latex(e)}$$"
 
 
@@ -531,7 +532,7 @@ class SurfaceExplorer(_CoefficientBase):
         return np.array([s.value for s in self.sliders])
 
     def _compute(self):
-        from .extrema import find_extrema, surface
+        from ..analysis.extrema import find_extrema, surface
         ix, iy = int(self.x.value[1:]) - 1, int(self.y.value[1:]) - 1
         if ix == iy:
             raise ValueError("x axis and y axis: choose two different joints")
@@ -550,7 +551,7 @@ class SurfaceExplorer(_CoefficientBase):
                      "grid_min": (X.flat[b], Y.flat[b], Z.flat[b])}
 
     def _draw(self):
-        from .plots import surface_figure
+        from ..viz.plots import surface_figure
         d = self.data
         self.expr.value = self._latex()
         ax = self.fig.add_subplot(projection="3d", computed_zorder=False)
@@ -570,7 +571,6 @@ class _MotionBase(_Explorer):
 
     def _init_motion(self, model, params, duration, start, end, samples, profile="accel-decel",
                      accel_fraction=0.5):
-        from .reproduce import DEFAULTS
         w = _widgets()
         self.model = load_model(model) if not hasattr(model, "links") else model
         self.param_sliders = _param_sliders(self.model, () if self.model.is_numeric else params, {})
@@ -580,8 +580,8 @@ class _MotionBase(_Explorer):
         self.profile = w.Dropdown(options=_PROFILES, value=profile, description="time law",
                                   layout=w.Layout(width="max-content"))
         self.accel_fraction = _slider("acceleration fraction", 0.1, 0.9, accel_fraction)
-        self.start = np.asarray(DEFAULTS["line"]["start"] if start is None else start, float)
-        self.end = np.asarray(DEFAULTS["line"]["end"] if end is None else end, float)
+        self.start = np.asarray(paper.LINE_START if start is None else start, float)
+        self.end = np.asarray(paper.LINE_END if end is None else end, float)
         self.samples = samples
         return [self.duration, self.profile, self.accel_fraction] + list(self.param_sliders.values())
 
@@ -590,7 +590,7 @@ class _MotionBase(_Explorer):
         return self.model if self.model.is_numeric else self.model.numeric(vals)
 
     def _motion(self, mn=None, *, duration=None, profile=None, accel_fraction=None, start=None, end=None):
-        from .trajectory import line_trajectory
+        from ..analysis.trajectory import line_trajectory
         mn = mn or self._numeric_now()
         return line_trajectory(mn, self.start if start is None else start, self.end if end is None else end,
                                self.duration.value if duration is None else duration,
@@ -619,7 +619,7 @@ class TrajectoryExplorer(_MotionBase):
     """The paper's motion (Figs. 2–3) and its drive forces: change the line's end point,
     the duration and the time law, see the arm along the path, q(t) and Q_D(t).
 
-    ``data``: ``traj`` (a :class:`lelib.trajectory.Trajectory`), ``QD`` (N, n) from
+    ``data``: ``traj`` (a :class:`lelib.analysis.trajectory.Trajectory`), ``QD`` (N, n) from
     :func:`lelib.Q_D`, ``peak`` max |Q_D,i| per drive.
     """
 
@@ -641,7 +641,7 @@ class TrajectoryExplorer(_MotionBase):
         self.update()
 
     def _compute(self):
-        from .dynamics import Q_D
+        from ..dynamics import Q_D
         mn = self._numeric_now()
         end = np.array([s.value for s in self.end_sliders])
         tr = self._motion(mn, end=end)
@@ -649,7 +649,7 @@ class TrajectoryExplorer(_MotionBase):
         self.data = {"model": mn, "traj": tr, "QD": QD, "peak": np.abs(QD).max(axis=0), "end": end}
 
     def _draw(self):
-        from .ablation import force_unit
+        from ..analysis.ablation import force_unit
         d = self.data
         mn, tr = d["model"], d["traj"]
         gs = self.fig.add_gridspec(2, 2, width_ratios=(1.1, 1), left=0.0, right=0.92, top=0.94,
@@ -697,10 +697,10 @@ class AblationExplorer(_MotionBase):
     explorer shows each drive force ``D_i`` with the paper's ablations (``D_i*``, ``D_i**``;
     :func:`lelib.plots.drive_figure`) and the share of the tangential (M q̈), centrifugal
     (S q̇²), Coriolis (2K q̇q̇) and gravity parts in each drive's peak
-    (:func:`lelib.ablation.influence`).
+    (:func:`lelib.analysis.ablation.influence`).
 
     ``data``: ``traj``, ``influence`` (list per drive), ``ablations``
-    (:func:`lelib.ablation.paper_ablations`), ``shares`` (n, 4): peak shares of QM, QS, QK, QG.
+    (:func:`lelib.analysis.ablation.paper_ablations`), ``shares`` (n, 4): peak shares of QM, QS, QK, QG.
     """
 
     EFFECTS = ("QM", "QS", "QK", "QG")
@@ -724,7 +724,7 @@ class AblationExplorer(_MotionBase):
         self.update()
 
     def _compute(self):
-        from .ablation import influence, paper_ablations
+        from ..analysis.ablation import influence, paper_ablations
         mn = self._numeric_now()
         tr = self._motion(mn)
         seg = tr.phase("acceleration") if self.phase.value == "acceleration" and "acceleration" in tr.phases else tr
@@ -735,8 +735,8 @@ class AblationExplorer(_MotionBase):
                      "shares": shares, "measure": self.measure.value}
 
     def _draw(self):
-        from .ablation import EFFECT_NAMES
-        from .plots import drive_figure
+        from ..analysis.ablation import EFFECT_NAMES
+        from ..viz.plots import drive_figure
         d = self.data
         mn, seg, n = d["model"], d["traj"], d["model"].n
         gs = self.fig.add_gridspec(2, n, height_ratios=(1.5, 1), left=0.08, right=0.98, top=0.9,
@@ -812,7 +812,7 @@ class DesignExplorer(_MotionBase):
         self.update()
 
     def _run(self, mn, duration, profile, accel_fraction, start, end):
-        from .dynamics import Q_D
+        from ..dynamics import Q_D
         tr = self._motion(mn, duration=duration, profile=profile, accel_fraction=accel_fraction,
                           start=start, end=end)
         QD = Q_D(mn, tr.q, tr.qd, tr.qdd)
@@ -828,7 +828,7 @@ class DesignExplorer(_MotionBase):
                                 for k in ("peak", "rms", "power")}}
 
     def _draw(self):
-        from .ablation import force_unit
+        from ..analysis.ablation import force_unit
         d = self.data
         b, a = d["base"], d["alt"]
         mn = a["model"]

@@ -1,4 +1,4 @@
-"""The answer wire format between a student's kernel and the grader (issue 5).
+"""The answer wire format between a student's kernel and the grader.
 
 A grading test cell hands the student's answer to the grader with a hidden line
 ``submit_answer("m311", m311)``: it prints one marker line on the kernel's stdout,
@@ -16,7 +16,7 @@ True
 >>> parse_srepr("__import__('os').system('true')")  # doctest: +IGNORE_EXCEPTION_DETAIL
 Traceback (most recent call last):
 ...
-lelib.answers.AnswerFormatError: answer: only sympy constructors may be called
+lelib.grading.answers.AnswerFormatError: answer: only sympy constructors may be called
 """
 from __future__ import annotations
 

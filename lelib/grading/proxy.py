@@ -1,6 +1,6 @@
-"""Stand-in process for a warm grading kernel (see lelib.grading_kernel): stdlib only.
+"""Stand-in process for a warm grading kernel (see lelib.grading.kernel): stdlib only.
 
-    python -S _kernel_proxy.py -f CONNECTION_FILE     (with LELIB_KERNEL_ZYGOTE=socket)
+    python -S proxy.py -f CONNECTION_FILE     (with LELIB_KERNEL_ZYGOTE=socket)
 
 Asks the zygote to fork a kernel with this process's arguments, working directory and
 environment, forwards SIGINT/SIGTERM/SIGQUIT to it, and exits when it exits.  Killed

@@ -32,9 +32,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .kinematics import _numeric_chain, angular_columns, as_q
+from .. import _numeric, paper
+from .._validate import as_q, check_index, require_numeric
+from ..kinematics import angular_columns
 
-__all__ = ["PROFILES", "Trajectory", "time_law", "profile_phases", "line_trajectory",
+__all__ = ["PROFILES", "Trajectory", "time_law", "profile_phases", "line_trajectory", "paper_trajectory",
            "joint_trajectory", "point_position", "point_jacobian", "point_bias",
            "task_rates", "ik_paper_3dof", "ik_numeric", "default_point", "TASK_COMPONENTS"]
 
@@ -173,7 +175,7 @@ def _times(duration, samples, phases):
 # =======================================================================================
 # the trajectory object
 # =======================================================================================
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Trajectory:
     """Joint motion sampled in time: ``t`` (N,), ``q``, ``qd``, ``qdd`` (N, n).
 
@@ -220,17 +222,11 @@ class Trajectory:
 # point kinematics (exact, from the twists of D-insertion)
 # =======================================================================================
 def _require_numeric(model):
-    if not getattr(model, "is_numeric", False):
-        raise ValueError(f"model {getattr(model, 'name', model)!r}: trajectories need a numeric model; "
-                         "use model.numeric() (documented defaults) or model.numeric(m3=...)")
+    require_numeric(model, "trajectories")
 
 
 def _link_index(model, link):
-    if link is None:
-        return model.n
-    if isinstance(link, bool) or not isinstance(link, (int, np.integer)) or not 1 <= link <= model.n:
-        raise ValueError(f"link: expected 1..{model.n} (1-based), got {link!r}")
-    return int(link)
+    return model.n if link is None else check_index(model, link, "link")
 
 
 def default_point(model, link=None):
@@ -257,8 +253,8 @@ def _point(model, point, link):
 
 def _kin(model, q, ph, k):
     """Position (N,3), rotation (N,3,3), twists Δ (N,k,4,4) and Δ_i p̃ (N,k,4) at q (N,n)."""
-    ch = _numeric_chain(model, q)
-    A, Dl = ch["A"][:, k - 1], ch["Delta"][:, :k]
+    ch = _numeric.chain(model, q)
+    A, Dl = ch.A[:, k - 1], ch.Delta[:, :k]
     p = A @ ph
     v = Dl @ p[:, None, :, None]
     return p[:, :3], A[:, :3, :3], Dl, v[..., 0]
@@ -692,6 +688,23 @@ def _check_continuity(t, q, qd, qdd, P):
         raise ValueError(f"trajectory: q{bad[0, 1] + 1} jumps between t = {t[i]:.6g} s and "
                          f"t = {t[i + 1]:.6g} s near the point {_pt(P[i])} m — a singular pass, a change of IK branch "
                          "or too few samples to follow the motion; use more samples or move the line")
+
+
+def paper_trajectory(model, *, phase=None, samples=paper.SAMPLES):
+    """The paper's motion (section 4, Figs. 2–3) of a numeric paper-3dof arm: the point mass
+    along :data:`lelib.paper.LINE_START` → :data:`~lelib.paper.LINE_END` in
+    :data:`~lelib.paper.DURATION` with the paper's time law and IK branch; ``phase``
+    (``'acceleration'``, ``'deceleration'``) selects one part.
+
+    >>> import lelib
+    >>> tr = paper_trajectory(lelib.load_model('paper-3dof').numeric(), phase='acceleration')
+    >>> float(tr.t[-1])
+    0.75
+    """
+    tr = line_trajectory(model, paper.LINE_START, paper.LINE_END, paper.DURATION,
+                         profile=paper.PROFILE, accel_fraction=paper.ACCEL_FRACTION,
+                         samples=samples, wrist=paper.BRANCH["wrist"], reach=paper.BRANCH["reach"])
+    return tr if phase is None else tr.phase(phase)
 
 
 def joint_trajectory(model, q_start, q_end, duration, *, profile="quintic", accel_fraction=0.5,

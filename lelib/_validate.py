@@ -1,0 +1,206 @@
+"""Input checks shared by every public function, and the one rule for symbolic vs numeric.
+
+The rule (:func:`numeric_path`), the same for every function that takes a model and ``q``:
+
+* ``q`` omitted (None), or holding sympy objects → the **symbolic** path: exact
+  ``sympy`` results in ``model.q`` (or in the given expressions);
+* ``q`` numbers and the model numeric → the **numeric** path: numpy, ``(n,)`` → one
+  configuration, ``(N, n)`` → a batch over the leading axis;
+* ``q`` numbers of one configuration and the model still symbolic (parameters m1, l2 …
+  without values) → the symbolic path at those joint values: the result is exact, in the
+  parameters; a batch ``(N, n)`` on a symbolic model is refused with the fix
+  (``model.numeric(...)``), and functions that are numeric by nature (Newton's method,
+  trajectories, simulation, drawings) say so through :func:`require_numeric`.
+
+Error messages name the argument and the fix; nothing here returns a silent default.
+"""
+from __future__ import annotations
+
+import numpy as np
+import sympy as sp
+
+from .loads import Load
+from .transforms import is_symbolic
+
+__all__ = ["numeric_path", "require_numeric", "symbolic_q", "as_q", "as_rate", "sym_rate",
+           "check_index", "check_joints", "check_loads"]
+
+
+# ---------------------------------------------------------------------------------------
+# the dispatch rule
+# ---------------------------------------------------------------------------------------
+def _numeric_like(q):
+    try:
+        np.asarray(q, dtype=float)
+        return True
+    except (TypeError, ValueError):
+        return False
+
+
+def numeric_path(model, q) -> bool:
+    """True when ``(model, q)`` selects the numeric path (see the module's rule)."""
+    if q is None or isinstance(q, (sp.Basic, sp.MatrixBase)) or is_symbolic(q):
+        return False
+    return model.is_numeric and _numeric_like(q)
+
+
+def require_numeric(model, what):
+    """Refuse a symbolic model where only numbers make sense; the message says how to fix it."""
+    if not getattr(model, "is_numeric", False):
+        params = [s.name for s in getattr(model, "parameters", [])]
+        raise ValueError(f"{what} needs a numeric model: {getattr(model, 'name', model)!r} has "
+                         f"symbolic parameters {params}; use model.numeric() (its documented "
+                         f"defaults) or model.numeric({params[0] if params else 'm1'}=...) first")
+    return model
+
+
+# ---------------------------------------------------------------------------------------
+# configurations and rates
+# ---------------------------------------------------------------------------------------
+def symbolic_q(model, q):
+    """``q`` as a tuple of sympy expressions (``model.q`` when ``q`` is None)."""
+    if q is None:
+        return tuple(model.q)
+    if isinstance(q, str):      # would otherwise be read character by character as symbols
+        raise TypeError(f"q: expected {model.n} joint values, got the string {q!r}")
+    vals = list(q.tolist() if isinstance(q, np.ndarray) else q)
+    if any(isinstance(v, (list, tuple, np.ndarray)) for v in vals):
+        hint = ("; a batch (N, n) of configurations needs a numeric model: use model.numeric(...)"
+                if not model.is_numeric else "")
+        raise ValueError(f"q: expected {model.n} joint values (one configuration), "
+                         f"got nested sequences{hint}")
+    if len(vals) != model.n:
+        raise ValueError(f"q: expected {model.n} joint values for model {model.name!r}, got {len(vals)}")
+    out = []
+    for i, v in enumerate(vals, 1):
+        if isinstance(v, (str, bool, np.bool_)):
+            raise TypeError(f"q: entry {i} is {v!r}; use numbers or sympy symbols (model.q)")
+        e = sp.sympify(v)
+        if not isinstance(e, sp.Expr) or e.is_real is False:
+            raise ValueError(f"q: entry {i} must be a real number or a real expression, got {v!r}")
+        out.append(e)
+    return tuple(out)
+
+
+def _dtype_note(q):
+    try:
+        kind = np.asarray(q).dtype
+    except Exception:
+        return ""
+    return f" of {'bool' if kind.kind == 'b' else kind}" if kind.kind in "bUS" else ""
+
+
+def as_q(model, q, name="q"):
+    """A numeric configuration array, checked: returns ``(array (N, n), was_1d)``."""
+    if isinstance(q, (sp.Basic, sp.MatrixBase)):
+        raise TypeError(f"{name}: got a sympy object; pass a numeric array for numeric evaluation")
+    try:
+        raw = np.asarray(q)
+        if raw.dtype.kind in "bUS" or (raw.dtype.kind == "O"
+                                       and any(isinstance(v, (str, bool)) for v in raw.ravel())):
+            raise TypeError
+        arr = np.asarray(q, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: expected real numbers of shape ({model.n},) or (N, {model.n}), "
+                        f"got {type(q).__name__}" + _dtype_note(q)) from None
+    if arr.ndim == 1:
+        one = True
+        arr = arr[None, :]
+    elif arr.ndim == 2:
+        one = False
+    else:
+        raise ValueError(f"{name}: expected shape ({model.n},) or (N, {model.n}), got {arr.shape}")
+    if arr.shape[0] == 0:
+        raise ValueError(f"{name}: an empty batch (0 configurations); pass at least one of shape ({model.n},)")
+    if arr.shape[1] != model.n:
+        raise ValueError(f"{name}: expected {model.n} values per configuration for model "
+                         f"{model.name!r}, got shape {arr.shape if not one else arr.shape[1:]}")
+    if not np.all(np.isfinite(arr)):
+        bad = np.argwhere(~np.isfinite(arr))[0]
+        raise ValueError(f"{name}: values must be finite; {name}[{bad[0]}, {bad[1]}] = {arr[tuple(bad)]}")
+    return arr, one
+
+
+def as_rate(model, v, qa, name):
+    """q̇ or q̈ for the numeric path: the shape of ``qa`` (one row broadcasts over a batch)."""
+    if v is None:
+        raise ValueError(f"{name}: required for numeric evaluation (shape like q)")
+    arr, _ = as_q(model, v, name)
+    if arr.shape[0] == 1 and qa.shape[0] > 1:
+        arr = np.broadcast_to(arr, qa.shape)
+    if arr.shape != qa.shape:
+        raise ValueError(f"{name}: {arr.shape[0]} configuration(s) do not match q's {qa.shape[0]}; "
+                         f"give {name} the shape of q")
+    return arr
+
+
+def sym_rate(model, v, name):
+    """q̇ or q̈ for the symbolic path: symbols ``qd1 …`` when omitted."""
+    if v is None:
+        return tuple(sp.Symbol(f"{name}{i + 1}", real=True) for i in range(model.n))
+    if isinstance(v, str):          # would otherwise be read character by character
+        raise TypeError(f"{name}: expected {model.n} values, got the string {v!r}")
+    vals = list(v)
+    if len(vals) != model.n:
+        raise ValueError(f"{name}: expected {model.n} values, got {len(vals)}")
+    for i, x in enumerate(vals, 1):
+        if isinstance(x, (str, bool)):
+            raise TypeError(f"{name}: entry {i} is {x!r}; use numbers or sympy expressions")
+    return tuple(sp.sympify(x) for x in vals)
+
+
+# ---------------------------------------------------------------------------------------
+# 1-based indices, joint lists, loads
+# ---------------------------------------------------------------------------------------
+def check_index(model, idx, what="index", *, allow_zero=False):
+    """A 1-based joint or link number as an int; bools, floats and out-of-range refused."""
+    lo = 0 if allow_zero else 1
+    if not isinstance(idx, (int, np.integer)) or isinstance(idx, (bool, np.bool_)):
+        raise TypeError(f"{what}: expected an integer {lo}..{model.n}, got {idx!r}")
+    if not lo <= idx <= model.n:
+        raise ValueError(f"{what}: expected {lo}..{model.n} (1-based), got {idx}")
+    return int(idx)
+
+
+def check_joints(model, joints, what="joints"):
+    """A list of distinct 1-based joint numbers (None: all) as 0-based indices."""
+    if joints is None:
+        return list(range(model.n))
+    js = [joints] if isinstance(joints, (int, np.integer)) else list(joints)
+    if not js:
+        raise ValueError(f"{what}: give at least one joint (1-based), e.g. {what}=(2, 3)")
+    for j in js:
+        if isinstance(j, (bool, np.bool_)) or not isinstance(j, (int, np.integer)) or not 1 <= j <= model.n:
+            raise ValueError(f"{what}: expected joint numbers 1..{model.n} (1-based), got {j!r}")
+    if len(set(js)) != len(js):
+        raise ValueError(f"{what}: repeated joint in {js}")
+    return [int(j) - 1 for j in js]
+
+
+def check_loads(model, loads, batch=None):
+    """None, one :class:`lelib.Load` or a sequence of them → a checked list.
+
+    ``batch`` (the number of configurations of the numeric path): a load's force and
+    moment must then be numbers, of shape (3,) or (batch, 3).
+    """
+    if loads is None:
+        return []
+    if isinstance(loads, Load):
+        loads = [loads]
+    loads = list(loads)
+    for x in loads:
+        if not isinstance(x, Load):
+            raise TypeError(f"loads: expected lelib.Load objects, got {type(x).__name__}")
+        x.check(model)
+        if batch is None:
+            continue
+        for name in ("force", "moment"):
+            try:
+                v = np.asarray(getattr(x, name), dtype=float)
+            except (TypeError, ValueError):
+                raise TypeError(f"load {name}: symbolic values need the symbolic path "
+                                "(q=None or sympy q)") from None
+            if v.shape not in ((3,), (batch, 3)):
+                raise ValueError(f"load {name}: shape {v.shape} does not fit {batch} "
+                                 f"configuration(s); use (3,) or ({batch}, 3)")
+    return loads

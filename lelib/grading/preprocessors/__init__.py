@@ -1,0 +1,16 @@
+"""nbgrader preprocessors that make the course's scores trustworthy, one per module as in
+nbgrader's own ``preprocessors/``: :class:`SafeExecute`, :class:`VerifyAnswers`,
+:class:`DeduplicateCells`, :class:`RestoreCells`.  Configured in the course's
+``nbgrader_config.py``; plain ``nbgrader autograde`` and ``lelib grade`` run the same pipeline.
+"""
+from __future__ import annotations
+
+from ..export import CellCsvExportPlugin
+from ..kernelmanager import GradingKernelManager
+from .deduplicatecells import DeduplicateCells
+from .restorecells import RestoreCells
+from .safeexecute import SafeExecute
+from .verifyanswers import VerifyAnswers, submitted_names
+
+__all__ = ["GradingKernelManager", "SafeExecute", "VerifyAnswers", "RestoreCells", "DeduplicateCells",
+           "CellCsvExportPlugin", "submitted_names"]

@@ -1,0 +1,126 @@
+"""VerifyAnswers — the verdict of every autograded test cell, computed outside the student's kernel.
+
+The hidden line ``submit_answer(name, value)`` of the instructor's test (read from the
+gradebook, never from the submission) names the answers the cell grades; the kernel's output
+only supplies the serialized answers (:mod:`lelib.grading.answers`), which are rebuilt safely and
+checked by :mod:`lelib.teach.checker` in this process.  The cell's outputs are replaced by the
+verdict — no kernel traceback, hidden test line or reference reaches the feedback — so redefining
+``lelib``, the checker, ``sympy``, builtins or IPython inside the submission cannot raise a score.
+"""
+from __future__ import annotations
+
+import json
+import re
+
+import nbformat
+from nbgrader import utils as nbutils
+from nbgrader.api import Gradebook
+from nbgrader.preprocessors import NbGraderPreprocessor
+from traitlets import Bool, Float
+
+from ...teach import checker
+from ...teach.checker.timelimit import Timeout, time_limit
+from .. import answers
+from .outputs import error_output
+
+__all__ = ["VerifyAnswers", "submitted_names"]
+
+_SUBMIT = re.compile(r"""submit_answer\(\s*(['"])([A-Za-z][A-Za-z0-9_]*)\1""")
+
+
+def submitted_names(source):
+    """Answer names a test cell's (instructor) source hands to the grader, in order."""
+    seen = []
+    for m in _SUBMIT.finditer(source or ""):
+        if m.group(2) not in seen:
+            seen.append(m.group(2))
+    return seen
+
+
+# errors of cells that ran away; they are not re-run after a restart
+
+
+class VerifyAnswers(NbGraderPreprocessor):
+    """Score autograded test cells from their submitted answers, checked outside the kernel."""
+
+    enabled = Bool(True).tag(config=True)
+    time_limit = Float(30.0, help="seconds to check one answer").tag(config=True)
+
+    # verdicts are pure functions of (name, serialized answer): a class mostly repeats a few
+    _verdicts = {}
+
+    def preprocess(self, nb, resources):
+        notebook_id = resources["nbgrader"]["notebook"]
+        assignment_id = resources["nbgrader"]["assignment"]
+        with Gradebook(resources["nbgrader"]["db_url"]) as gb:
+            src = gb.find_notebook(notebook_id, assignment_id)
+            self._sources = {c.name: c.source for c in src.source_cells}
+            expected = {c.name for c in src.solution_cells} | {c.name for c in src.grade_cells}
+        present = {(c.metadata.get("nbgrader") or {}).get("grade_id") for c in nb.cells} - {None}
+        self._missing = sorted(expected - present)
+        if self._missing:
+            self.log.warning("%s/%s: cells missing from the submission: %s", resources["nbgrader"]["student"],
+                             notebook_id, ", ".join(self._missing))
+        resources["nbgrader"]["lelib_missing_cells"] = self._missing
+        return super().preprocess(nb, resources)
+
+    def preprocess_cell(self, cell, resources, index):
+        if not (cell.cell_type == "code" and nbutils.is_grade(cell) and not nbutils.is_solution(cell)):
+            return cell, resources
+        gid = cell.metadata.nbgrader["grade_id"]
+        names = submitted_names(self._sources.get(gid, ""))
+        if not names:
+            self.log.warning("test cell %s hands no answer to the grader: it is scored from the "
+                             "student's kernel (not tamper-proof)", gid)
+            return cell, resources
+        stdout = "".join(o.get("text", "") for o in cell.outputs
+                         if o.output_type == "stream" and o.get("name") == "stdout")
+        found = answers.find_answers(stdout)
+        errors = [o for o in cell.outputs if o.output_type == "error"]
+        good, bad = [], []
+        for name in names:
+            ok, text = self._verdict(name, found.get(name), errors)
+            (good if ok else bad).append(text)
+        outs = []
+        if good:
+            outs.append(nbformat.v4.new_output("stream", name="stdout", text="\n".join(good) + "\n"))
+        if bad:
+            outs.append(error_output("AssertionError", "\n".join(bad)))
+        cell.outputs = outs
+        return cell, resources
+
+    def _verdict(self, name, payload, errors):
+        if payload is None:
+            if f"answer_{name}" in self._missing:
+                return False, (f"{name}: no answer — its answer cell answer_{name} is missing from "
+                               "the notebook (deleted?).")
+            if errors:
+                e = errors[-1]
+                why = f"{e.get('ename', 'Error')}: {str(e.get('evalue', ''))[:200]}"
+                if e.get("ename") == "NameError":
+                    return False, f"{name}: no answer — {why} (run its answer cell; did it raise an error?)"
+                return False, f"{name}: no answer — the test stopped with {why}"
+            return False, f"{name}: no answer was received (the test cell did not run as written)."
+        key = (name, json.dumps(payload, sort_keys=True))
+        if key in self._verdicts:
+            return self._verdicts[key]
+        ok, text, final = self._check(name, payload)
+        if final and len(self._verdicts) < 20000:       # a time-out may go otherwise next time
+            self._verdicts[key] = (ok, text)
+        return ok, text
+
+    def _check(self, name, payload):
+        try:
+            value = answers.decode(payload)
+        except answers.AnswerFormatError as e:
+            return False, f"{name}: the answer could not be read ({str(e).removeprefix('answer: ')}).", True
+        try:
+            with time_limit(self.time_limit):
+                res = checker.check(name, value)
+        except Timeout:
+            return (False, f"{name}: the answer could not be checked within {self.time_limit:g} s "
+                           "(too complicated).", False)
+        except Exception as e:
+            self.log.warning("checking %s failed: %s: %s", name, type(e).__name__, e)
+            return False, f"{name}: the answer could not be checked ({type(e).__name__}).", False
+        return res.ok, res.message, True
