@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 PORT   ?= 8888
 
-.PHONY: lab test install install-test reproduce bench solutions clean
+.PHONY: lab test install install-test notebooks reproduce bench solutions clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -34,6 +34,11 @@ reproduce: install
 
 bench: install-test
 	$(BIN)/python benchmarks/run.py
+
+# Every .ipynb from its text source (notebooks/**/*.md), then the solutions from the assignments.
+notebooks: install
+	$(BIN)/python notebooks/build.py
+	$(BIN)/lelib solutions
 
 solutions: install
 	$(BIN)/lelib solutions

@@ -18,6 +18,7 @@ dependencies:
   - ipykernel>=6.0
   - nbclient>=0.10
   - nbformat>=5.9
+  - jupytext>=1.16
   - scipy>=1.10
   # test
   - pytest>=7.4

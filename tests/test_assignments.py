@@ -88,19 +88,6 @@ def test_ps3_has_every_coefficient_as_its_own_item():
     assert written.cell_type == "markdown" and written.metadata["nbgrader"]["points"] == 2
 
 
-def test_builder_and_sources_agree():
-    sys.path.insert(0, COURSE)
-    try:
-        import make_notebooks
-    finally:
-        sys.path.remove(COURSE)
-    for a in ASSIGNMENTS:
-        built = nbformat.writes(make_notebooks.build(a))
-        committed = nbformat.writes(_source(a))
-        assert built == committed, (f"assignments/source/{a} differs from make_notebooks.py: "
-                                    "re-run it, or port your edit of the notebook into the builder")
-
-
 def test_solutions_are_fresh():
     assert solutions.stale(COURSE, SOLUTIONS) == [], "run 'lelib solutions'"
 

@@ -1,0 +1,316 @@
+"""Build every notebook of the repository from its text source (``make notebooks``).
+
+    python notebooks/build.py                    # write every .ipynb from its source
+    python notebooks/build.py --check            # exit 1 naming each .ipynb that disagrees
+    python notebooks/build.py --from-ipynb P ... # write the source of notebooks edited in JupyterLab
+
+The sources are Jupytext MyST Markdown (``format_name: myst``), the only place a cell is
+written:
+
+    notebooks/course/<name>.md         ->  course/<name>.ipynb
+    notebooks/assignments/<a>.md       ->  assignments/source/<a>/<a>.ipynb   (nbgrader)
+
+A code cell is a ```` ```{code-cell} ipython3 ```` fence, with its metadata as YAML
+options (``:tags: [exercise]``); a markdown cell is plain Markdown, preceded by
+``+++ {json metadata}`` when it has metadata.  Jupytext keeps the cell metadata exactly;
+this script adds what Jupytext leaves to the notebook: stable cell ids and, in
+assignments, the nbgrader metadata, expanded from one marker per cell::
+
+    :nbgrader: tests test_m311 points=1            (code cell)
+    +++ {"nbgrader": "readonly ps3-coefficients-text-02"}   (markdown cell)
+
+``<type> <grade_id> [points=<n>]``, with nbgrader's own cell types (its "Create Assignment"
+toolbar) and its own rules: ``manual`` and ``tests`` are graded and need points;
+``manual`` and ``solution`` hold a solution; ``task`` is a task and needs points;
+``readonly``, ``tests`` and ``task`` are locked; ``solution`` and ``tests`` are code cells
+only.  A locked cell is also not editable and not deletable.  Every cell of an assignment
+carries a marker; course notebooks carry none.
+
+Cell ids: an assignment cell's id is its grade_id, a course cell's is ``cell-NN`` (its
+position), so rebuilding an unchanged source changes no byte.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+
+import jupytext
+import nbformat
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SOURCES = os.path.join(ROOT, "notebooks")
+FORMAT = "md:myst"
+LEXER = "ipython3"          # the code fences' language, for syntax highlighting only
+
+# nbgrader's cell types -> (grade, solution, task, locked); points iff grade or task
+CELL_TYPES = {
+    "readonly": (False, False, False, True),
+    "solution": (False, True, False, False),
+    "tests":    (True, False, False, True),
+    "manual":   (True, True, False, False),
+    "task":     (False, False, True, True),
+}
+CODE_ONLY = ("solution", "tests")
+SCHEMA_VERSION = 3
+
+
+@dataclasses.dataclass(frozen=True)
+class Pair:
+    """A text source and the notebook built from it (paths relative to the repository)."""
+    source: str
+    notebook: str
+    nbgrader: bool          # an nbgrader assignment source (markers expanded, ids = grade_id)
+
+
+def pairs(root=ROOT):
+    """Every (source, notebook) pair, from the sources present and the notebooks present.
+
+    A side without its counterpart is still listed (see :func:`unpaired`)."""
+    found = {}
+
+    def add(source, notebook, nbgrader):
+        found[notebook] = Pair(source, notebook, nbgrader)
+
+    for kind, nbgrader in (("course", False), ("assignments", True)):
+        folder = os.path.join(root, "notebooks", kind)
+        for name in sorted(os.listdir(folder)) if os.path.isdir(folder) else []:
+            stem, ext = os.path.splitext(name)
+            if ext == ".md":
+                add(f"notebooks/{kind}/{name}", _notebook_path(kind, stem), nbgrader)
+    for name in sorted(os.listdir(os.path.join(root, "course"))):
+        stem, ext = os.path.splitext(name)
+        if ext == ".ipynb":
+            add(f"notebooks/course/{stem}.md", f"course/{name}", False)
+    source_dir = os.path.join(root, "assignments", "source")
+    for a in sorted(os.listdir(source_dir)) if os.path.isdir(source_dir) else []:
+        for name in sorted(os.listdir(os.path.join(source_dir, a))):
+            stem, ext = os.path.splitext(name)
+            if ext == ".ipynb":
+                add(f"notebooks/assignments/{stem}.md" if stem == a else f"notebooks/assignments/{a}/{stem}.md",
+                    f"assignments/source/{a}/{name}", True)
+    return sorted(found.values(), key=lambda p: p.notebook)
+
+
+def _notebook_path(kind, stem):
+    return f"course/{stem}.ipynb" if kind == "course" else f"assignments/source/{stem}/{stem}.ipynb"
+
+
+def unpaired(root=ROOT):
+    """Messages for every source without its notebook and every notebook without its source."""
+    out = []
+    for p in pairs(root):
+        has_src = os.path.exists(os.path.join(root, p.source))
+        has_nb = os.path.exists(os.path.join(root, p.notebook))
+        if not has_src:
+            out.append(f"{p.notebook} has no text source {p.source}: write it "
+                       f"(python notebooks/build.py --from-ipynb {p.notebook}) or delete the notebook")
+        elif not has_nb:
+            out.append(f"{p.source} has no built notebook {p.notebook}: run 'make notebooks'")
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# the nbgrader marker
+# ---------------------------------------------------------------------------------------
+def expand_marker(marker, cell_type, where):
+    """The cell metadata that the marker ``<type> <grade_id> [points=<n>]`` stands for."""
+    if not isinstance(marker, str):
+        raise ValueError(f"{where}: the nbgrader marker must be one line '<type> <grade_id> [points=<n>]' "
+                         f"(e.g. 'tests test_m311 points=1'), not {marker!r}")
+    words = marker.split()
+    if len(words) not in (2, 3) or words[0] not in CELL_TYPES:
+        raise ValueError(f"{where}: nbgrader marker {marker!r}: write '<type> <grade_id> [points=<n>]' "
+                         f"with <type> one of {', '.join(CELL_TYPES)}")
+    kind, grade_id = words[0], words[1]
+    grade, solution, task, locked = CELL_TYPES[kind]
+    if kind in CODE_ONLY and cell_type != "code":
+        raise ValueError(f"{where}: nbgrader marker {marker!r}: a '{kind}' cell must be a code cell")
+    nbg = {"grade": grade, "grade_id": grade_id, "locked": locked,
+           "schema_version": SCHEMA_VERSION, "solution": solution, "task": task}
+    points = words[2] if len(words) == 3 else None
+    if grade or task:
+        if points is None or not points.startswith("points="):
+            raise ValueError(f"{where}: nbgrader marker {marker!r}: a '{kind}' cell needs 'points=<n>'")
+        try:
+            value = float(points[7:])
+        except ValueError:
+            value = -1.0
+        if not value > 0:
+            raise ValueError(f"{where}: nbgrader marker {marker!r}: points must be a positive number")
+        nbg["points"] = int(value) if value.is_integer() else value
+    elif points is not None:
+        raise ValueError(f"{where}: nbgrader marker {marker!r}: a '{kind}' cell has no points; remove {points!r}")
+    meta = {"nbgrader": nbg}
+    if locked:
+        meta.update(deletable=False, editable=False)
+    return meta
+
+
+def compact_marker(metadata, cell_type, where):
+    """The marker of a cell's full nbgrader metadata (the inverse of :func:`expand_marker`).
+
+    Returns ``(marker, other_metadata)``; raises ValueError when the metadata is not one
+    that a marker stands for (then it is written out in full nowhere: fix the cell)."""
+    meta = dict(metadata)
+    nbg = meta.pop("nbgrader", None)
+    for key in ("deletable", "editable"):
+        meta.pop(key, None)
+    if not isinstance(nbg, dict):
+        raise ValueError(f"{where}: no nbgrader metadata; mark the cell in JupyterLab's "
+                         "'Create Assignment' toolbar (at least 'Read-only')")
+    flags = (bool(nbg.get("grade")), bool(nbg.get("solution")), bool(nbg.get("task")), bool(nbg.get("locked")))
+    kinds = [k for k, f in CELL_TYPES.items() if f == flags]
+    if not kinds:
+        raise ValueError(f"{where}: nbgrader metadata {nbg} is none of nbgrader's cell types")
+    marker = f"{kinds[0]} {nbg.get('grade_id')}"
+    if "points" in nbg:
+        marker += f" points={nbg['points']}"
+    expanded = expand_marker(marker, cell_type, where)
+    full = {k: metadata[k] for k in ("nbgrader", "deletable", "editable") if k in metadata}
+    if expanded != full:
+        raise ValueError(f"{where}: its nbgrader metadata {full} is not what the marker {marker!r} "
+                         f"gives ({expanded}); make the cell consistent in JupyterLab's toolbar")
+    return marker, meta
+
+
+# ---------------------------------------------------------------------------------------
+# text source -> notebook, notebook -> text source
+# ---------------------------------------------------------------------------------------
+def build(pair, root=ROOT):
+    """The notebook built from ``pair.source`` (an nbformat NotebookNode, validated)."""
+    path = os.path.join(root, pair.source)
+    with open(path, encoding="utf-8") as fh:
+        nb = jupytext.reads(fh.read(), fmt=FORMAT)
+    meta = {k: v for k, v in nb.metadata.items() if k not in ("jupytext", "jupyter")}
+    if "kernelspec" not in meta:
+        raise ValueError(f"{pair.source}: no kernelspec in the front matter (kernelspec: name: python3 ...)")
+    meta.setdefault("language_info", {"name": meta["kernelspec"].get("language", "python")})
+    nb.metadata = nbformat.from_dict(meta)
+    ids = set()
+    for i, cell in enumerate(nb.cells):
+        where = f"{pair.source}: cell {i + 1} ({cell.source[:40]!r})"
+        marker = cell.metadata.pop("nbgrader", None)
+        if pair.nbgrader:
+            if marker is None:
+                raise ValueError(f"{where}: an assignment cell needs an nbgrader marker, e.g. "
+                                 "':nbgrader: readonly <grade_id>' (see notebooks/build.py)")
+            cell.metadata.update(expand_marker(marker, cell.cell_type, where))
+            cell.id = cell.metadata["nbgrader"]["grade_id"]
+        else:
+            if marker is not None:
+                raise ValueError(f"{where}: a course notebook has no nbgrader cells; remove the marker")
+            cell.id = f"cell-{i:02d}"
+        if cell.id in ids:
+            raise ValueError(f"{where}: duplicate grade_id {cell.id!r}")
+        ids.add(cell.id)
+    nbformat.validate(nb)
+    return nb
+
+
+def to_text(nb, nbgrader):
+    """The text source of a notebook: the inverse of :func:`build` (outputs are dropped)."""
+    nb = nbformat.from_dict(nb)
+    for i, cell in enumerate(nb.cells):
+        cell.pop("id", None)
+        if cell.cell_type == "code":
+            cell.outputs, cell.execution_count = [], None
+        if nbgrader:
+            marker, meta = compact_marker(cell.metadata, cell.cell_type, f"cell {i + 1} ({cell.source[:40]!r})")
+            cell.metadata = nbformat.from_dict({"nbgrader": marker, **meta})
+    nb.metadata = nbformat.from_dict({"kernelspec": nb.metadata["kernelspec"],
+                                      "language_info": {"pygments_lexer": LEXER}})
+    return jupytext.writes(nb, fmt=FORMAT)
+
+
+def render(nb):
+    """The .ipynb text as committed (nbformat's own writer)."""
+    return nbformat.writes(nb) + "\n"
+
+
+def differences(built, committed):
+    """Where two notebooks disagree in what matters: cell types, sources, cell metadata and
+    the kernel (cell ids and other notebook metadata are not compared). [] when they agree."""
+    out = []
+    if built.metadata.get("kernelspec") != committed.metadata.get("kernelspec"):
+        out.append("the kernelspec")
+    if len(built.cells) != len(committed.cells):
+        out.append(f"{len(committed.cells)} cells, the source gives {len(built.cells)}")
+    for i, (a, b) in enumerate(zip(built.cells, committed.cells), 1):
+        for field in ("cell_type", "source", "metadata"):
+            if a[field] != b[field]:
+                out.append(f"cell {i}: its {field.replace('_', ' ')}")
+    return out
+
+
+def stale(root=ROOT):
+    """Messages for every built notebook that is missing or disagrees with its source."""
+    out = unpaired(root)
+    for p in pairs(root):
+        src, dest = os.path.join(root, p.source), os.path.join(root, p.notebook)
+        if not (os.path.exists(src) and os.path.exists(dest)):
+            continue
+        diff = differences(build(p, root), nbformat.read(dest, as_version=4))
+        if diff:
+            out.append(f"{p.notebook} disagrees with {p.source} ({'; '.join(diff[:3])}): "
+                       "run 'make notebooks' (edit the source, not the notebook)")
+    return out
+
+
+def write_all(root=ROOT):
+    """Build every notebook that has a source; returns the paths written."""
+    written = []
+    for p in pairs(root):
+        if os.path.exists(os.path.join(root, p.source)):
+            dest = os.path.join(root, p.notebook)
+            os.makedirs(os.path.dirname(dest), exist_ok=True)
+            with open(dest, "w", encoding="utf-8") as fh:
+                fh.write(render(build(p, root)))
+            written.append(p.notebook)
+    return written
+
+
+def write_source(notebook_path, root=ROOT):
+    """Write the text source of a built notebook (after editing it in JupyterLab)."""
+    rel = os.path.relpath(os.path.abspath(notebook_path), root).replace(os.sep, "/")
+    pair = next((p for p in pairs(root) if p.notebook == rel), None)
+    if pair is None:
+        raise ValueError(f"{notebook_path}: not a course notebook (course/*.ipynb) or an assignment "
+                         "source (assignments/source/<a>/<a>.ipynb)")
+    text = to_text(nbformat.read(os.path.join(root, rel), as_version=4), pair.nbgrader)
+    dest = os.path.join(root, pair.source)
+    os.makedirs(os.path.dirname(dest), exist_ok=True)
+    with open(dest, "w", encoding="utf-8") as fh:
+        fh.write(text)
+    return pair.source
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python notebooks/build.py", description=__doc__.split("\n")[0])
+    ap.add_argument("--check", action="store_true", help="only check that every .ipynb agrees with its source")
+    ap.add_argument("--from-ipynb", nargs="+", metavar="NOTEBOOK",
+                    help="write the text source of these notebooks (an edit made in JupyterLab)")
+    args = ap.parse_args(argv)
+    try:
+        if args.from_ipynb:
+            for path in args.from_ipynb:
+                print(write_source(path))
+            return 0
+        if args.check:
+            bad = stale()
+            for line in bad:
+                print(f"notebooks: {line}", file=sys.stderr)
+            if not bad:
+                print("every notebook agrees with its text source")
+            return 1 if bad else 0
+        for path in write_all():
+            print(path)
+        return 0
+    except (ValueError, OSError) as e:
+        print(f"notebooks: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
