@@ -9,6 +9,7 @@ written:
 
     notebooks/course/<name>.md         ->  course/<name>.ipynb
     notebooks/assignments/<a>.md       ->  assignments/source/<a>/<a>.ipynb   (nbgrader)
+    notebooks/assignments/<a>/<nb>.md  ->  assignments/source/<a>/<nb>.ipynb  (a further notebook)
 
 A code cell is a ```` ```{code-cell} ipython3 ```` fence, with its metadata as YAML
 options (``:tags: [exercise]``); a markdown cell is plain Markdown, preceded by
@@ -79,6 +80,13 @@ def pairs(root=ROOT):
             stem, ext = os.path.splitext(name)
             if ext == ".md":
                 add(f"notebooks/{kind}/{name}", _notebook_path(kind, stem), nbgrader)
+            elif nbgrader and os.path.isdir(os.path.join(folder, name)):
+                # a further notebook of assignment <name>: notebooks/assignments/<name>/<nb>.md
+                for sub in sorted(os.listdir(os.path.join(folder, name))):
+                    sub_stem, sub_ext = os.path.splitext(sub)
+                    if sub_ext == ".md":
+                        add(f"notebooks/assignments/{name}/{sub}",
+                            f"assignments/source/{name}/{sub_stem}.ipynb", True)
     for name in sorted(os.listdir(os.path.join(root, "course"))):
         stem, ext = os.path.splitext(name)
         if ext == ".ipynb":
@@ -182,7 +190,11 @@ def build(pair, root=ROOT):
     """The notebook built from ``pair.source`` (an nbformat NotebookNode, validated)."""
     path = os.path.join(root, pair.source)
     with open(path, encoding="utf-8") as fh:
-        nb = jupytext.reads(fh.read(), fmt=FORMAT)
+        text = fh.read()
+    try:
+        nb = jupytext.reads(text, fmt=FORMAT)
+    except Exception as e:          # jupytext's own errors (bad YAML options, bad +++ JSON)
+        raise ValueError(f"{pair.source}: not a readable MyST notebook: {e}") from e
     meta = {k: v for k, v in nb.metadata.items() if k not in ("jupytext", "jupyter")}
     if "kernelspec" not in meta:
         raise ValueError(f"{pair.source}: no kernelspec in the front matter (kernelspec: name: python3 ...)")

@@ -180,3 +180,22 @@ def test_a_course_cell_has_no_marker_and_gets_a_positional_id(tmp_path):
     pair, root = _tiny(tmp_path / "b", "```{code-cell} ipython3\n:nbgrader: readonly s\n\nx = 1\n```\n", "course")
     with pytest.raises(ValueError, match="a course notebook has no nbgrader cells"):
         build.build(pair, root=root)
+
+
+def test_an_unreadable_source_is_named(tmp_path):
+    pair, root = _tiny(tmp_path, "```{code-cell} ipython3\n:nbgrader: [unclosed\n\nx = 1\n```\n")
+    with pytest.raises(ValueError, match=r"notebooks/assignments/tiny.md: not a readable MyST notebook"):
+        build.build(pair, root=root)
+
+
+def test_a_further_notebook_of_an_assignment_pairs_with_its_source(tmp_path):
+    root = _copy_repo(tmp_path)
+    extra = root / "notebooks" / "assignments" / "ps1-transforms" / "bonus.md"
+    extra.parent.mkdir()
+    extra.write_text((root / "notebooks" / "assignments" / "ps1-transforms.md").read_text(encoding="utf-8"),
+                     encoding="utf-8")
+    assert build.unpaired(str(root)) == [
+        "notebooks/assignments/ps1-transforms/bonus.md has no built notebook "
+        "assignments/source/ps1-transforms/bonus.ipynb: run 'make notebooks'"]
+    assert "assignments/source/ps1-transforms/bonus.ipynb" in build.write_all(str(root))
+    assert build.stale(str(root)) == []
