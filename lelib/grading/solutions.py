@@ -53,8 +53,8 @@ def solution_notebook(source_nb, assignment):
         cells.append(cell)
     head = nbformat.v4.new_markdown_cell(
         f"*Worked solutions of **{assignment}** — generated from "
-        f"`assignments/source/{assignment}/{assignment}.ipynb` by `lelib solutions`; "
-        "edit the source, not this file.*")
+        f"`notebooks/assignments/{assignment}.md` (through `make notebooks`); "
+        "edit that source, not this file.*")
     head.id = "generated-note"
     nb.cells = [head] + cells
     nb.metadata.pop("celltoolbar", None)
