@@ -1,7 +1,7 @@
 """Coefficient histories, drive forces and ablations along a trajectory.
 
 The reference for the paper's ablations is eq. (23) written with the coefficients that
-the paper prints (METHOD.md, section 4) — typed in here, not computed by lelib.
+the paper prints (section 4; tests/paper_printed.py) — typed in by hand, not computed by lelib.
 """
 from __future__ import annotations
 
@@ -14,7 +14,9 @@ from lelib.analysis.ablation import (ablate, coefficient_history, drive_forces, 
                             paper_ablations)
 from lelib.analysis.trajectory import joint_trajectory, line_trajectory
 
-P = lelib.models.PAPER_3DOF_DEFAULTS
+import paper_printed
+
+P = lelib.paper.PARAMETERS
 
 
 @pytest.fixture(scope="module")
@@ -28,34 +30,13 @@ def traj(arm):
 
 
 def printed(q):
-    """The paper's printed coefficients (section 4) at q (N, 3)."""
-    m1, m2, m3, R1 = P["m1"], P["m2"], P["m3"], P["R1"]
-    l2, l3, a2, g = P["l2"], P["l3"], P["a2"], P["g"]
-    q2, q3 = q[:, 1], q[:, 2]
-    r = l2 + q2 + l3 * np.cos(q3)
-    c = dict(m111=m1 * R1 ** 2 + 0 * q2, m211=m2 * (l2 ** 2 / 3 + a2 ** 2 / 12 + q2 ** 2), m311=m3 * r ** 2,
-             m222=m2 + 0 * q2, m322=m3 + 0 * q2, m323=-m3 * l3 * np.sin(q3), m333=m3 * l3 ** 2 + 0 * q2,
-             s221=-m2 * q2, s321=-m3 * r, s323=-m3 * l3 * np.cos(q3), s331=m3 * l3 * r * np.sin(q3),
-             k211=m2 * q2, k311=m3 * r, k312=-m3 * l3 * r * np.sin(q3), QG3=-m3 * g * l3 * np.cos(q3))
-    c["m11"] = c["m111"] + c["m211"] + c["m311"]
-    c["m22"] = c["m222"] + c["m322"]
-    c["s21"] = c["s221"] + c["s321"]
-    c["k11"] = c["k211"] + c["k311"]
-    return c
+    """The paper's printed coefficients and totals at q (N, 3) (tests/paper_printed.py)."""
+    return paper_printed.values(q, P)
 
 
 def eq23(q, qd, qdd):
     """Eq. (23) term by term: the drive forces and the six ablations."""
-    c = printed(q)
-    w1, w2, w3 = qd.T
-    a1, a2, a3 = qdd.T
-    inert1, cor1 = c["m11"] * a1, 2 * (c["k11"] * w1 * w2 + c["k312"] * w1 * w3)
-    inert2, cen2 = c["m22"] * a2 + c["m323"] * a3, c["s21"] * w1 ** 2 + c["s323"] * w3 ** 2
-    inert3, cen3 = c["m323"] * a2 + c["m333"] * a3, c["s331"] * w1 ** 2
-    D = np.stack([inert1 + cor1, inert2 + cen2, inert3 + cen3 - c["QG3"]], -1)
-    abl = {"D1*": inert1, "D1**": cor1, "D2*": inert2, "D2**": cen2,
-           "D3*": inert3 - c["QG3"], "D3**": cen3 - c["QG3"]}
-    return D, abl
+    return paper_printed.eq23(q, qd, qdd, P)
 
 
 def test_coefficient_histories_match_the_printed_coefficients(arm, traj):

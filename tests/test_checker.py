@@ -264,14 +264,14 @@ def test_check_choice():
 
 
 # ---------------------------------------------------------------------------------------
-# every exercise accepts its own reference and explains None
+# every exercise explains None (that each accepts an independent value of its reference is
+# tests/test_exercise_references.py)
 # ---------------------------------------------------------------------------------------
 @pytest.mark.parametrize("name", exercises.names() + ["m111", "m211", "m311", "m222", "m322", "m323",
                                                       "m333", "s221", "s321", "s323", "s331",
                                                       "k211", "k311", "k312", "QG3", "m11", "k12"])
-def test_every_exercise_accepts_its_reference(name):
+def test_every_exercise_explains_none(name):
     ex = exercises.get(name)
-    assert ex.check(ex.reference).ok
     r = ex.check(None)
     assert not r.ok and "None" in r.message
 

@@ -11,6 +11,8 @@ import sympy as sp
 import lelib
 from lelib.cli import main
 
+import paper_printed
+
 
 def run(*args):
     p = subprocess.run([sys.executable, "-m", "lelib", *args], capture_output=True, text=True)
@@ -21,22 +23,16 @@ def test_coefficients_json_matches_the_printed_paper_values():
     rc, out, err = run("coefficients", "paper-3dof", "--json")
     assert rc == 0, err
     d = json.loads(out)
-    S = {s: sp.Symbol(s, positive=True) for s in "m1 m2 m3 R1 l1 l2 l3 a2 g".split()}
-    S.update({f"q{i}": sp.Symbol(f"q{i}", real=True) for i in (1, 2, 3)})
-    p = lambda k: sp.sympify(d[k], locals=S)
-    q2, q3, m3, l2, l3 = S["q2"], S["q3"], S["m3"], S["l2"], S["l3"]
-    r = l2 + q2 + l3 * sp.cos(q3)
-    printed = {"m111": S["m1"] * S["R1"] ** 2, "m211": S["m2"] * (l2**2 / 3 + S["a2"]**2 / 12 + q2**2),
-               "m311": m3 * r**2, "m222": S["m2"], "m322": m3, "m323": -m3 * l3 * sp.sin(q3),
-               "m333": m3 * l3**2, "s221": -S["m2"] * q2, "s321": -m3 * r, "s323": -m3 * l3 * sp.cos(q3),
-               "s331": m3 * l3 * r * sp.sin(q3), "k211": S["m2"] * q2, "k311": m3 * r,
-               "k312": -m3 * l3 * r * sp.sin(q3), "QG3": -m3 * S["g"] * l3 * sp.cos(q3)}
+    p = lambda k: sp.sympify(d[k], locals=paper_printed.SYMBOLS)
+    printed = {k: v for k, v in paper_printed.PRINTED.items() if k != "m332"}   # upper half
     for k, v in printed.items():
         assert sp.simplify(p(k) - v) == 0, k
     per_link = {k for k in d if len(k) == 4 and k[0] in "msk"}
     assert per_link == set(printed) - {"QG3"}      # zero entries omitted, M's lower half too
     assert {"m11", "m22", "m23", "m33", "s21", "s23", "s31", "k11", "k12"} <= set(d)
-    assert sp.simplify(p("m11") - (printed["m111"] + printed["m211"] + printed["m311"])) == 0
+    for k, v in paper_printed.TOTALS.items():
+        if k != "m32":
+            assert sp.simplify(p(k) - v) == 0, k
 
 
 def test_coefficients_text_output_lists_names():

@@ -10,6 +10,8 @@ from lelib.modelfile import ModelFileError, model_from_dict
 
 EX = "examples/models/"
 
+import paper_printed
+
 
 def test_yaml_twin_of_planar_2r_matches_builtin_symbolically():
     a, b = lelib.load_model(EX + "planar-2r.yaml"), lelib.load_model("planar-2r")
@@ -22,16 +24,15 @@ def test_yaml_twin_of_planar_2r_matches_builtin_symbolically():
 def test_mdh_file_reproduces_paper_coefficients_except_the_bar():
     """An independent MDH description of the paper's arm, with the other reading of the bar:
     every printed coefficient that does not involve the bar is reproduced; the bar terms are
-    METHOD.md's alternative m211 = m2 (l2²/3 + l2 q2 + q2² + a2²/12)."""
+    the alternative reading m211 = m2 (l2²/3 + l2 q2 + q2² + a2²/12)."""
     m = lelib.load_model(EX + "paper-3dof-alternative-bar.json")
-    q1, q2, q3 = m.q
-    m1, m2, m3, R1, l2, l3, a2, g = (m.symbol(s) for s in "m1 m2 m3 R1 l2 l3 a2 g".split())
-    r = q2 + l2 + l3 * sp.cos(q3)
-    printed = {"m111": m1 * R1 ** 2, "m311": m3 * r ** 2, "m222": m2, "m322": m3,
-               "m323": -m3 * l3 * sp.sin(q3), "m333": m3 * l3 ** 2, "s321": -m3 * r,
-               "s323": -m3 * l3 * sp.cos(q3), "s331": m3 * l3 * r * sp.sin(q3), "k311": m3 * r,
-               "k312": -m3 * l3 * r * sp.sin(q3), "QG3": -m3 * g * l3 * sp.cos(q3),
-               "m211": m2 * (l2 ** 2 / 3 + l2 * q2 + q2 ** 2 + a2 ** 2 / 12)}
+    # the paper's printed values (tests/paper_printed.py) in the file's own symbols
+    to_file = {v: (m.symbol(k) if k[0] != "q" else m.q[int(k[1]) - 1])
+               for k, v in paper_printed.SYMBOLS.items() if k != "l1"}
+    printed = {k: v.xreplace(to_file) for k, v in paper_printed.PRINTED.items()
+               if k not in ("m332", "s221", "k211")}          # the bar's terms differ
+    m2, l2, a2, q2 = (to_file[paper_printed.SYMBOLS[k]] for k in ("m2", "l2", "a2", "q2"))
+    printed["m211"] = m2 * (l2 ** 2 / 3 + l2 * q2 + q2 ** 2 + a2 ** 2 / 12)
     got = lelib.coefficients(m, totals=False)
     for name, expr in printed.items():
         assert sp.simplify(got[name] - expr) == 0, name

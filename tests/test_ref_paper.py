@@ -1,8 +1,8 @@
 """The paper's worked example (section 4) against its printed coefficients and against
-``sympy.physics.mechanics`` (issue 2, item 8).
+``sympy.physics.mechanics``.
 
-The printed values are copied from METHOD.md (eqs. (19)–(21) and the coefficient list);
-the mechanics model is built here from the geometry reading of METHOD.md and the textbook
+The printed values are the paper's, typed once in tests/paper_printed.py (eqs. (19)–(21) and
+the coefficient list); the mechanics model is built here from the geometry reading of METHOD.md and the textbook
 inertia formulas, without any lelib function.
 """
 from __future__ import annotations
@@ -13,6 +13,8 @@ from sympy.physics import mechanics as me
 
 import lelib
 from lelib.models import load_model
+
+import paper_printed
 
 
 @pytest.fixture(scope="module")
@@ -27,27 +29,9 @@ def sym(arm):
 
 
 def printed(sym):
-    """The coefficients exactly as printed in the paper (METHOD.md, section 4)."""
-    q1, q2, q3, m1, m2, m3, R1, l1, l2, l3, a2, g = (sym[s] for s in
-                                                     "q1 q2 q3 m1 m2 m3 R1 l1 l2 l3 a2 g".split())
-    c3, s3 = sp.cos(q3), sp.sin(q3)
-    return {
-        "m111": m1 * R1 ** 2,
-        "m211": m2 * (l2 ** 2 / 3 + a2 ** 2 / 12 + q2 ** 2),
-        "m311": m3 * (l2 + q2 + l3 * c3) ** 2,
-        "m222": m2,
-        "m322": m3,
-        "m323": -m3 * l3 * s3,
-        "m332": -m3 * l3 * s3,
-        "m333": m3 * l3 ** 2,
-        "s221": -m2 * q2,
-        "s321": -m3 * (q2 + l2 + l3 * c3),
-        "s323": -m3 * l3 * c3,
-        "s331": m3 * l3 * (q2 + l2 + l3 * c3) * s3,
-        "k211": m2 * q2,
-        "k311": m3 * (l2 + q2 + l3 * c3),
-        "k312": -m3 * l3 * (l2 + q2 + l3 * c3) * s3,
-    }
+    """The per-link coefficients exactly as printed (tests/paper_printed.py), without Q_G."""
+    assert all(sym[k] == v for k, v in paper_printed.SYMBOLS.items())   # the same symbols
+    return {k: v for k, v in paper_printed.PRINTED.items() if k != "QG3"}
 
 
 def _entry(arm, name):
@@ -96,7 +80,7 @@ def test_totals_are_the_sums_printed_in_23(arm, sym):
 
 
 def test_gravity_printed(arm, sym):
-    expect = sp.Matrix([0, 0, -sym["m3"] * sym["g"] * sym["l3"] * sp.cos(sym["q3"])])
+    expect = sp.Matrix(paper_printed.QG)
     assert sp.simplify(lelib.Q_G(arm) - expect) == sp.zeros(3, 1)
     assert sp.simplify(lelib.coefficient(arm, "QG3") - expect[2]) == 0
     for k, part in enumerate(lelib.Q_G_links(arm), start=1):   # only the point mass counts
@@ -108,7 +92,7 @@ def test_gravity_printed(arm, sym):
 # ---------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def lagrange(sym):
-    """The arm built with sympy.physics.mechanics from METHOD.md's geometry reading.
+    """The arm built with sympy.physics.mechanics from the geometry reading of section 4.
 
     Link 1: thin-walled tube (m1, R1, l1) standing on the base, turning about z (q1).
     Link 2: bar of square section a2 and total length 2·l2, centred on its frame, which
@@ -177,7 +161,7 @@ def test_equations_23_as_printed(arm, lagrange, sym):
     pr = printed(sym)
     qdd = sp.symbols("qdd1:4", real=True)
     QD = sp.symbols("QD1:4")
-    QG3 = -sym["m3"] * sym["g"] * sym["l3"] * sp.cos(sym["q3"])
+    QG3 = paper_printed.PRINTED["QG3"]
     eq23 = sp.Matrix([
         (pr["m111"] + pr["m211"] + pr["m311"]) * qdd[0] + 2 * (pr["k211"] + pr["k311"]) * qd[0] * qd[1]
         + 2 * pr["k312"] * qd[0] * qd[2] - QD[0],
@@ -196,7 +180,7 @@ def test_numeric_model_agrees_with_printed_values(arm, sym):
     import numpy as np
 
     num = arm.numeric()
-    vals = {sym[k]: v for k, v in lelib.models.PAPER_3DOF_DEFAULTS.items()}
+    vals = {sym[k]: v for k, v in lelib.paper.PARAMETERS.items()}
     q = np.array([[0.3, 0.2, 0.7], [-1.0, 0.5, -0.4]])
     Ml, Sl, Kl = lelib.M_links(num, q), lelib.S_links(num, q), lelib.K_links(num, q)
     arrays = {"m": Ml, "s": Sl, "k": Kl}

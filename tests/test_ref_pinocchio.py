@@ -1,4 +1,4 @@
-"""lelib against Pinocchio on random chains (issue 2, item 8).
+"""lelib against Pinocchio on random chains.
 
 Random chains n = 1…7, mixed revolute/prismatic joints, links in standard DH, modified
 DH, explicit (arbitrary fixed transforms and arbitrary unit axes) or a mix, with random
@@ -9,8 +9,9 @@ own algorithms (CRBA, RNEA, ABA, Coriolis matrix, Jacobians) with lelib's traces
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
+
+pin = pytest.importorskip("pinocchio")   # the peer; installed by the test extra
 
 import lelib
 from lelib.notation import pairs

@@ -245,7 +245,7 @@ def test_sympybotics_robots(rows, dynparms, convention, ref):
 
 
 def test_builtin_puma560_against_pinocchio(rng, to_pinocchio, spec_of, rel):
-    import pinocchio as pin
+    pin = pytest.importorskip("pinocchio")
 
     model = load_model("puma560")
     pm = to_pinocchio(spec_of(model))

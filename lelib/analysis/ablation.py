@@ -19,7 +19,7 @@ equation; a per-link name (``'m311'``) zeroes one link's share of a term.
 Examples
 --------
 >>> import lelib
->>> from lelib.trajectory import line_trajectory
+>>> from lelib.analysis.trajectory import line_trajectory
 >>> arm = lelib.load_model('paper-3dof').numeric()
 >>> tr = line_trajectory(arm, (0.6, -0.2, 0.5), (0.25, 0.5, 0.75), 1.5, samples=51)
 >>> h = coefficient_history(arm, tr, ['m11', 'm111+m211+m311'])
@@ -111,7 +111,7 @@ def drive_forces(model, traj, loads=None):
     (N, n_links, n).  A thin wrapper of :func:`lelib.kinetostatics` on ``traj.q, .qd, .qdd``.
 
     >>> import lelib
-    >>> from lelib.trajectory import line_trajectory
+    >>> from lelib.analysis.trajectory import line_trajectory
     >>> arm = lelib.load_model('paper-3dof').numeric()
     >>> ks = drive_forces(arm, line_trajectory(arm, (0.6, -0.2, 0.5), (0.25, 0.5, 0.75), 1.5))
     >>> ks.QD.shape, ks.links['QM'].shape, bool(abs(ks.balance()).max() < 1e-12)
@@ -232,7 +232,7 @@ def paper_ablations(model, traj, *, loads=None, which=None):
     ``which``: one key or a list of keys (default all six).
 
     >>> import lelib
-    >>> from lelib.trajectory import line_trajectory
+    >>> from lelib.analysis.trajectory import line_trajectory
     >>> arm = lelib.load_model('paper-3dof').numeric()
     >>> tr = line_trajectory(arm, (0.6, -0.2, 0.5), (0.25, 0.5, 0.75), 1.5).phase('acceleration')
     >>> ab = paper_ablations(arm, tr)
@@ -287,7 +287,7 @@ def influence(model, traj, *, loads=None):
     Use ``traj.phase('acceleration')`` for the paper's acceleration phase.
 
     >>> import lelib
-    >>> from lelib.trajectory import line_trajectory
+    >>> from lelib.analysis.trajectory import line_trajectory
     >>> arm = lelib.load_model('paper-3dof').numeric()
     >>> tr = line_trajectory(arm, (0.6, -0.2, 0.5), (0.25, 0.5, 0.75), 1.5)
     >>> round(influence(arm, tr)[2]['share_peak']['QG'], 3)      # the wrist mostly holds m3 up

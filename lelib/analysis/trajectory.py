@@ -20,7 +20,7 @@ Joint rates are exact, never finite differences of q: ``ṗ = J q̇`` and
 Examples
 --------
 >>> import lelib
->>> from lelib.trajectory import line_trajectory
+>>> from lelib.analysis.trajectory import line_trajectory
 >>> arm = lelib.load_model('paper-3dof').numeric()
 >>> tr = line_trajectory(arm, (0.6, -0.2, 0.5), (0.25, 0.5, 0.75), duration=1.5)
 >>> tr.q.shape, tr.phases['acceleration']

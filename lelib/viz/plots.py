@@ -19,7 +19,7 @@ the split above (a total with its per-link parts, then the rest) is this library
 reading — the figures themselves were lost.
 
 >>> import lelib
->>> from lelib.trajectory import line_trajectory
+>>> from lelib.analysis.trajectory import line_trajectory
 >>> arm = lelib.load_model('paper-3dof').numeric()
 >>> tr = line_trajectory(arm, (0.6, -0.2, 0.5), (0.25, 0.5, 0.75), 1.5, samples=41)
 >>> fig = coefficient_figure(arm, tr, ['m11', 'm211', 'm311'], title='Fig. 4')
@@ -121,7 +121,7 @@ def _need_times(traj):
     """Time histories need the sample times: a Trajectory, not bare joint values."""
     if not hasattr(traj, "t"):
         raise TypeError(f"traj: expected a lelib Trajectory (with times t), got {type(traj).__name__}; "
-                        "make one with lelib.trajectory.line_trajectory or joint_trajectory")
+                        "make one with lelib.analysis.trajectory.line_trajectory or joint_trajectory")
 
 
 def _mark_phases(axes, traj):
@@ -181,8 +181,8 @@ def surface_figure(model, name, box, *, joints=(2, 3), q_fixed=None, resolution=
                    title=None, ax=None, polygons=60):
     """A coefficient over two joints as a 3-D surface with its critical points (Figs. 12–15).
 
-    Values from :func:`lelib.extrema.surface` (batched); ``search`` is an
-    :class:`lelib.extrema.ExtremaSearch` (e.g. from :func:`lelib.extrema.find_extrema`)
+    Values from :func:`lelib.analysis.extrema.surface` (batched); ``search`` is an
+    :class:`lelib.analysis.extrema.ExtremaSearch` (e.g. from :func:`lelib.analysis.extrema.find_extrema`)
     whose critical points are marked by class, with the largest and smallest values on
     the box.  ``polygons`` caps the drawn mesh (the data keep full resolution).
     """

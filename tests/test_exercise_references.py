@@ -1,0 +1,146 @@
+"""Every exercise's reference against a value lelib did not compute.
+
+The course and the assignments check students against lelib's references
+(lelib.teach.exercises); here each of them is checked against an independent value — the
+paper's printed coefficients and eq. (23) (tests/paper_printed.py), transforms and bodies
+written out by hand from the arm's geometry (section 4), derivatives by ``sympy.diff``,
+and the extremum results derived by hand from the printed m11 and s31 — through the
+exercise's own check, the way a student's answer is checked.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import lelib
+from lelib.teach import exercises
+
+import paper_printed as pp
+
+S = pp.SYMBOLS
+q1, q2, q3, m1, m2, m3, R1, l1, l2, l3, a2, g = (S[n] for n in pp.NAMES.split())
+c1, s1, c3, s3 = sp.cos(q1), sp.sin(q1), sp.cos(q3), sp.sin(q3)
+P = lelib.paper.PARAMETERS
+
+# the arm of section 4 written out by hand: column about z (q1); the arm slides along x at
+# height l1 (q2); the wrist l2 further turns about −y (q3 > 0 lifts the load)
+A01 = sp.Matrix([[c1, -s1, 0, 0], [s1, c1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+A12 = sp.Matrix([[1, 0, 0, q2], [0, 1, 0, 0], [0, 0, 1, l1], [0, 0, 0, 1]])
+A23 = sp.Matrix([[c3, 0, -s3, l2], [0, 1, 0, 0], [s3, 0, c3, 0], [0, 0, 0, 1]])
+A03 = A01 * A12 * A23
+D1 = sp.Matrix([[0, -1, 0, 0], [1, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]])
+D2 = sp.Matrix([[0, 0, 0, 1], [0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]])
+D3 = sp.Matrix([[0, 0, -1, 0], [0, 0, 0, 0], [1, 0, 0, 0], [0, 0, 0, 0]])
+
+# bodies: H = ∫ r rᵀ dm, r = (x, y, z, 1), by the textbook integrals
+m, a, b, c = sp.symbols("m a b c", positive=True)
+H = {
+    "H_tube": sp.Matrix([[m1 * R1 ** 2 / 2, 0, 0, 0], [0, m1 * R1 ** 2 / 2, 0, 0],
+                         [0, 0, m1 * l1 ** 2 / 3, m1 * l1 / 2], [0, 0, m1 * l1 / 2, m1]]),
+    "H_bar": sp.diag(m2 * (2 * l2) ** 2 / 12, m2 * a2 ** 2 / 12, m2 * a2 ** 2 / 12, m2),
+    "H_point": m3 * sp.Matrix([l3, 0, 0, 1]) * sp.Matrix([[l3, 0, 0, 1]]),
+    "Izz_tube": m1 * R1 ** 2,
+    "H_box": sp.Matrix([[m * a ** 2 / 3, m * a * b / 4, m * a * c / 4, m * a / 2],
+                        [m * a * b / 4, m * b ** 2 / 3, m * b * c / 4, m * b / 2],
+                        [m * a * c / 4, m * b * c / 4, m * c ** 2 / 3, m * c / 2],
+                        [m * a / 2, m * b / 2, m * c / 2, m]]),
+}
+
+KINEMATICS = {
+    "A01": A01, "A12": A12, "A23": A23, "A03": A03, "D1": D1, "D2": D2, "D3": D3,
+    "dA03_q1": A03.diff(q1), "dA03_q2": A03.diff(q2), "d2A03_q1q3": A03.diff(q1, q3),
+    "d2A03_q3q3": A03.diff(q3, 2), "dA02_q3": (A01 * A12).diff(q3),
+}
+
+# the extremum analysis of the printed m11 (section 3, by hand)
+m11 = pp.TOTALS["m11"]
+GRAD_M11 = sp.Matrix([m11.diff(q2), m11.diff(q3)])
+HESS_M11 = sp.hessian(m11, (q2, q3))
+Q2_STAR = -m3 * (l2 - l3) / (m2 + m3)        # ∂m11/∂q2 = 2 m2 q2 + 2 m3 (l2 + q2 − l3) = 0 at q3 = π
+
+
+def _num(e):
+    return e.subs({S[k]: v for k, v in P.items()})
+
+
+def _kind(hess):
+    ev = np.linalg.eigvalsh(np.array(hess, float))
+    return "minimum" if ev.min() > 0 else "maximum" if ev.max() < 0 else "saddle"
+
+
+def _motion_values():
+    """Eq. (23) along the paper's acceleration phase (the trajectory is lelib's input here)."""
+    tr = exercises.paper_motion()
+    D, abl = pp.eq23(tr.q, tr.qd, tr.qdd, P)
+    c = pp.values(tr.q, P)
+    w1 = tr.qd[:, 0]
+    a1, a2_, a3 = tr.qdd.T
+    terms = {  # (7) per drive: QM, QS, QK, QG (no external loads)
+        1: dict(QM=c["m11"] * a1, QS=0 * a1, QK=abl["D1**"], QG=0 * a1),
+        3: dict(QM=c["m32"] * a2_ + c["m33"] * a3, QS=c["s31"] * w1 ** 2, QK=0 * a1, QG=c["QG3"]),
+    }
+    peak = {d: {k: np.abs(v).max() for k, v in t.items()} for d, t in terms.items()}
+    err = lambda i, key: np.abs(D[:, i] - abl[key]).max() / np.abs(D[:, i]).max()
+    names = dict(zip(("QM", "QS", "QK", "QG"), exercises.EFFECT_CHOICES))
+    return {
+        "QD": D, "QD_peak": np.abs(D).max(axis=0),
+        "D1_k0_error": err(0, "D1*"), "D2_s0_error": err(1, "D2*"), "D3_m0_error": err(2, "D3**"),
+        "share_m_D1": peak[1]["QM"] / sum(peak[1].values()),
+        "dominant_D3": names[max(peak[3], key=peak[3].get)],
+    }
+
+
+def _extremum_values():
+    q2s = float(_num(Q2_STAR))
+    at = {q2: q2s, q3: sp.pi}
+    grad = sp.lambdify((q2, q3), _num(GRAD_M11), "numpy")
+    hess = sp.lambdify((q2, q3), _num(HESS_M11), "numpy")
+    x0 = np.array(lelib.paper.NEWTON_START)
+    step = x0 - np.linalg.solve(np.array(hess(*x0), float), np.array(grad(*x0), float).ravel())
+    s31 = pp.TOTALS["s31"]
+    H31 = _num(sp.hessian(s31, (q2, q3))).subs({q2: P["l3"] - P["l2"], q3: sp.pi})
+    return {"grad_m11": GRAD_M11, "hess_m11": HESS_M11, "q2_star": Q2_STAR,
+            "kind_m11": _kind(_num(HESS_M11).subs(at)), "newton_step": step, "kind_s31": _kind(H31)}
+
+
+@pytest.fixture(scope="module")
+def independent():
+    out = {**KINEMATICS, **H, **pp.PRINTED, **pp.TOTALS}
+    out.update(_motion_values())
+    out.update(_extremum_values())
+    return out
+
+
+def _all_names():
+    return sorted(set(exercises.names()) | set(pp.PRINTED) | set(pp.TOTALS))
+
+
+def test_every_exercise_has_an_independent_value(independent):
+    missing = [n for n in exercises.names() if n not in independent]
+    assert not missing, f"no independent reference for {missing}: add one here"
+
+
+@pytest.mark.parametrize("name", _all_names())
+def test_the_reference_is_the_independent_value(name, independent):
+    ex = exercises.get(name)
+    r = ex.check(independent[name])
+    assert r.ok, f"{name}: {r.message}"
+    # and it is not the exercise accepting anything: a perturbed value is refused
+    v = independent[name]
+    if isinstance(v, str):
+        wrong = next(c for c in ex.choices if c != v)
+    elif isinstance(v, sp.MatrixBase):
+        wrong = v + sp.ones(*v.shape)
+    elif isinstance(v, sp.Expr):
+        wrong = v + 1
+    else:
+        wrong = np.asarray(v, float) * 1.01 + 0.01
+    assert not ex.check(wrong).ok, name
+
+
+def test_the_printed_zero_patterns_hold_in_the_exercises():
+    """A per-link coefficient the paper does not print (eqs. (19)–(21)) is an exercise whose
+    answer is 0."""
+    for name in ("m112", "m212", "s211", "s322", "k111", "k212", "k313"):
+        assert exercises.get(name).check(sp.Integer(0)).ok, name
