@@ -39,9 +39,22 @@ def test_readme_ten_line_example_runs_and_prints_what_it_says():
     assert "k312 = " + printed[1] in code
 
 
-@pytest.mark.parametrize("module", ["transforms", "bodies", "model", "kinematics", "dynamics", "loads",
-                                    "notation", "models", "simulation"])
-def test_docstring_examples_of_the_core_modules(module):
-    mod = importlib.import_module(f"lelib.{module}")
+def _modules():
+    import pkgutil
+    import lelib
+    return sorted(m.name for m in pkgutil.walk_packages(lelib.__path__, "lelib.")
+                  if not m.name.endswith("__main__"))
+
+
+#: the method's modules: each shows a worked example of its formulas
+CORE = {"lelib.transforms", "lelib.bodies", "lelib.model", "lelib.kinematics", "lelib.dynamics",
+        "lelib.loads", "lelib.notation", "lelib.models", "lelib.paper", "lelib.expressions"}
+
+
+@pytest.mark.parametrize("module", _modules())
+def test_docstring_examples_of_every_module(module):
+    """Every module's examples run (found by walking the package, so none is forgotten)."""
+    mod = importlib.import_module(module)
     res = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
-    assert res.attempted > 0 and res.failed == 0, res
+    assert res.failed == 0, res
+    assert res.attempted > 0 or module not in CORE, f"{module} shows no example"
