@@ -299,6 +299,12 @@ class Model:
             if s is None:
                 raise ValueError(f"set: {k!r} is not a parameter of model {self.name!r}; "
                                  f"its parameters are {[p.name for p in self.parameters]}")
+            if isinstance(v, str):
+                # text is parsed as data (never evaluated): "2.5", "l2/2", "sqrt(2)*l3"
+                from .expressions import parse
+                v = parse(v, {p.name: p for p in self.free_symbols}, where=f"set: {s.name}")
+            elif isinstance(v, (bool, np.bool_)):
+                raise TypeError(f"set: {s.name} must be a number or an expression, got {v!r}")
             v = sp.sympify(v)
             if v.is_number and (not v.is_finite or not v.is_real):
                 raise ValueError(f"set: {s.name} must be a finite real number, got {v}")

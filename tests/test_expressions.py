@@ -90,3 +90,11 @@ def test_numbers_of_the_command_line(text, ok):
     else:
         with pytest.raises(ExpressionError):
             parse_number(text, where="--set m3")
+
+
+def test_model_subs_reads_text_as_data():
+    import lelib
+    arm = lelib.load_model("paper-3dof")
+    assert lelib.M(arm.subs(m3="5/2"))[2, 2] == sp.Rational(5, 2) * arm.symbol("l3") ** 2
+    with pytest.raises(ValueError, match="set: m3: .* is not allowed here"):
+        arm.subs(m3="__import__('os').getcwd()")
