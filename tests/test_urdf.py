@@ -452,3 +452,11 @@ def test_cli_bad_urdf_input_exits_2_with_one_line(args, match, tmp_path):
     assert rc == 2 and out == ""
     assert err.count("\n") == 1 and err.startswith(f"lelib {args[0]}: error: "), err
     assert re.search(match, err), err
+
+
+@pytest.mark.parametrize("module", ["urdf", "decimals"])
+def test_docstring_examples(module):
+    import doctest
+    import importlib
+    res = doctest.testmod(importlib.import_module(f"lelib.{module}"), optionflags=doctest.ELLIPSIS)
+    assert res.attempted > 0 and res.failed == 0, res
