@@ -2,9 +2,11 @@
 
     lelib coefficients MODEL [--json]
     lelib evaluate MODEL --q Q... [--qd ...] [--qdd ...] [--set NAME=VALUE ...] [--json]
+    lelib export MODEL --urdf [-o FILE] [--set NAME=VALUE ...]
     lelib models
 
-MODEL is a built-in name (``lelib models``) or a model file (YAML/JSON).  Bad input
+MODEL is a built-in name (``lelib models``), a model file (YAML/JSON) or a URDF file
+(``--tip LINK`` chooses its chain's last link).  Bad input
 exits with code 2 and one line on stderr saying what is wrong.
 
 Other modules add their own subcommands through ``register(subparsers)`` functions
@@ -16,6 +18,7 @@ import argparse
 import json
 import os
 import sys
+import warnings
 
 import numpy as np
 
@@ -32,9 +35,13 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _model(spec, sets=()):
+def _model(spec, sets=(), tip=None):
     from .models import load_model
-    m = load_model(spec)
+    with warnings.catch_warnings(record=True) as caught:     # a URDF's locked branches: one line
+        warnings.simplefilter("always")
+        m = load_model(spec, tip=tip)
+    for w in caught:
+        print(f"lelib: warning: {w.message}", file=sys.stderr)
     if sets:
         vals = {}
         for s in sets:
@@ -69,7 +76,7 @@ def _floats(vals, name, n):
 def cmd_coefficients(args):
     import sympy as sp
     from . import dynamics
-    m = _model(args.model, args.set)
+    m = _model(args.model, args.set, args.tip)
     coeffs = dynamics.coefficients(m)
     if args.json:
         print(json.dumps({k: sp.sstr(v) for k, v in coeffs.items()}, indent=2))
@@ -86,7 +93,7 @@ def cmd_coefficients(args):
 
 def cmd_evaluate(args):
     from . import dynamics
-    m = _model(args.model, args.set)
+    m = _model(args.model, args.set, args.tip)
     if not m.is_numeric:
         try:
             m = m.numeric()
@@ -109,6 +116,29 @@ def cmd_evaluate(args):
     return 0
 
 
+def cmd_export(args):
+    from .urdf import to_urdf
+    if not args.urdf:
+        raise UsageError("choose a format: --urdf")
+    m = _model(args.model, args.set, args.tip)
+    if not m.is_numeric:
+        try:
+            m = m.numeric()
+        except ValueError as e:
+            raise UsageError(f"{e} (use --set NAME=VALUE)") from None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        text = to_urdf(m)
+    for w in caught:
+        print(f"lelib export: warning: {w.message}", file=sys.stderr)
+    if args.output:
+        with open(args.output, "w", encoding="utf-8") as fh:
+            fh.write(text)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
 def cmd_models(args):
     from .models import builtin_models, load_model
     for name in builtin_models():
@@ -118,15 +148,19 @@ def cmd_models(args):
     return 0
 
 
+_TIP_HELP = "a URDF model's last link (default: the end of its longest chain)"
+
+
 def build_parser():
     p = _Parser(prog="lelib", description="Lagrange–Euler analysis of inertial forces (Krakhmalev, 2012)")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     c = sub.add_parser("coefficients", help="every non-zero coefficient of a model, in the paper's notation")
-    c.add_argument("model", help="built-in model name or model file")
+    c.add_argument("model", help="built-in model name, model file or URDF file")
     c.add_argument("--json", action="store_true", help="one JSON object: name -> sympy string")
     c.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="give a parameter a value (repeatable)")
+    c.add_argument("--tip", metavar="LINK", help=_TIP_HELP)
     c.set_defaults(func=cmd_coefficients)
 
     e = sub.add_parser("evaluate", help="M, S, K, C, QG, QD, QM, QS, QK at one configuration")
@@ -136,7 +170,17 @@ def build_parser():
     e.add_argument("--qdd", nargs="+", help="joint accelerations (default 0)")
     e.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     e.add_argument("--json", action="store_true")
+    e.add_argument("--tip", metavar="LINK", help=_TIP_HELP)
     e.set_defaults(func=cmd_evaluate)
+
+    x = sub.add_parser("export", help="write a numeric model as URDF")
+    x.add_argument("model", help="built-in model name, model file or URDF file")
+    x.add_argument("--urdf", action="store_true", help="write URDF (the format to export)")
+    x.add_argument("-o", "--output", metavar="FILE", help="write to FILE (default: stdout)")
+    x.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="give a parameter a value (repeatable; the others take their defaults)")
+    x.add_argument("--tip", metavar="LINK", help=_TIP_HELP)
+    x.set_defaults(func=cmd_export)
 
     ml = sub.add_parser("models", help="list the built-in models")
     ml.set_defaults(func=cmd_models)
@@ -158,7 +202,7 @@ def main(argv=None):
         # the reader (`| head`) closed the pipe: not an error; silence the flush at exit
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except (UsageError, ValueError, TypeError, KeyError, FileNotFoundError) as e:
+    except (UsageError, ValueError, TypeError, KeyError, OSError) as e:
         msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         if isinstance(e, KeyError):
             msg = msg.strip("'\"")

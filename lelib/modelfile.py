@@ -23,7 +23,8 @@
         pseudo_inertia: [[...], [...], [...], [...]]   # or an explicit 4×4 H
 
 A string value is a sympy expression; its names become positive real symbols
-(``pi`` is π).  Every error names the file, the link (1-based) and the field.
+(``pi`` is π).  Decimals, in numbers and in expressions, are read as the exact rationals
+they denote (``0.4318`` → ``2159/5000``), so symbolic coefficients cancel exactly.  Every error names the file, the link (1-based) and the field.
 """
 from __future__ import annotations
 
@@ -35,6 +36,7 @@ import re
 import sympy as sp
 
 from . import bodies
+from .decimals import exact     # decimals are the rationals they denote: exact cancellations
 from .model import Link, Model
 
 __all__ = ["read_model_file", "model_from_dict", "ModelFileError"]
@@ -62,7 +64,7 @@ def _expr(value, where, symbols):
     if isinstance(value, (int, float)):
         if value != value or value in (float("inf"), float("-inf")):
             raise ModelFileError(f"{where}: must be finite, got {value}")
-        return sp.Integer(value) if isinstance(value, int) else sp.Float(value)
+        return sp.Integer(value) if isinstance(value, int) else exact(value)
     if isinstance(value, str):
         table = _SymbolTable(symbols)
         local = {name: table[name] for name in re.findall(r"[A-Za-z_][A-Za-z_0-9]*", value)}
@@ -72,7 +74,7 @@ def _expr(value, where, symbols):
             raise ModelFileError(f"{where}: cannot read {value!r} as a number or expression") from None
         if not isinstance(e, sp.Expr):
             raise ModelFileError(f"{where}: {value!r} is not a scalar expression")
-        return e
+        return exact(e)
     raise ModelFileError(f"{where}: expected a number or an expression string, got {type(value).__name__}")
 
 

@@ -10,7 +10,7 @@
 =============  =====================================================================
 
 ``load_model(name_or_path)`` also reads model files (YAML or JSON, see
-:mod:`lelib.modelfile`).
+:mod:`lelib.modelfile`) and URDF files or text (see :mod:`lelib.urdf`).
 
 The ``paper-3dof`` geometry follows METHOD.md's reading, which reproduces every printed
 coefficient: link 1 a thin-walled tube (mass m1, radius R1, length l1) rotating about
@@ -124,12 +124,21 @@ def builtin_models():
     return sorted(_BUILTIN)
 
 
-def load_model(spec, *, numeric=False, **values) -> Model:
-    """A built-in model by name, or a model file (``.yaml``/``.yml``/``.json``) by path.
+def load_model(spec, *, numeric=False, tip=None, **values) -> Model:
+    """A built-in model by name, a model file (``.yaml``/``.yml``/``.json``) by path, or a URDF
+    file (``.urdf``) or URDF text.
 
     ``numeric=True`` substitutes the model's documented defaults (overridden by ``values``).
+    ``tip``: a URDF chain's last link (:func:`lelib.urdf.read_urdf`).
     """
-    if isinstance(spec, Model):
+    from .urdf import is_urdf_text, read_urdf
+    urdf = is_urdf_text(spec) or (isinstance(spec, (str, os.PathLike))
+                                  and str(spec).lower().endswith((".urdf", ".xacro")))
+    if tip is not None and not urdf:
+        raise ValueError(f"tip: only a URDF model has a tip; {str(spec)!r} is not a URDF file")
+    if urdf:
+        m = read_urdf(spec, tip=tip)
+    elif isinstance(spec, Model):
         m = spec
     elif not isinstance(spec, (str, os.PathLike)):
         raise TypeError(f"model: expected a built-in name or a file path, got {type(spec).__name__}")

@@ -421,8 +421,8 @@ def test_cli_evaluate_and_coefficients_take_a_urdf(rel):
     assert rc == 0, err
     d = json.loads(out)
     # two joints: m_kij of link 2 about the shoulder lift, exact rationals
-    assert sp.Rational(d["m222"]) == read_urdf(UR5, tip="upper_arm_link").links[1].body.H[:3, :3].trace() \
-        - read_urdf(UR5, tip="upper_arm_link").links[1].body.H[1, 1]
+    H2 = _read(UR5, tip="upper_arm_link").links[1].body.H      # about y: J_xx + J_zz
+    assert sp.Rational(d["m222"]) == H2[0, 0] + H2[2, 2]
     assert "warning: " in err and "wrist_1_joint" in err and err.count("\n") == 1
 
 
@@ -441,7 +441,7 @@ def test_cli_export_writes_a_urdf_that_reads_back(tmp_path):
     (("coefficients", "LOOP"), r"link 'c' is the child of joints"),
     (("evaluate", UR5, "--tip", "hand", "--q", "0"), r"tip 'hand' is not a link"),
     (("export", "puma560"), r"choose a format: --urdf"),
-    (("export", "paper-3dof", "--urdf", "--set", "m9=1"), r"'m9' is not a free parameter"),
+    (("export", "paper-3dof", "--urdf", "--set", "m9=1"), r"'m9' is not a parameter"),
     (("coefficients", "scara", "--tip", "x"), r"tip: only a URDF model has a tip"),
 ])
 def test_cli_bad_urdf_input_exits_2_with_one_line(args, match, tmp_path):
