@@ -97,9 +97,9 @@ def decimal_string(x) -> str:
                 return _plain(digits.scaleb(-k))
     if isinstance(x, sp.Float) and x._prec <= 53:
         return repr(float(x))
-    if not x.is_real or not x.is_finite:
-        raise ValueError(f"number: {x} is not a finite real number")
     v = sp.N(x, DIGITS + 10)
+    if not (v.is_Number and v.is_finite):
+        raise ValueError(f"number: {x} is not a finite real number")
     return _plain(Decimal(str(sp.Float(v, DIGITS))))
 
 

@@ -215,8 +215,9 @@ def read_urdf(source, *, tip=None, gravity=(0, 0, -9.81), branches="lock", check
     robot_name = robot.get("name") or os.path.splitext(os.path.basename(where))[0]
     desc = (f"URDF robot {robot_name!r}, chain {root} → {tip}; joints "
             + ", ".join(j.name for j in chain))
-    return Model(model_links, gravity=[exact(x) for x in gravity], name=name or robot_name,
-                 description=desc)
+    if isinstance(gravity, (list, tuple, np.ndarray, sp.MatrixBase)):
+        gravity = [exact(x) for x in gravity]      # −9.81 as −981/100: Q_G stays exact
+    return Model(model_links, gravity=gravity, name=name or robot_name, description=desc)
 
 
 def _source_text(source):
