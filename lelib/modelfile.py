@@ -24,7 +24,8 @@
 
 A string value is a sympy expression; its names become positive real symbols
 (``pi`` is π).  Decimals, in numbers and in expressions, are read as the exact rationals
-they denote (``0.4318`` → ``2159/5000``), so symbolic coefficients cancel exactly.  Every error names the file, the link (1-based) and the field.
+they denote (``0.4318`` → ``2159/5000``), so symbolic coefficients cancel exactly.  Every
+error names the file, the link (1-based) and the field.
 """
 from __future__ import annotations
 

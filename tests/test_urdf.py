@@ -16,13 +16,14 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 import pytest
 import sympy as sp
 
 import lelib
 from lelib.modelfile import model_from_dict
 from lelib.urdf import URDFError, read_urdf, to_urdf
+
+pin = pytest.importorskip("pinocchio")   # the field's URDF reader; installed by the test extra
 
 ROOT = Path(__file__).resolve().parents[1]
 EX = ROOT / "examples" / "models"
