@@ -22,6 +22,8 @@ import warnings
 
 import numpy as np
 
+from .expressions import parse_number
+
 __all__ = ["main", "UsageError"]
 
 
@@ -49,9 +51,9 @@ def _model(spec, sets=(), tip=None):
                 raise UsageError(f"--set {s!r}: expected NAME=VALUE, e.g. --set m3=2.5")
             k, v = s.split("=", 1)
             try:
-                vals[k.strip()] = float(v)
-            except ValueError:
-                raise UsageError(f"--set {s!r}: VALUE must be a number") from None
+                vals[k.strip()] = parse_number(v, where=f"--set {k.strip()}")   # exact, never eval
+            except ValueError as e:
+                raise UsageError(f"{e} (--set NAME=VALUE with a number, e.g. --set m3=2.5)") from None
         m = m.subs(vals)
     return m
 

@@ -34,6 +34,9 @@ _DECIMAL = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 
 #: significant digits of a number that has no exact decimal form (well past double precision)
 DIGITS = 30
+#: digits (and decimal exponent) a number read from text may have: hostile text like
+#: ``1e999999`` is refused instead of building a million-digit integer
+MAX_DIGITS = 400
 
 
 def parse_decimal(text, where="value"):
@@ -44,8 +47,12 @@ def parse_decimal(text, where="value"):
     """
     s = str(text).strip()
     if not _DECIMAL.fullmatch(s):
-        raise ValueError(f"{where}: {str(text)!r} is not a number; write a decimal such as 0.25 "
+        shown = s if len(s) <= 40 else s[:37] + "..."
+        raise ValueError(f"{where}: {shown!r} is not a number; write a decimal such as 0.25 "
                          "or 1e-3")
+    mantissa, _, exponent = s.lower().partition("e")
+    if len(mantissa) > MAX_DIGITS or len(exponent) > 6 or abs(int(exponent or 0)) > MAX_DIGITS:
+        raise ValueError(f"{where}: {s[:40]!r} has more than {MAX_DIGITS} digits")
     f = Fraction(s)
     return sp.Rational(f.numerator, f.denominator)
 

@@ -31,18 +31,18 @@ from __future__ import annotations
 
 import ast
 import re
-from fractions import Fraction
 
 import sympy as sp
 
+from .decimals import MAX_DIGITS, parse_decimal
+
 __all__ = ["parse", "parse_number", "ExpressionError", "MAX_LENGTH", "MAX_DEPTH", "MAX_NODES",
-           "MAX_EXPONENT", "MAX_DIGITS"]
+           "MAX_EXPONENT"]
 
 MAX_LENGTH = 2000        # characters of one expression
 MAX_DEPTH = 40           # nesting of the syntax tree
 MAX_NODES = 400          # nodes of the syntax tree
 MAX_EXPONENT = 16        # |exponent| of a power (physics needs **2, **3, **(1/2))
-MAX_DIGITS = 400         # digits of any number met while building
 
 _FUNCTIONS = {"sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "sqrt": sp.sqrt, "exp": sp.exp}
 _CONSTANTS = {"pi": sp.pi}
@@ -60,7 +60,7 @@ def _fail(where, text, why):
     raise ExpressionError(f"{where}: {shown!r} {why}")
 
 
-def parse(text, symbols, *, where="expression"):
+def parse(text, symbols, *, where="expression", declare=None):
     """The sympy expression written by ``text``, built from the whitelist above.
 
     Parameters
@@ -71,6 +71,9 @@ def parse(text, symbols, *, where="expression"):
         The names the text may use.
     where : str
         Named in every error (e.g. ``"link 2: field 'a'"``).
+    declare : callable name → Symbol, optional
+        Called for a name that is not in ``symbols`` (a model file declares its symbols by
+        using them); without it such a name is an error naming it.
     """
     if isinstance(text, bool):
         raise ExpressionError(f"{where}: expected a number or an expression, got {text!r}")
@@ -97,25 +100,22 @@ def parse(text, symbols, *, where="expression"):
     nodes = sum(1 for _ in ast.walk(tree))
     if nodes > MAX_NODES:
         raise ExpressionError(f"{where}: expression of {nodes} parts; at most {MAX_NODES}")
-    return _Builder(symbols, where, s, not_allowed).build(tree.body, 0)
+    return _Builder(symbols, where, s, not_allowed, declare).build(tree.body, 0)
 
 
 def parse_number(text, *, where="value"):
-    """A real number written as a decimal literal (``0.25``, ``-1e-3``), exact; nothing else."""
-    s = str(text).strip()
-    if not re.fullmatch(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d{1,3})?", s):
-        raise ExpressionError(f"{where}: {str(text)!r} is not a number; write a decimal such as "
-                              "0.25 or 1e-3")
-    mantissa, _, exponent = s.lower().partition("e")
-    if len(mantissa) > MAX_DIGITS or abs(int(exponent or 0)) > MAX_DIGITS:
-        raise ExpressionError(f"{where}: {s[:40]!r} has more than {MAX_DIGITS} digits")
-    f = Fraction(s)
-    return sp.Rational(f.numerator, f.denominator)
+    """A real number written as a decimal literal (``0.25``, ``-1e-3``), exact; nothing else
+    (:func:`lelib.decimals.parse_decimal`)."""
+    try:
+        return parse_decimal(text, where)
+    except ValueError as e:
+        raise ExpressionError(str(e)) from None
 
 
 class _Builder:
-    def __init__(self, symbols, where, text, not_allowed):
+    def __init__(self, symbols, where, text, not_allowed, declare=None):
         self.symbols, self.where, self.text, self.not_allowed = symbols, where, text, not_allowed
+        self.declare = declare
 
     def fail(self, why=None):
         _fail(self.where, self.text, why or self.not_allowed)
@@ -147,6 +147,8 @@ class _Builder:
             if node.id in _CONSTANTS:
                 return _CONSTANTS[node.id]
             if _NAME.match(node.id) and node.id not in _FUNCTIONS and node.id != "Rational":
+                if self.declare is not None:
+                    return self.declare(node.id)
                 allowed = ", ".join(sorted(self.symbols)) or "none"
                 self.fail(f"uses the name {node.id!r}, which is not a symbol of this file "
                           f"(its symbols: {allowed}; declare it under 'parameters')")

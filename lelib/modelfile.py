@@ -32,12 +32,12 @@ from __future__ import annotations
 import inspect
 import json
 import os
-import re
 
 import sympy as sp
 
 from . import bodies
 from .decimals import exact     # decimals are the rationals they denote: exact cancellations
+from .expressions import ExpressionError, parse
 from .model import Link, Model
 
 __all__ = ["read_model_file", "model_from_dict", "ModelFileError"]
@@ -60,43 +60,23 @@ class ModelFileError(ValueError):
 
 
 def _expr(value, where, symbols):
-    if isinstance(value, bool):
-        raise ModelFileError(f"{where}: expected a number or an expression, got {value!r}")
-    if isinstance(value, (int, float)):
+    """A number or an expression of the file, parsed as data (:mod:`lelib.expressions`):
+    names become positive symbols shared across the file, ``pi`` is π, decimals exact."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
         if value != value or value in (float("inf"), float("-inf")):
             raise ModelFileError(f"{where}: must be finite, got {value}")
         return sp.Integer(value) if isinstance(value, int) else exact(value)
-    if isinstance(value, str):
-        table = _SymbolTable(symbols)
-        local = {name: table[name] for name in re.findall(r"[A-Za-z_][A-Za-z_0-9]*", value)}
-        try:
-            e = sp.parse_expr(value, local_dict=local, global_dict=_GLOBALS, evaluate=True)
-        except Exception:
-            raise ModelFileError(f"{where}: cannot read {value!r} as a number or expression") from None
-        if not isinstance(e, sp.Expr):
-            raise ModelFileError(f"{where}: {value!r} is not a scalar expression")
-        return exact(e)
-    raise ModelFileError(f"{where}: expected a number or an expression string, got {type(value).__name__}")
+    if not isinstance(value, (str, bool)):
+        raise ModelFileError(f"{where}: expected a number or an expression string, got "
+                             f"{type(value).__name__}")
 
+    def declare(name):
+        return symbols.setdefault(name, sp.Symbol(name, positive=True))
 
-_GLOBALS = {}
-exec("from sympy import Integer, Float, Rational, Symbol", _GLOBALS)
-
-
-class _SymbolTable:
-    """Names in expressions become positive symbols shared across the file; ``pi`` is π."""
-
-    def __init__(self, symbols):
-        self.symbols = symbols
-
-    def __getitem__(self, key):
-        if key == "pi":
-            return sp.pi
-        if key in ("sin", "cos", "tan", "sqrt", "exp", "Rational"):
-            return getattr(sp, key)
-        if key not in self.symbols:
-            self.symbols[key] = sp.Symbol(key, positive=True)
-        return self.symbols[key]
+    try:
+        return parse(value, symbols, where=where, declare=declare)
+    except ExpressionError as e:
+        raise ModelFileError(str(e)) from None
 
 
 def _vector(value, n, where, symbols):

@@ -98,3 +98,31 @@ def test_model_subs_reads_text_as_data():
     assert lelib.M(arm.subs(m3="5/2"))[2, 2] == sp.Rational(5, 2) * arm.symbol("l3") ** 2
     with pytest.raises(ValueError, match="set: m3: .* is not allowed here"):
         arm.subs(m3="__import__('os').getcwd()")
+
+
+@pytest.mark.parametrize("payload", [
+    "x.subs.__globals__['__builtins__']['__import__']('os').system('touch {marker}')",
+    "(lambda: __import__('os').system('touch {marker}'))()",
+    "9**9**9**9",
+])
+def test_a_hostile_model_file_is_refused_by_the_cli(tmp_path, payload):
+    """``lelib evaluate FILE`` on a model file whose ``a:`` is code: exit code 2, one line,
+    nothing runs (the subprocess's timeout guards against a hang)."""
+    marker = tmp_path / "PWNED"
+    model = tmp_path / "arm.yaml"
+    model.write_text("name: arm\nconvention: dh\nlinks:\n  - joint: revolute\n"
+                     f"    a: \"{payload.format(marker=marker)}\"\n    mass: 1.0\n"
+                     "    com: [0, 0, 0]\n    inertia: [1, 1, 1, 0, 0, 0]\n")
+    r = subprocess.run([sys.executable, "-m", "lelib", "evaluate", str(model), "--q", "0.1"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "link 1: field 'a'" in r.stderr
+    assert not marker.exists()
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "1e999999", "__import__('os')", "1+1"])
+def test_set_values_are_numbers(value):
+    r = subprocess.run([sys.executable, "-m", "lelib", "evaluate", "paper-3dof", "--q", "0", "0", "0",
+                        "--set", f"m3={value}"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "--set m3" in r.stderr

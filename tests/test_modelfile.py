@@ -63,7 +63,7 @@ def _base(**link):
     (dict(inertia=[1, 1, 5, 0, 0, 0]), r"link 1: .*triangle inequality"),
     (dict(inertia=[1, 1]), r"link 1: field 'inertia'"),
     (dict(com=[0, 0]), r"link 1: field 'com': expected 3 values"),
-    (dict(a="2*+*"), r"link 1: field 'a': cannot read"),
+    (dict(a="2*+*"), r"link 1: field 'a': '2\*\+\*' is not an expression"),
     (dict(colour="red"), r"link 1: unknown field\(s\) \['colour'\]"),
     (dict(primitive={"type": "cone", "mass": 1}), r"link 1: .*unknown primitive 'cone'"),
     (dict(pseudo_inertia=[[1, 0], [0, 1]]), r"link 1: give the body as one of"),
