@@ -18,8 +18,10 @@ assignments, the self-checks and the graders can never disagree with the library
   q2 of m11 at q3 = π), ``kind_m11``, ``newton_step`` (from :data:`NEWTON_START`),
   ``kind_s31``.
 
-Symbols are matched by name; the probe ranges follow the model: revolute coordinates
-are angles, prismatic ones lengths, every parameter positive.
+Symbols are matched by name; the probe domains follow the model: revolute coordinates
+are angles and prismatic ones joint coordinates (either sign: ρ = l2 + q2 + l3·cos q3 is
+negative inside the paper's workspace), masses and lengths positive.  A numeric exercise
+states its tolerance; ``digits=3`` accepts a value rounded by hand to 3 significant digits.
 
 >>> get('m311').kind, get('A01').kind
 ('expression', 'expression')
@@ -53,13 +55,17 @@ class Exercise:
     ranges: dict | None = None
     rtol: float = 1e-6
     atol: float = 0.0
+    digits: int | None = None          # numbers: also accept a value rounded to this many digits
     unit: str = ""
     choices: tuple = ()
 
     @property
     def reference(self):
-        """The reference answer (computed by lelib, cached)."""
-        return _reference(self.name)
+        """The reference answer (computed by lelib, cached for the registry's exercises)."""
+        try:
+            return _reference(self.name)
+        except ValueError:           # an exercise made outside the registry: its own build
+            return self.build()
 
     def check(self, answer, *, reveal=False):
         """Check ``answer`` with :mod:`lelib.teach.checker`; returns a :class:`CheckResult`."""
@@ -70,10 +76,10 @@ class Exercise:
                                             name=self.name, reveal=reveal)
         if self.kind == "number":
             return checker.check_number(answer, ref, rtol=self.rtol, atol=self.atol, name=self.name,
-                                        unit=self.unit, reveal=reveal)
+                                        unit=self.unit, reveal=reveal, digits=self.digits)
         if self.kind == "array":
             return checker.check_array(answer, ref, rtol=self.rtol, atol=self.atol, name=self.name,
-                                       unit=self.unit, reveal=reveal)
+                                       unit=self.unit, reveal=reveal, digits=self.digits)
         if self.kind == "choice":
             return checker.check_choice(answer, ref, self.choices, name=self.name, reveal=reveal)
         raise ValueError(f"exercise {self.name}: unknown kind {self.kind!r}")
@@ -109,9 +115,10 @@ CRITICAL_CHOICES = ("minimum", "maximum", "saddle", "degenerate")
 
 def _paper_ranges():
     m = _paper()
-    r = {s.name: "positive" for s in m.parameters}
+    r = {s.name: "mass" if s.name.startswith("m") else "positive" if s.name == "g" else "length"
+         for s in m.parameters}
     for q, kind in zip(m.q, m.kinds):
-        r[q.name] = "angle" if kind == "revolute" else "length"
+        r[q.name] = "angle" if kind == "revolute" else "coordinate"
     return r
 
 

@@ -1,14 +1,21 @@
-"""Diagnosing a wrong answer: sign, constant factor, extra, missing or mis-signed terms,
-missing or extra dependence — said without showing the reference."""
+"""Diagnosing a wrong answer — sign, constant factor, rounded decimals, a branch that agrees only
+on part of the domain, one wrong edit (:mod:`.edits`: sin↔cos, angle, length, power), extra,
+missing or mis-signed terms, missing or extra dependence — said without showing the
+reference.  The last resort says, at one sample pose, what the answer's value is and how the
+right value compares with it."""
 from __future__ import annotations
 
 import itertools
+import re
+from fractions import Fraction
 
 import numpy as np
 import sympy as sp
 
+from .edits import find_edit
 from .normalize import natural
-from .probe import close, terms
+from .probe import BRANCHING, branch_args, close, numeric_function, terms
+from .result import code
 
 __all__ = ["diagnose", "vars_of", "fmt_vars"]
 
@@ -42,7 +49,7 @@ def _extra_terms(own, probe, a, r, big):
         for S in itertools.combinations(range(len(own)), k):
             if close(a - U[list(S)].sum(axis=0), r, big + np.abs(U[list(S)]).sum(axis=0), rtol=1e-8):
                 shown = [sp.sstr(own[j]) for j in S]
-                what = "term " + shown[0] if k == 1 else "terms " + ", ".join(shown)
+                what = "term " + code(shown[0]) if k == 1 else "terms " + ", ".join(map(code, shown))
                 return ("extra_term", f"it has {'an extra' if k == 1 else str(k) + ' extra'} "
                                       f"{what} that should not be there.", {"terms": shown})
     return None
@@ -74,9 +81,9 @@ def _term_sign_or_factor(ua, U, tr, T, a, r, big):
                     if any(close(U[i], -T[j], big, rtol=1e-8) for j in S)]
             vs = sorted({v for j in S for v in vars_of(tr[j])}, key=natural)
             if k == 1:
-                where = f"your term {mine[0]}" if mine else f"the term involving {fmt_vars(vs)}"
+                where = f"your term {code(mine[0])}" if mine else f"the term involving {fmt_vars(vs)}"
                 return "term_sign", f"{where} has the wrong sign.", {"variables": vs}
-            where = (f"your terms {', '.join(mine)}" if len(mine) == 2
+            where = (f"your terms {', '.join(map(code, mine))}" if len(mine) == 2
                      else f"two terms (involving {fmt_vars(vs)})")
             return "term_sign", f"{where} have the wrong sign.", {"variables": vs, "count": 2}
     for j in range(len(tr)):
@@ -86,14 +93,137 @@ def _term_sign_or_factor(ua, U, tr, T, a, r, big):
             vs = vars_of(tr[j])
             mine = [sp.sstr(u) for i, u in enumerate(ua)
                     if close(U[i], (1 - d[0]) * T[j], big, rtol=1e-8)]
-            where = f"your term {mine[0]}" if mine else f"the term involving {fmt_vars(vs)}"
+            where = f"your term {code(mine[0])}" if mine else f"the term involving {fmt_vars(vs)}"
             return "term_factor", f"{where} has the wrong numerical factor.", {"variables": vs}
     return None
 
 
 
-def diagnose(ans, ref, probe, a, r, name):
-    """(kind, text, details) for a numerically wrong scalar answer."""
+def _decimal(ans, ref, probe, r, big):
+    """The answer is right once its rounded decimals (0.333) are the fractions they stand for."""
+    floats = sorted(ans.atoms(sp.Float), key=float)
+    if not floats:
+        return None
+    sub = {}
+    for f in floats:
+        x = float(f)
+        digits = re.sub(r"e.*$", "", repr(abs(x))).partition(".")[2]
+        unit = 10.0 ** -max(len(digits), 1)
+        best = None
+        for den in range(1, 1001):
+            num = round(x * den)
+            if abs(num / den - x) <= unit:
+                best = sp.Rational(num, den)
+                break
+        sub[f] = best if best is not None else sp.Rational(Fraction(x).limit_denominator(10 ** 6))
+    cand = ans.xreplace(sub)
+    try:
+        c = probe.eval([cand])[0]
+    except Exception:
+        return None
+    if not close(c, r, big, rtol=1e-8):
+        return None
+    rounded = [f for f in floats if sub[f] != sp.nsimplify(f, rational=True)]
+    shown = ", ".join(f"`{float(f):g}`" for f in (rounded or floats))
+    return ("decimal", f"it is right except for the rounded decimal number(s) {shown}: write exact "
+                       "fractions (in Python `1/3` is the float 0.333…; write `sp.Rational(1, 3)`, or "
+                       "put a symbol first, as in `m2/3`).", {"decimals": [float(f) for f in floats]})
+
+
+def _branch(ans, ref, probe, a, r, scale):
+    """Abs, sign, Piecewise … that make the answer agree with the reference only where some
+    expression has one sign."""
+    own = [n for n in sp.preorder_traversal(ans) if isinstance(n, BRANCHING)]
+    own += [n for n in sp.preorder_traversal(ans)
+            if n.is_Pow and n.exp.is_Rational and not n.exp.is_Integer and n.exp.q % 2 == 0]
+    if not own:
+        return None
+    agree = np.abs(a - r) <= 1e-8 * scale + 1e-12
+    if agree.all() or not agree.any():
+        return None
+    for node in own:
+        if ref.has(node):
+            continue
+        for u in branch_args(node):
+            v = probe.eval([u])[0]
+            for side, word in ((1, "positive"), (-1, "negative")):
+                if np.all(side * v[agree] >= 0) and np.any(side * v[~agree] < 0):
+                    return ("branch", f"it agrees with the right answer only where {code(u)} is "
+                                      f"{word}: check {code(node)} (joint coordinates and angles "
+                                      "take either sign).", {"argument": sp.sstr(u), "node": sp.sstr(node)})
+    return ("branch", f"it agrees with the right answer only for some values of the symbols: check "
+                      f"{code(own[0])}.", {"node": sp.sstr(own[0])})
+
+
+def _num(x):
+    return "0" if x == 0 else f"{x:.3g}".replace("e+0", "e").replace("e-0", "e-")
+
+
+def _pose(ans, ref, probe):
+    """A sample pose, rounded, with the answer's value there and how the right value compares."""
+    syms = [s for s in probe.syms if s in ans.free_symbols | ref.free_symbols]
+    if not ref.free_symbols:         # a constant: its value at a pose would be the answer
+        return None
+    idx = [probe.syms.index(s) for s in syms]
+    f = numeric_function(syms, [ans, ref])
+    coords = {"angle", "coordinate", "real"}
+    best = None
+    for k in range(probe.n_core):
+        pose = {}
+        for s, i in zip(syms, idx):
+            v = float(probe.values[i][k])
+            kind = probe.kinds[i]
+            v = round(v, 1)
+            if not (isinstance(kind, str) and kind in coords) and not isinstance(kind, tuple):
+                v = max(v, 0.1)
+            if isinstance(kind, tuple):
+                v = min(max(v, kind[0]), kind[1])
+            pose[s] = v
+        with np.errstate(all="ignore"):
+            try:
+                av, rv = (float(x) for x in f(*pose.values()))
+            except Exception:
+                continue
+        if not (np.isfinite(av) and np.isfinite(rv)) or abs(rv) < 1e-6 or abs(av - rv) < 1e-3 * abs(rv):
+            continue
+        best = (pose, av, rv)
+        if abs(av) >= 1e-6:
+            break
+    if best is None:
+        return None
+    pose, av, rv = best
+    first = [s for s, i in zip(syms, idx) if probe.kinds[i] in ("angle", "coordinate")]
+    rest = [s for s in syms if s not in first]
+    at = ", ".join(f"{s.name} = {_num(pose[s])}" for s in first)
+    w = ", ".join(f"{s.name} = {_num(pose[s])}" for s in rest)
+    where = f"at {at}" + (f" (with {w})" if w else "") if at else f"at {w}"
+    sign = "negative" if rv < 0 else "positive"
+    if abs(av) < 1e-9:
+        rel = f"the right value is {sign}"
+    else:
+        rel = f"the right value is {'also ' if (av > 0) == (rv > 0) else ''}{sign}"
+        q = abs(rv) / abs(av)
+        if 0.95 <= q <= 1.05:
+            mag = "about as large"
+        elif 1.8 <= q <= 2.2:
+            mag = "about twice as large"
+        elif 0.45 <= q <= 0.55:
+            mag = "about half as large"
+        elif q > 1:
+            mag = f"about {q:.2g} times as large"
+        else:
+            mag = f"about {1 / q:.2g} times smaller"
+        rel += f" and {mag}"
+    text = f"{where} your expression is {_num(av)}; {rel}"
+    return text, {"pose": {s.name: pose[s] for s in syms}, "value": av}
+
+
+def diagnose(ans, ref, probe, a, r, name, hide_zero=False):
+    """(kind, text, details) for a numerically wrong scalar answer.
+
+    ``hide_zero``: say nothing that tells the reference is 0 (a matrix entry: where a matrix
+    has its zeros is part of the answer).
+    """
     scale = np.maximum(np.abs(r), np.abs(a)) + 1e-300
     if not np.all(np.isfinite(a)):
         return ("not_finite", "it is undefined (division by zero, log or sqrt of a negative "
@@ -103,6 +233,8 @@ def diagnose(ans, ref, probe, a, r, name):
     if az and not rz:
         return "wrong", "your answer is 0, but this quantity does not vanish.", {}
     if rz:
+        if hide_zero:
+            return "wrong", "it is not equal to the right answer.", {}
         return "wrong", "it should not contain any of the terms it has.", {}
     # whole-answer sign and constant factor
     if close(a, -r, scale, rtol=1e-8):
@@ -112,15 +244,21 @@ def diagnose(ans, ref, probe, a, r, name):
     if ratio.size and np.all(np.abs(ratio - ratio[0]) <= 1e-8 * np.abs(ratio[0])):
         return "factor", "it is off by a constant factor.", {}
 
+    tr = terms(ref)
+    T = probe.eval(tr) if 0 < len(tr) <= _MAX_TERMS else None
+    big = scale + (np.max(np.abs(T), axis=0) if T is not None and len(T) else 0.0)
+    for find in (lambda: _decimal(ans, ref, probe, r, big),
+                 lambda: _branch(ans, ref, probe, a, r, scale),
+                 lambda: find_edit(ans, ref, probe, r, big)):
+        found = find()
+        if found:
+            return found
+
     # term level: the student's own terms (as written, then expanded) and the reference's
     # (never shown)
     written = list(sp.Add.make_args(ans))
     ua = terms(ans)
-    tr = terms(ref)
-    found = None
-    if 0 < len(ua) <= _MAX_TERMS and 0 < len(tr) <= _MAX_TERMS:
-        T = probe.eval(tr)
-        big = scale + np.max(np.abs(T), axis=0)
+    if 0 < len(ua) <= _MAX_TERMS and T is not None:
         for own in ([written] if len(written) > 1 else []) + [ua]:
             found = _extra_terms(own, probe, a, r, big)
             if found:
@@ -150,12 +288,16 @@ def diagnose(ans, ref, probe, a, r, name):
     if extra:
         return ("extra_dependence", f"it depends on {fmt_vars(extra)}, but it should not.",
                 {"variables": extra})
-    if 0 < len(ua) <= _MAX_TERMS and 0 < len(tr) <= _MAX_TERMS:
+    if 0 < len(ua) <= _MAX_TERMS and T is not None:
         found = _missing_terms(tr, T, a, r, big, kmin=2, kmax=3)
         if found:
             return found
     hint = ""
     if ans.atoms(sp.Float):
-        hint = (" (It contains decimal numbers; write exact fractions such as l2**2/3 or "
-                "sp.Rational(1, 12).)")
-    return "wrong", "it is not equal to the right answer." + hint, {}
+        hint = (" (It contains decimal numbers; write exact fractions such as `sp.Rational(1, 3)` "
+                "or put a symbol first, as in `m2/3`.)")
+    pose = _pose(ans, ref, probe)
+    if pose is None:
+        return "wrong", "it is not equal to the right answer." + hint, {}
+    text, det = pose
+    return "wrong", f"it is not equal to the right answer: {text}." + hint, det

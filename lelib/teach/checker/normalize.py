@@ -2,6 +2,7 @@
 or a number in the reference's own symbols — or a clear message saying why it is not one."""
 from __future__ import annotations
 
+import difflib
 import numbers
 import re
 
@@ -12,7 +13,7 @@ from .result import type_error
 from .timelimit import Timeout, time_limit
 
 __all__ = ["describe", "symbol_list", "natural", "as_scalar_expr", "canonical", "as_matrix",
-           "allowed_symbols", "as_float"]
+           "allowed_symbols", "as_float", "suggest"]
 
 
 def describe(x):
@@ -21,8 +22,8 @@ def describe(x):
     if isinstance(x, bool):
         return f"the boolean {x}"
     if isinstance(x, str):
-        s = x if len(x) <= 40 else x[:37] + "..."
-        return f"the string {s!r}"
+        s = x if len(x) <= 40 else x[:37] + "…"
+        return f"the string `{s!r}`" if "`" not in s else f"the string {s!r}"
     if isinstance(x, numbers.Number) or isinstance(x, np.number):
         t = type(x).__name__
         return f"the number {x!r} ({'an' if t[0] in 'aeiou' else 'a'} {t})"
@@ -84,7 +85,7 @@ def as_scalar_expr(answer, name, ref_is_constant):
                 pass
             if answer.has(sp.Integral, sp.Derivative, sp.Sum):
                 return None, type_error(name, "contains an unevaluated integral, derivative or sum; "
-                                               "evaluate it (.doit()) before assigning.")
+                                               "evaluate it (`.doit()`) before assigning.")
         return answer, None
     if callable(answer):
         return None, type_error(name, f"got {describe(answer)}; call it, or assign the expression "
@@ -97,19 +98,77 @@ def canonical(expr, allowed, name):
     undef = sorted({type(f).__name__ if not hasattr(f, "func") else str(f.func)
                     for f in expr.atoms(sp.core.function.AppliedUndef)})
     if undef:
-        return None, type_error(name, f"uses undefined function(s) {', '.join(undef)}; only sympy's "
-                                       "functions (sin, cos, sqrt …) are known here.",
-                                 "undefined_function")
+        what = ("the undefined function " if len(undef) == 1 else "the undefined functions ") + \
+            ", ".join(f"`{u}`" for u in undef)
+        r = type_error(name, f"uses {what}; only sympy's functions (`sp.sin`, `sp.cos`, `sp.sqrt` …) "
+                             "are known here.", "undefined_function")
+        r.details["functions"] = undef
+        return None, r
     names = {s.name: s for s in expr.free_symbols if isinstance(s, sp.Symbol)}
     unknown = sorted(set(names) - set(allowed), key=natural)
     if unknown:
-        r = type_error(name, f"uses undefined symbol(s) {' '.join(unknown)}; use only "
-                              f"{symbol_list(allowed)}.", "undefined_symbol")
-        r.details["symbols"] = unknown
-        return None, r
+        return None, _unknown_symbols(name, unknown, allowed)
     if any(not isinstance(s, sp.Symbol) for s in expr.free_symbols):
         return None, type_error(name, "contains objects that are not plain symbols.", "undefined_symbol")
     return expr.xreplace({s: allowed[n] for n, s in names.items()}), None
+
+
+# how a symbol's name is mistyped: case, an index written l_3 or l_{3}, a Greek letter for the
+# joint coordinate q (θ3, theta3), spaces
+_GREEK = {"theta": "q", "θ": "q", "phi": "q", "φ": "q", "varphi": "q", "vartheta": "q",
+          "mu": "m", "μ": "m", "ell": "l", "ℓ": "l"}
+
+
+_SUBSCRIPTS = str.maketrans("₀₁₂₃₄₅₆₇₈₉", "0123456789")
+
+
+def _plain(name):
+    n = re.sub(r"[\s_{}\\^]", "", name.translate(_SUBSCRIPTS)).lower()
+    for g, r in sorted(_GREEK.items(), key=lambda kv: -len(kv[0])):
+        if n.startswith(g):
+            return r + n[len(g):]
+    return n
+
+
+def suggest(unknown, allowed):
+    """The allowed names an unknown symbol's name most likely stands for (possibly none)."""
+    allowed = sorted(allowed, key=natural)
+    plain = _plain(unknown)
+    same = [a for a in allowed if _plain(a) == plain]
+    if same:
+        return same
+    if plain.isalpha():                      # a bare letter: its indexed symbols (l → l1 l2 l3)
+        indexed = [a for a in allowed if re.fullmatch(re.escape(plain) + r"\d+", a.lower())]
+        if indexed:
+            return indexed
+    by_plain = {_plain(a): a for a in allowed}
+    near = difflib.get_close_matches(plain, list(by_plain), n=3, cutoff=0.6)
+    return [by_plain[n] for n in near]
+
+
+def _or_list(names):
+    names = [f"`{n}`" for n in names]
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " or " + names[-1]
+
+
+def _unknown_symbols(name, unknown, allowed):
+    """The message for symbols of names the exercise does not define, each with a suggestion."""
+    hints = {u: suggest(u, allowed) for u in unknown}
+    shown = [f"`{u}`" for u in unknown]
+    what = ("the symbol " + shown[0] + ", which is" if len(shown) == 1
+            else "the symbols " + ", ".join(shown[:-1]) + " and " + shown[-1] + ", which are")
+    text = f"uses {what} not defined for this exercise"
+    meant = [u for u in unknown if hints[u]]
+    if len(unknown) == 1 and meant:
+        text += f"; did you mean {_or_list(hints[unknown[0]])}?"
+    elif meant:
+        text += "; did you mean " + ", ".join(f"{_or_list(hints[u])} for `{u}`" for u in meant) + "?"
+    else:
+        text += "."
+    r = type_error(name, f"{text} The symbols here are {symbol_list(allowed)}.", "undefined_symbol")
+    r.details["symbols"] = unknown
+    r.details["suggestions"] = {u: h for u, h in hints.items() if h}
+    return r
 
 
 def as_matrix(answer, shape, name):
