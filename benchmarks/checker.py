@@ -1,6 +1,6 @@
 """Speed of the answer checker on the 15 coefficients of problem set 3.
 
-    python benchmarks/checker.py [--repeat 5] [--json]
+    python benchmarks/checker.py [--repeat 5] [--json] [--names m311 s331 …]
 
 Each of the paper's 15 printed coefficients (section 3 of the paper, as problem set 3 asks for
 them) is checked three ways: the printed form (a right answer, as a student types it), its
@@ -56,12 +56,15 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--json", action="store_true", help="print JSON instead of the table")
+    ap.add_argument("--names", nargs="*", help="only these coefficients (default: all 15)")
     args = ap.parse_args(argv)
     from lelib.teach import exercises
     from lelib.teach.checker import check
 
     rows = []
     for name, right in printed().items():
+        if args.names and name not in args.names:
+            continue
         ref = exercises.reference(name)
         check(name, right)                                 # warm: imports, lambdify caches
         t_ok = _median(lambda: check(name, right), args.repeat)

@@ -18,8 +18,8 @@ PUMA 560, N = 10⁴, M + S + K + Q_G against crba + computeCoriolisMatrix +
 computeGeneralizedGravity), ``growth_exponent`` and ``targets``.
 
 ``--quick`` (under two minutes) uses fewer repeats; ``--smoke`` (seconds) only proves the
-script works; ``--all`` also runs ``benchmarks/analysis.py`` and ``benchmarks/grading.py``
-when present.  See benchmarks/README.md (OPENBLAS_CORETYPE note included).
+script works; ``--all`` also runs ``benchmarks/analysis.py``, ``benchmarks/grading.py`` and
+``benchmarks/checker.py`` when present.  See benchmarks/README.md (OPENBLAS_CORETYPE note included).
 """
 from __future__ import annotations
 
@@ -372,8 +372,9 @@ def symbolic(cfg):
 def extras(quick):
     """``--all``: the other helpers' standalone benchmark scripts, when present."""
     out = {}
-    args = {"analysis.py": [], "grading.py": ["--students", "8"] if quick else []}
-    for name in ("analysis.py", "grading.py"):
+    args = {"analysis.py": [], "grading.py": ["--students", "8"] if quick else [],
+            "checker.py": ["--repeat", "2"] if quick else []}
+    for name in ("analysis.py", "grading.py", "checker.py"):
         path = HERE / name
         if not path.exists():
             out[name] = {"status": "absent"}

@@ -739,6 +739,19 @@ def test_probing_is_reproducible_and_respects_ranges():
         check_expression(l2, l2, ranges={"l2": "weird"})
 
 
+def test_the_checker_benchmark_runs():
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+    script = Path(__file__).resolve().parent.parent / "benchmarks" / "checker.py"
+    out = subprocess.run([sys.executable, str(script), "--repeat", "1", "--json", "--names", "s221", "m311"],
+                         capture_output=True, text=True, check=True).stdout
+    rows = json.loads(out)
+    assert [r["name"] for r in rows] == ["m311", "s221"]
+    assert all(r[k] > 0 for r in rows for k in ("right_s", "expanded_s", "sign_s", "swapped_s", "simplify_s"))
+
+
 @pytest.mark.parametrize("module", ["checker", "exercises", "answers"])
 def test_docstring_examples(module):
     import doctest

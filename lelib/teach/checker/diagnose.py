@@ -98,7 +98,6 @@ def _term_sign_or_factor(ua, U, tr, T, a, r, big):
     return None
 
 
-
 def _decimal(ans, ref, probe, r, big):
     """The answer is right once its rounded decimals (0.333) are the fractions they stand for."""
     floats = sorted(ans.atoms(sp.Float), key=float)
@@ -131,26 +130,28 @@ def _decimal(ans, ref, probe, r, big):
 
 
 def _branch(ans, ref, probe, a, r, scale):
-    """Abs, sign, Piecewise … that make the answer agree with the reference only where some
-    expression has one sign."""
-    own = [n for n in sp.preorder_traversal(ans) if isinstance(n, BRANCHING)]
-    own += [n for n in sp.preorder_traversal(ans)
-            if n.is_Pow and n.exp.is_Rational and not n.exp.is_Integer and n.exp.q % 2 == 0]
+    """Abs, sign, Piecewise … (not in the reference) that make the answer agree with it only
+    where some expression has one sign."""
+    own = [n for n in sp.preorder_traversal(ans) if isinstance(n, BRANCHING)
+           or (n.is_Pow and n.exp.is_Rational and not n.exp.is_Integer and n.exp.q % 2 == 0)]
+    own = [n for n in own if not ref.has(n)]
     if not own:
         return None
     agree = np.abs(a - r) <= 1e-8 * scale + 1e-12
     if agree.all() or not agree.any():
         return None
+    coords = {s for s, k in zip(probe.syms, probe.kinds) if k in ("angle", "coordinate", "real")}
     for node in own:
-        if ref.has(node):
-            continue
         for u in branch_args(node):
             v = probe.eval([u])[0]
-            for side, word in ((1, "positive"), (-1, "negative")):
+            for side in (1, -1):
                 if np.all(side * v[agree] >= 0) and np.any(side * v[~agree] < 0):
-                    return ("branch", f"it agrees with the right answer only where {code(u)} is "
-                                      f"{word}: check {code(node)} (joint coordinates and angles "
-                                      "take either sign).", {"argument": sp.sstr(u), "node": sp.sstr(node)})
+                    pos = u if side > 0 else -u              # said as "where … is positive"
+                    why = (" (joint coordinates and angles take either sign)"
+                           if u.free_symbols & coords else "")
+                    return ("branch", f"it agrees with the right answer only where {code(pos)} is "
+                                      f"positive: check {code(node)}{why}.",
+                            {"argument": sp.sstr(pos), "node": sp.sstr(node)})
     return ("branch", f"it agrees with the right answer only for some values of the symbols: check "
                       f"{code(own[0])}.", {"node": sp.sstr(own[0])})
 
