@@ -254,8 +254,9 @@ def quick_zero(d, seconds=0.5):
     if d == 0:
         return True
     try:
-        if sp.count_ops(d) > 400:
-            return False
+        if sp.count_ops(d) > 400 or any(p.base.is_Add and p.exp.is_Integer and abs(p.exp) > 6
+                                        for p in d.atoms(sp.Pow)):
+            return False             # expanding it could cost more than probing (no alarm off the main thread)
         with time_limit(seconds):
             return sp.expand(d) == 0
     except Timeout:
