@@ -3,14 +3,13 @@
     python benchmarks/checker.py [--repeat 5] [--json] [--names m311 s331 …]
 
 Each of the paper's 15 printed coefficients (section 3 of the paper, as problem set 3 asks for
-them) is checked three ways: the printed form (a right answer, as a student types it), its
-negative (a sign error), the printed form with ``sin`` and ``cos`` exchanged (a wrong answer
-that needs a diagnosis) and the printed form expanded (a right answer that is not the
-reference's form).  The reference measured in the same run is the naive check
-``sympy.simplify(expanded - reference) == 0``.  Every check runs in a fresh
-exercise object but with the references cached (computing them is not the checker's cost);
-sympy's own cache is cleared before every timed call.
-The script prints figures and ratios; it asserts nothing.
+them) is checked four ways: the printed form (a right answer, as a student types it), the
+same expanded (a right answer that is not the reference's form), its negative (a sign error)
+and the printed form with ``sin`` and ``cos`` exchanged (a wrong answer that needs a
+diagnosis).  The reference measured in the same run is the naive check
+``sympy.simplify(expanded - reference) == 0``.  The references are computed beforehand
+(that is lelib's cost, not the checker's); sympy's own cache is cleared before every timed
+call.  The script prints figures and ratios; it asserts nothing.
 """
 from __future__ import annotations
 
@@ -72,8 +71,9 @@ def main(argv=None):
         t_swap = _median(lambda: check(name, _swap(right)), args.repeat)
         t_exp = _median(lambda: check(name, sp.expand(right)), args.repeat)
         t_ref = _median(lambda: sp.simplify(sp.expand(right) - ref) == 0, args.repeat)
-        rows.append({"name": name, "right_s": t_ok, "expanded_s": t_exp, "sign_s": t_sign, "swapped_s": t_swap,
-                     "simplify_s": t_ref, "ratio_expanded_vs_simplify": t_exp / t_ref})
+        rows.append({"name": name, "right_s": t_ok, "expanded_s": t_exp, "sign_s": t_sign,
+                     "swapped_s": t_swap, "simplify_s": t_ref,
+                     "ratio_expanded_vs_simplify": t_exp / t_ref})
     if args.json:
         print(json.dumps(rows, indent=1))
         return

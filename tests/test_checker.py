@@ -277,7 +277,8 @@ WRONG = [
     # missing, extra, mis-signed, mis-scaled terms
     ("m211", m2 * (l2 ** 2 / 3 + l2 * q2 + q2 ** 2 + a2 ** 2 / 12), "extra_term",
      "it has an extra term `l2*m2*q2` that should not be there."),
-    ("k312", -m3 * l3 * RHO * S(q3) + m2, "extra_term", "it has an extra term `m2` that should not be there."),
+    ("k312", -m3 * l3 * RHO * S(q3) + m2, "extra_term",
+     "it has an extra term `m2` that should not be there."),
     ("m211", m2 * (l2 ** 2 / 3 + q2 ** 2), "missing_term", "a term is missing (involving a2 and m2)."),
     ("m211", m2 * (l2 ** 2 / 3 + a2 ** 2 / 12 + q2 ** 2 / 2), "term_factor",
      "your term `m2*q2**2/2` has the wrong numerical factor."),
@@ -299,6 +300,28 @@ def test_wrong_answers_get_specific_feedback(name, answer, kind, text):
     assert r.details["kind"] == kind, r.message
     assert kind in KINDS
     assert r.message == f"{name} is not right: {text}"
+
+
+PLANAR = [   # the tip's x of a planar 2R arm, as notebook 01 asks for it
+    (l1 * C(q1 + q2) + l2 * C(q1 + q2), "argument",
+     "in your term `l1*cos(q1 + q2)`, the angle is wrong: `q1 + q2` where `q1` belongs (in "
+     "`cos(q1 + q2)`)."),
+    (l1 * C(q1) + l2 * C(q2), "argument", "the angle is wrong: `q2` where `q1 + q2` belongs (in `cos(q2)`)."),
+    (l1 * C(q1) + l2 * C(q1 - q2), "argument",
+     "the angle is wrong: `q1 - q2` where `q1 + q2` belongs (in `cos(q1 - q2)`)."),
+    (l1 * S(q1) + l2 * C(q1 + q2), "sin_cos", "sin and cos are swapped: `sin(q1)` where `cos(q1)` belongs."),
+    (l1 * C(q1) + l1 * C(q1 + q2), "length",
+     "in your term `l1*cos(q1 + q2)`, a length is wrong: `l1` where `l2` belongs."),
+    (2 * l1 * C(q1) + l2 * C(q1 + q2), "term_factor", "your term `2*l1*cos(q1)` has the wrong numerical factor."),
+    (l1 * C(q1) ** 2 + l2 * C(q1 + q2), "power",
+     "your term `l1*cos(q1)**2` has `cos(q1)**2` where `cos(q1)` belongs (a factor `cos(q1)` too many)."),
+]
+
+
+@pytest.mark.parametrize("answer,kind,text", PLANAR)
+def test_wrong_angles_and_lengths_of_a_planar_arm(answer, kind, text):
+    r = check_expression(answer, l1 * C(q1) + l2 * C(q1 + q2), name="x of the tip")
+    assert (r.details["kind"], r.message) == (kind, f"x of the tip is not right: {text}")
 
 
 def test_the_last_resort_names_a_pose_and_how_the_right_value_compares():

@@ -348,8 +348,8 @@ def check_choice(answer, reference, choices, *, name="answer", reveal=False):
     rev = str(reference) if reveal else None
     listed = ", ".join(f"`{c!r}`" for c in choices)
     if not isinstance(answer, str) or norm(answer) not in opts:
-        text = (f"got {describe(answer)}; expected one of the strings {listed}." if not isinstance(answer, str)
-                else f"{code(repr(answer))} is not one of {listed}.")
+        text = (f"{code(repr(answer))} is not one of {listed}." if isinstance(answer, str)
+                else f"got {describe(answer)}; expected one of the strings {listed}.")
         return _with_reveal(type_error(name, text), rev)
     ok = norm(answer) == norm(reference)
     return result(ok, name, "" if ok else "that is not the right choice.", "ok" if ok else "wrong", rev)

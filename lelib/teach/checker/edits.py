@@ -129,7 +129,8 @@ def _sin_cos(ans, r, big):
             if p >= 2 and _fits(a - ans.U0[i] + ans.U0[i] * f, r, big):
                 where = "your answer" if len(ans.written) == 1 else f"your term {code(w)}"
                 return ("sin_cos", f"sin and cos are swapped in one factor: {where} has {code(t ** p)} "
-                                   f"where {code(t ** (p - 1) * s)} belongs.", {"atoms": [[sp.sstr(t), sp.sstr(s)]]})
+                                   f"where {code(t ** (p - 1) * s)} belongs.",
+                        {"atoms": [[sp.sstr(t), sp.sstr(s)]]})
     return None
 
 
@@ -205,8 +206,9 @@ def _parameters(ans, r, big):
                  and _is_length(t, kind[t]) == length and _is_mass(t, kind[t]) == _is_mass(s, k)]
         # in a term proportional to s, c·s for s is a wrong numerical factor of the term
         linear = {i for i, w in enumerate(ans.written) if _proportional(w, s)}
+        scaled = [] if all(i in linear for i, w in enumerate(ans.written) if w.has(s)) else _SCALES
         x = probe.values[idx[s]]
-        for repl, v in [(c * s, float(c) * x) for c in _SCALES] + [(t, probe.values[idx[t]]) for t in peers]:
+        for repl, v in [(c * s, float(c) * x) for c in scaled] + [(t, probe.values[idx[t]]) for t in peers]:
             vals = list(probe.values)
             vals[idx[s]] = v
             where = _try(ans, ans.terms_at(vals), r, big, skip=linear if repl.is_Mul else ())

@@ -23,9 +23,9 @@ import sympy as sp
 
 from .timelimit import Timeout, time_limit
 
-__all__ = ["RANGES", "DOMAINS", "N_PROBES", "RTOL", "ATOL", "numeric_function", "kind_of", "range_of", "seed_of", "Probe",
-           "close", "terms", "BRANCHING", "branch_args", "quick_zero", "proved_zero", "high_precision_zero",
-           "floats_to_rationals"]
+__all__ = ["RANGES", "DOMAINS", "N_PROBES", "RTOL", "ATOL", "numeric_function", "kind_of", "range_of",
+           "seed_of", "Probe", "close", "terms", "BRANCHING", "branch_args", "quick_zero", "proved_zero",
+           "high_precision_zero", "floats_to_rationals"]
 
 #: Typical probe ranges by kind (the core points); ``(lo, hi)`` tuples are accepted anywhere a
 #: kind is, and then they are the symbol's whole domain.
@@ -256,7 +256,7 @@ def quick_zero(d, seconds=0.5):
     try:
         if sp.count_ops(d) > 400 or any(p.base.is_Add and p.exp.is_Integer and abs(p.exp) > 6
                                         for p in d.atoms(sp.Pow)):
-            return False             # expanding it could cost more than probing (no alarm off the main thread)
+            return False             # expanding could cost more than probing (no alarm off the main thread)
         with time_limit(seconds):
             return sp.expand(d) == 0
     except Timeout:
