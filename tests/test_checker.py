@@ -138,6 +138,7 @@ def test_a_rounded_decimal_is_not_the_fraction(coefficient):
     r = check("m211", coefficient * m2 * l2 ** 2 + m2 * a2 ** 2 / 12 + m2 * q2 ** 2)
     assert not r.ok and r.details["kind"] == "decimal", r.message
     assert f"rounded decimal number(s) `{coefficient:g}`" in r.message and "exact" in r.message
+    assert check_expression(coefficient, sp.Rational(1, 3), name="c").details["kind"] == "decimal"
 
 
 def test_symbolic_confirmation_rejects_a_tiny_difference():

@@ -237,6 +237,12 @@ def diagnose(ans, ref, probe, a, r, name, hide_zero=False):
         if hide_zero:
             return "wrong", "it is not equal to the right answer.", {}
         return "wrong", "it should not contain any of the terms it has.", {}
+    tr = terms(ref)
+    T = probe.eval(tr) if 0 < len(tr) <= _MAX_TERMS else None
+    big = scale + (np.max(np.abs(T), axis=0) if T is not None and len(T) else 0.0)
+    found = _decimal(ans, ref, probe, r, big)          # 0.333 for 1/3 is also a "factor"
+    if found:
+        return found
     # whole-answer sign and constant factor
     if close(a, -r, scale, rtol=1e-8):
         return "sign", "the sign is wrong.", {}
@@ -245,11 +251,7 @@ def diagnose(ans, ref, probe, a, r, name, hide_zero=False):
     if ratio.size and np.all(np.abs(ratio - ratio[0]) <= 1e-8 * np.abs(ratio[0])):
         return "factor", "it is off by a constant factor.", {}
 
-    tr = terms(ref)
-    T = probe.eval(tr) if 0 < len(tr) <= _MAX_TERMS else None
-    big = scale + (np.max(np.abs(T), axis=0) if T is not None and len(T) else 0.0)
-    for find in (lambda: _decimal(ans, ref, probe, r, big),
-                 lambda: _branch(ans, ref, probe, a, r, scale),
+    for find in (lambda: _branch(ans, ref, probe, a, r, scale),
                  lambda: find_edit(ans, ref, probe, r, big)):
         found = find()
         if found:
