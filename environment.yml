@@ -20,6 +20,7 @@ dependencies:
   - nbformat>=5.9
   - jupytext>=1.16
   - scipy>=1.10
+  - ipympl>=0.9
   # test
   - pytest>=7.4
   - pytest-timeout>=2.2

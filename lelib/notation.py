@@ -125,13 +125,16 @@ def coefficient_unit(name: str, kinds) -> str:
     >>> kinds = ('revolute', 'prismatic', 'revolute')       # paper-3dof
     >>> [coefficient_unit(c, kinds) for c in ('m11', 'm222', 'm23', 's21', 'k11', 'QG3')]
     ['kg·m²', 'kg', 'kg·m', 'kg·m', 'kg·m', 'N·m']
+    >>> coefficient_unit('m12', ('revolute', 'revolute'))   # j = 2 > C(2,2): not a pair index
+    'kg·m²'
     """
     kinds = tuple(kinds)
     c = parse_name(name, len(kinds))
     prism = lambda i: kinds[i - 1] == "prismatic"
     if c.kind == "QG":
         return "N" if prism(c.i) else "N·m"
-    idx = {"m": (c.i, c.j), "s": (c.i, c.j, c.j), "k": (c.i,) + pair_of(len(kinds), c.j)}[c.kind]
+    idx = ((c.i, c.j) if c.kind == "m" else (c.i, c.j, c.j) if c.kind == "s"
+           else (c.i,) + pair_of(len(kinds), c.j))
     e = 2 - sum(prism(i) for i in idx)
     return {2: "kg·m²", 1: "kg·m", 0: "kg", -1: "kg/m"}.get(e, f"kg·m^{e}")
 

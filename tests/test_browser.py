@@ -9,8 +9,9 @@ Chromium is driven through Playwright (``executable_path``; no ``playwright inst
 It opens the notebook, waits until the kernel is really ready (the REST API reports it idle *and*
 the notebook shows it idle), runs all cells — retrying "Run All" if the first cell never got an
 execution count, the known way a command sent too early is lost — and waits for every code cell
-to finish. Then: a widget is rendered and visible, its figure is drawn and is redrawn when a slider
-moves, no error or stderr output is on the page, and a screenshot is saved. Teardown shuts the kernels down through the API and stops the server, its
+to finish. Then: a widget is rendered and visible, its figure is drawn on an interactive canvas (ipympl)
+and is redrawn when a slider moves, no error or stderr output is on the page, and a screenshot
+is saved.  A second test shows a 3-D arm view and turns it with a mouse drag. Teardown shuts the kernels down through the API and stops the server, its
 process group and every process it spawned (kernels run in sessions of their own), each by PID.
 """
 from __future__ import annotations
@@ -171,6 +172,7 @@ def lab(tmp_path):
     root = tmp_path / "course"
     shutil.copytree(COURSE, root, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
     server = Lab(root, tmp_path)
+    server.root = root
     try:
         server.wait_up()
         yield server
@@ -210,6 +212,91 @@ def _execution_counts(page):
     return page.evaluate(_COUNTS_JS)
 
 
+def run_notebook(page, lab, notebook):
+    """Open ``notebook`` in the lab, wait for a really idle kernel, Run All and wait until
+    every code cell has run; returns the execution counts."""
+    page.goto(f"{lab.url}/lab/tree/{notebook}?token={lab.token}")
+    page.wait_for_selector(".jp-NotebookPanel .jp-CodeCell", timeout=90_000)
+    # a real ready state: the server's kernel idle and the notebook's indicator idle
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline:
+        ui_idle = page.locator(".jp-NotebookPanel .jp-Notebook-ExecutionIndicator[data-status='idle']")
+        if _kernel_idle(lab) and ui_idle.count() > 0:
+            break
+        time.sleep(0.5)
+    else:
+        pytest.fail(f"the kernel never became idle:\n{lab.log_text()}")
+    for attempt in range(4):
+        page.evaluate("window.jupyterapp.commands.execute('notebook:run-all-cells')")
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 20:
+            first = _prompts(page)[0]
+            if any(ch.isdigit() or ch == "*" for ch in first):
+                break
+            time.sleep(0.3)
+        else:
+            continue                       # Run All was dropped: send it again
+        break
+    else:
+        pytest.fail("Run All never started executing the notebook")
+    # wait until every code cell (from the notebook model) has an execution count and
+    # the kernel is idle again
+    deadline = time.monotonic() + 420
+    while time.monotonic() < deadline:
+        counts = _execution_counts(page)
+        if counts and all(c is not None for c in counts) and _kernel_idle(lab) \
+                and not any("*" in p for p in _prompts(page)):
+            return counts
+        time.sleep(0.5)
+    pytest.fail(f"not every cell finished: execution counts {_execution_counts(page)}, "
+                f"prompts {_prompts(page)}")
+
+
+#: a cheap fingerprint of what a canvas shows: (width, height, hash, share of non-white pixels)
+CANVAS_PRINT = """e => {
+    const d = e.getContext('2d').getImageData(0, 0, e.width, e.height).data;
+    let h = 0, ink = 0;
+    for (let i = 0; i < d.length; i += 4) {
+        if (d[i] < 250 || d[i + 1] < 250 || d[i + 2] < 250) { ink++; h = (h * 31 + d[i] + 7 * d[i + 1] + 13 * i) | 0; }
+    }
+    return [e.width, e.height, h, ink / (d.length / 4)];
+}"""
+
+
+def _canvas(page):
+    """The first explorer figure: ipympl's drawing canvas (the lower of its two canvases)."""
+    c = page.locator(".jp-OutputArea-output .jupyter-matplotlib-canvas-div canvas").first
+    c.wait_for(state="attached", timeout=60_000)
+    c.scroll_into_view_if_needed()
+    return c
+
+
+def _wait_drawn(page, canvas, before=None, timeout=30):
+    """Wait until the canvas shows a figure (and a different one from ``before``)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        fp = canvas.evaluate(CANVAS_PRINT)
+        if fp[0] > 100 and fp[3] > 0.02 and (before is None or fp[2] != before[2]):
+            return fp
+        time.sleep(0.2)
+    pytest.fail(f"the canvas was not (re)drawn within {timeout} s: {canvas.evaluate(CANVAS_PRINT)}")
+
+
+def _no_errors(page):
+    stderr = page.locator(".jp-RenderedText[data-mime-type='application/vnd.jupyter.stderr']")
+    texts = stderr.all_inner_texts()
+    assert not texts, f"error/stderr output on the page: {[t[:500] for t in texts]}"
+    assert page.get_by_text("Traceback").count() == 0
+
+
+def _keep(tmp_path, *shots):
+    out = os.environ.get("LELIB_SCREENSHOT_DIR")
+    for shot in shots:
+        assert shot.stat().st_size > 5_000, shot
+        if out:
+            shutil.copy(shot, out)
+
+
 def test_run_all_in_jupyterlab(lab, tmp_path):
     from playwright.sync_api import sync_playwright
 
@@ -217,42 +304,7 @@ def test_run_all_in_jupyterlab(lab, tmp_path):
         browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
         try:
             page = browser.new_page(viewport={"width": 1500, "height": 1100})
-            page.goto(f"{lab.url}/lab/tree/{NOTEBOOK}?token={lab.token}")
-            page.wait_for_selector(".jp-NotebookPanel .jp-CodeCell", timeout=90_000)
-            # a real ready state: the server's kernel idle and the notebook's indicator idle
-            deadline = time.monotonic() + 90
-            while time.monotonic() < deadline:
-                ui_idle = page.locator(".jp-NotebookPanel .jp-Notebook-ExecutionIndicator[data-status='idle']")
-                if _kernel_idle(lab) and ui_idle.count() > 0:
-                    break
-                time.sleep(0.5)
-            else:
-                pytest.fail(f"the kernel never became idle:\n{lab.log_text()}")
-            for attempt in range(4):
-                page.evaluate("window.jupyterapp.commands.execute('notebook:run-all-cells')")
-                t0 = time.monotonic()
-                while time.monotonic() - t0 < 20:
-                    first = _prompts(page)[0]
-                    if any(ch.isdigit() or ch == "*" for ch in first):
-                        break
-                    time.sleep(0.3)
-                else:
-                    continue                       # Run All was dropped: send it again
-                break
-            else:
-                pytest.fail("Run All never started executing the notebook")
-            # wait until every code cell (from the notebook model) has an execution count and
-            # the kernel is idle again
-            deadline = time.monotonic() + 420
-            while time.monotonic() < deadline:
-                counts = _execution_counts(page)
-                if counts and all(c is not None for c in counts) and _kernel_idle(lab) \
-                        and not any("*" in p for p in _prompts(page)):
-                    break
-                time.sleep(0.5)
-            else:
-                pytest.fail(f"not every cell finished: execution counts {_execution_counts(page)}, "
-                            f"prompts {_prompts(page)}")
+            counts = run_notebook(page, lab, NOTEBOOK)
             nb = json.loads((COURSE / NOTEBOOK).read_text())
             assert len(counts) == sum(c["cell_type"] == "code" for c in nb["cells"])
 
@@ -261,32 +313,65 @@ def test_run_all_in_jupyterlab(lab, tmp_path):
             widget.wait_for(state="attached", timeout=30_000)
             widget.scroll_into_view_if_needed()
             assert widget.is_visible(), "no slider widget is visible"
-            image = page.locator(".jp-OutputArea-output .jupyter-widgets img").first
-            image.wait_for(state="attached", timeout=30_000)
-            assert image.evaluate("e => e.naturalWidth") > 100, "the explorer's figure did not render"
+            canvas = _canvas(page)
+            fp0 = _wait_drawn(page, canvas)
 
             # the explorer is live: nudge its first slider from the keyboard, the figure is redrawn
-            src0 = image.evaluate("e => e.src")
             handle = page.locator(".jp-OutputArea-output .jupyter-widgets .widget-slider .noUi-handle").first
             handle.focus()
             for _ in range(3):
                 page.keyboard.press("ArrowRight")
-            page.wait_for_function("([el, s]) => el.src !== s", arg=[image.element_handle(), src0],
-                                   timeout=30_000)
-
-            stderr = page.locator(".jp-RenderedText[data-mime-type='application/vnd.jupyter.stderr']")
-            texts = stderr.all_inner_texts()
-            assert not texts, f"error/stderr output on the page: {[t[:500] for t in texts]}"
-            assert page.get_by_text("Traceback").count() == 0
+            _wait_drawn(page, canvas, before=fp0)
+            _no_errors(page)
 
             shot = tmp_path / f"{Path(NOTEBOOK).stem}.png"
             page.screenshot(path=str(shot))
             widget_shot = tmp_path / f"{Path(NOTEBOOK).stem}-explorer.png"
             page.locator(".jp-OutputArea-output .jupyter-widgets").first.screenshot(path=str(widget_shot))
-            assert shot.stat().st_size > 10_000 and widget_shot.stat().st_size > 5_000
-            out = os.environ.get("LELIB_SCREENSHOT_DIR")
-            if out:
-                shutil.copy(shot, out)
-                shutil.copy(widget_shot, out)
+            assert shot.stat().st_size > 10_000
+            _keep(tmp_path, shot, widget_shot)
+        finally:
+            browser.close()
+
+
+ARM_VIEW = {"cells": [{"cell_type": "code", "execution_count": None, "id": "arm", "metadata": {},
+                       "outputs": [], "source": [
+                           "from lelib.teach.widgets import PoseExplorer\n",
+                           "pose = PoseExplorer('paper-3dof', q=[0.4, 0.2, 0.5], velocities=True)\n",
+                           "pose"]}],
+            "metadata": {"kernelspec": {"display_name": "Python 3", "language": "python", "name": "python3"}},
+            "nbformat": 4, "nbformat_minor": 5}
+
+
+def test_3d_arm_view_turns_with_the_mouse(lab, tmp_path):
+    """The arm view is an interactive 3-D canvas: a drag turns it (the kernel redraws the new
+    view and the canvas shows it)."""
+    from playwright.sync_api import sync_playwright
+
+    (lab.root / "arm-view.ipynb").write_text(json.dumps(ARM_VIEW))
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        try:
+            page = browser.new_page(viewport={"width": 1300, "height": 1000})
+            run_notebook(page, lab, "arm-view.ipynb")
+            canvas = _canvas(page)
+            assert canvas.evaluate("e => e.tagName") == "CANVAS"
+            fp0 = _wait_drawn(page, canvas)
+            assert fp0[0] >= 400 and fp0[1] >= 300, f"the canvas is too small: {fp0}"
+            before = tmp_path / "arm-view-before.png"
+            canvas.screenshot(path=str(before))
+            # drag across the 3-D axes with the left button: mplot3d turns the view
+            box = page.locator(".jp-OutputArea-output .jupyter-matplotlib-canvas-div").first.bounding_box()
+            x, y = box["x"] + 0.55 * box["width"], box["y"] + 0.6 * box["height"]
+            page.mouse.move(x, y)
+            page.mouse.down()
+            page.mouse.move(x + 90, y + 40, steps=12)
+            page.mouse.up()
+            fp1 = _wait_drawn(page, canvas, before=fp0)
+            assert fp1[:2] == fp0[:2]                   # the same canvas, another view
+            after = tmp_path / "arm-view-after.png"
+            canvas.screenshot(path=str(after))
+            _no_errors(page)
+            _keep(tmp_path, before, after)
         finally:
             browser.close()

@@ -36,7 +36,7 @@ from ..dynamics import dynamics_terms, kinetostatics
 from ..paper import ABLATIONS
 from ..notation import Coefficient, pairs, parse_name, parse_sum
 
-__all__ = ["EFFECTS", "EFFECT_NAMES", "coefficient_history", "drive_forces",
+__all__ = ["EFFECTS", "EFFECT_NAMES", "coefficient_history", "drive_forces", "pick",
            "ablate", "ablate_many", "paper_ablations", "influence", "force_unit", "parse_zero"]
 
 EFFECTS = ("QM", "QS", "QK", "QG", "QF")
@@ -65,7 +65,10 @@ def force_unit(model, i):
 # =======================================================================================
 # coefficient histories (Figs. 4–8)
 # =======================================================================================
-def _pick(r, c: Coefficient):
+def pick(r, c: Coefficient):
+    """The values of coefficient ``c`` (a parsed name, :func:`lelib.notation.parse_name`) in
+    the terms ``r`` (a :class:`lelib.DynamicsTerms` with a batch axis, per-link parts for a
+    per-link name): (N,)."""
     i = c.i - 1
     if c.kind == "QG":
         return r.QG[:, i]
@@ -97,7 +100,7 @@ def coefficient_history(model, traj, names):
     parsed = {nm: parse_sum(nm, model.n) for nm in lst}
     per_link = any(c.link is not None for cs in parsed.values() for c in cs)
     r = dynamics_terms(model, qa, per_link=per_link)
-    out = {nm: sum(_pick(r, c) for c in cs) for nm, cs in parsed.items()}
+    out = {nm: sum(pick(r, c) for c in cs) for nm, cs in parsed.items()}
     return out[names] if one else out
 
 
@@ -159,9 +162,13 @@ def parse_zero(model, zero):
     return keep
 
 
-def _terms(model, q, qd, qdd, loads):
-    """Every term of (7) per link and coefficient: the products that build Q_M, Q_S, Q_K."""
-    r = dynamics_terms(model, q, per_link=True)
+def _terms(model, q, qd, qdd, loads, r=None):
+    """Every term of (7) per link and coefficient: the products that build Q_M, Q_S, Q_K
+    (from the per-link terms ``r`` when given, e.g. a compiled model's)."""
+    if r is None:
+        r = dynamics_terms(model, q, per_link=True)
+    elif getattr(r, "M_links", None) is None:
+        raise ValueError("terms: expected DynamicsTerms with per-link parts (per_link=True)")
     pr = pairs(model.n)
     L = np.array([l - 1 for l, _ in pr], int)
     T = np.array([t - 1 for _, t in pr], int)
@@ -170,6 +177,8 @@ def _terms(model, q, qd, qdd, loads):
            "QK": 2 * r.K_links * (qd[:, L] * qd[:, T])[:, None, None, :],
            "QG": r.QG_links}
     loads = check_loads(model, loads, batch=q.shape[0])
+    if loads and r.chain is None:
+        r = dynamics_terms(model, q)              # the chain, for the loads' lever arms
     out["QF"] = load_forces(model.n, r.chain, loads) if loads else np.zeros_like(out["QG"])
     return out
 
@@ -194,22 +203,25 @@ def ablate(model, traj, zero, *, loads=None):
     return ablate_many(model, traj, [zero], loads=loads)[0]
 
 
-def ablate_many(model, traj, zeros, *, loads=None):
+def ablate_many(model, traj, zeros, *, loads=None, terms=None):
     """:func:`ablate` for several choices of ``zero`` at once: the dynamics along ``traj``
-    are evaluated once and each choice only re-sums the terms of (7).  A list of (N, n)."""
+    are evaluated once and each choice only re-sums the terms of (7).  A list of (N, n).
+
+    ``terms``: the per-link :class:`lelib.DynamicsTerms` along ``traj`` when they are at
+    hand (e.g. :meth:`lelib.compiled.CompiledModel.terms` with ``per_link=True``)."""
     keeps = [parse_zero(model, z) for z in zeros]
-    t, one = _trajectory_terms(model, traj, loads)
+    t, one = _trajectory_terms(model, traj, loads, terms)
     return [(lambda r: r[0] if one else r)(_kept_sum(t, keep)) for keep in keeps]
 
 
-def _trajectory_terms(model, traj, loads):
+def _trajectory_terms(model, traj, loads, terms=None):
     """The terms of (7) along ``traj`` (see :func:`_terms`) and whether it was one configuration."""
     q, qd, qdd = _qqdqdd(model, traj)
     if qd is None:
         raise ValueError("traj: ablation needs q, q̇ and q̈ — pass a Trajectory or (q, qd, qdd)")
     qa, one = as_q(model, q)
     qda, qdda = as_rate(model, qd, qa, "qd"), as_rate(model, qdd, qa, "qdd")
-    return _terms(model, qa, qda, qdda, loads), one
+    return _terms(model, qa, qda, qdda, loads, terms), one
 
 
 def _kept_sum(t, keep):
@@ -221,7 +233,7 @@ def _kept_sum(t, keep):
             - np.einsum("nki,ki->ni", t["QF"], keep["QF"]))
 
 
-def paper_ablations(model, traj, *, loads=None, which=None):
+def paper_ablations(model, traj, *, loads=None, which=None, terms=None):
     """The paper's dashed curves of Figs. 9–11 — eq. (23) with the printed coefficients zeroed:
     ``{key: {...}}`` for D1*, D1**, D2*, D2**, D3*, D3**.
 
@@ -229,7 +241,7 @@ def paper_ablations(model, traj, *, loads=None, which=None):
     printed), ``label``, ``QD`` (the ablated drive force, (N,)), ``full`` (the drive force
     ``D_i``), and the error of the ablation relative to the drive force's peak and RMS
     (``error_peak = max|D − D*| / max|D|``, ``error_rms = rms(D − D*) / rms(D)``).
-    ``which``: one key or a list of keys (default all six).
+    ``which``: one key or a list of keys (default all six); ``terms`` as in :func:`ablate_many`.
 
     >>> import lelib
     >>> from lelib.analysis.trajectory import line_trajectory
@@ -249,7 +261,7 @@ def paper_ablations(model, traj, *, loads=None, which=None):
                          f"has {model.n} joints — use ablate() with your own names")
     full, *ablated = (np.atleast_2d(x) for x in
                       ablate_many(model, traj, [[]] + [ABLATIONS[k]["zero"] for k in keys],
-                                  loads=loads))
+                                  loads=loads, terms=terms))
     out = {}
     for k, abl in zip(keys, ablated):
         spec = ABLATIONS[k]
@@ -273,7 +285,7 @@ def _ratio(a, b):
     return float(a / b) if b > 0 else None
 
 
-def influence(model, traj, *, loads=None):
+def influence(model, traj, *, loads=None, terms=None):
     """How much each effect weighs on each drive along a trajectory: a list, one dict per drive.
 
     For drive i (``'drive'``, 1-based, with its ``'unit'``):
@@ -284,7 +296,8 @@ def influence(model, traj, *, loads=None):
     * ``neglect_error_peak[c] = max_t |Q_D,i − Q_D,i(c = 0)| / max_t |Q_D,i|`` — the error
       made by neglecting effect c, relative to the drive's peak — and ``neglect_error_rms``.
 
-    Use ``traj.phase('acceleration')`` for the paper's acceleration phase.
+    Use ``traj.phase('acceleration')`` for the paper's acceleration phase; ``terms`` as in
+    :func:`ablate_many`.
 
     >>> import lelib
     >>> from lelib.analysis.trajectory import line_trajectory
@@ -293,8 +306,11 @@ def influence(model, traj, *, loads=None):
     >>> round(influence(arm, tr)[2]['share_peak']['QG'], 3)      # the wrist mostly holds m3 up
     0.889
     """
-    ks = drive_forces(model, traj, loads)
-    parts = {c: np.atleast_2d(getattr(ks, c)) for c in ("QD",) + EFFECTS}
+    t, _ = _trajectory_terms(model, traj, loads, terms)
+    # the effects of (7) per joint: each link's and coefficient's products summed
+    parts = {"QM": t["QM"].sum(axis=(1, 3)), "QS": t["QS"].sum(axis=(1, 3)),
+             "QK": t["QK"].sum(axis=(1, 3)), "QG": t["QG"].sum(axis=1), "QF": t["QF"].sum(axis=1)}
+    parts["QD"] = parts["QM"] + parts["QS"] + parts["QK"] - parts["QG"] - parts["QF"]
     out = []
     for i in range(model.n):
         peak = {c: float(np.abs(v[:, i]).max()) for c, v in parts.items()}

@@ -1,21 +1,31 @@
-"""Interactive explorers for the course (ipywidgets + matplotlib).
+"""Interactive explorers for the course (ipywidgets + matplotlib on ipympl's canvas).
 
 Every explorer is a small class: its controls are attributes (``sliders``, ``name``, …),
 ``update()`` recomputes through lelib's batched numeric path, stores what it computed in
-``data`` and redraws ``fig`` (a matplotlib ``Figure``, shown as a PNG in ``image``).
-Displaying the explorer in a notebook shows ``widget``.  Tests set a control's value
-and read ``data``::
+``data`` and refreshes the figure ``fig`` on the interactive canvas ``canvas``
+(:class:`lelib.viz.live.LiveFigure`: 3-D views turn and zoom with the mouse).  Displaying
+the explorer in a notebook shows ``widget``.  Tests set a control's value and read
+``data``::
 
     ex = PoseExplorer('paper-3dof')
     ex.sliders[2].value = 0.5         # q3 — observers call update()
     ex.data['coms'][2]                # where the point mass went
 
-Sliders use ``continuous_update=False``: the figure is redrawn when a slider is
-released, so a drag never queues a backlog of redraws.
+Fast refreshes: the figure is built once (axes, ticks, labels, legends) and a refresh
+moves its curves, bodies and markers in place and redraws only them (blitting); the axes
+are redrawn only when the data leave their limits.  Models with parameters on sliders are
+evaluated by generated code with the parameters as arguments
+(:func:`lelib.compiled.compile_model` with ``params='arguments'``), not by a new
+``Model.numeric()`` per refresh.  Sliders use ``continuous_update=False``: the figure is
+refreshed when a slider is released.
+
+Errors never leave an explorer stale without saying so: whatever a refresh raises is
+caught, written in the status line ``status`` (empty when all is well) and the figure is
+veiled with "NOT CURRENT" until a refresh succeeds.
 
 =====================  ==============================================================
-``PoseExplorer``       pose a model with joint sliders, see it in 3-D; A_0,k (5) and
-                       M, S, K, Q_G at the pose
+``PoseExplorer``       pose a model with joint sliders, see it in 3-D (a planar arm in
+                       2-D); A_0,k (5) and M, S, K, Q_G at the pose
 ``BodyExplorer``       a body's pseudo-inertia H and its equivalent box
 ``CoefficientExplorer``  one coefficient against one joint variable, per-link parts
 ``SurfaceExplorer``    a coefficient over two joint variables in 3-D, critical points
@@ -28,22 +38,29 @@ released, so a drag never queues a backlog of redraws.
 """
 from __future__ import annotations
 
-import io
+import html
+from collections import OrderedDict
 
 import numpy as np
 import sympy as sp
 
 from .. import dynamics, paper
-from ..viz.armview import draw_arm, joint_ranges, view_box
+from ..analysis.ablation import EFFECT_NAMES, force_unit, influence, paper_ablations, pick
 from ..models import load_model
-from ..notation import parse_name, coefficient_unit
+from ..notation import coefficient_name, coefficient_unit, pairs, parse_name
+from ..viz.armview import (ArmArtists, LabelLayer, arm_geometry, frame_view, joint_ranges,
+                           plane_of_motion, view_limits)
+from ..viz.live import LiveFigure, nice_limits
 
 __all__ = ["PoseExplorer", "BodyExplorer", "CoefficientExplorer", "SurfaceExplorer",
-           "TrajectoryExplorer", "AblationExplorer", "DesignExplorer", "DEFAULT_RANGES"]
+           "TrajectoryExplorer", "AblationExplorer", "DesignExplorer", "DEFAULT_RANGES",
+           "format_number"]
 
-# Slider ranges for the built-in models' prismatic joints (revolute joints: ±π).
 #: slider ranges of the joints per model (others: ±π for revolute joints)
 DEFAULT_RANGES = {"paper-3dof": paper.EXPLORER_RANGES}
+
+#: a value this small against the size of its kind (|x| ≤ ZERO · scale) is a rounding residue
+ZERO = 1e-10
 
 
 def _widgets():
@@ -51,9 +68,26 @@ def _widgets():
     return w
 
 
-def _figure(size, layout="constrained"):
-    from matplotlib.figure import Figure
-    return Figure(figsize=size, layout=layout)
+def format_number(x, scale=None, digits=4):
+    """A number as a student reads it: rounding residues print as 0.
+
+    ``x`` is shown as 0 when ``|x| ≤ ZERO · scale`` (``scale``: the size of the values of its
+    kind, e.g. the largest entry of the same matrix; without one, ``|x| ≤ 1e-12``).
+
+    >>> format_number(-1.967e-16, 0.5), format_number(0.123456, 0.5), format_number(2e-16)
+    ('0', '0.1235', '0')
+    """
+    x = float(x)
+    if not np.isfinite(x):
+        return str(x)
+    tol = 1e-12 if scale is None else ZERO * abs(float(scale))
+    if abs(x) <= tol:
+        return "0"
+    return f"{x:.{digits}g}"
+
+
+def _esc(x):
+    return html.escape(str(x))
 
 
 def _models(model, params):
@@ -76,55 +110,6 @@ def _choice(field, value, options):
 
 def _q_label(model, i):
     return f"q{i + 1} [{'rad' if model.kinds[i] == 'revolute' else 'm'}]"
-
-
-class _Explorer:
-    """Shared plumbing: rendering to an Image widget, wiring, error line, display."""
-
-    dpi = 80
-    #: None for explorers with many axes: a fixed grid, since constrained layout would cost
-    #: a few tenths of a second on every redraw
-    layout = "constrained"
-
-    def _setup(self, controls, figsize):
-        w = _widgets()
-        self.fig = _figure(figsize, self.layout)
-        self.image = w.Image(format="png", layout=w.Layout(width="auto"))
-        self.status = w.HTML()
-        self.data = {}
-        self.updates = 0
-        for c in controls:
-            c.observe(self._changed, names="value")
-
-    def _changed(self, change):
-        self.update()
-
-    def _render(self):
-        buf = io.BytesIO()
-        self.fig.savefig(buf, format="png", dpi=self.dpi)
-        self.image.value = buf.getvalue()
-
-    def update(self):
-        """Recompute and redraw; returns the figure.  Bad input shows in ``status``."""
-        try:
-            self._compute()
-        except (ValueError, TypeError) as e:
-            self.status.value = f"<span style='color:#b00'>{_esc(e)}</span>"
-            return self.fig
-        self.status.value = ""
-        self.fig.clear()
-        self._draw()
-        self._render()
-        self.updates += 1
-        return self.fig
-
-    def _repr_mimebundle_(self, **kw):
-        return self.widget._repr_mimebundle_(**kw)
-
-
-def _esc(x):
-    import html
-    return html.escape(str(x))
 
 
 def _slider(desc, lo, hi, value, step=None):
@@ -151,21 +136,204 @@ def _param_sliders(model, names, values):
     return out
 
 
-def _matrix_html(A, rows=None, cols=None, fmt="{:.4g}"):
+def _matrix_html(A, rows=None, cols=None, scale=None):
+    A = np.atleast_2d(np.asarray(A, float))
+    scale = np.abs(A).max() if scale is None else scale
     h = ["<table style='font-family:monospace;border-collapse:collapse'>"]
     if cols:
         h.append("<tr><td></td>" + "".join(f"<th style='padding:0 6px'>{c}</th>" for c in cols) + "</tr>")
-    for r, row in enumerate(np.atleast_2d(A)):
+    for r, row in enumerate(A):
         head = f"<th style='padding:0 6px'>{rows[r]}</th>" if rows else ""
         h.append("<tr>" + head + "".join(
-            f"<td style='padding:0 6px;text-align:right'>{fmt.format(0.0 if abs(x) < 1e-12 else x)}</td>"
+            f"<td style='padding:0 6px;text-align:right'>{format_number(x, scale)}</td>"
             for x in row) + "</tr>")
     return "".join(h) + "</table>"
 
 
 # =======================================================================================
+# evaluation: generated code with the parameters as arguments, or the direct path
+# =======================================================================================
+_COMPILED_OUTPUTS = ("M", "S", "K", "QG", "QD", "M_links", "S_links", "K_links", "QG_links")
+
+
+class _Dynamics:
+    """M, S, K, Q_G (and per-link parts, Q_D) of a model at parameter values from sliders.
+
+    With parameters on sliders the model is compiled once with its parameters as
+    arguments (:func:`lelib.compiled.compile_model`, ``params='arguments'``; the code is
+    cached on disk), so a refresh never builds a new numeric model; without, the fixed
+    numeric model goes through the direct batched path.
+    """
+
+    def __init__(self, model, numeric, sliders):
+        self.model, self.numeric, self.sliders = model, numeric, sliders
+        self.compiled = None
+        if sliders:
+            from ..compiled import compile_model
+            key = ("lelib.teach.widgets", _COMPILED_OUTPUTS)
+            if key not in model.cache:
+                model.cache[key] = compile_model(model, _COMPILED_OUTPUTS, params="arguments")
+            self.compiled = model.cache[key]
+
+    def values(self):
+        return {k: float(s.value) for k, s in self.sliders.items()}
+
+    def terms(self, Q, per_link=True):
+        """DynamicsTerms (batch axis first) at configurations Q (N, n)."""
+        if self.compiled is not None:
+            return self.compiled.terms(Q, per_link=per_link, **self.values())
+        return dynamics.dynamics_terms(self.numeric, Q, per_link=per_link)
+
+    def Q_D(self, q, qd, qdd):
+        if self.compiled is not None:
+            return self.compiled.Q_D(q, qd, qdd, **self.values())
+        return dynamics.Q_D(self.numeric, q, qd, qdd)
+
+
+def _values_of(terms, name, n):
+    """The values (N,) of a coefficient or of a sum of them in batched terms."""
+    return sum(pick(terms, parse_name(p.strip(), n)) for p in name.split("+"))
+
+
+def _nonzero_names(model, numeric):
+    """The coefficients of eqs. (2)–(4) and Q_G that are not identically zero, by name, in the
+    order of :func:`lelib.dynamics.coefficients` (per link, totals, gravity) — found
+    numerically at random configurations (and random parameter values for a symbolic
+    model), so that no symbolic expansion is needed for a big arm."""
+    rng = np.random.default_rng(1)
+    n = model.n
+    Q = rng.uniform(-np.pi, np.pi, (24, n))
+    mn = numeric
+    if not model.is_numeric:
+        vals = {p.name: float(model.defaults.get(p, 1.0)) * rng.uniform(0.7, 1.4) for p in model.parameters}
+        mn = model.numeric(vals)
+    t = dynamics.dynamics_terms(mn, Q, per_link=True)
+    scale = max(np.abs(t.M).max(), np.abs(t.QG).max(), 1e-300)
+    out = []
+    npair = len(pairs(n))
+    for kind, arr, cols in (("m", t.M_links, n), ("s", t.S_links, n), ("k", t.K_links, npair)):
+        for k in range(n):
+            for i in range(n):
+                for j in range(cols):
+                    if not (kind == "m" and j < i) and np.abs(arr[:, k, i, j]).max() > 1e-9 * scale:
+                        out.append(coefficient_name(kind, i + 1, j + 1, link=k + 1, n=n))
+    for kind, arr, cols in (("m", t.M, n), ("s", t.S, n), ("k", t.K, npair)):
+        for i in range(n):
+            for j in range(cols):
+                if not (kind == "m" and j < i) and np.abs(arr[:, i, j]).max() > 1e-9 * scale:
+                    out.append(coefficient_name(kind, i + 1, j + 1, n=n))
+    out += [f"QG{i + 1}" for i in range(n) if np.abs(t.QG[:, i]).max() > 1e-9 * scale]
+    return out
+
+
+def _scale_of(terms, name):
+    """The size of the values of a coefficient's kind at these configurations (for rounding)."""
+    c = parse_name(name.split("+")[0].strip(), terms.M.shape[-1])
+    arr = {"m": terms.M, "s": terms.S, "k": terms.K, "QG": terms.QG}[c.kind]
+    return float(max(np.abs(arr).max(), np.abs(terms.M).max() * 1e-3, 1e-300))
+
+
+# =======================================================================================
+class _Explorer:
+    """Shared plumbing: the live figure, wiring, the status line, display."""
+
+    dpi = 80
+
+    def _setup(self, controls, figsize):
+        w = _widgets()
+        self.live = LiveFigure(figsize, dpi=self.dpi)
+        self.fig = self.live.fig
+        self.canvas = self.live.canvas
+        self.status = w.HTML()
+        self.data = {}
+        self.updates = 0
+        self.error = None
+        self._built = None
+        for c in controls:
+            c.observe(self._changed, names="value")
+
+    def _changed(self, change):
+        self.update()
+
+    # the layout (axes, legends) depends on these choices; a change rebuilds the figure
+    def _layout_key(self):
+        return ()
+
+    def _build(self):
+        raise NotImplementedError
+
+    def _show(self):
+        """Move the artists to ``data``; returns the axes whose static parts (limits, ticks)
+        changed and must be redrawn (empty: a blit is enough), or True for the whole figure."""
+        raise NotImplementedError
+
+    def update(self):
+        """Recompute and refresh; returns the figure.  Any error shows in ``status`` and
+        veils the figure as not current."""
+        try:
+            self._compute()
+            key = self._layout_key()
+            full = key != self._built
+            if full:
+                self._built = None
+                self.live.clear()
+                self._build()
+                self._built = key
+            redraw = self._show()
+        except Exception as e:                     # every error is shown, none escapes
+            self._fail(e)
+            return self.fig
+        self.error = None
+        self.status.value = ""
+        self.live.mark_current()
+        self.live.refresh(full=full or redraw is True, axes=() if redraw is True else redraw)
+        self.updates += 1
+        return self.fig
+
+    def _fail(self, e):
+        msg = str(e) if isinstance(e, (ValueError, TypeError)) else f"{type(e).__name__}: {e}"
+        self.error = msg
+        self.status.value = ("<div style='color:#b00000;border-left:4px solid #b00000;padding:2px 6px'>"
+                             f"<b>Not updated</b> (the figure shows the last good input): {_esc(msg)}</div>")
+        try:
+            self.live.mark_stale("see the message beside the controls")
+            self.live.refresh()
+        except Exception:                          # the veil is a courtesy; the message is not
+            pass
+
+    def png(self):
+        """The figure as shown now (PNG bytes)."""
+        return self.live.png()
+
+    def _repr_mimebundle_(self, **kw):
+        return self.widget._repr_mimebundle_(**kw)
+
+
+def _fit(ax, lo, hi, axis="y", floor=0.0, pad=0.06):
+    """Keep or renew an axis's limits for data in [lo, hi] (:func:`lelib.viz.live.nice_limits`);
+    True when they changed."""
+    get = ax.get_ylim if axis == "y" else ax.get_xlim if axis == "x" else ax.get_zlim
+    put = ax.set_ylim if axis == "y" else ax.set_xlim if axis == "x" else ax.set_zlim
+    cur = getattr(ax, f"_lelib_{axis}lim", None)
+    if hi - lo < floor:
+        c = (hi + lo) / 2
+        lo, hi = c - floor / 2, c + floor / 2
+    lim, changed = nice_limits(lo, hi, cur, pad=pad)
+    if changed:
+        put(*lim)
+        setattr(ax, f"_lelib_{axis}lim", lim)
+    return changed
+
+
+def _finite_range(*arrays):
+    v = np.concatenate([np.ravel(a) for a in arrays])
+    v = v[np.isfinite(v)]
+    return (float(v.min()), float(v.max())) if v.size else (-1.0, 1.0)
+
+
+# =======================================================================================
 class PoseExplorer(_Explorer):
-    """Pose a model with one slider per joint and see it drawn in 3-D.
+    """Pose a model with one slider per joint and see it drawn in 3-D (a planar arm in 2-D).
 
     Parameters
     ----------
@@ -179,18 +347,21 @@ class PoseExplorer(_Explorer):
     triads : draw every link frame's axes
     params : parameter overrides, e.g. ``m3=3.0``
 
-    ``data`` holds the geometry of :func:`lelib.armview.arm_geometry` plus the readout.
+    ``data`` holds the geometry of :func:`lelib.viz.armview.arm_geometry` plus the readout.
+    The 3-D view turns with the mouse (left drag), zooms (wheel, right drag) and pans
+    (middle drag).
     """
 
     def __init__(self, model="paper-3dof", q=None, *, ranges=None, readout=("A",),
-                 velocities=False, triads=True, figsize=(6.4, 5.6), **params):
+                 velocities=False, triads=True, figsize=(6.0, 5.0), **params):
         w = _widgets()
         self.model, self.numeric = _models(model, params)
         mn = self.numeric
         rg = dict(DEFAULT_RANGES.get(mn.name, {}))
         rg.update(ranges or {})
         self.ranges = joint_ranges(mn, rg)
-        self.box = view_box(mn, self.ranges)
+        self.plane = plane_of_motion(mn, self.ranges)
+        self.limits = view_limits(mn, self.ranges)
         q0 = np.zeros(mn.n) if q is None else np.asarray(q, float)
         if q0.shape != (mn.n,) or not np.all(np.isfinite(q0)):
             raise ValueError(f"q: expected {mn.n} finite joint values for model {mn.name!r}, got {q!r}")
@@ -208,7 +379,7 @@ class PoseExplorer(_Explorer):
         controls = [w.HTML("<b>Joint variables</b>")] + self.sliders + [self.triads, self.velocities]
         if "A" in self.readout:
             controls.append(self.link)
-        self.widget = w.HBox([w.VBox(controls + [self.table, self.status]), self.image])
+        self.widget = w.HBox([w.VBox(controls + [self.status, self.table]), self.canvas])
         self.update()
 
     @property
@@ -216,7 +387,6 @@ class PoseExplorer(_Explorer):
         return np.array([s.value for s in self.sliders])
 
     def _compute(self):
-        from ..viz.armview import arm_geometry
         from ..kinematics import twists
         mn, q = self.numeric, self.q
         d = arm_geometry(mn, q)
@@ -230,36 +400,98 @@ class PoseExplorer(_Explorer):
             d.update({key: v for key, v in dynamics.dynamics_terms(mn, q).arrays().items() if key != "h"})
         self.data = d
 
-    def _draw(self):
+    def _build(self):
+        from matplotlib.lines import Line2D
+        mn, lo, hi = self.numeric, *self.limits
+        if self.plane is None:
+            ax = self.fig.add_axes((0.0, 0.0, 1.0, 0.95), projection="3d")
+            frame_view(ax, lo, hi, zoom=1.15)
+            ax.set_xlabel("x₀ [m]"); ax.set_ylabel("y₀ [m]"); ax.set_zlabel("z₀ [m]")
+        else:
+            ax = self.fig.add_axes((0.13, 0.1, 0.84, 0.8))
+            i, j = self.plane
+            frame_view(ax, lo[[i, j]], hi[[i, j]])
+            ax.set_xlabel(f"{'xyz'[i]}₀ [m]"); ax.set_ylabel(f"{'xyz'[j]}₀ [m]")
+            ax.grid(alpha=0.3)
+        for a in (ax.xaxis, ax.yaxis) + ((ax.zaxis,) if self.plane is None else ()):
+            a.set_major_locator(_locator())
+        self.ax = ax
+        self.labels = LabelLayer(ax)
+        self.arm = ArmArtists(ax, mn, plane=self.plane, triads=True, labels=self.labels,
+                              size=float((hi - lo).max()))
+        self.live.animate(*self.arm.artists)
+        nan = np.full(5, np.nan)
+        mk = (lambda: ax.plot(nan, nan, nan, color="k", lw=1.5)[0]) if self.plane is None else \
+            (lambda: ax.plot(nan, nan, color="k", lw=1.5)[0])
+        self.arrows = [self.live.animate(mk()) for _ in range(mn.n)]
+        self.arrow_labels = [self.labels.add(f"∂p/∂q{i + 1}", "k") for i in range(mn.n)]
+        handles = self.arm.handles + [Line2D([], [], color="k", lw=1.5,
+                                             label="∂p/∂qᵢ: velocity of p per unit q̇ᵢ")]
+        ax.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.8)
+        ax.set_title(mn.name, fontsize=10)
+
+    def _show(self):
         mn, d = self.numeric, self.data
-        ax = self.fig.add_subplot(projection="3d")
-        draw_arm(ax, mn, self.q, triads=self.triads.value, box=self.box)
-        if "dp" in d:
+        self.arm.show(d, triads=self.triads.value)
+        size = float((self.limits[1] - self.limits[0]).max())
+        dims = [0, 1, 2] if self.plane is None else list(self.plane)
+        on = "dp" in d
+        for i, (ln, lab) in enumerate(zip(self.arrows, self.arrow_labels)):
+            v = d["dp"][i] if on else np.zeros(3)
+            show = on and np.linalg.norm(v) > 1e-12
+            ln.set_visible(show)
+            self.labels.move(lab, None, visible=False)
+            if not show:
+                continue
             p = d["coms"][d["dp_link"] - 1]
-            scale = 0.25 * self.box[1] / max(np.linalg.norm(d["dp"], axis=1).max(), 1e-12)
-            for i, v in enumerate(d["dp"]):
-                if np.linalg.norm(v) > 1e-12:
-                    ax.quiver(*p, *(scale * v), color="k", lw=1.5, arrow_length_ratio=0.2)
-                    ax.text(*(p + scale * v), f"∂p/∂q{i + 1}", fontsize=8)
-        qs = ", ".join(f"{x:.3g}" for x in self.q)
-        ax.set_title(f"{mn.name} at q = ({qs})", fontsize=10)
-        parts = []
-        n = mn.n
+            scale = 0.25 * size / max(np.linalg.norm(d["dp"], axis=1).max(), 1e-12)
+            P = _arrow(p, scale * v, dims)
+            if self.plane is None:
+                ln.set_data_3d(*P.T)
+            else:
+                ln.set_data(P[:, 0], P[:, 1])
+            tip = (p + scale * v)[dims]
+            self.labels.move(lab, tip, (scale * v)[dims])
+        parts = [f"<b>q</b> = ({', '.join(format_number(x) for x in self.q)})"]
+        names = [f"q{i + 1}" for i in range(mn.n)]
         if "A" in self.readout:
             k = self.link.value
             parts.append(f"<b>A<sub>0,{k}</sub></b> (eq. 5)" + _matrix_html(d["frames"][k - 1]))
-        names = [f"q{i + 1}" for i in range(n)]
+        scale = max(np.abs(d["M"]).max(), 1e-300) if "M" in d else None
         if "M" in self.readout:
-            parts.append("<b>M</b> (eq. 2)" + _matrix_html(d["M"], names, names))
+            parts.append("<b>M</b> (eq. 2)" + _matrix_html(d["M"], names, names, scale))
         if "S" in self.readout:
-            parts.append("<b>S</b> (eq. 3), columns q̇<sub>j</sub>²" + _matrix_html(d["S"], names, names))
+            parts.append("<b>S</b> (eq. 3), columns q̇<sub>j</sub>²" + _matrix_html(d["S"], names, names, scale))
         if "K" in self.readout:
-            from ..notation import pairs
             parts.append("<b>K</b> (eq. 4), columns q̇<sub>l</sub>q̇<sub>t</sub>"
-                         + _matrix_html(d["K"], names, [f"{l}{t}" for l, t in pairs(n)]))
+                         + _matrix_html(d["K"], names, [f"{l}{t}" for l, t in pairs(mn.n)], scale))
         if "QG" in self.readout:
             parts.append("<b>Q<sub>G</sub></b>" + _matrix_html(d["QG"][None], None, names))
         self.table.value = "<br>".join(parts)
+        return []
+
+
+def _locator():
+    from matplotlib.ticker import MaxNLocator
+    return MaxNLocator(4)
+
+
+def _arrow(p, v, dims):
+    """Polyline of an arrow from p along v (3-D), in the coordinates ``dims``: shaft, then
+    a head of two short strokes."""
+    p, v = np.asarray(p, float), np.asarray(v, float)
+    L = np.linalg.norm(v)
+    u = v / L
+    e = np.zeros(3)
+    e[dims[-1] if len(dims) == 2 else int(np.argmin(np.abs(u)))] = 1.0
+    if len(dims) == 2:                                  # the head in the picture's plane
+        e = np.zeros(3)
+        e[dims[0]], e[dims[1]] = -u[dims[1]], u[dims[0]]
+    side = np.cross(u, e) if len(dims) == 3 else e
+    side /= max(np.linalg.norm(side), 1e-12)
+    tip, h = p + v, 0.18 * L
+    P = np.array([p, tip, tip - h * u + 0.5 * h * side, tip, tip - h * u - 0.5 * h * side])
+    return P[:, dims]
 
 
 # =======================================================================================
@@ -292,6 +524,23 @@ def _body(kind, vals, origin, sym=False):
     return bodies.sphere(v["m"], v["R"])
 
 
+def _shape_faces(kind, v, origin):
+    """Quadrilaterals (F, 4, 3) of a body's true shape (tube, cylinder, sphere), or None."""
+    if kind in ("tube", "cylinder"):
+        z0 = {"center": -v["l"] / 2, "start": 0.0, "end": -v["l"]}[origin]
+        th = np.linspace(0, 2 * np.pi, 33)
+        c, s = v["R"] * np.cos(th), v["R"] * np.sin(th)
+        a, b = np.c_[c[:-1], s[:-1]], np.c_[c[1:], s[1:]]
+        lo, hi = np.full((32, 1), z0), np.full((32, 1), z0 + v["l"])
+        return np.stack([np.c_[a, lo], np.c_[b, lo], np.c_[b, hi], np.c_[a, hi]], axis=1)
+    if kind == "sphere":
+        u, t = np.linspace(0, 2 * np.pi, 21), np.linspace(0, np.pi, 11)
+        P = v["R"] * np.stack([np.outer(np.sin(t), np.cos(u)), np.outer(np.sin(t), np.sin(u)),
+                               np.outer(np.cos(t), np.ones_like(u))], -1)
+        return np.stack([P[:-1, :-1], P[:-1, 1:], P[1:, 1:], P[1:, :-1]], axis=2).reshape(-1, 4, 3)
+    return None
+
+
 class BodyExplorer(_Explorer):
     """A body's 4×4 pseudo-inertia ``H = ∫ r rᵀ dm`` (section 1), symbolic and numeric.
 
@@ -300,7 +549,7 @@ class BodyExplorer(_Explorer):
     The figure shows the body and its equivalent box (the uniform box with the same H).
     """
 
-    def __init__(self, kind="tube", *, figsize=(5.6, 5.0)):
+    def __init__(self, kind="tube", *, figsize=(5.2, 4.6)):
         w = _widgets()
         self.kind = w.Dropdown(options=list(_BODY_KINDS), value=_choice("kind", kind, _BODY_KINDS),
                                description="body")
@@ -316,10 +565,11 @@ class BodyExplorer(_Explorer):
         self.H_sym = w.HTMLMath()
         self.H_num = w.HTML()
         self.box = w.VBox()
+        self._symbolic = {}
         self._setup([self.kind, self.origin] + list(self.sliders.values()), figsize)
         self.kind.observe(self._relayout, names="value")
-        self.widget = w.HBox([w.VBox([self.kind, self.box, self.H_sym, self.H_num, self.status]),
-                              self.image])
+        self.widget = w.HBox([w.VBox([self.kind, self.box, self.status, self.H_sym, self.H_num]),
+                              self.canvas])
         self._relayout()
         self.update()
 
@@ -332,58 +582,78 @@ class BodyExplorer(_Explorer):
         return {p: self.sliders[p].value for p, _ in _BODY_KINDS[self.kind.value][1]}
 
     def _compute(self):
-        kind = self.kind.value
+        kind, origin = self.kind.value, self.origin.value
         vals = self._values()
-        body = _body(kind, vals, self.origin.value)
-        H = np.array(body.H.evalf().tolist(), dtype=float)
-        Hs = _body(kind, vals, self.origin.value, sym=True).H
-        self.data = {"kind": kind, "values": vals, "H": H, "H_symbolic": Hs}
+        H = np.array(_body(kind, vals, origin).H.evalf().tolist(), dtype=float)
+        if (kind, origin) not in self._symbolic:       # the same for every slider value
+            self._symbolic[kind, origin] = _body(kind, vals, origin, sym=True).H
+        self.data = {"kind": kind, "values": vals, "H": H, "H_symbolic": self._symbolic[kind, origin]}
 
-    def _draw(self):
-        from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+    def _layout_key(self):
+        return (self.kind.value,)
+
+    def _build(self):
         from matplotlib.lines import Line2D
         from matplotlib.patches import Patch
+        from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+        kind = self.kind.value
+        ax = self.fig.add_axes((0.0, 0.0, 1.0, 0.95), projection="3d")
+        self.ax = ax
+        handles = []
+        self.shape = self.rod = None
+        if kind in ("tube", "cylinder", "sphere"):
+            self.shape = Poly3DCollection(np.zeros((1, 4, 3)), facecolor="tab:blue", edgecolor="none",
+                                          alpha=0.3)
+            ax.add_collection3d(self.shape)
+            handles.append(Patch(color="tab:blue", alpha=0.4, label=f"{kind} (true shape)"))
+        elif kind == "rod":
+            self.rod = ax.plot([0, 0], [0, 0], [0, 0], color="tab:blue", lw=3)[0]
+            handles.append(Line2D([], [], color="tab:blue", lw=3, label="rod (true shape)"))
+        self.ebox = Poly3DCollection(np.zeros((6, 4, 3)), facecolor="tab:orange", edgecolor="tab:orange",
+                                     alpha=0.25, linewidths=0.8)
+        ax.add_collection3d(self.ebox)
+        handles.append(Patch(color="tab:orange", alpha=0.4, label="equivalent box (same H)"))
+        self.com = ax.plot([0], [0], [0], "o", color="k", ms=5)[0]
+        handles.append(Line2D([], [], ls="", marker="o", color="k", label="centre of mass"))
+        self.frame = [ax.plot([0, 0], [0, 0], [0, 0], color=c, lw=1.5)[0] for c in "rgb"]
+        handles.append(Line2D([], [], color="r", label="link frame x, y, z (r, g, b)"))
+        self.live.animate(*[a for a in (self.shape, self.rod, self.ebox, self.com, *self.frame) if a is not None])
+        ax.set_box_aspect((1, 1, 1), zoom=1.1)
+        ax.set_xlabel("x [m]"); ax.set_ylabel("y [m]"); ax.set_zlabel("z [m]")
+        for a in (ax.xaxis, ax.yaxis, ax.zaxis):
+            a.set_major_locator(_locator())
+        ax.legend(handles=handles, loc="upper left", fontsize=7)
+        ax.set_title(f"{kind} and its equivalent box", fontsize=10)
+        self._half = None
+
+    def _show(self):
         from ..viz.armview import BOX_FACES, equivalent_box
         d = self.data
+        kind, v, origin = d["kind"], d["values"], self.origin.value
         self.H_sym.value = "$$H = " + sp.latex(d["H_symbolic"]) + "$$"
-        self.H_num.value = "<b>H</b> at these values [kg·m², kg·m, kg]" + _matrix_html(d["H"])
-        ax = self.fig.add_subplot(projection="3d")
-        kind, v = d["kind"], d["values"]
-        handles = []
-        # the true shape
-        if kind in ("tube", "cylinder"):
-            z0 = {"center": -v["l"] / 2, "start": 0.0, "end": -v["l"]}[self.origin.value]
-            th, z = np.meshgrid(np.linspace(0, 2 * np.pi, 40), [z0, z0 + v["l"]])
-            ax.plot_surface(v["R"] * np.cos(th), v["R"] * np.sin(th), z, color="tab:blue", alpha=0.3)
-            handles.append(Patch(color="tab:blue", alpha=0.4, label=f"{kind} (true shape)"))
-        elif kind == "sphere":
-            u, t = np.meshgrid(np.linspace(0, 2 * np.pi, 30), np.linspace(0, np.pi, 15))
-            ax.plot_surface(v["R"] * np.cos(u) * np.sin(t), v["R"] * np.sin(u) * np.sin(t),
-                            v["R"] * np.cos(t), color="tab:blue", alpha=0.3)
-            handles.append(Patch(color="tab:blue", alpha=0.4, label="sphere (true shape)"))
-        elif kind == "rod":
-            x0 = {"center": -v["l"] / 2, "start": 0.0, "end": -v["l"]}[self.origin.value]
-            ax.plot([x0, x0 + v["l"]], [0, 0], [0, 0], color="tab:blue", lw=3)
-            handles.append(Line2D([], [], color="tab:blue", lw=3, label="rod (true shape)"))
-        # the equivalent box (same H) and the centre of mass
+        self.H_num.value = (f"<b>H</b> at m = {format_number(v['m'])} kg [kg·m², kg·m, kg]"
+                            + _matrix_html(d["H"]))
+        faces = _shape_faces(kind, v, origin)
+        if self.shape is not None:
+            self.shape.set_verts(faces)
+        if self.rod is not None:
+            x0 = {"center": -v["l"] / 2, "start": 0.0, "end": -v["l"]}[origin]
+            self.rod.set_data_3d([x0, x0 + v["l"]], [0, 0], [0, 0])
         V = equivalent_box(d["H"])
         c = d["H"][:3, 3] / d["H"][3, 3]
-        if np.ptp(V, axis=0).max() > 1e-9:
-            faces = [[V[i] for i in f] for f in BOX_FACES]
-            ax.add_collection3d(Poly3DCollection(faces, facecolor="tab:orange", edgecolor="tab:orange",
-                                                 alpha=0.25, linewidths=0.8))
-            handles.append(Patch(color="tab:orange", alpha=0.4, label="equivalent box (same H)"))
-        ax.scatter(*c, color="k", s=30)
-        handles.append(Line2D([], [], ls="", marker="o", color="k", label="centre of mass"))
-        L = 0.6
-        for a, col in zip(np.eye(3), "rgb"):
-            ax.plot(*zip((0, 0, 0), L * 0.5 * a), color=col, lw=1.5)
-        handles.append(Line2D([], [], color="r", label="link frame x, y, z (r, g, b)"))
-        ax.set_xlim(-L, L); ax.set_ylim(-L, L); ax.set_zlim(-L, L)
-        ax.set_box_aspect((1, 1, 1))
-        ax.set_xlabel("x [m]"); ax.set_ylabel("y [m]"); ax.set_zlabel("z [m]")
-        ax.legend(handles=handles, loc="upper left", fontsize=7)
-        ax.set_title(f"{kind}: m = {v['m']:.3g} kg", fontsize=10)
+        self.ebox.set_visible(np.ptp(V, axis=0).max() > 1e-9)
+        self.ebox.set_verts([V[list(f)] for f in BOX_FACES])
+        self.com.set_data_3d([c[0]], [c[1]], [c[2]])
+        pts = np.concatenate([V, c[None], np.zeros((1, 3))] + ([faces.reshape(-1, 3)] if faces is not None else []))
+        ext = float(np.abs(pts).max()) * 1.1 or 0.1
+        (a, b), changed = nice_limits(-ext, ext, None if self._half is None else (-self._half, self._half),
+                                      pad=0.0, fill=0.5)
+        if changed:
+            self._half = b
+            self.ax.set_xlim3d(-b, b); self.ax.set_ylim3d(-b, b); self.ax.set_zlim3d(-b, b)
+        for ax_, ln in zip(np.eye(3), self.frame):
+            ln.set_data_3d(*zip((0, 0, 0), 0.5 * self._half * ax_))
+        return [self.ax] if changed else []
 
 
 # =======================================================================================
@@ -394,30 +664,43 @@ class _CoefficientBase(_Explorer):
         if self.model.is_numeric:
             params = ()
         self.param_sliders = _param_sliders(self.model, params, {})
-        mn = self._numeric_now()
+        mn = self.numeric
+        self.dyn = _Dynamics(self.model, mn, self.param_sliders)
         rg = dict(DEFAULT_RANGES.get(mn.name, {}))
         rg.update(ranges or {})
         self.ranges = joint_ranges(mn, rg)
         if names is None:
-            names = list(dynamics.coefficients(self.model, gravity=True))
+            names = _nonzero_names(self.model, mn)
         for nm in names:
             parse_name(nm, mn.n)
         if name not in names:
             raise ValueError(f"name: {name!r} is not among the offered coefficients {names}")
         self.name = w.Dropdown(options=names, value=name, description="coefficient")
         self.expr = w.HTMLMath()
+        self.readout = w.HTML()
+        self._expressions = {}
         return mn
 
-    def _numeric_now(self):
-        vals = {k: s.value for k, s in self.param_sliders.items()}
-        if self.model.is_numeric:
-            return self.model
-        return self.model.numeric(vals)
-
     def _latex(self):
-        e = dynamics.coefficient(self.model, self.name.value)
-        from ..viz.plots import tex_name
-        return f"$${tex_name(self.name.value).strip('$')} = {sp.latex(e)}$$"
+        """The coefficient's expression (symbolic in the parameters), when it is short."""
+        name = self.name.value
+        if name not in self._expressions:
+            from ..viz.plots import tex_name
+            if self.model.n > 3:
+                self._expressions[name] = (f"{tex_name(name)}: the expression of a {self.model.n}-joint "
+                                           "arm is too long to show here — see its values")
+            else:
+                e = dynamics.coefficient(self.model, name)
+                self._expressions[name] = f"$${tex_name(name).strip('$')} = {sp.latex(e)}$$"
+        return self._expressions[name]
+
+    def _sliders_for(self, mn):
+        q0 = [0.5 * (lo + hi) if lo > 0 or hi < 0 else 0.0 for lo, hi in self.ranges]
+        return [_slider(_q_label(mn, i), lo, hi, q0[i]) for i, (lo, hi) in enumerate(self.ranges)]
+
+    @property
+    def q(self):
+        return np.array([s.value for s in self.sliders])
 
 
 class CoefficientExplorer(_CoefficientBase):
@@ -430,133 +713,272 @@ class CoefficientExplorer(_CoefficientBase):
     variable : the joint on the horizontal axis (``'q3'``)
     params : parameter names to put on sliders (``('m3', 'l3')``)
     names : the coefficients offered (default every non-zero one of the model)
+
+    ``data``: ``x`` (samples of the variable), ``y`` the coefficient there, ``parts`` the
+    per-link parts of a total, ``value`` the coefficient at the sliders' pose, ``scale``
+    the size of its kind (values below ``ZERO · scale`` print as 0).
     """
 
     def __init__(self, model="paper-3dof", name="m311", variable="q3", *, params=(), ranges=None,
-                 names=None, samples=241, figsize=(6.4, 4.2)):
+                 names=None, samples=241, figsize=(6.0, 4.0)):
         w = _widgets()
         mn = self._init_model(model, name, params, ranges, names)
         opts = [f"q{i + 1}" for i in range(mn.n)]
         self.variable = w.Dropdown(options=opts, value=_choice("variable", variable, opts),
                                    description="against")
-        q0 = [0.5 * (lo + hi) if lo > 0 or hi < 0 else 0.0 for lo, hi in self.ranges]
-        self.sliders = [_slider(_q_label(mn, i), lo, hi, q0[i]) for i, (lo, hi) in enumerate(self.ranges)]
+        self.sliders = self._sliders_for(mn)
         self.samples = samples
         self._setup([self.name, self.variable] + self.sliders + list(self.param_sliders.values()), figsize)
         ps = list(self.param_sliders.values())
         self.widget = w.HBox([w.VBox([self.name, self.variable, w.HTML("<b>Pose</b>")] + self.sliders
-                                     + ([w.HTML("<b>Parameters</b>")] + ps if ps else []) + [self.status]),
-                              w.VBox([self.expr, self.image])])
+                                     + ([w.HTML("<b>Parameters</b>")] + ps if ps else [])
+                                     + [self.status]),
+                              w.VBox([self.expr, self.readout, self.canvas])])
         self.update()
-
-    @property
-    def q(self):
-        return np.array([s.value for s in self.sliders])
 
     def _parts(self):
         c = parse_name(self.name.value, self.model.n)
         if c.link is not None or c.kind == "QG":
             return []
         n = self.model.n
-        return [f"{c.kind}{k}{c.i}{c.j}" for k in range(1, n + 1)]
+        parts = [coefficient_name(c.kind, c.i, c.j, link=k, n=n) for k in range(1, n + 1)]
+        return [p for p in parts if p in self.name.options]    # the structurally non-zero ones
 
     def _compute(self):
-        mn = self._numeric_now()
         iv = int(self.variable.value[1:]) - 1
         lo, hi = self.ranges[iv]
         x = np.linspace(lo, hi, self.samples)
-        Q = np.tile(self.q, (self.samples, 1))
-        Q[:, iv] = x
+        Q = np.tile(self.q, (self.samples + 1, 1))
+        Q[:-1, iv] = x                                 # the last row: the sliders' pose
         name = self.name.value
-        y = dynamics.coefficient(mn, name, Q)
-        parts = {}
-        for p in self._parts():
-            v = dynamics.coefficient(mn, p, Q)
-            if np.abs(v).max() > 1e-12 * max(1.0, np.abs(y).max()):
-                parts[p] = v
-        here = float(dynamics.coefficient(mn, name, self.q))
-        self.data = {"x": x, "y": y, "parts": parts, "value": here, "variable": self.variable.value}
+        t = self.dyn.terms(Q)
+        n = self.model.n
+        y = _values_of(t, name, n)
+        parts = {p: _values_of(t, p, n)[:-1] for p in self._parts()} if len(self._parts()) > 1 else {}
+        self.data = {"x": x, "y": y[:-1], "parts": parts, "value": float(y[-1]),
+                     "variable": self.variable.value, "scale": _scale_of(t, name)}
 
-    def _draw(self):
-        d = self.data
+    def _layout_key(self):
+        return (self.name.value, self.variable.value)
+
+    def _build(self):
         mn = self.numeric
         name = self.name.value
-        self.expr.value = self._latex()
+        iv = int(self.variable.value[1:]) - 1
         unit = coefficient_unit(name, mn.kinds)
-        ax = self.fig.add_subplot()
-        ax.plot(d["x"], d["y"], color="k", lw=2, label=name)
-        if len(d["parts"]) > 1:
-            for p, v in d["parts"].items():
-                ax.plot(d["x"], v, lw=1.2, ls="--", label=f"{p} (link {p[1]})")
-        iv = int(d["variable"][1:]) - 1
-        ax.plot([self.q[iv]], [d["value"]], "o", color="tab:red", label=f"{name} = {d['value']:.4g} here")
+        ax = self.fig.add_axes((0.14, 0.13, 0.82, 0.78))
+        self.ax = ax
+        self.line = ax.plot([], [], color="k", lw=2, label=name)[0]
+        self.part_lines = {p: ax.plot([], [], lw=1.2, ls="--", label=f"{p} (link {parse_name(p, mn.n).link})")[0]
+                           for p in (self._parts() if len(self._parts()) > 1 else [])}
+        self.here = ax.plot([], [], "o", color="tab:red", label=f"{name} at the sliders' pose")[0]
+        self.live.animate(self.line, self.here, *self.part_lines.values())
+        ax.set_xlim(*self.ranges[iv])
         ax.set_xlabel(_q_label(mn, iv))
         ax.set_ylabel(f"{name} [{unit}]")
         ax.axhline(0, color="0.7", lw=0.8)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        ax.set_title(f"{name} against {d['variable']}, other joints at the slider values", fontsize=10)
+        ax.legend(fontsize=8, loc="upper right")
+        ax.set_title(f"{name} against {self.variable.value}, other joints at the slider values", fontsize=10)
+
+    def _show(self):
+        d = self.data
+        name = self.name.value
+        self.expr.value = self._latex()
+        iv = int(d["variable"][1:]) - 1
+        self.line.set_data(d["x"], d["y"])
+        for p, ln in self.part_lines.items():
+            ln.set_data(d["x"], d["parts"][p])
+        self.here.set_data([self.q[iv]], [d["value"]])
+        unit = coefficient_unit(name, self.numeric.kinds)
+        self.readout.value = (f"<b>{_esc(name)}</b> = {format_number(d['value'], d['scale'])} {unit} "
+                              "at the sliders' pose")
+        lo, hi = _finite_range(0.0, d["y"], *d["parts"].values())
+        return [self.ax] if _fit(self.ax, lo, hi, "y", floor=1e-3 * d["scale"]) else []
 
 
 class SurfaceExplorer(_CoefficientBase):
     """A coefficient over two joint variables as a 3-D surface (the paper's Figs. 12–15).
 
-    The remaining joints and the chosen parameters sit on sliders.  The grid is
-    :func:`lelib.extrema.surface` (one batched evaluation), the picture
-    :func:`lelib.plots.surface_figure`; with ``critical`` ticked, the critical points of
-    :func:`lelib.extrema.find_extrema` (grid, then Newton) are marked by class.
+    The remaining joints and the chosen parameters sit on sliders (the sliders of the two
+    joints on the axes are disabled: the surface spans them).  The grid is batched (the
+    compiled path when parameters are on sliders); with ``critical`` ticked, the critical
+    points of :func:`lelib.analysis.extrema.find_extrema` (grid, then Newton) are marked by
+    class.  When the coefficient does not depend on one of the axes' joints, its critical
+    points are those of the other joint alone: they are drawn as lines across the surface
+    and classified in that joint only.
+
+    ``data``: ``X, Y, Z`` the grid, ``critical`` [(kind, (x, y), value)], ``independent``
+    the axes' joints the coefficient does not depend on, ``grid_max``/``grid_min``.
     """
 
     def __init__(self, model="paper-3dof", name="m311", x="q2", y="q3", *, params=(), ranges=None,
-                 names=None, resolution=61, critical=True, figsize=(6.8, 5.4)):
+                 names=None, resolution=61, critical=True, figsize=(6.4, 5.2)):
         w = _widgets()
         mn = self._init_model(model, name, params, ranges, names)
         opts = [f"q{i + 1}" for i in range(mn.n)]
         self.x = w.Dropdown(options=opts, value=_choice("x", x, opts), description="x axis")
         self.y = w.Dropdown(options=opts, value=_choice("y", y, opts), description="y axis")
         self.critical = w.Checkbox(value=critical, description="critical points")
-        q0 = [0.5 * (lo + hi) if lo > 0 or hi < 0 else 0.0 for lo, hi in self.ranges]
-        self.sliders = [_slider(_q_label(mn, i), lo, hi, q0[i]) for i, (lo, hi) in enumerate(self.ranges)]
+        self.sliders = self._sliders_for(mn)
         self.resolution = resolution
+        self._numeric_cache = OrderedDict()
         self._setup([self.name, self.x, self.y, self.critical] + self.sliders
                     + list(self.param_sliders.values()), figsize)
         ps = list(self.param_sliders.values())
         self.widget = w.HBox([w.VBox([self.name, self.x, self.y, self.critical, w.HTML("<b>Other joints</b>")]
                                      + self.sliders + ([w.HTML("<b>Parameters</b>")] + ps if ps else [])
                                      + [self.status]),
-                              w.VBox([self.expr, self.image])])
+                              w.VBox([self.expr, self.readout, self.canvas])])
         self.update()
 
-    @property
-    def q(self):
-        return np.array([s.value for s in self.sliders])
+    def _numeric_now(self):
+        """The numeric model at the sliders' parameter values (for the Newton search), kept
+        for the last few values."""
+        if not self.param_sliders:
+            return self.numeric
+        key = tuple(self.dyn.values().items())
+        if key not in self._numeric_cache:
+            self._numeric_cache[key] = self.model.numeric(dict(key))
+            while len(self._numeric_cache) > 8:
+                self._numeric_cache.popitem(last=False)
+        return self._numeric_cache[key]
 
     def _compute(self):
-        from ..analysis.extrema import find_extrema, surface
+        from ..analysis.extrema import find_extrema
         ix, iy = int(self.x.value[1:]) - 1, int(self.y.value[1:]) - 1
+        for i, s in enumerate(self.sliders):       # the joints on the axes are not free
+            s.disabled = i in (ix, iy)
         if ix == iy:
             raise ValueError("x axis and y axis: choose two different joints")
-        mn = self._numeric_now()
         box = [self.ranges[ix], self.ranges[iy]]
-        joints = (ix + 1, iy + 1)
-        X, Y, Z = surface(mn, self.name.value, box, joints=joints, q_fixed=self.q,
-                          resolution=self.resolution)
-        search = (find_extrema(mn, self.name.value, box, joints=joints, q_fixed=self.q, grid=31)
-                  if self.critical.value else None)
+        r = self.resolution
+        X, Y = np.meshgrid(np.linspace(*box[0], r), np.linspace(*box[1], r))
+        Q = np.tile(self.q, (r * r, 1))
+        Q[:, ix], Q[:, iy] = X.ravel(), Y.ravel()
+        t = self.dyn.terms(Q)
+        name = self.name.value
+        Z = _values_of(t, name, self.model.n).reshape(X.shape)
+        scale = _scale_of(t, name)
+        search = None
+        if self.critical.value:
+            search = find_extrema(self._numeric_now(), name, box, joints=(ix + 1, iy + 1),
+                                  q_fixed=self.q, grid=31)
+        crit = [] if search is None else [(c.kind, (float(c.q[ix]), float(c.q[iy])), float(c.value))
+                                          for c in search.critical]
         a, b = np.argmax(Z), np.argmin(Z)
-        self.data = {"X": X, "Y": Y, "Z": Z, "ix": ix, "iy": iy, "box": box, "joints": joints,
-                     "model": mn, "search": search,
-                     "critical": [] if search is None else [(r.kind, r.x, r.value) for r in search.critical],
+        self.data = {"X": X, "Y": Y, "Z": Z, "ix": ix, "iy": iy, "box": box, "joints": (ix + 1, iy + 1),
+                     "search": search, "critical": crit, "scale": scale,
+                     "independent": [] if search is None else [f"q{j}" for j in search.independent],
+                     "constant": bool(search is not None and search.constant),
                      "grid_max": (X.flat[a], Y.flat[a], Z.flat[a]),
                      "grid_min": (X.flat[b], Y.flat[b], Z.flat[b])}
 
-    def _draw(self):
-        from ..viz.plots import surface_figure
+    def _layout_key(self):
+        return (self.name.value, self.x.value, self.y.value)
+
+    def _build(self):
+        from matplotlib.lines import Line2D
+        from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+        from ..viz.plots import KIND_STYLE, tex_name
+        mn = self.numeric
+        ax = self.fig.add_axes((0.0, 0.0, 1.0, 0.95), projection="3d", computed_zorder=False)
+        self.ax = ax
+        ix, iy = self.data["ix"], self.data["iy"]
+        self.surf = Poly3DCollection(np.zeros((1, 4, 3)), cmap="viridis", edgecolor="none", alpha=0.85,
+                                     zorder=1)
+        ax.add_collection3d(self.surf)
+        self.marks = {}
+        handles = []
+        for kind, st in KIND_STYLE.items():
+            self.marks[kind] = (ax.plot([], [], [], ls="", ms=8 if kind != "degenerate" else 4, zorder=6, **st)[0],
+                                ax.plot([], [], [], ls="", ms=5 if kind != "degenerate" else 3, zorder=2, **st)[0],
+                                ax.plot([], [], [], lw=2.5, zorder=6, color=st["color"])[0])
+            handles.append(Line2D([], [], ls="", **st, label=kind))
+        self.big = ax.plot([], [], [], "o", ms=8, mfc="none", mec="tab:red", zorder=5)[0]
+        self.small = ax.plot([], [], [], "o", ms=8, mfc="none", mec="tab:blue", zorder=5)[0]
+        handles += [Line2D([], [], ls="", marker="o", mfc="none", mec="tab:red", label="largest on the box"),
+                    Line2D([], [], ls="", marker="o", mfc="none", mec="tab:blue", label="smallest on the box")]
+        self.live.animate(self.surf, self.big, self.small, *[a for m in self.marks.values() for a in m])
+        unit = lambda j: "m" if mn.kinds[j] == "prismatic" else "rad"
+        ax.set_xlim(*self.ranges[ix]); ax.set_ylim(*self.ranges[iy])
+        ax.set_xlabel(f"q{ix + 1} [{unit(ix)}]")
+        ax.set_ylabel(f"q{iy + 1} [{unit(iy)}]")
+        name = self.name.value
+        ax.set_zlabel(f"{tex_name(name)} [{coefficient_unit(name, mn.kinds)}]")
+        for a in (ax.xaxis, ax.yaxis, ax.zaxis):
+            a.set_major_locator(_locator())
+        ax.legend(handles=handles, loc="upper left", fontsize=7)
+        ax.set_title(f"{name}(q{ix + 1}, q{iy + 1}) — {mn.name}", fontsize=10)
+
+    def _show(self):
         d = self.data
+        name = self.name.value
         self.expr.value = self._latex()
-        ax = self.fig.add_subplot(projection="3d", computed_zorder=False)
-        surface_figure(d["model"], self.name.value, d["box"], joints=d["joints"], q_fixed=self.q,
-                       resolution=self.resolution, search=d["search"], ax=ax, polygons=40)
+        X, Y, Z = d["X"], d["Y"], d["Z"]
+        step = max(1, (X.shape[0] - 1) // 30)           # the drawn mesh: ≤ 30 × 30 quadrilaterals
+        Xs, Ys, Zs = X[::step, ::step], Y[::step, ::step], Z[::step, ::step]
+        P = np.stack([Xs, Ys, Zs], -1)
+        quads = np.stack([P[:-1, :-1], P[:-1, 1:], P[1:, 1:], P[1:, :-1]], axis=2).reshape(-1, 4, 3)
+        self.surf.set_verts(quads)
+        self.surf.set_array(quads[:, :, 2].mean(axis=1))
+        zlo, zhi = float(np.nanmin(Z)), float(np.nanmax(Z))
+        self.surf.set_clim(zlo, zhi if zhi > zlo else zlo + 1e-12)
+        changed = _fit(self.ax, zlo, zhi, "z", floor=1e-3 * d["scale"], pad=0.15)
+        floor = self.ax.get_zlim()[0]
+        gx, gy, gz = d["grid_max"]
+        self.big.set_data_3d([gx], [gy], [gz])
+        sx, sy, sz = d["grid_min"]
+        self.small.set_data_3d([sx], [sy], [sz])
+        indep = d["independent"]
+        ix, iy = d["ix"], d["iy"]
+        for kind, (pt, shadow, lines) in self.marks.items():
+            sel = [c for c in d["critical"] if c[0] == kind]
+            xs = np.array([c[1][0] for c in sel]); ys = np.array([c[1][1] for c in sel])
+            zs = np.array([c[2] for c in sel])
+            if indep:               # a line of critical points across the joint it ignores
+                seg = []
+                for x, y, z in zip(xs, ys, zs):
+                    if f"q{ix + 1}" in indep:
+                        seg += [(self.ranges[ix][0], y, z), (self.ranges[ix][1], y, z), (np.nan,) * 3]
+                    else:
+                        seg += [(x, self.ranges[iy][0], z), (x, self.ranges[iy][1], z), (np.nan,) * 3]
+                S = np.array(seg).reshape(-1, 3)
+                lines.set_data_3d(S[:, 0], S[:, 1], S[:, 2])
+                pt.set_data_3d([], [], []); shadow.set_data_3d([], [], [])
+            else:
+                lines.set_data_3d([], [], [])
+                pt.set_data_3d(xs, ys, zs)
+                shadow.set_data_3d(xs, ys, np.full(len(xs), floor))
+        self.readout.value = self._describe(d)
+        return [self.ax] if changed else []
+
+    def _describe(self, d):
+        name, s = self.name.value, d["scale"]
+        unit = coefficient_unit(name, self.numeric.kinds)
+        jx, jy = f"q{d['ix'] + 1}", f"q{d['iy'] + 1}"
+        gx, gy, gz = d["grid_max"]
+        sx, sy, sz = d["grid_min"]
+        f = lambda v: format_number(v, s)
+        indep = d["independent"]
+        dep = [j for j in (jx, jy) if j not in indep]
+        at = lambda x, y: (", ".join(f"{j} = {format_number(v)}" for j, v in ((jx, x), (jy, y)) if j in dep)
+                           + (f" (every {', '.join(indep)})" if indep else ""))
+        out = [f"largest on the box {f(gz)} {unit} at {at(gx, gy)}; smallest {f(sz)} {unit} at {at(sx, sy)}"]
+        if d["search"] is None:
+            return "<br>".join(out)
+        if d["constant"]:
+            out[0] = f"{name} = {f(gz)} {unit}: it does not change over the box, no critical point to classify"
+            return "<br>".join(out)
+        if indep:
+            out.append(f"{name} does not depend on {', '.join(indep)}: its critical points are those of "
+                       f"{', '.join(dep)} alone, classified in {', '.join(dep)} (lines across the surface)")
+        for kind, (x, y), v in d["critical"]:
+            out.append(f"{kind}{' in ' + ', '.join(dep) if indep else ''} at {at(x, y)}: "
+                       f"{name} = {f(v)} {unit}")
+        if not d["critical"]:
+            out.append("no critical point inside the box (the extremes are on its edge)")
+        return "<br>".join(out)
 
 
 # =======================================================================================
@@ -566,8 +988,42 @@ _PROFILES = [("accelerate, then decelerate (paper)", "accel-decel"),
              ("trapezoid (cruise phase)", "trapezoid"), ("quintic (smooth ends)", "quintic")]
 
 
+def _task_components(model):
+    """Task components of a straight-line motion for this arm: the point's position in the
+    plane of a planar arm, x y z for three joints, plus orientation for more."""
+    n = model.n
+    plane = plane_of_motion(model)
+    if plane is not None and n == 2:
+        return ["xyz"[plane[0]], "xyz"[plane[1]]]
+    if n == 3:
+        return ["x", "y", "z"]
+    if n == 4:
+        return ["x", "y", "z", "rz"]
+    if n == 6:
+        return ["x", "y", "z", "rx", "ry", "rz"]
+    raise ValueError(f"model {model.name!r}: a straight-line motion of its point needs {n} task "
+                     "components; the explorers handle 2 (planar), 3, 4 (with rz) and 6 joints")
+
+
+def _default_line(model):
+    """(start, end, q at start): the paper's line for paper-3dof, else a short line from a
+    pose of the arm towards another (at most 0.2 m when the orientation is held too, so that
+    the arm can follow it); the IK starts from the first pose."""
+    if model.name == "paper-3dof":
+        return np.asarray(paper.LINE_START, float), np.asarray(paper.LINE_END, float), None
+    from ..analysis.trajectory import point_position
+    rg = np.array(joint_ranges(model))
+    qa = rg[:, 0] + 0.62 * (rg[:, 1] - rg[:, 0])
+    qb = rg[:, 0] + 0.70 * (rg[:, 1] - rg[:, 0])
+    pa, pb = point_position(model, qa), point_position(model, qb)
+    d = pb - pa
+    if model.n > 3:
+        d *= min(1.0, 0.2 / max(np.linalg.norm(d), 1e-12))
+    return pa, pa + d, qa
+
+
 class _MotionBase(_Explorer):
-    """A numeric arm (parameters on sliders) moving its point mass along a straight line."""
+    """A numeric arm (parameters on sliders) moving its point along a straight line."""
 
     def _init_motion(self, model, params, duration, start, end, samples, profile="accel-decel",
                      accel_fraction=0.5):
@@ -580,39 +1036,99 @@ class _MotionBase(_Explorer):
         self.profile = w.Dropdown(options=_PROFILES, value=profile, description="time law",
                                   layout=w.Layout(width="max-content"))
         self.accel_fraction = _slider("acceleration fraction", 0.1, 0.9, accel_fraction)
-        self.start = np.asarray(paper.LINE_START if start is None else start, float)
-        self.end = np.asarray(paper.LINE_END if end is None else end, float)
+        self.numeric = self.model if self.model.is_numeric else self.model.numeric()
+        self.dyn = _Dynamics(self.model, self.numeric, self.param_sliders)
+        # the parameters the motion's geometry depends on (lengths): only they need a new
+        # numeric model for the inverse kinematics; masses go to the compiled dynamics
+        self._geometry_params = [k for k in self.param_sliders if self._is_geometric(k)]
+        self._kinematics = OrderedDict()
+        s0, e0, self.q_guess = _default_line(self.numeric)
+        self.components = _task_components(self.numeric)
+        self.start = np.asarray(s0 if start is None else start, float)
+        self.end = np.asarray(e0 if end is None else end, float)
         self.samples = samples
         return [self.duration, self.profile, self.accel_fraction] + list(self.param_sliders.values())
 
-    def _numeric_now(self):
-        vals = {k: s.value for k, s in self.param_sliders.items()}
-        return self.model if self.model.is_numeric else self.model.numeric(vals)
+    def _is_geometric(self, name):
+        s = self.model.symbol(name)
+        for lk in self.model.links:
+            H = lk.body.H
+            com = H[:3, 3] / H[3, 3] if H[3, 3] != 0 else sp.zeros(3, 1)
+            if s in lk.before.free_symbols or s in lk.after.free_symbols or s in sp.Matrix(com).free_symbols:
+                return True
+        return False
+
+    def _kinematic_model(self):
+        """A numeric model with the sliders' lengths (masses at their defaults: the motion's
+        geometry does not see them), kept for the last few length values."""
+        key = tuple((k, float(self.param_sliders[k].value)) for k in self._geometry_params)
+        if not key:
+            return self.numeric
+        if key not in self._kinematics:
+            self._kinematics[key] = self.model.numeric(dict(key))
+            while len(self._kinematics) > 8:
+                self._kinematics.popitem(last=False)
+        return self._kinematics[key]
 
     def _motion(self, mn=None, *, duration=None, profile=None, accel_fraction=None, start=None, end=None):
         from ..analysis.trajectory import line_trajectory
-        mn = mn or self._numeric_now()
+        mn = mn or self._kinematic_model()
         return line_trajectory(mn, self.start if start is None else start, self.end if end is None else end,
                                self.duration.value if duration is None else duration,
                                profile=self.profile.value if profile is None else profile,
                                accel_fraction=self.accel_fraction.value if accel_fraction is None
-                               else accel_fraction, samples=self.samples)
+                               else accel_fraction, samples=self.samples, components=self.components,
+                               q_guess=self.q_guess)
+
+    def _arm_axes(self, spec, traj_q):
+        """A 3-D axes (or 2-D for a planar arm) framed around the poses of the motion."""
+        mn = self.numeric
+        plane = plane_of_motion(mn)
+        lo, hi = view_limits(mn, q=traj_q, pad=0.12)
+        if plane is None:
+            ax = self.fig.add_subplot(spec, projection="3d")
+            frame_view(ax, lo, hi, zoom=1.1)
+            ax.set_xlabel("x₀ [m]"); ax.set_ylabel("y₀ [m]"); ax.set_zlabel("z₀ [m]")
+            axes = (ax.xaxis, ax.yaxis, ax.zaxis)
+        else:
+            ax = self.fig.add_subplot(spec)
+            frame_view(ax, lo[list(plane)], hi[list(plane)])
+            ax.set_xlabel(f"{'xyz'[plane[0]]}₀ [m]"); ax.set_ylabel(f"{'xyz'[plane[1]]}₀ [m]")
+            ax.grid(alpha=0.3)
+            axes = (ax.xaxis, ax.yaxis)
+        for a in axes:
+            a.set_major_locator(_locator())
+        return ax, plane, float((hi - lo).max())
 
 
-def _joint_axes_pair(ax, t, Y, model, what, unit_of):
-    """Plot revolute-joint curves on ``ax`` and prismatic ones on a twin axis (different units)."""
+def _joint_axes_pair(ax, model, what, unit_of):
+    """Empty curves per joint: revolute on ``ax``, prismatic on a twin axis (other units)."""
     twin = None
     lines = []
     for i in range(model.n):
         rev = model.kinds[i] == "revolute"
-        a = ax if rev else (twin or ax.twinx())
-        if not rev:
-            twin = a
-        lines += a.plot(t, Y[:, i], "-" if rev else "--", lw=1.8, color=f"C{i}",
+        if not rev and twin is None:
+            twin = ax.twinx()
+        a = ax if rev else twin
+        lines += a.plot([], [], "-" if rev else "--", lw=1.8, color=f"C{i}",
                         label=f"{what}{i + 1} [{unit_of(i)}]")
-    ax.legend(handles=lines, fontsize=8, loc="best")
+    ax.legend(handles=lines, fontsize=8, loc="upper left")
     ax.grid(alpha=0.3)
-    return twin
+    return lines, twin
+
+
+def _fit_pair(ax, twin, lines, model, t_end, zero=False):
+    """Sticky limits of a joint-curve axes and its twin (with 0 in the range when ``zero``):
+    the axes to redraw (both, as they share their place), or none."""
+    changed = _fit(ax, 0.0, t_end, "x")
+    for a, rev in ((ax, True), (twin, False)):
+        if a is None:
+            continue
+        ys = [ln.get_ydata() for ln, k in zip(lines, model.kinds) if (k == "revolute") == rev]
+        if ys:
+            lo, hi = _finite_range(*ys, *([0.0] if zero else []))
+            changed |= _fit(a, lo, hi, "y", floor=1e-6)
+    return [a for a in (ax, twin) if a is not None] if changed else []
 
 
 class TrajectoryExplorer(_MotionBase):
@@ -623,10 +1139,8 @@ class TrajectoryExplorer(_MotionBase):
     :func:`lelib.Q_D`, ``peak`` max |Q_D,i| per drive.
     """
 
-    layout = None
-
     def __init__(self, model="paper-3dof", *, start=None, end=None, duration=1.5, params=(),
-                 samples=151, figsize=(10.5, 5.4)):
+                 samples=151, figsize=(10.0, 5.0)):
         w = _widgets()
         controls = self._init_motion(model, params, duration, start, end, samples)
         self.end_sliders = [_slider(f"end {c} [m]", v - 0.3, v + 0.3, v) for c, v in zip("xyz", self.end)]
@@ -636,55 +1150,96 @@ class TrajectoryExplorer(_MotionBase):
                                       self.accel_fraction, w.HTML("<b>End of the line</b>")]
                                      + self.end_sliders
                                      + ([w.HTML("<b>Parameters</b>")] + list(self.param_sliders.values())
-                                        if self.param_sliders else []) + [self.table, self.status]),
-                              self.image])
+                                        if self.param_sliders else []) + [self.status, self.table]),
+                              self.canvas])
         self.update()
 
     def _compute(self):
-        from ..dynamics import Q_D
-        mn = self._numeric_now()
         end = np.array([s.value for s in self.end_sliders])
-        tr = self._motion(mn, end=end)
-        QD = Q_D(mn, tr.q, tr.qd, tr.qdd)
-        self.data = {"model": mn, "traj": tr, "QD": QD, "peak": np.abs(QD).max(axis=0), "end": end}
+        tr = self._motion(end=end)
+        QD = self.dyn.Q_D(tr.q, tr.qd, tr.qdd)
+        self.data = {"model": self.numeric, "traj": tr, "QD": QD, "peak": np.abs(QD).max(axis=0),
+                     "end": end}
 
-    def _draw(self):
-        from ..analysis.ablation import force_unit
-        d = self.data
-        mn, tr = d["model"], d["traj"]
-        gs = self.fig.add_gridspec(2, 2, width_ratios=(1.1, 1), left=0.0, right=0.92, top=0.94,
-                                   bottom=0.09, wspace=0.25, hspace=0.35)
-        ax3 = self.fig.add_subplot(gs[:, 0], projection="3d")
-        box = view_box(mn, q=tr.q)
-        for k, idx in enumerate(np.linspace(0, len(tr) - 1, 5).astype(int)):
-            last = idx == len(tr) - 1
-            draw_arm(ax3, mn, tr.q[idx], box=box, alpha=0.3 if last else 0.08, legend=last,
-                     label_joints=last, color=None if last else "0.6",
-                     skeleton_kw=None if last else dict(color="0.6", lw=1.2, ms=2))
-        ax3.plot(*tr.p.T, color="tab:red", lw=2.5)
-        ax3.scatter(*tr.p[0], color="tab:red", marker="s", s=30)
-        ax3.set_title("Fig. 2: the point mass on a straight line (start ■, arm at 5 instants)",
-                      fontsize=9)
+    def _build(self):
+        mn = self.numeric
+        tr = self.data["traj"]
+        gs = self.fig.add_gridspec(2, 2, width_ratios=(1.1, 1), left=0.0, right=0.92, top=0.93,
+                                   bottom=0.1, wspace=0.28, hspace=0.4)
+        ax3, plane, size = self._arm_axes(gs[:, 0], tr.q)
+        self.ax3, self.plane = ax3, plane
+        self.arms = []
+        for k in range(5):
+            last = k == 4
+            arm = ArmArtists(ax3, mn, plane=plane, alpha=0.3 if last else 0.08, label_joints=last,
+                             color=None if last else "0.6", size=size,
+                             skeleton_kw=None if last else dict(color="0.6", lw=1.2, ms=2))
+            self.arms.append(arm)
+            self.live.animate(*arm.artists)
+        dims = [0, 1, 2] if plane is None else list(plane)
+        plot = (lambda *a, **k: ax3.plot([], [], [], *a, **k)[0]) if plane is None else \
+            (lambda *a, **k: ax3.plot([], [], *a, **k)[0])
+        self._dims = dims
+        self.path = self.live.animate(plot(color="tab:red", lw=2.5))
+        self.path_start = self.live.animate(plot("s", color="tab:red", ms=6))
+        ax3.legend(handles=self.arms[-1].handles, loc="upper left", fontsize=7, framealpha=0.8)
+        ax3.set_title("Fig. 2: the point on a straight line (start ■, arm at 5 instants)", fontsize=9)
         unit_q = lambda i: "rad" if mn.kinds[i] == "revolute" else "m"
-        axq = self.fig.add_subplot(gs[0, 1])
-        tw = _joint_axes_pair(axq, tr.t, tr.q, mn, "q", unit_q)
-        axq.set_ylabel("joint angles [rad]")
-        if tw is not None:
-            tw.set_ylabel("slide [m]")
-        axq.set_title("Fig. 3: the joint motions q(t)", fontsize=9)
-        axf = self.fig.add_subplot(gs[1, 1], sharex=axq)
-        tw = _joint_axes_pair(axf, tr.t, d["QD"], mn, "Q_D", lambda i: force_unit(mn, i + 1))
-        axf.set_ylabel("drive torques [N·m]")
-        if tw is not None:
-            tw.set_ylabel("drive forces [N]")
-        axf.set_xlabel("time t [s]")
-        axf.set_title("drive forces Q_D(t) by inverse dynamics", fontsize=9)
-        for a in (axq, axf):
-            if "acceleration" in tr.phases and tr.phases["acceleration"][1] < tr.t[-1]:
-                a.axvline(tr.phases["acceleration"][1], color="0.6", lw=0.8, ls=":")
-        rows = "".join(f"<tr><td>drive {i + 1}</td><td style='text-align:right'>{p:.4g}</td>"
+        self.axq = self.fig.add_subplot(gs[0, 1])
+        self.qlines, self.qtwin = _joint_axes_pair(self.axq, mn, "q", unit_q)
+        self.axq.set_ylabel("joint angles [rad]")
+        if self.qtwin is not None:
+            self.qtwin.set_ylabel("slide [m]")
+        self.axq.set_title("Fig. 3: the joint motions q(t)", fontsize=9)
+        self.axf = self.fig.add_subplot(gs[1, 1], sharex=self.axq)
+        self.flines, self.ftwin = _joint_axes_pair(self.axf, mn, "Q_D", lambda i: force_unit(mn, i + 1))
+        self.axf.set_ylabel("drive torques [N·m]")
+        if self.ftwin is not None:
+            self.ftwin.set_ylabel("drive forces [N]")
+        self.axf.set_xlabel("time t [s]")
+        self.axf.set_title("drive forces Q_D(t) by inverse dynamics", fontsize=9)
+        self.phase_lines = [a.axvline(0, color="0.6", lw=0.8, ls=":") for a in (self.axq, self.axf)]
+        self.live.animate(*self.qlines, *self.flines, *self.phase_lines)
+        self._lims = view_limits(mn, q=tr.q, pad=0.12)
+
+    def _show(self):
+        mn, d = self.numeric, self.data
+        tr = d["traj"]
+        for arm, idx in zip(self.arms, np.linspace(0, len(tr) - 1, 5).astype(int)):
+            arm.update(tr.q[idx])
+        P = tr.p[:, self._dims]
+        if self.plane is None:
+            self.path.set_data_3d(*P.T)
+            self.path_start.set_data_3d(*P[:1].T)
+        else:
+            self.path.set_data(*P.T)
+            self.path_start.set_data(*P[:1].T)
+        for ln, y in zip(self.qlines, tr.q.T):
+            ln.set_data(tr.t, y)
+        for ln, y in zip(self.flines, d["QD"].T):
+            ln.set_data(tr.t, y)
+        tacc = tr.phases.get("acceleration", (0, tr.t[-1]))[1]
+        for v in self.phase_lines:
+            v.set_xdata([tacc, tacc])
+            v.set_visible(tacc < tr.t[-1])
+        redraw = _fit_pair(self.axq, self.qtwin, self.qlines, mn, tr.t[-1])
+        redraw += _fit_pair(self.axf, self.ftwin, self.flines, mn, tr.t[-1], zero=True)
+        # the arm's view: kept while the poses stay inside it
+        lo, hi = self._lims
+        g = arm_geometry(mn, tr.q[::10])
+        pts = np.concatenate([g["skeleton"].reshape(-1, 3), tr.p])
+        if np.any(pts < lo - 1e-9) or np.any(pts > hi + 1e-9):
+            self._lims = lo, hi = view_limits(mn, q=tr.q, pad=0.12)
+            if self.plane is None:
+                frame_view(self.ax3, lo, hi, zoom=1.1)
+            else:
+                frame_view(self.ax3, lo[self._dims], hi[self._dims])
+            redraw.append(self.ax3)
+        scale = max(np.abs(d["peak"]).max(), 1e-300)
+        rows = "".join(f"<tr><td>drive {i + 1}</td><td style='text-align:right'>{format_number(p, scale)}</td>"
                        f"<td>{force_unit(mn, i + 1)}</td></tr>" for i, p in enumerate(d["peak"]))
         self.table.value = f"<b>peak |Q<sub>D</sub>|</b><table>{rows}</table>"
+        return redraw
 
 
 _EFFECT_COLORS = {"QM": "tab:blue", "QS": "tab:orange", "QK": "tab:green", "QG": "0.55"}
@@ -695,19 +1250,19 @@ class AblationExplorer(_MotionBase):
 
     Duration, masses and lengths on sliders; for the chosen part of the motion the
     explorer shows each drive force ``D_i`` with the paper's ablations (``D_i*``, ``D_i**``;
-    :func:`lelib.plots.drive_figure`) and the share of the tangential (M q̈), centrifugal
-    (S q̇²), Coriolis (2K q̇q̇) and gravity parts in each drive's peak
+    for an arm other than the paper's, the drive's tangential, centrifugal, Coriolis and
+    gravity parts) and the share of each part in each drive's peak
     (:func:`lelib.analysis.ablation.influence`).
 
     ``data``: ``traj``, ``influence`` (list per drive), ``ablations``
-    (:func:`lelib.analysis.ablation.paper_ablations`), ``shares`` (n, 4): peak shares of QM, QS, QK, QG.
+    (:func:`lelib.analysis.ablation.paper_ablations`, empty for other arms), ``shares`` (n, 4):
+    peak shares of QM, QS, QK, QG.
     """
 
     EFFECTS = ("QM", "QS", "QK", "QG")
-    layout = None
 
     def __init__(self, model="paper-3dof", *, params=("m1", "m2", "m3", "l2", "l3"), duration=1.5,
-                 start=None, end=None, samples=121, figsize=(10.5, 6.6)):
+                 start=None, end=None, samples=121, figsize=(10.0, 6.2)):
         w = _widgets()
         controls = self._init_motion(model, params, duration, start, end, samples)
         self.phase = w.Dropdown(options=[("acceleration phase (paper)", "acceleration"),
@@ -720,69 +1275,138 @@ class AblationExplorer(_MotionBase):
             w.HBox([w.VBox([w.HTML("<b>Motion</b>"), self.duration, self.profile, self.accel_fraction,
                             self.phase, self.measure]),
                     w.VBox([w.HTML("<b>Design</b>")] + list(self.param_sliders.values()))]),
-            self.status, self.image, self.table])
+            self.status, self.canvas, self.table])
         self.update()
 
+    @property
+    def _paper_arm(self):
+        return self.numeric.n == 3
+
     def _compute(self):
-        from ..analysis.ablation import influence, paper_ablations
-        mn = self._numeric_now()
-        tr = self._motion(mn)
+        tr = self._motion()
         seg = tr.phase("acceleration") if self.phase.value == "acceleration" and "acceleration" in tr.phases else tr
-        inf = influence(mn, seg)
+        mn = self._kinematic_model()
+        terms = self.dyn.terms(seg.q)
+        inf = influence(mn, seg, terms=terms)
         key = "share_peak" if self.measure.value == "peak" else "share_rms"
         shares = np.array([[d[key][c] or 0.0 for c in self.EFFECTS] for d in inf])
-        self.data = {"model": mn, "traj": seg, "influence": inf, "ablations": paper_ablations(mn, seg),
+        abl = paper_ablations(mn, seg, terms=terms) if self._paper_arm else {}
+        parts = {}
+        if not self._paper_arm:
+            from ..analysis.ablation import ablate_many
+            full, *rest = ablate_many(mn, seg, [[], ["s", "k", "g"], ["m", "k", "g"], ["m", "s", "g"],
+                                                ["m", "s", "k"]], terms=terms)
+            parts = {"QD": full, "QM": rest[0], "QS": rest[1], "QK": rest[2], "-QG": rest[3]}
+        self.data = {"model": mn, "traj": seg, "influence": inf, "ablations": abl, "parts": parts,
                      "shares": shares, "measure": self.measure.value}
 
-    def _draw(self):
-        from ..analysis.ablation import EFFECT_NAMES
-        from ..viz.plots import drive_figure
-        d = self.data
-        mn, seg, n = d["model"], d["traj"], d["model"].n
-        gs = self.fig.add_gridspec(2, n, height_ratios=(1.5, 1), left=0.08, right=0.98, top=0.9,
-                                   bottom=0.17, wspace=0.3, hspace=0.42)
+    def _build(self):
+        from ..paper import ABLATIONS
+        mn = self.numeric
+        n = mn.n
+        gs = self.fig.add_gridspec(2, n, height_ratios=(1.5, 1), left=0.07, right=0.98, top=0.9,
+                                   bottom=0.17, wspace=0.32, hspace=0.45)
+        self.drive_axes, self.curves = [], []
         for i in range(n):
             ax = self.fig.add_subplot(gs[0, i])
-            drive_figure(mn, seg, i + 1, ax=ax)
-            ax.legend(fontsize=7, loc="best")
+            if self._paper_arm:
+                specs = [(f"$D_{i + 1}$ = $Q_{{D{i + 1}}}$", "-", "black", 2.0, None)]
+                for k, (key, v) in enumerate((k, v) for k, v in ABLATIONS.items() if v["drive"] == i + 1):
+                    specs.append((v["label"] + "  [" + ", ".join(v["zero"]) + " = 0]", ["--", "-."][k % 2],
+                                  None, 1.6, key))
+            else:
+                specs = [(f"$Q_{{D{i + 1}}}$", "-", "black", 2.0, "QD")] + [
+                    (lab, "--", col, 1.2, key) for key, lab, col in
+                    (("QM", "$Q_M$", "tab:blue"), ("QS", "$Q_S$", "tab:orange"),
+                     ("QK", "$Q_K$", "tab:green"), ("-QG", "$-Q_G$", "0.55"))]
+            lines = []
+            for lab, ls, col, lw, key in specs:
+                ln = ax.plot([], [], ls, color=col, lw=lw, label=lab)[0]
+                lines.append((key, ln))
+            ax.axhline(0, color="0.7", lw=0.6)
+            ax.set_xlabel("time t [s]", fontsize=8)
+            ax.set_ylabel(f"$Q_{{D{i + 1}}}$ [{force_unit(mn, i + 1)}]", fontsize=8)
+            ax.tick_params(labelsize=7)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=6, loc="upper right")
             ax.set_title(f"drive {i + 1}", fontsize=9)
+            self.drive_axes.append(ax)
+            self.curves.append(lines)
+            self.live.animate(*[ln for _, ln in lines])
         ax = self.fig.add_subplot(gs[1, :])
-        left = np.zeros(n)
+        self.bar_ax = ax
         ylab = [f"drive {i + 1}" for i in range(n)]
+        self.bars, self.bar_texts = {}, {}
         for c, col in zip(self.EFFECTS, _EFFECT_COLORS.values()):
-            v = 100 * d["shares"][:, self.EFFECTS.index(c)]
-            ax.barh(ylab, v, left=left, color=col, label=EFFECT_NAMES[c])
-            for y, (l, x) in enumerate(zip(left, v)):
-                if x >= 6:
-                    ax.text(l + x / 2, y, f"{x:.0f}%", ha="center", va="center", fontsize=8, color="white")
-            left += v
+            bc = ax.barh(ylab, np.zeros(n), left=np.zeros(n), color=col, label=EFFECT_NAMES[c])
+            self.bars[c] = list(bc)
+            self.bar_texts[c] = [ax.text(0, y, "", ha="center", va="center", fontsize=8, color="white")
+                                 for y in range(n)]
+            self.live.animate(*self.bars[c], *self.bar_texts[c])
         ax.set_xlim(0, 100)
         ax.invert_yaxis()
-        ax.set_xlabel(f"share of each effect in the drive's {d['measure']} [%] (sum of |parts| = 100 %)")
         ax.legend(fontsize=8, ncol=4, loc="upper center", bbox_to_anchor=(0.5, -0.35))
+        self.title = self.live.animate(self.fig.text(0.5, 0.97, "", ha="center", va="top", fontsize=10))
+
+    def _show(self):
+        d = self.data
+        mn, seg, n = d["model"], d["traj"], self.numeric.n
+        redraw = []
+        for i, (ax, lines) in enumerate(zip(self.drive_axes, self.curves)):
+            ys = []
+            for key, ln in lines:
+                if self._paper_arm:
+                    y = d["ablations"][key]["QD"] if key else (
+                        next(v["full"] for v in d["ablations"].values() if v["drive"] == i + 1))
+                else:
+                    y = d["parts"][key][:, i]
+                ln.set_data(seg.t, y)
+                ys.append(y)
+            changed = _fit(ax, float(seg.t[0]), float(seg.t[-1]), "x")
+            lo, hi = _finite_range(0.0, *ys)
+            if _fit(ax, lo, hi, "y", floor=1e-9) or changed:
+                redraw.append(ax)
+        left = np.zeros(n)
+        for c in self.EFFECTS:
+            v = 100 * d["shares"][:, self.EFFECTS.index(c)]
+            for y, (bar, txt) in enumerate(zip(self.bars[c], self.bar_texts[c])):
+                bar.set_x(left[y]); bar.set_width(v[y])
+                txt.set_position((left[y] + v[y] / 2, y))
+                txt.set_text(f"{v[y]:.0f}%" if v[y] >= 6 else "")
+            left += v
         part = "acceleration phase" if "acceleration" in seg.phases and len(seg.phases) == 1 else "whole motion"
-        self.fig.suptitle(f"Influence of the inertial forces on the drives — {part}, "
-                          f"T = {self.duration.value:.3g} s", fontsize=10)
+        self.title.set_text(f"Influence of the inertial forces on the drives — {part}, "
+                            f"T = {self.duration.value:.3g} s")
+        label = f"share of each effect in the drive's {d['measure']} [%] (sum of |parts| = 100 %)"
+        if label != self.bar_ax.get_xlabel():
+            self.bar_ax.set_xlabel(label)
+            redraw.append(self.bar_ax)
+        self.table.value = self._table(d)
+        return redraw
+
+    def _table(self, d):
         td = "<td style='padding:0 8px;text-align:right'>{}</td>"
         head = ("<tr><th></th><th style='padding:0 8px'>peak |Q<sub>D</sub>|</th>"
                 + "".join(f"<th style='padding:0 8px'>{c}</th>" for c in ("tangential", "centrifugal",
                                                                          "Coriolis", "gravity"))
-                + "<th style='padding:0 8px'>error of each ablation (of the peak)</th></tr>")
+                + ("<th style='padding:0 8px'>error of each ablation (of the peak)</th>" if d["ablations"] else "")
+                + "</tr>")
         rows = []
         for inf in d["influence"]:
             i = inf["drive"]
             abl = [v for v in d["ablations"].values() if v["drive"] == i]
             err = ", ".join(f"{v['label']}: {100 * (v['error_peak'] or 0):.1f} %" for v in abl)
+            scale = max(inf["peak"].values())
             rows.append(f"<tr><th style='padding:0 8px'>drive {i}</th>"
-                        + td.format(f"{inf['peak']['QD']:.4g} {inf['unit']}")
+                        + td.format(f"{format_number(inf['peak']['QD'], scale)} {inf['unit']}")
                         + "".join(td.format(f"{100 * (inf['share_peak'][c] or 0):.1f} %") for c in self.EFFECTS)
-                        + f"<td style='padding:0 8px'>{err}</td></tr>")
-        self.table.value = "<table>" + head + "".join(rows) + "</table>"
+                        + (f"<td style='padding:0 8px'>{err}</td>" if d["ablations"] else "") + "</tr>")
+        return "<table>" + head + "".join(rows) + "</table>"
 
 
 class DesignExplorer(_MotionBase):
-    """Compare an alternative design or motion with a baseline (section 5 of METHOD.md: the
-    method's purpose) — peak and RMS drive forces, and peak mechanical power per drive.
+    """Compare an alternative design or motion with a baseline (section 5 of the method's
+    description: its purpose) — peak and RMS drive forces, and peak mechanical power per drive.
 
     The baseline is fixed at construction (the model's defaults, the given duration and
     the paper's time law); the sliders change the alternative: parameters, duration,
@@ -792,74 +1416,105 @@ class DesignExplorer(_MotionBase):
     (max |Q_D,i q̇_i|); ``change`` the relative change of the peaks, alt/base − 1.
     """
 
-    layout = None
-
     def __init__(self, model="paper-3dof", *, params=("m3", "l2", "l3"), duration=1.5, start=None,
-                 end=None, samples=151, figsize=(10.5, 6.0)):
+                 end=None, samples=151, figsize=(10.0, 5.8)):
         w = _widgets()
         controls = self._init_motion(model, params, duration, start, end, samples)
         self.dx = _slider("line shift dx [m]", -0.3, 0.3, 0.0)
         self.dz = _slider("line shift dz [m]", -0.2, 0.2, 0.0)
         self.table = w.HTML()
         self._setup(controls + [self.dx, self.dz], figsize)
-        self.base = self._run(self.model if self.model.is_numeric else self.model.numeric(),
-                              duration, "accel-decel", 0.5, self.start, self.end)
+        self._base_args = (duration, "accel-decel", 0.5)
+        self.base = None
         self.widget = w.VBox([
             w.HBox([w.VBox([w.HTML("<b>Alternative motion</b>"), self.duration, self.profile,
                             self.accel_fraction, self.dx, self.dz]),
                     w.VBox([w.HTML("<b>Alternative design</b>")] + list(self.param_sliders.values()))]),
-            self.status, self.image, self.table])
+            self.status, self.canvas, self.table])
         self.update()
 
-    def _run(self, mn, duration, profile, accel_fraction, start, end):
-        from ..dynamics import Q_D
+    def _run(self, mn, duration, profile, accel_fraction, start, end, qd_of=None):
         tr = self._motion(mn, duration=duration, profile=profile, accel_fraction=accel_fraction,
                           start=start, end=end)
-        QD = Q_D(mn, tr.q, tr.qd, tr.qdd)
+        QD = (qd_of or (lambda q, qd, qdd: dynamics.Q_D(mn, q, qd, qdd)))(tr.q, tr.qd, tr.qdd)
         return {"model": mn, "traj": tr, "QD": QD, "peak": np.abs(QD).max(axis=0),
                 "rms": np.sqrt(np.mean(QD ** 2, axis=0)), "power": np.abs(QD * tr.qd).max(axis=0)}
 
     def _compute(self):
+        if self.base is None:                      # the model's defaults, the paper's time law
+            self.base = self._run(self.numeric, *self._base_args, self.start, self.end)
         shift = np.array([self.dx.value, 0.0, self.dz.value])
-        alt = self._run(self._numeric_now(), self.duration.value, self.profile.value,
-                        self.accel_fraction.value, self.start + shift, self.end + shift)
+        alt = self._run(self._kinematic_model(), self.duration.value, self.profile.value,
+                        self.accel_fraction.value, self.start + shift, self.end + shift, self.dyn.Q_D)
         self.data = {"base": self.base, "alt": alt,
                      "change": {k: alt[k] / np.where(self.base[k] > 0, self.base[k], np.nan) - 1
                                 for k in ("peak", "rms", "power")}}
 
-    def _draw(self):
-        from ..analysis.ablation import force_unit
-        d = self.data
-        b, a = d["base"], d["alt"]
-        mn = a["model"]
+    def _build(self):
+        mn = self.numeric
+        b = self.base
         n = mn.n
-        gs = self.fig.add_gridspec(2, n, height_ratios=(1.4, 1), left=0.08, right=0.98, top=0.9,
-                                   bottom=0.08, wspace=0.3, hspace=0.35)
+        gs = self.fig.add_gridspec(2, n, height_ratios=(1.4, 1), left=0.07, right=0.98, top=0.9,
+                                   bottom=0.08, wspace=0.32, hspace=0.38)
+        self.drive_axes, self.alt_lines = [], []
         for i in range(n):
             ax = self.fig.add_subplot(gs[0, i])
             ax.plot(b["traj"].t, b["QD"][:, i], color="0.5", ls="--", lw=1.5, label="baseline")
-            ax.plot(a["traj"].t, a["QD"][:, i], color=f"C{i}", lw=2, label="alternative")
-            ax.set_xlabel("time t [s]")
-            ax.set_ylabel(f"Q_D{i + 1} [{force_unit(mn, i + 1)}]")
+            self.alt_lines.append(self.live.animate(ax.plot([], [], color=f"C{i}", lw=2,
+                                                            label="alternative")[0]))
+            ax.set_xlabel("time t [s]", fontsize=8)
+            ax.set_ylabel(f"Q_D{i + 1} [{force_unit(mn, i + 1)}]", fontsize=8)
+            ax.tick_params(labelsize=7)
             ax.set_title(f"drive {i + 1}", fontsize=9)
             ax.grid(alpha=0.3)
-            ax.legend(fontsize=7)
+            ax.legend(fontsize=7, loc="upper right")
+            self.drive_axes.append(ax)
         ax = self.fig.add_subplot(gs[1, :])
+        self.bar_ax = ax
         x = np.arange(n)
-        for k, (key, lab) in enumerate((("peak", "peak |Q_D|"), ("rms", "RMS Q_D"),
-                                        ("power", "peak |Q_D q̇|"))):
-            v = 100 * d["change"][key]
-            bars = ax.bar(x + (k - 1) * 0.27, v, 0.25, label=lab)
-            ax.bar_label(bars, fmt="%+.0f%%", fontsize=7, padding=2)
+        self.bars, self.bar_texts = {}, {}
+        for k, (key, lab) in enumerate((("peak", "peak |Q_D|"), ("rms", "RMS Q_D"), ("power", "peak |Q_D q̇|"))):
+            self.bars[key] = list(ax.bar(x + (k - 1) * 0.27, np.zeros(n), 0.25, label=lab))
+            self.bar_texts[key] = [ax.text(xx + (k - 1) * 0.27, 0, "", ha="center", va="bottom", fontsize=7)
+                                   for xx in x]
+            self.live.animate(*self.bars[key], *self.bar_texts[key])
         ax.axhline(0, color="k", lw=0.8)
         ax.set_xticks(x, [f"drive {i + 1}" for i in range(n)])
         ax.set_ylabel("alternative vs baseline [%]")
-        ax.legend(fontsize=8, ncol=3)
+        ax.legend(fontsize=8, ncol=3, loc="upper left")
         ax.grid(axis="y", alpha=0.3)
         self.fig.suptitle("Alternative against baseline: drive forces along the motion", fontsize=10)
+
+    def _show(self):
+        d = self.data
+        b, a = d["base"], d["alt"]
+        mn = self.numeric
+        n = mn.n
+        redraw = []
+        for i, (ax, ln) in enumerate(zip(self.drive_axes, self.alt_lines)):
+            ln.set_data(a["traj"].t, a["QD"][:, i])
+            changed = _fit(ax, 0.0, max(a["traj"].t[-1], b["traj"].t[-1]), "x")
+            lo, hi = _finite_range(0.0, a["QD"][:, i], b["QD"][:, i])
+            if _fit(ax, lo, hi, "y", floor=1e-9) or changed:
+                redraw.append(ax)
+        vals = []
+        for key in ("peak", "rms", "power"):
+            v = 100 * np.nan_to_num(d["change"][key])
+            v = np.where(np.abs(v) < 1e-9, 0.0, v)            # rounding residues are no change
+            vals.append(v)
+            for y, (bar, txt) in enumerate(zip(self.bars[key], self.bar_texts[key])):
+                bar.set_height(v[y])
+                txt.set_position((bar.get_x() + bar.get_width() / 2, v[y]))
+                txt.set_va("bottom" if v[y] >= 0 else "top")
+                txt.set_text(f"{v[y]:+.0f}%")
+        lo, hi = _finite_range(0.0, *vals)
+        if _fit(self.bar_ax, lo, hi, "y", floor=10.0):
+            redraw.append(self.bar_ax)
         rows = "".join(
-            f"<tr><td>drive {i + 1}</td><td>{b['peak'][i]:.4g}</td><td>{a['peak'][i]:.4g}</td>"
-            f"<td>{100 * d['change']['peak'][i]:+.1f} %</td><td>{force_unit(mn, i + 1)}</td></tr>"
+            f"<tr><td>drive {i + 1}</td><td>{format_number(b['peak'][i], b['peak'].max())}</td>"
+            f"<td>{format_number(a['peak'][i], a['peak'].max())}</td>"
+            f"<td>{100 * np.nan_to_num(d['change']['peak'][i]):+.1f} %</td><td>{force_unit(mn, i + 1)}</td></tr>"
             for i in range(n))
         self.table.value = ("<table><tr><th></th><th>baseline peak</th><th>alternative peak</th>"
                             "<th>change</th><th></th></tr>" + rows + "</table>")
+        return redraw

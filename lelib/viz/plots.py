@@ -36,10 +36,11 @@ from ..analysis.ablation import ablate_many, coefficient_history, force_unit
 from ..paper import ABLATIONS, FIGURES
 from ..notation import coefficient_unit
 
-__all__ = ["tex_name", "coefficient_figure", "drive_figure", "surface_figure",
+__all__ = ["KIND_STYLE", "tex_name", "coefficient_figure", "drive_figure", "surface_figure",
            "paper_figure", "save_figure", "new_figure"]
 
-_KIND_STYLE = {"minimum": dict(marker="v", color="tab:blue"),
+#: marker style of a critical point by its class (:func:`lelib.analysis.extrema.classify`)
+KIND_STYLE = {"minimum": dict(marker="v", color="tab:blue"),
                "maximum": dict(marker="^", color="tab:red"),
                "saddle": dict(marker="X", color="black"),
                "degenerate": dict(marker=".", color="0.4")}
@@ -214,7 +215,7 @@ def surface_figure(model, name, box, *, joints=(2, 3), q_fixed=None, resolution=
     if search is not None:
         seen = set()
         for r in search.critical:
-            st = _KIND_STYLE[r.kind]
+            st = KIND_STYLE[r.kind]
             lab = r.kind if r.kind not in seen else None
             seen.add(r.kind)
             ax.scatter([r.q[j1 - 1]], [r.q[j2 - 1]], [r.value], s=60 if r.kind != "degenerate" else 12,
