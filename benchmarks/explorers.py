@@ -1,85 +1,280 @@
-"""Response time of the course's explorers (lelib.teach.widgets): one callback, from a control's new
-value to the new PNG in the Image widget.
+"""Response time of the course's explorers (lelib.teach.widgets).
 
-    python benchmarks/explorers.py [--repeat 5] [--json]
+    python benchmarks/explorers.py [--repeat 5] [--json]                      # in the kernel
+    python benchmarks/explorers.py --browser [--before REF] [--drags 12] [--json FILE]
 
-Target (issue 4): every explorer responds in well under a second.  Each callback is split
-into its parts, measured in the same run: ``compute`` (lelib's batched numeric path — the
-reference), ``draw`` (matplotlib artists) and ``render`` (Agg + PNG encoding).  The script
-prints figures and the ratio of the whole callback to its compute part; it asserts nothing.
+Target (issue 11, item 9): from slider release to the new picture in the browser ≤ 100 ms
+median for every explorer.
+
+``--browser`` measures what a student waits for: a real JupyterLab (tests/labserver.py) and
+Debian's Chromium (Playwright).  For each explorer a notebook shows it; the mouse drags one of
+its sliders and lets go, 4–60 px at a time back and forth around the start (the values a
+student tries); the time runs from the ``mouseup`` event to the last frame the browser puts on
+the screen for that change (a ``drawImage`` onto ipympl's canvas, or the ``load`` of the PNG
+``<img>`` of an explorer that renders to an Image widget), both from the page's own clock.
+``--before REF`` also measures the explorers of git revision REF (its ``lelib`` exported to a
+temporary directory and put first on the kernel's ``sys.path``), case by case interleaved with
+the current ones in the same run, so that load from other processes hits both alike.
+
+Without ``--browser``: one callback in the kernel (a control's new value to the refreshed
+figure), in CPU and wall time, with the kind of refresh (full draw, axes redrawn, blit).
+Both modes print figures and ratios; they assert nothing.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
-TARGET = 1.0
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+TARGET_MS = 100.0
+
+#: (label, constructor call, the slider's label) — the same calls before and after
+CASES = [
+    ("PoseExplorer (paper-3dof, all readouts)",
+     'PoseExplorer("paper-3dof", readout=("A", "M", "S", "K", "QG"), velocities=True)', "q3 [rad]"),
+    ("PoseExplorer (puma560)", 'PoseExplorer("puma560", readout=("M",))', "q2 [rad]"),
+    ("BodyExplorer (tube)", 'BodyExplorer("tube")', "l [m]"),
+    ("CoefficientExplorer (m11 vs q3, m3)", 'CoefficientExplorer("paper-3dof", "m11", "q3", params=("m3",))',
+     "m3 [kg]"),
+    ("SurfaceExplorer (m11, critical points, m3)",
+     'SurfaceExplorer("paper-3dof", "m11", "q2", "q3", params=("m3",))', "m3 [kg]"),
+    ("TrajectoryExplorer (duration)", 'TrajectoryExplorer("paper-3dof")', "duration T [s]"),
+    ("AblationExplorer (duration)", 'AblationExplorer("paper-3dof")', "duration T [s]"),
+    ("AblationExplorer (m3)", 'AblationExplorer("paper-3dof")', "m3 [kg]"),
+    ("DesignExplorer (duration)", 'DesignExplorer("paper-3dof")', "duration T [s]"),
+]
+
+#: drags (pixels) back and forth around the start
+DRAGS = [24, -40, 30, -18, 44, -34, 12, -26, 38, -30, 20, -4, 50, -60, 16, -22]
 
 
-def _cases():
+# =======================================================================================
+# in the kernel
+# =======================================================================================
+def run_kernel(repeat=5):
     from lelib.teach import widgets as w
-
-    def nudge(slider):
-        lo, hi = slider.min, slider.max
-        return lambda k: setattr(slider, "value", lo + (0.3 + 0.4 * (k % 2)) * (hi - lo))
-
-    pose = w.PoseExplorer("paper-3dof", readout=("A", "M", "S", "K", "QG"), velocities=True)
-    yield "PoseExplorer (paper-3dof, all readouts)", pose, nudge(pose.sliders[2])
-    puma = w.PoseExplorer("puma560", readout=("M",))
-    yield "PoseExplorer (puma560)", puma, nudge(puma.sliders[1])
-    body = w.BodyExplorer("tube")
-    yield "BodyExplorer (tube)", body, nudge(body.sliders["l"])
-    coef = w.CoefficientExplorer("paper-3dof", "m11", "q3", params=("m3",))
-    yield "CoefficientExplorer (m11 vs q3)", coef, nudge(coef.param_sliders["m3"])
-    surf = w.SurfaceExplorer("paper-3dof", "m11", "q2", "q3", params=("m3",))
-    yield "SurfaceExplorer (m11, 61x61, critical points)", surf, nudge(surf.param_sliders["m3"])
-    traj = w.TrajectoryExplorer("paper-3dof")
-    yield "TrajectoryExplorer", traj, nudge(traj.duration)
-    abl = w.AblationExplorer("paper-3dof")
-    yield "AblationExplorer (duration)", abl, nudge(abl.duration)
-    yield "AblationExplorer (m3)", abl, nudge(abl.param_sliders["m3"])
-    des = w.DesignExplorer("paper-3dof")
-    yield "DesignExplorer", des, nudge(des.duration)
-
-
-def run(repeat=5):
     rows = []
-    for label, ex, change in _cases():
-        total, parts = [], {"compute": [], "draw": [], "render": []}
+    for label, call, slider in CASES:
+        ex = eval(call, vars(w))
+        ex.canvas.syncing_data_url = False        # as in the browser: only the changed pixels go
+        s = next(c for c in _controls(ex) if getattr(c, "description", None) == slider)
+        live = ex.live
+        counts0 = (live.full_draws, live.partial_draws, live.blits)
+        wall, cpu = [], []
         for k in range(repeat):
-            t = time.perf_counter()
-            change(k)                              # the observer runs update(): the real callback
-            total.append(time.perf_counter() - t)
-            t0 = time.perf_counter(); ex._compute()
-            t1 = time.perf_counter(); ex.fig.clear(); ex._draw()
-            t2 = time.perf_counter(); ex._render()
-            t3 = time.perf_counter()
-            parts["compute"].append(t1 - t0); parts["draw"].append(t2 - t1); parts["render"].append(t3 - t2)
-        best = {k: min(v) for k, v in parts.items()}
-        rows.append(dict(case=label, callback_median_s=float(np.median(total)), callback_best_s=min(total),
-                         **{f"{k}_s": v for k, v in best.items()},
-                         ratio_to_compute=min(total) / max(best["compute"], 1e-9),
-                         target_s=TARGET, ok=float(np.median(total)) < TARGET))
+            v = s.value + (s.max - s.min) * 0.03 * (1 if k % 2 == 0 else -1) * (1 + k % 3)
+            t, c = time.perf_counter(), time.process_time()
+            s.value = min(max(v, s.min), s.max)     # the observer runs update(): the real callback
+            wall.append(time.perf_counter() - t)
+            cpu.append(time.process_time() - c)
+        kinds = [b - a for a, b in zip(counts0, (live.full_draws, live.partial_draws, live.blits))]
+        rows.append(dict(case=label, wall_median_ms=1e3 * float(np.median(wall)),
+                         cpu_median_ms=1e3 * float(np.median(cpu)), full=kinds[0], axes=kinds[1],
+                         blits=kinds[2], status=ex.status.value))
     return rows
+
+
+def _controls(ex):
+    out = list(getattr(ex, "sliders", []) if not isinstance(getattr(ex, "sliders", None), dict)
+               else ex.sliders.values())
+    for name in ("param_sliders",):
+        out += list(getattr(ex, name, {}).values())
+    out += [getattr(ex, k) for k in ("duration", "accel_fraction", "dx", "dz") if hasattr(ex, k)]
+    return out
+
+
+# =======================================================================================
+# in the browser
+# =======================================================================================
+_INSTRUMENT = """
+window.__frames = [];
+window.__release = null;
+const _draw = CanvasRenderingContext2D.prototype.drawImage;
+CanvasRenderingContext2D.prototype.drawImage = function (...a) {
+    const r = _draw.apply(this, a);
+    const c = this.canvas;
+    if (c && c.isConnected && c.closest && c.closest('.jupyter-matplotlib-canvas-div')) {
+        window.__frames.push(performance.now());
+    }
+    return r;
+};
+document.addEventListener('load', e => {
+    const t = e.target;
+    if (t && t.tagName === 'IMG' && t.closest && t.closest('.jupyter-widgets')) {
+        window.__frames.push(performance.now());
+    }
+}, true);
+document.addEventListener('mouseup', () => { window.__release = performance.now(); }, true);
+"""
+
+
+def _notebook(lelib_dir, call):
+    src = [f"import sys; sys.path.insert(0, {str(lelib_dir)!r})\n",
+           "import lelib\n",
+           f"assert lelib.__file__.startswith({str(lelib_dir)!r}), lelib.__file__\n",
+           "from lelib.teach.widgets import *\n",
+           f"ex = {call}\n",
+           "ex"]
+    return {"cells": [{"cell_type": "code", "execution_count": None, "id": "bench", "metadata": {},
+                       "outputs": [], "source": src}],
+            "metadata": {"kernelspec": {"display_name": "Python 3", "language": "python",
+                                        "name": "python3"}},
+            "nbformat": 4, "nbformat_minor": 5}
+
+
+def _handle(page, label):
+    sl = page.locator(".jp-OutputArea-output .widget-slider", has=page.locator(
+        f".widget-label:text-is('{label}')")).first
+    sl.wait_for(state="visible", timeout=60_000)
+    sl.scroll_into_view_if_needed()
+    return sl.locator(".noUi-handle").first
+
+
+def _drag_times(page, lab, label, drags):
+    from labserver import _kernel_idle
+    handle = _handle(page, label)
+    page.wait_for_function("window.__frames.length > 0", timeout=60_000)
+    time.sleep(1.0)
+    out = []
+    for dx in drags:
+        box = handle.bounding_box()
+        x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+        page.evaluate("window.__frames = []; window.__release = null;")
+        page.mouse.move(x, y)
+        page.mouse.down()
+        page.mouse.move(x + dx, y, steps=4)
+        page.mouse.up()
+        # the last frame after the release, once the frames have stopped and the kernel idles
+        end = time.monotonic() + 20
+        last, seen = None, 0
+        while time.monotonic() < end:
+            time.sleep(0.15)
+            n = page.evaluate("window.__frames.filter(t => t > window.__release).length")
+            if n and n == seen and _kernel_idle(lab):
+                last = page.evaluate("Math.max(...window.__frames) - window.__release")
+                break
+            seen = n
+        out.append(last)                           # None: no new picture (the value did not change)
+        time.sleep(0.3)
+    return out
+
+
+def run_browser(before=None, drags=12, cases=None):
+    sys.path.insert(0, str(ROOT / "tests"))
+    from labserver import CHROMIUM, CHROMIUM_ARGS, Lab, run_notebook
+    from playwright.sync_api import sync_playwright
+
+    tmp = Path(tempfile.mkdtemp(prefix="lelib-bench-"))
+    versions = [("after", ROOT)]
+    if before:
+        old = tmp / "before"
+        old.mkdir()
+        arch = subprocess.run(["git", "-C", str(ROOT), "archive", before, "lelib"], check=True,
+                              capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(old)], input=arch, check=True)
+        versions.insert(0, ("before", old))
+    root = tmp / "root"
+    root.mkdir()
+    selected = [c for c in CASES if not cases or any(s in c[0] for s in cases)]
+    rows = []
+    lab = Lab(root, tmp)
+    try:
+        lab.wait_up()
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+            try:
+                for k, (label, call, slider) in enumerate(selected):
+                    row = dict(case=label)
+                    for tag, lelib_dir in versions:
+                        nb = f"case{k}-{tag}.ipynb"
+                        (root / nb).write_text(json.dumps(_notebook(lelib_dir, call)))
+                        page = browser.new_page(viewport={"width": 1500, "height": 1200})
+                        page.add_init_script(_INSTRUMENT)
+                        try:
+                            run_notebook(page, lab, nb, workspace=f"bench{k}{tag}")
+                            ms = [t for t in _drag_times(page, lab, slider, DRAGS[:drags]) if t is not None]
+                        except Exception:
+                            page.screenshot(path=str(Path(tempfile.gettempdir()) / f"bench-failed-{nb}.png"))
+                            raise
+                        finally:
+                            page.close()
+                            for kern in lab.api("/api/kernels"):
+                                lab.api(f"/api/kernels/{kern['id']}", method="DELETE")
+                        row[tag] = dict(n=len(ms), median_ms=float(np.median(ms)) if ms else None,
+                                        p90_ms=float(np.percentile(ms, 90)) if ms else None, samples=ms)
+                        print(f"  {label} [{tag}]: median {row[tag]['median_ms']} ms over {len(ms)}",
+                              file=sys.stderr, flush=True)
+                    rows.append(row)
+            finally:
+                browser.close()
+    finally:
+        lab.stop()
+        shutil.rmtree(tmp, ignore_errors=True)
+    return rows
+
+
+def _load():
+    try:
+        return os.getloadavg()[0]
+    except OSError:
+        return float("nan")
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    ap.add_argument("--browser", action="store_true", help="slider release to picture in Chromium")
+    ap.add_argument("--before", metavar="REF", help="also measure the explorers of git revision REF")
+    ap.add_argument("--drags", type=int, default=12, help="slider drags per explorer (browser)")
+    ap.add_argument("--case", action="append", help="only the cases whose label contains this")
+    ap.add_argument("--repeat", type=int, default=5, help="callbacks per explorer (kernel)")
+    ap.add_argument("--json", nargs="?", const="-", metavar="FILE", help="write JSON (stdout: -)")
     a = ap.parse_args(argv)
-    rows = run(a.repeat)
+    load0 = _load()
+    t0 = time.perf_counter()
+    if a.browser:
+        rows = run_browser(a.before, a.drags, a.case)
+    else:
+        rows = run_kernel(a.repeat)
+    meta = dict(mode="browser" if a.browser else "kernel", before=a.before, target_ms=TARGET_MS,
+                cores=os.cpu_count(), load_start=load0, load_end=_load(),
+                seconds=time.perf_counter() - t0)
     if a.json:
-        print(json.dumps(rows, indent=1))
-        return 0
-    print(f"{'explorer callback':48s} {'median':>8} {'best':>8} {'compute':>8} {'draw':>8} {'render':>8}"
-          f" {'÷compute':>9}  < {TARGET:g} s")
-    for r in rows:
-        print(f"{r['case']:48s} {r['callback_median_s']:8.3f} {r['callback_best_s']:8.3f} {r['compute_s']:8.3f}"
-              f" {r['draw_s']:8.3f} {r['render_s']:8.3f} {r['ratio_to_compute']:9.1f}  {'yes' if r['ok'] else 'NO'}")
+        text = json.dumps(dict(meta=meta, rows=rows), indent=1)
+        if a.json == "-":
+            print(text)
+            return 0
+        Path(a.json).write_text(text)
+    print(f"explorers — {meta['mode']}, {meta['cores']} cores, load average {load0:.1f} → {meta['load_end']:.1f}")
+    if a.browser:
+        head = f"{'explorer (slider dragged)':46s}"
+        tags = ["before", "after"] if a.before else ["after"]
+        for t in tags:
+            head += f" {t + ' median':>14} {t + ' p90':>11}"
+        print(head + (f" {'÷':>6}" if a.before else "") + f"  ≤ {TARGET_MS:g} ms")
+        for r in rows:
+            line = f"{r['case']:46s}"
+            for t in tags:
+                m, p = r[t]["median_ms"], r[t]["p90_ms"]
+                line += f" {m:14.0f} {p:11.0f}" if m is not None else f" {'—':>14} {'—':>11}"
+            if a.before and r["before"]["median_ms"] and r["after"]["median_ms"]:
+                line += f" {r['before']['median_ms'] / r['after']['median_ms']:6.1f}"
+            m = r["after"]["median_ms"]
+            print(line + f"  {'yes' if m is not None and m <= TARGET_MS else 'NO'}")
+    else:
+        print(f"{'explorer callback':46s} {'wall':>7} {'cpu':>7}  full axes blits")
+        for r in rows:
+            print(f"{r['case']:46s} {r['wall_median_ms']:7.1f} {r['cpu_median_ms']:7.1f}  "
+                  f"{r['full']:4d} {r['axes']:4d} {r['blits']:5d}  {r['status'][:60]}")
     return 0
 
 

@@ -82,3 +82,105 @@ def test_joint_ranges_and_errors():
 def test_docstring_examples():
     res = doctest.testmod(av)
     assert res.attempted > 0 and res.failed == 0
+
+
+def test_plane_of_motion_and_the_2d_drawing_of_a_planar_arm():
+    from matplotlib.figure import Figure
+    two = load_model("planar-2r").numeric()
+    assert av.plane_of_motion(two) == (0, 1)
+    for name in ("paper-3dof", "scara", "puma560"):
+        m = load_model(name)
+        assert av.plane_of_motion(m if m.is_numeric else m.numeric()) is None
+    fig = Figure()
+    ax = fig.add_subplot()
+    q = [0.3, 1.0]
+    g = av.draw_arm(ax, two, q)
+    # the elbow at (l1 cos q1, l1 sin q1), the tip l2 further along q1 + q2 (l1 = l2 = 1)
+    elbow = [np.cos(0.3), np.sin(0.3)]
+    tip = [elbow[0] + np.cos(1.3), elbow[1] + np.sin(1.3)]
+    xy = np.column_stack(ax.lines[0].get_data())
+    np.testing.assert_allclose(xy[[2, 4]], [elbow, tip], atol=1e-12)
+    np.testing.assert_allclose(g["frames"][1][:2, 3], tip, atol=1e-12)
+    with pytest.raises(ValueError, match="3-D axes"):
+        av.draw_arm(Figure().add_subplot(), load_model("paper-3dof").numeric(), [0, 0, 0])
+
+
+def test_view_limits_are_tight_and_hold_every_pose():
+    arm = load_model("paper-3dof").numeric()
+    rg = av.joint_ranges(arm, {"q2": (0, 0.6)})
+    lo, hi = av.view_limits(arm, rg, pad=0.0)
+    q1 = np.linspace(-np.pi, np.pi, 9)                 # the extremes: every quadrant, full reach
+    Q = np.array(np.meshgrid(q1, [0.0, 0.6], np.linspace(-np.pi, np.pi, 9))).reshape(3, -1).T
+    g = av.arm_geometry(arm, Q)
+    pts = np.concatenate([g["skeleton"].reshape(-1, 3), g["boxes"].reshape(-1, 3)])
+    pts = pts[np.isfinite(pts).all(axis=1)]
+    assert np.all(lo <= pts.min(axis=0) + 1e-12) and np.all(hi >= pts.max(axis=0) - 1e-12)
+    # the farthest reach: the point mass at l2 + 0.6 + l3 from the axis, in every direction of q1
+    reach = P["l2"] + 0.6 + P["l3"]
+    assert hi[0] == pytest.approx(reach, rel=1e-9) and lo[1] == pytest.approx(-reach, rel=1e-9)
+    assert lo[2] == pytest.approx(0.0, abs=1e-12)            # the base of the column
+    # the cube of view_box is larger than the tight box on the short axis
+    c, half = av.view_box(arm, rg)
+    assert 2 * half > (hi - lo)[2] * 1.5
+
+
+def test_arm_artists_move_in_place():
+    from matplotlib.figure import Figure
+    arm = load_model("paper-3dof").numeric()
+    ax = Figure().add_subplot(projection="3d")
+    a = av.ArmArtists(ax, arm, triads=True)
+    n_artists = len(ax.get_children())
+    for q in ([0.1, 0.2, 0.3], [1.0, 0.5, -0.7]):
+        g = a.update(q)
+        assert len(ax.get_children()) == n_artists        # nothing new is created
+        xs, ys, zs = a.skeleton.get_data_3d()
+        np.testing.assert_allclose(np.column_stack([xs, ys, zs]), g["skeleton"], atol=1e-15)
+        # the point mass is drawn at the closed-form position of m3
+        q1, q2, q3 = q
+        r = P["l2"] + q2 + P["l3"] * np.cos(q3)
+        x3, y3, z3 = (np.ravel(v)[0] for v in a.bodies[2].get_data_3d())
+        np.testing.assert_allclose([x3, y3, z3], [r * np.cos(q1), r * np.sin(q1), P["l1"] + P["l3"] * np.sin(q3)],
+                                   atol=1e-12)
+    a.update([0, 0, 0], triads=False)
+    assert len(a.triads) == 3 and not any(ln.get_visible() for ln in a.triads)
+
+
+def test_label_layer_keeps_labels_apart():
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    fig = Figure()
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(projection="3d")
+    layer = av.LabelLayer(ax)
+    for k in range(5):                          # five labels at one anchor, pointing the same way
+        layer.move(layer.add(f"label {k}"), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0))
+    fig.canvas.draw()
+    boxes = layer.extents(fig.canvas.get_renderer())
+    assert len(boxes) == 5
+    assert not any(boxes[i].overlaps(boxes[j]) for i in range(5) for j in range(i + 1, 5))
+
+
+def test_live_figure_blits_and_redraws_only_what_changed():
+    from lelib.viz.live import LiveFigure, nice_limits
+    live = LiveFigure((4, 3))
+    ax = live.fig.add_subplot()
+    ln = live.animate(ax.plot([0, 1], [0, 1])[0])
+    live.refresh()
+    assert live.full_draws == 1 and live.png()[:4] == b"\x89PNG"
+    png = live.png()
+    ln.set_data([0, 1], [1, 0])
+    live.refresh()
+    assert live.blits == 1 and live.png() != png and live.full_draws == 1
+    ax.set_ylim(-5, 5)
+    live.refresh(axes=[ax])
+    assert live.partial_draws == 1 and live.full_draws == 1
+    live.mark_stale("x")
+    assert live.stale and "NOT CURRENT" in live._veil_text.get_text()
+    live.mark_current()
+    assert not live.stale
+    # limits: kept while the data fit and fill them, renewed with headroom when outgrown
+    assert nice_limits(0.2, 0.8, (0.0, 1.0)) == ((0.0, 1.0), False)
+    (a, b), changed = nice_limits(0.0, 2.0, (0.0, 1.0))
+    assert changed and b == pytest.approx(2.4) and a == pytest.approx(-0.4)
+    assert nice_limits(0.0, 0.1, (0.0, 1.0))[1]                  # too small a share: renewed
+    assert nice_limits(3.0, 3.0)[0] == (pytest.approx(2.664), pytest.approx(3.336))   # 3 ± 10 %, margin

@@ -45,6 +45,7 @@ import numpy as np
 import sympy as sp
 
 from .. import dynamics, paper
+from ..paper import ABLATIONS
 from ..analysis.ablation import EFFECT_NAMES, force_unit, influence, paper_ablations, pick
 from ..models import load_model
 from ..notation import coefficient_name, coefficient_unit, pairs, parse_name
@@ -319,6 +320,8 @@ def _fit(ax, lo, hi, axis="y", floor=0.0, pad=0.06):
         c = (hi + lo) / 2
         lo, hi = c - floor / 2, c + floor / 2
     lim, changed = nice_limits(lo, hi, cur, pad=pad)
+    if changed and axis == "x" and lo == 0.0:       # time starts at 0
+        lim = (0.0, lim[1])
     if changed:
         put(*lim)
         setattr(ax, f"_lelib_{axis}lim", lim)
@@ -404,8 +407,8 @@ class PoseExplorer(_Explorer):
         from matplotlib.lines import Line2D
         mn, lo, hi = self.numeric, *self.limits
         if self.plane is None:
-            ax = self.fig.add_axes((0.0, 0.0, 1.0, 0.95), projection="3d")
-            frame_view(ax, lo, hi, zoom=1.15)
+            ax = self.fig.add_axes((0.0, 0.03, 0.92, 0.92), projection="3d")
+            frame_view(ax, lo, hi, zoom=1.05)
             ax.set_xlabel("x₀ [m]"); ax.set_ylabel("y₀ [m]"); ax.set_zlabel("z₀ [m]")
         else:
             ax = self.fig.add_axes((0.13, 0.1, 0.84, 0.8))
@@ -777,6 +780,7 @@ class CoefficientExplorer(_CoefficientBase):
         ax.set_xlabel(_q_label(mn, iv))
         ax.set_ylabel(f"{name} [{unit}]")
         ax.axhline(0, color="0.7", lw=0.8)
+        ax.locator_params(axis="y", nbins=5)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
         ax.set_title(f"{name} against {self.variable.value}, other joints at the slider values", fontsize=10)
@@ -1112,7 +1116,9 @@ def _joint_axes_pair(ax, model, what, unit_of):
         a = ax if rev else twin
         lines += a.plot([], [], "-" if rev else "--", lw=1.8, color=f"C{i}",
                         label=f"{what}{i + 1} [{unit_of(i)}]")
-    ax.legend(handles=lines, fontsize=8, loc="upper left")
+    for a in (ax, twin):
+        if a is not None:
+            a.locator_params(nbins=4)
     ax.grid(alpha=0.3)
     return lines, twin
 
@@ -1164,8 +1170,8 @@ class TrajectoryExplorer(_MotionBase):
     def _build(self):
         mn = self.numeric
         tr = self.data["traj"]
-        gs = self.fig.add_gridspec(2, 2, width_ratios=(1.1, 1), left=0.0, right=0.92, top=0.93,
-                                   bottom=0.1, wspace=0.28, hspace=0.4)
+        gs = self.fig.add_gridspec(2, 2, width_ratios=(1.1, 1), left=0.0, right=0.92, top=0.88,
+                                   bottom=0.1, wspace=0.28, hspace=0.45)
         ax3, plane, size = self._arm_axes(gs[:, 0], tr.q)
         self.ax3, self.plane = ax3, plane
         self.arms = []
@@ -1199,6 +1205,12 @@ class TrajectoryExplorer(_MotionBase):
         self.axf.set_xlabel("time t [s]")
         self.axf.set_title("drive forces Q_D(t) by inverse dynamics", fontsize=9)
         self.phase_lines = [a.axvline(0, color="0.6", lw=0.8, ls=":") for a in (self.axq, self.axf)]
+        # one legend for both panels, outside them (it is not redrawn when their axes change)
+        from matplotlib.lines import Line2D
+        self.fig.legend(handles=[Line2D([], [], color=f"C{i}", lw=1.8, ls="-" if k == "revolute" else "--",
+                                        label=f"joint {i + 1} ({'rad, N·m' if k == 'revolute' else 'm, N: right axis'})")
+                                 for i, k in enumerate(mn.kinds)],
+                        loc="upper right", ncol=mn.n, fontsize=7, frameon=False, bbox_to_anchor=(0.99, 1.0))
         self.live.animate(*self.qlines, *self.flines, *self.phase_lines)
         self._lims = view_limits(mn, q=tr.q, pad=0.12)
 
@@ -1301,10 +1313,9 @@ class AblationExplorer(_MotionBase):
                      "shares": shares, "measure": self.measure.value}
 
     def _build(self):
-        from ..paper import ABLATIONS
         mn = self.numeric
         n = mn.n
-        gs = self.fig.add_gridspec(2, n, height_ratios=(1.5, 1), left=0.07, right=0.98, top=0.9,
+        gs = self.fig.add_gridspec(2, n, height_ratios=(1.5, 1), left=0.07, right=0.98, top=0.86,
                                    bottom=0.17, wspace=0.32, hspace=0.45)
         self.drive_axes, self.curves = [], []
         for i in range(n):
@@ -1327,12 +1338,25 @@ class AblationExplorer(_MotionBase):
             ax.set_xlabel("time t [s]", fontsize=8)
             ax.set_ylabel(f"$Q_{{D{i + 1}}}$ [{force_unit(mn, i + 1)}]", fontsize=8)
             ax.tick_params(labelsize=7)
+            ax.locator_params(nbins=4)
             ax.grid(alpha=0.3)
-            ax.legend(fontsize=6, loc="upper right")
-            ax.set_title(f"drive {i + 1}", fontsize=9)
+            if self._paper_arm:
+                zeros = [f"{'*' * (k + 1)}: {', '.join(v['zero'])} = 0" for k, v in
+                         enumerate(v for v in ABLATIONS.values() if v["drive"] == i + 1)]
+                ax.set_title(f"drive {i + 1}   " + "   ".join(zeros), fontsize=7)
+            else:
+                ax.set_title(f"drive {i + 1}", fontsize=9)
             self.drive_axes.append(ax)
             self.curves.append(lines)
             self.live.animate(*[ln for _, ln in lines])
+        from matplotlib.lines import Line2D
+        styles = ([("-", "black", "$D_i$ = $Q_{Di}$ (full)"), ("--", "C0", "$D_i^*$ (first ablation)"),
+                   ("-.", "C1", "$D_i^{**}$ (second ablation)")] if self._paper_arm else
+                  [("-", "black", "$Q_{Di}$"), ("--", "tab:blue", "$Q_M$"), ("--", "tab:orange", "$Q_S$"),
+                   ("--", "tab:green", "$Q_K$"), ("--", "0.55", "$-Q_G$")])
+        self.fig.legend(handles=[Line2D([], [], ls=ls, color=c, label=lab) for ls, c, lab in styles],
+                        loc="upper center", ncol=len(styles), fontsize=8, frameon=False,
+                        bbox_to_anchor=(0.5, 0.955))
         ax = self.fig.add_subplot(gs[1, :])
         self.bar_ax = ax
         ylab = [f"drive {i + 1}" for i in range(n)]
@@ -1454,7 +1478,7 @@ class DesignExplorer(_MotionBase):
         mn = self.numeric
         b = self.base
         n = mn.n
-        gs = self.fig.add_gridspec(2, n, height_ratios=(1.4, 1), left=0.07, right=0.98, top=0.9,
+        gs = self.fig.add_gridspec(2, n, height_ratios=(1.4, 1), left=0.07, right=0.98, top=0.88,
                                    bottom=0.08, wspace=0.32, hspace=0.38)
         self.drive_axes, self.alt_lines = [], []
         for i in range(n):
@@ -1465,10 +1489,12 @@ class DesignExplorer(_MotionBase):
             ax.set_xlabel("time t [s]", fontsize=8)
             ax.set_ylabel(f"Q_D{i + 1} [{force_unit(mn, i + 1)}]", fontsize=8)
             ax.tick_params(labelsize=7)
+            ax.locator_params(nbins=4)
             ax.set_title(f"drive {i + 1}", fontsize=9)
             ax.grid(alpha=0.3)
-            ax.legend(fontsize=7, loc="upper right")
             self.drive_axes.append(ax)
+        self.fig.legend(handles=self.drive_axes[0].lines[:1] + self.alt_lines[:1], loc="upper right",
+                        ncol=2, fontsize=8, frameon=False, bbox_to_anchor=(0.99, 0.99))
         ax = self.fig.add_subplot(gs[1, :])
         self.bar_ax = ax
         x = np.arange(n)

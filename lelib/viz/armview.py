@@ -126,11 +126,15 @@ def _poses(model, ranges=None, q=None):
     if q is not None:
         return np.atleast_2d(np.asarray(q, dtype=float))
     rg = np.array(joint_ranges(model, ranges))
-    u = np.random.default_rng(0).uniform(size=(256, model.n))
-    corners = np.array(np.meshgrid(*[[0.0, 0.5, 1.0]] * min(model.n, 6))).reshape(min(model.n, 6), -1).T
-    if model.n > 6:
-        corners = np.hstack([corners, np.full((len(corners), model.n - 6), 0.5)])
-    return rg[:, 0] + np.concatenate([u, corners]) * (rg[:, 1] - rg[:, 0])
+    n = model.n
+    u = np.random.default_rng(0).uniform(size=(256, n))
+    # a grid of about 2000 poses (at least the ends and middle of every range; ±π/2 for ±π)
+    levels = int(min(9, max(3, round(2000 ** (1 / n))))) if n <= 6 else 3
+    m = min(n, 7)
+    grid = np.array(np.meshgrid(*[np.linspace(0.0, 1.0, levels)] * m)).reshape(m, -1).T
+    if n > m:
+        grid = np.hstack([grid, np.full((len(grid), n - m), 0.5)])
+    return rg[:, 0] + np.concatenate([u, grid]) * (rg[:, 1] - rg[:, 0])
 
 
 def _points(g):
@@ -354,16 +358,15 @@ class ArmArtists:
                 self.joint_axes.append(line(ls="", marker="o", ms=11, mfc="none", mec=col, mew=1.5))
             if self.labels is not None and label_joints:
                 self.joint_labels.append(self.labels.add(f"q{k + 1} ({'R' if rev else 'P'})", col))
-        if triads:
-            for k in range(n):
-                self.triads.append([line(color=c, lw=1) for c in ("r", "g", "b")])
+        if triads:                      # one line per colour, the frames' axes NaN-separated
+            self.triads = [line(color=c, lw=1) for c in ("r", "g", "b")]
             self.handles.append(Line2D([], [], color="r", lw=1, label="frame axes x, y, z (r, g, b)"))
         self.geometry = None
 
     @property
     def artists(self):
         out = [self.skeleton] + [b for b in self.bodies if b is not None] + self.joint_axes
-        out += [l for tr in self.triads for l in tr]
+        out += self.triads
         if self.labels is not None:
             out.append(self.labels.artist)
         return out
@@ -404,12 +407,12 @@ class ArmArtists:
                 anchor = P + 1.05 * h * w if self.is3d else P
                 self.labels.move(self.joint_labels[k], anchor if self.plane is None else anchor[list(self.plane)],
                                  d if self.plane is None else d[list(self.plane)])
-        for k, tr in enumerate(self.triads):
-            T = g["frames"][k]
-            for a, ln in enumerate(tr):
-                self._set(ln, np.array([T[:3, 3], T[:3, 3] + 0.1 * self.size * T[:3, a]]))
-                if triads is not None:
-                    ln.set_visible(bool(triads))
+        T = g["frames"]
+        for a, ln in enumerate(self.triads):
+            o, e = T[:, :3, 3], T[:, :3, 3] + 0.1 * self.size * T[:, :3, a]
+            self._set(ln, np.stack([o, e, np.full_like(o, np.nan)], axis=1).reshape(-1, 3))
+            if triads is not None:
+                ln.set_visible(bool(triads))
         return g
 
 

@@ -18,6 +18,7 @@ veils it and writes why; :meth:`mark_current` lifts the veil.
 from __future__ import annotations
 
 import io
+import warnings
 
 import numpy as np
 
@@ -64,6 +65,19 @@ def _canvas_class():
                 Image.fromarray(data).save(png, format="png", compress_level=1)
                 return png.getvalue()
 
+        def send_binary(self, data):
+            # until a front end says it is there, the picture also travels in the widget's
+            # state as a data URL (ipympl keeps it without the "data:" prefix here, which
+            # the front end cannot show when the canvas is displayed inside a box)
+            if self.syncing_data_url:
+                from base64 import b64encode
+                from PIL import Image
+                with io.BytesIO() as png:
+                    Image.fromarray(self._last_buff.view(dtype=np.uint8).reshape(
+                        (*self._last_buff.shape, 4))).save(png, format="png", compress_level=1)
+                    self._data_url = "data:image/png;base64," + b64encode(png.getvalue()).decode("ascii")
+            self.send({"data": '{"type": "binary"}'}, buffers=[data])
+
     _CLASSES.extend([FastCanvas, FigureManager])
     return _CLASSES
 
@@ -89,7 +103,10 @@ class LiveFigure:
         Canvas, FigureManager = _canvas_class()
         self.fig = Figure(figsize=figsize, dpi=dpi)
         self.canvas = Canvas(self.fig)
-        self.manager = FigureManager(self.canvas, id(self))
+        with warnings.catch_warnings():
+            # ipympl's toolbar passes its canvas on to traitlets, which warns about it
+            warnings.filterwarnings("ignore", "Passing unrecognized arguments", DeprecationWarning)
+            self.manager = FigureManager(self.canvas, id(self))
         c = self.canvas
         c.header_visible = False
         c.footer_visible = False
@@ -103,7 +120,8 @@ class LiveFigure:
         self.full_draws = 0
         self.partial_draws = 0
         self.blits = 0
-        self._extents = {}
+        self._cells = {}
+        self._drawn = {}
         self.stale = False
         self._veil = self._veil_text = None
         c.mpl_connect("draw_event", self._on_draw)
@@ -141,18 +159,44 @@ class LiveFigure:
         """After a full draw (also one the canvas asks for, e.g. when the view turns)."""
         self._background = self.canvas.copy_from_bbox(self.fig.bbox)
         self._size = self.canvas.get_width_height()
+        self._cells = {}                         # a full draw may have changed any cell
         r = self.canvas.get_renderer()
-        # where each 2-D axes draws now: the part of the background a later redraw of it
-        # must repaint (a 3-D axes draws inside its own box)
-        self._extents = {ax: self._extent(ax, r) for ax in self.fig.axes if ax.name != "3d"}
+        # where each 2-D axes draws (its tick labels may reach beyond its cell): a later
+        # redraw of it repaints there too, so that no old label is left behind
+        self._drawn = {ax: ax.get_tightbbox(r) for ax in self.fig.axes if ax.name != "3d"}
         self._draw_animated()
 
-    def _extent(self, ax, renderer):
-        """Where an axes draws (with its tick labels, title, legend), in pixels."""
-        if ax.name == "3d":
-            return ax.bbox.padded(2)
-        bb = ax.get_tightbbox(renderer)
-        return None if bb is None else bb.padded(2)
+    def _paint(self, bb, r):
+        """Fill a pixel box with the figure's background colour."""
+        from matplotlib.patches import Rectangle
+        patch = Rectangle((bb.x0, bb.y0), bb.width, bb.height, transform=None, lw=0,
+                          facecolor=self.fig.get_facecolor())
+        patch.set_figure(self.fig)
+        patch.draw(r)
+
+    def _cell(self, ax):
+        """The part of the canvas an axes owns, in pixels: its grid cell with half the space to
+        each neighbour (where its tick labels, axis labels and title go), or — for an axes
+        placed by hand — its box with a margin for those."""
+        from matplotlib.transforms import Bbox
+        W, H = self.fig.bbox.width, self.fig.bbox.height
+        spec = ax.get_subplotspec() if hasattr(ax, "get_subplotspec") else None
+        if spec is None or ax.name == "3d":
+            b = ax.bbox
+            return Bbox.from_extents(max(0, b.x0 - 60), max(0, b.y0 - 45), min(W, b.x1 + 12),
+                                     min(H, b.y1 + 22))
+        gs = spec.get_gridspec()
+        bottoms, tops, lefts, rights = gs.get_grid_positions(self.fig)
+        nrows, ncols = gs.get_geometry()
+        r0, r1 = spec.rowspan.start, spec.rowspan.stop - 1
+        c0, c1 = spec.colspan.start, spec.colspan.stop - 1
+        left = 0.0 if c0 == 0 else (rights[c0 - 1] + lefts[c0]) / 2
+        right = 1.0 if c1 == ncols - 1 else (rights[c1] + lefts[c1 + 1]) / 2
+        top = 1.0 if r0 == 0 else (bottoms[r0 - 1] + tops[r0]) / 2
+        bottom = 0.0 if r1 == nrows - 1 else (bottoms[r1] + tops[r1 + 1]) / 2
+        # the outer cells stop short of the figure's edges, where a title may sit
+        top = min(top, tops[r0] + 0.06) if r0 == 0 else top
+        return Bbox.from_extents(left * W, bottom * H, right * W, top * H)
 
     def _draw_animated(self):
         r = self.canvas.get_renderer()
@@ -184,20 +228,31 @@ class LiveFigure:
     def _redraw_axes(self, axes, r):
         """Repaint the background where these axes draw (their old and new extents) and draw
         their static parts again: the rest of the figure is not redrawn."""
-        from matplotlib.patches import Rectangle
         from matplotlib.transforms import Bbox
-        old = {ax: self._extents.get(ax) or self._extent(ax, r) for ax in axes}
         self.canvas.restore_region(self._background)
         for ax in axes:
-            boxes = [b for b in (old[ax], self._extent(ax, r)) if b is not None]
-            bb = Bbox.union(boxes) if boxes else ax.bbox
-            patch = Rectangle((bb.x0, bb.y0), bb.width, bb.height, transform=None, lw=0,
-                              facecolor=self.fig.get_facecolor())
-            patch.set_figure(self.fig)
-            patch.draw(r)
-        for ax in axes:
-            ax.draw(r)                           # animated artists are left out
-            self._extents[ax] = self._extent(ax, r)
+            cell = self._cell(ax)
+            # the axes drawn in this cell (a twin shares it) and what their static parts show
+            inside = [a for a in self.fig.axes if a is ax or cell.overlaps(a.bbox)]
+            key = (id(ax),) + tuple((a.get_xlim(), a.get_ylim(), a.get_xlabel(), a.get_ylabel(),
+                                     a.get_title()) for a in inside)
+            old = [self._drawn.get(a) for a in inside]
+            area = Bbox.union([cell] + [b.padded(1) for b in old if b is not None])
+            if key in self._cells:               # drawn before with these limits: reuse it
+                region, drawn = self._cells[key]
+                self._paint(area, r)
+                self.canvas.restore_region(region)
+                self._drawn.update(drawn)
+                continue
+            self._paint(area, r)
+            for a in inside:
+                a.draw(r)                        # animated artists are left out
+            drawn = {a: a.get_tightbbox(r) for a in inside if a.name != "3d"}
+            self._drawn.update(drawn)
+            region_box = Bbox.union([cell] + [b.padded(1) for b in drawn.values() if b is not None])
+            if len(self._cells) > 96:
+                self._cells.pop(next(iter(self._cells)))
+            self._cells[key] = (self.canvas.copy_from_bbox(region_box), drawn)
         self._background = self.canvas.copy_from_bbox(self.fig.bbox)
 
     def png(self):
@@ -246,16 +301,26 @@ class LiveFigure:
         self.canvas.draw_idle()
 
 
+def _step(x):
+    """The 1-2-5 ladder value at or above x > 0."""
+    e = np.floor(np.log10(x))
+    for m in (1.0, 2.0, 5.0, 10.0):
+        if m * 10 ** e >= x * (1 - 1e-12):
+            return float(m * 10 ** e)
+
+
 def nice_limits(lo, hi, current=None, *, pad=0.06, fill=0.35, headroom=0.2):
     """Axis limits for data in ``[lo, hi]``: ``current`` when the data fit in it and fill at
-    least ``fill`` of it (so a small change keeps the axis and its ticks), else new limits
-    with a margin ``pad`` — ``headroom`` when the data grew out of ``current`` (a growing
-    quantity is likely to grow on).  Returns ``(limits, changed)``.
+    least ``fill`` of it (so a small change keeps the axis and its ticks), else new limits:
+    the data with a margin ``pad`` (``headroom`` when the data grew out of ``current``: a
+    growing quantity is likely to grow on), rounded out to a multiple of a 1-2-5 step — so
+    that the same limits come back as a slider goes back and forth.  Returns
+    ``(limits, changed)``.
 
     >>> nice_limits(0.0, 1.0)
-    ((-0.06, 1.06), True)
-    >>> nice_limits(0.1, 0.9, (-0.06, 1.06))
-    ((-0.06, 1.06), False)
+    ((-0.2, 1.2), True)
+    >>> nice_limits(0.1, 0.9, (-0.2, 1.2))
+    ((-0.2, 1.2), False)
     """
     lo, hi = float(lo), float(hi)
     if not (np.isfinite(lo) and np.isfinite(hi)):
@@ -271,4 +336,7 @@ def nice_limits(lo, hi, current=None, *, pad=0.06, fill=0.35, headroom=0.2):
             return (a, b), False
         if lo < a or hi > b:
             m = headroom * span
-    return (round(lo - m, 12) + 0.0, round(hi + m, 12) + 0.0), True
+    lo, hi = lo - m, hi + m
+    step = _step((hi - lo) / 8)
+    a, b = np.floor(lo / step + 1e-9) * step, np.ceil(hi / step - 1e-9) * step
+    return (round(float(a), 12) + 0.0, round(float(b), 12) + 0.0), True
