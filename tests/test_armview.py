@@ -180,7 +180,9 @@ def test_live_figure_blits_and_redraws_only_what_changed():
     assert not live.stale
     # limits: kept while the data fit and fill them, renewed with headroom when outgrown
     assert nice_limits(0.2, 0.8, (0.0, 1.0)) == ((0.0, 1.0), False)
-    (a, b), changed = nice_limits(0.0, 2.0, (0.0, 1.0))
-    assert changed and b == pytest.approx(2.4) and a == pytest.approx(-0.4)
+    # outgrown: 20 % headroom (−0.4 … 2.4), rounded out to the 1-2-5 step 0.5
+    assert nice_limits(0.0, 2.0, (0.0, 1.0)) == ((-0.5, 2.5), True)
     assert nice_limits(0.0, 0.1, (0.0, 1.0))[1]                  # too small a share: renewed
-    assert nice_limits(3.0, 3.0)[0] == (pytest.approx(2.664), pytest.approx(3.336))   # 3 ± 10 %, margin
+    assert nice_limits(3.0, 3.0)[0] == (2.6, 3.4)                # a constant: 3 ± 10 %, rounded out
+    # the same data give the same limits (so a redrawn axes can be reused)
+    assert nice_limits(0.13, 1.91) == nice_limits(0.1301, 1.9099)
