@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 PORT   ?= 8888
 
-.PHONY: lab test install install-test notebooks reproduce bench solutions clean
+.PHONY: lab instructor-lab test install install-test notebooks reproduce bench solutions clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -22,9 +22,18 @@ $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
 install: $(VENV)/.installed-course
 install-test: $(VENV)/.installed-test
 
+ALLOW_ROOT := $(if $(filter 0,$(shell id -u)),--allow-root)
+SELFSTUDY  := $(CURDIR)/etc/self-study
+
+# Self-study: the repository is the lab's root (course/, solutions/, docs/method.md), and
+# etc/self-study comes first on the Jupyter config path for this launch only: no nbgrader UI
+# (menu, Validate, Create Assignment), no news pop-up, no update check.
 lab: install
-	cd course && $(abspath $(BIN))/jupyter lab 00-start-here.ipynb --port=$(PORT) --LabApp.default_url=/lab/tree/00-start-here.ipynb \
-		$(if $(filter 0,$(shell id -u)),--allow-root)
+	JUPYTER_CONFIG_PATH=$(SELFSTUDY)$(if $(JUPYTER_CONFIG_PATH),:$(JUPYTER_CONFIG_PATH)) $(abspath $(BIN))/jupyter lab --ServerApp.root_dir=$(CURDIR) --LabApp.default_url=/lab/tree/course/00-start-here.ipynb --port=$(PORT) $(ALLOW_ROOT)
+
+# The instructor's lab: nbgrader's UI on the course directory assignments/.
+instructor-lab: install
+	cd assignments && $(abspath $(BIN))/jupyter lab --port=$(PORT) $(ALLOW_ROOT)
 
 test: install-test
 	$(BIN)/python -m pytest

@@ -12,6 +12,7 @@ dependencies:
   - matplotlib>=3.7
   - ipywidgets>=8.0
   - pyyaml>=6.0
+  - platformdirs>=3.0
   # course
   - jupyterlab>=4.0
   - nbgrader>=0.9.6
@@ -21,10 +22,10 @@ dependencies:
   - jupytext>=1.16
   - scipy>=1.10
   - ipympl>=0.9
+  - pinocchio>=3.0
   # test
   - pytest>=7.4
   - pytest-timeout>=2.2
   - hypothesis>=6.90
-  - pinocchio>=3.0
   - playwright>=1.40
   - tomli>=2.0

@@ -8,7 +8,8 @@ The top level is the method, in the order of the paper: :mod:`~lelib.transforms`
 :mod:`~lelib.notation` (the paper's names) and :mod:`~lelib.paper` (the worked example as
 data).  Sub-packages: :mod:`lelib.analysis` (trajectories, ablation, extrema, simulation),
 :mod:`lelib.viz` (figures, arm views), :mod:`lelib.compiled` (generated code),
-:mod:`lelib.teach` (widgets, exercises, the checker), :mod:`lelib.grading` (nbgrader).
+:mod:`lelib.teach` (widgets, exercises, the checker, the course's progress record:
+``lelib.progress()``), :mod:`lelib.grading` (nbgrader).
 """
 from . import _moved
 from .transforms import rot, rotx, roty, rotz, trans, transl, generator, inverse
@@ -28,6 +29,7 @@ from .analysis.simulation import forward_dynamics, simulate, Simulation
 from .analysis.trajectory import line_trajectory, joint_trajectory
 from .analysis.ablation import coefficient_history, ablate, paper_ablations, influence
 from .analysis.extrema import find_extrema
+from .teach.progress import progress
 
 __version__ = "0.1.0"
 
@@ -41,7 +43,7 @@ __all__ = [
     "coefficients", "kinetic_energy", "potential_energy", "tidy", "dynamics_terms", "DynamicsTerms",
     "load_model", "builtin_models", "pairs", "paper", "forward_dynamics", "simulate", "Simulation",
     "line_trajectory", "joint_trajectory", "coefficient_history", "ablate", "paper_ablations",
-    "influence", "find_extrema",
+    "influence", "find_extrema", "progress",
 ]
 
 _moved.install()

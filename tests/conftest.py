@@ -155,3 +155,19 @@ def rng(request):
     """A numpy RNG seeded from the test's name: deterministic, different per test."""
     seed = sum(ord(ch) * (i + 1) for i, ch in enumerate(request.node.name)) % 2 ** 32
     return np.random.default_rng(seed)
+
+
+@pytest.fixture(autouse=True, scope="session")
+def private_progress_record(tmp_path_factory):
+    """Self-checks that the tests run in notebook kernels keep their progress record
+    (lelib.teach.progress) in a temporary directory — never in the user's own data directory.
+    Set in the environment, so that every kernel and subprocess inherits it."""
+    import os
+    path = tmp_path_factory.mktemp("lelib-data")
+    old = os.environ.get("LELIB_DATA_DIR")
+    os.environ["LELIB_DATA_DIR"] = str(path)
+    yield path
+    if old is None:
+        os.environ.pop("LELIB_DATA_DIR", None)
+    else:
+        os.environ["LELIB_DATA_DIR"] = old

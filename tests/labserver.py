@@ -85,7 +85,13 @@ def _wait_gone(pids, timeout):
 
 
 class Lab:
-    def __init__(self, root: Path, tmp: Path):
+    """A JupyterLab server of its own: temporary HOME, runtime and config directories.
+
+    ``args`` and ``env`` are a launch's own options (``make lab``'s, see
+    ``test_browser.make_lab_launch``); without them the server gets the page config the course
+    tests want (no news pop-up)."""
+
+    def __init__(self, root: Path, tmp: Path, args=None, env=None):
         self.root = root
         self.port = _free_port()
         self.token = secrets.token_hex(16)
@@ -93,17 +99,18 @@ class Lab:
         home, runtime, config = tmp / "home", tmp / "runtime", tmp / "config"
         for d in (home, runtime, config / "labconfig"):
             d.mkdir(parents=True)
-        # no announcement/news pop-ups over the notebook (they would also try the network)
-        (config / "labconfig" / "page_config.json").write_text(json.dumps(
-            {"disabledExtensions": {"@jupyterlab/apputils-extension:announcements": True}}))
-        env = dict(os.environ, HOME=str(home), JUPYTER_RUNTIME_DIR=str(runtime),
+        if args is None:
+            # no announcement/news pop-ups over the notebook (they would also try the network)
+            (config / "labconfig" / "page_config.json").write_text(json.dumps(
+                {"disabledExtensions": {"@jupyterlab/apputils-extension:announcements": True}}))
+        env = dict(os.environ, **(env or {}), HOME=str(home), JUPYTER_RUNTIME_DIR=str(runtime),
                    JUPYTER_CONFIG_DIR=str(config))
         env.pop("JUPYTER_TOKEN", None)
-        args = [sys.executable, "-m", "jupyterlab", "--no-browser", "--ip=127.0.0.1",
+        args = [sys.executable, "-m", "jupyterlab", *(args or []), "--no-browser", "--ip=127.0.0.1",
                 f"--port={self.port}", "--port-retries=0", f"--IdentityProvider.token={self.token}",
                 f"--ServerApp.root_dir={root}", "--LabApp.expose_app_in_browser=True",
                 "--ServerApp.open_browser=False"]
-        if os.geteuid() == 0:
+        if os.geteuid() == 0 and "--allow-root" not in args:
             args.append("--allow-root")
         self.log = open(tmp / "jupyterlab.log", "wb")
         self.proc = subprocess.Popen(args, env=env, stdout=self.log, stderr=subprocess.STDOUT,

@@ -7,13 +7,16 @@ The first test runs notebook 07: a widget is rendered and visible, its figure is
 interactive canvas (ipympl) and is redrawn when a slider moves, no error or stderr output is on
 the page, and a screenshot is saved.  The second shows a 3-D arm view (PoseExplorer) and turns
 it with a mouse drag: the kernel draws the new view and the canvas shows it (screenshots before
-and after).  Teardown stops the server and every process it spawned, each by PID.
+and after).  The third starts ``make lab``'s self-study configuration beside the instructor's
+lab and checks that the student sees no nbgrader UI and no news pop-up.  Teardown stops the
+server and every process it spawned, each by PID.
 """
 from __future__ import annotations
 
 import json
 import os
 import shutil
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -168,3 +171,129 @@ def test_3d_arm_view_turns_with_the_mouse(lab, tmp_path):
             _keep(tmp_path, before, after)
         finally:
             browser.close()
+
+
+# ---------------------------------------------------------------------------------------
+# self-study (make lab) against the instructor's lab
+# ---------------------------------------------------------------------------------------
+ROOT = COURSE.parent
+
+
+def make_lab_launch():
+    """``make lab``'s own launch, read from ``make -n lab``: (its environment assignments, the
+    JupyterLab options after ``jupyter lab``). The test runs the same options, but with its own
+    port, token and a copy of the repository as the root (a traitlet takes one value only)."""
+    import shlex
+    out = subprocess.run(["make", "-n", "-s", "lab", "PORT=1"], cwd=ROOT, capture_output=True,
+                         text=True, check=True, env={k: v for k, v in os.environ.items()
+                                                     if not k.startswith("MAKE")}).stdout
+    line = [l for l in out.splitlines() if " lab " in f"{l} " and "jupyter" in l][-1]
+    words = shlex.split(line)
+    env = {}
+    while "=" in words[0] and not words[0].startswith(("-", "/", ".")):
+        k, v = words.pop(0).split("=", 1)
+        env[k] = v
+    assert Path(words[0]).name == "jupyter" and words[1] == "lab", line
+    return env, words[2:]
+
+
+def _serve_copy(tmp_path):
+    """What a student's lab root holds — the course, the solutions, the method — copied, so
+    that autosave never writes into the repository."""
+    root = tmp_path / "root"
+    for d in ("course", "solutions", "docs"):
+        shutil.copytree(ROOT / d, root / d, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+    return root
+
+
+_PLUGINS_JS = "() => window.jupyterapp.listPlugins()"
+
+
+def _lab_ui(lab, tmp_path, tag, news_expected):
+    """Open notebook 00 in a real browser and report what of nbgrader and the news the student
+    sees: the menu bar's labels, the notebook toolbar's text, the registered plugins, the
+    notifications, the page config."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        try:
+            page = browser.new_page(viewport={"width": 1500, "height": 1000})
+            page.goto(f"{lab.url}/lab/tree/course/00-start-here.ipynb?token={lab.token}")
+            page.wait_for_selector(".jp-NotebookPanel .jp-CodeCell", timeout=90_000)
+            page.wait_for_selector(".jp-NotebookPanel-toolbar", timeout=30_000)
+            # JupyterLab asks about its news a few seconds after start-up: the instructor's lab
+            # (the control) waits for the question, the student's gives it more than that time
+            if news_expected:
+                page.wait_for_function("() => document.body.innerText.includes('Jupyter news')",
+                                       timeout=60_000)
+            else:
+                time.sleep(12)
+            seen = {
+                "menus": page.eval_on_selector_all("#jp-MainMenu .lm-MenuBar-itemLabel",
+                                                   "els => els.map(e => e.textContent.trim())"),
+                "toolbar": page.inner_text(".jp-NotebookPanel-toolbar"),
+                "plugins": page.evaluate(_PLUGINS_JS),
+                "text": page.inner_text("body"),
+                "tabs": page.eval_on_selector_all(".lm-TabBar-tab",
+                                                  "els => els.map(e => e.getAttribute('title') || e.textContent)"),
+                "news": page.evaluate("() => JSON.parse(document.getElementById('jupyter-config-data')"
+                                      ".textContent).news"),
+            }
+            page.screenshot(path=str(tmp_path / f"{tag}.png"))
+            return seen
+        finally:
+            browser.close()
+
+
+def _started(root, tmp, args=None, env=None):
+    server = Lab(root, tmp, args=args, env=env)
+    try:
+        server.wait_up()
+    except BaseException:
+        server.stop()
+        raise
+    return server
+
+
+def test_make_lab_is_self_study_without_grading_ui_or_news(tmp_path):
+    """``make lab``'s configuration: its root is the repository (course, solutions and the method
+    in reach), and in the browser there is no Nbgrader menu, no Validate button, no Create
+    Assignment panel, no nbgrader plugin at all and no news pop-up — while the same lab without
+    the self-study configuration (the instructor's) has nbgrader's menu and Validate button."""
+    if not Path(CHROMIUM).exists():
+        pytest.fail(f"Chromium not found at {CHROMIUM}: apt-get install chromium")
+    env, args = make_lab_launch()
+    assert f"--ServerApp.root_dir={ROOT}" in args, args
+    args = [a for a in args if not a.startswith(("--ServerApp.root_dir=", "--port="))]
+    assert (ROOT / "solutions").is_dir() and (ROOT / "docs" / "method.md").is_file()
+    assert "JUPYTER_CONFIG_PATH" in env, "make lab does not put etc/self-study on the config path"
+    root = _serve_copy(tmp_path)
+    results = {}
+    for tag, a, e in (("instructor", [], {}), ("self-study", args, env)):
+        tmp = tmp_path / tag
+        tmp.mkdir()
+        server = _started(root, tmp, args=a, env=e)
+        try:
+            results[tag] = _lab_ui(server, tmp_path, tag, news_expected=tag == "instructor")
+        finally:
+            left = server.stop()
+            assert not left, f"processes still running after teardown: {left}"
+
+    student, instructor = results["self-study"], results["instructor"]
+    # the control: nbgrader's UI is installed and shows without the self-study configuration
+    assert any(p.startswith("@jupyter/nbgrader") for p in instructor["plugins"])
+    assert "Nbgrader" in instructor["menus"], instructor["menus"]
+    assert "Validate" in instructor["toolbar"], instructor["toolbar"]
+    assert any("Create Assignment" in (t or "") for t in instructor["tabs"]), instructor["tabs"]
+    assert "Jupyter news" in instructor["text"]
+    # make lab: none of it
+    assert not [p for p in student["plugins"] if "nbgrader" in p], student["plugins"]
+    assert "Nbgrader" not in student["menus"], student["menus"]
+    assert "Validate" not in student["toolbar"], student["toolbar"]
+    assert not any("Create Assignment" in (t or "") for t in student["tabs"]), student["tabs"]
+    assert "Create Assignment" not in student["text"]
+    # and no news: the announcements plugin is off, the feed is not fetched, nothing pops up
+    assert "@jupyterlab/apputils-extension:announcements" not in student["plugins"]
+    assert student["news"] == {"disabled": True}, student["news"]
+    assert "Jupyter news" not in student["text"], student["text"][-500:]

@@ -30,13 +30,36 @@ def test_readme_ten_line_example_runs_and_prints_what_it_says():
         exec(compile(code, "README.md", "exec"), {})
     printed = out.getvalue().splitlines()
     # each print's output is the text its comment promises (the README stays truthful)
-    assert printed[0] == "m3*(l2 + l3*cos(q3) + q2)**2"
-    assert printed[1] == "-l3*m3*(l2 + l3*cos(q3) + q2)*sin(q3)"
+    assert printed[0] == "l2*m2*(3*l1*cos(q2) + 2*l2)/6"          # m12 of two uniform rods
+    assert printed[1] == "l1**2*m1/3"                              # a rod about its end
     assert float(printed[2]) < 1e-12                     # the balance (7) is zero
-    assert printed[3] == "Matrix([[0], [0], [-g*l3*m3*cos(q3)]])"
-    for shown in (printed[0], printed[1].lstrip("-").split("*")[0], printed[3]):
+    assert printed[3] == "-g*l2*m2*cos(q1 + q2)/2"
+    for shown in printed[:2] + printed[3:]:
         assert shown in code, f"README comment does not show {shown!r}"
-    assert "k312 = " + printed[1] in code
+    assert "m111 = " + printed[1] in code
+
+
+def test_method_description_is_in_the_repository():
+    """The method description the README and the notebooks link to is the project's own
+    docs/method.md — every relative link of the README and of the course resolves inside the
+    repository, and docs/method.md walks through the paper's equations (1)–(23)."""
+    method = (ROOT / "docs" / "method.md").read_text(encoding="utf-8")
+    numbers = {int(n) for n in re.findall(r"\((\d{1,2})\)", method)}
+    assert set(range(1, 24)) <= numbers, f"docs/method.md lacks equations {sorted(set(range(1, 24)) - numbers)}"
+    sources = [ROOT / "README.md"] + sorted((ROOT / "notebooks" / "course").glob("*.md"))
+    linked = 0
+    for src in sources:
+        text = src.read_text(encoding="utf-8")
+        assert "shared/paper" not in text and "METHOD.md" not in text, f"{src.name} points outside the repository"
+        for target in re.findall(r"\]\(([^)#\s]+)\)", text):
+            if "://" in target:
+                continue
+            base = ROOT / "course" if src.parent == ROOT / "notebooks" / "course" else src.parent
+            path = (base / target).resolve()
+            assert path.exists(), f"{src.name}: the link {target} goes nowhere"
+            assert ROOT in path.parents or path == ROOT, f"{src.name}: {target} is outside the repository"
+            linked += target.endswith("method.md")
+    assert linked >= 5
 
 
 def _modules():

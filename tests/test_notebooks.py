@@ -3,6 +3,17 @@
 All notebooks execute once per session, two at a time in separate processes (each with its own
 kernel), headless with nbclient; each notebook's test then inspects its own executed copy: no
 error output, nothing on stderr, and every exercise cell ran its self-check.
+
+Every exercise cell names its registered exercise (cell metadata ``lelib.exercise``,
+:mod:`lelib.teach.course`), so the tests know each one's reference:
+
+* nothing is given away — no printed form of an exercise's reference (``str``, LaTeX, ``srepr``,
+  a number to 3 significant digits, a fraction as per cent) is in a source or an output of the
+  executed course before that exercise's cell, nor in the README;
+* no symbol traps — in the executed notebook, right after each exercise cell, the reference
+  typed as a student types it (its ``str``, with the notebook's own names, ``cos`` …) and the
+  cell's other natural answers (metadata ``lelib.natural``) evaluate without a NameError and are
+  accepted.
 """
 from __future__ import annotations
 
@@ -36,14 +47,53 @@ def _with_answers(nb):
     return nb
 
 
+NATURAL_TAG = "LELIB-NATURAL"
+
+
+def _natural_answers(cell):
+    """The answers a student would naturally type for an exercise cell: the reference as
+    sympy prints it (``str``), and the cell's ``lelib.natural`` list."""
+    import sympy as sp
+    from lelib.teach import exercises
+    meta = cell.metadata.get("lelib", {})
+    ex = exercises.get(meta["exercise"])
+    out = list(meta.get("natural", []))
+    if ex.kind == "expression":
+        out.insert(0, sp.sstr(ex.reference))
+    return ex.name, out
+
+
+def _with_natural(nb):
+    """A copy of ``nb`` with a cell after each exercise cell that evaluates its natural answers in
+    the notebook's namespace and prints whether each was accepted (or which name is missing)."""
+    nb = copy.deepcopy(nb)
+    cells = []
+    for cell in nb.cells:
+        cells.append(cell)
+        if "exercise" not in cell.metadata.get("tags", []):
+            continue
+        name, answers = _natural_answers(cell)
+        for text in answers:
+            code = (f"try:\n"
+                    f"    __r = __import__('lelib.teach.checker', fromlist=['check']).check({name!r}, eval({text!r}))\n"
+                    f"    print({NATURAL_TAG!r}, {name!r}, 'ok' if __r.ok else 'rejected: ' + __r.message, {text!r})\n"
+                    f"except NameError as __e:\n"
+                    f"    print({NATURAL_TAG!r}, {name!r}, 'NameError:', __e, {text!r})\n")
+            cells.append(nbformat.v4.new_code_cell(code, metadata={"lelib_natural": True}))
+    nb.cells = cells
+    return nb
+
+
 def _execute(path: str, answers: bool = False) -> dict:
-    """Run one notebook in a fresh kernel; return its executed cells (JSON-able)."""
+    """Run one notebook in a fresh kernel; return its executed cells (JSON-able). With
+    ``answers`` the exercise cells hold their worked answers and each is followed by the check
+    of its natural answers (:func:`_with_natural`)."""
     from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionError
 
     nb = nbformat.read(path, as_version=4)
     if answers:
-        nb = _with_answers(nb)
+        nb = _with_natural(_with_answers(nb))
     client = NotebookClient(nb, timeout=240, kernel_name="python3", allow_errors=False,
                             resources={"metadata": {"path": str(COURSE)}})
     failure = None
@@ -98,6 +148,10 @@ def test_notebook_has_the_course_parts(path):
     assert re.search(r"\$.+\$", md), f"{path.name}: no LaTeX in the theory"
     assert "lelib" in code
     assert "Explorer(" in code, f"{path.name}: no interactive explorer"
+    # widgets are not saved with a notebook: a reopened one says to run it again
+    assert "Run All Cells" in md and "run it again" in md, f"{path.name}: no note to re-run for widgets"
+    assert "import sympy as sp" in code and f'lelib.progress("{path.stem[:2]}")' in code or \
+        path.stem.startswith("00"), f"{path.name}: no sympy import or no progress table at the top"
     exercises = _exercise_cells(nb)
     assert exercises, f"{path.name}: no exercise"
     for cell in exercises:
@@ -106,12 +160,16 @@ def test_notebook_has_the_course_parts(path):
         assert cell.metadata.get("lelib", {}).get("answer"), f"{path.name}: exercise without a worked answer"
 
 
-def _outputs_text(cell):
+def _outputs_text(cell, textual=False):
+    """The text of a cell's outputs; ``textual``: only what a reader sees as text (streams and
+    text/plain, LaTeX, HTML, Markdown — no images, no widget references)."""
     text = ""
     for o in cell["outputs"]:
         if o["output_type"] == "stream":
             text += o["text"]
-        for v in o.get("data", {}).values():
+        for mime, v in o.get("data", {}).items():
+            if textual and not mime.startswith("text/"):
+                continue
             text += v if isinstance(v, str) else json.dumps(v)
     return text
 
@@ -138,6 +196,10 @@ def test_notebook_runs_clean(executed, path):
             assert "None" in text or "not answered" in text.lower(), \
                 f"{path.name} cell {i}: the self-check of the unanswered exercise did not report"
             assert "is right" not in text, f"{path.name} cell {i}: a placeholder None passed its check"
+    for i, cell in enumerate(res["cells"]):
+        if cell["cell_type"] == "code":    # a 1-based name like [m_1ij] renders whole, not as [m_{1ij]}
+            assert not re.search(r"_\{\d*i[jh]\]\}", _outputs_text(cell, textual=True)), \
+                f"{path.name} cell {i}: a broken LaTeX subscript"
 
 
 @pytest.mark.slow
@@ -154,3 +216,157 @@ def test_worked_answers_pass_their_checks(executed, path):
             assert "is right" in text, f"{path.name} cell {i}: the worked answer failed: {text[:500]}"
             n += 1
     assert n >= 1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_natural_answers_meet_no_symbol_trap(executed, path):
+    """Right after each exercise cell, the reference typed with the notebook's own names (its
+    sympy ``str``: ``m3*(l2 + l3*cos(q3) + q2)**2``) and the cell's other natural answers
+    (``sp.diff(lelib.A(arm, 3), q3, 2)`` …) evaluate — no NameError — and are accepted: the cell's
+    symbols are the model's own, with its assumptions."""
+    res = executed[(path.name, True)]
+    nb = nbformat.read(path, as_version=4)
+    expected = sum(len(_natural_answers(c)[1]) for c in _exercise_cells(nb))
+    lines = [line for cell in res["cells"] if cell["metadata"].get("lelib_natural")
+             for line in _outputs_text(cell).splitlines() if line.startswith(NATURAL_TAG)]
+    assert len(lines) == expected, f"{path.name}: {len(lines)} of {expected} natural answers reported"
+    bad = [line for line in lines if line.split()[2] != "ok"]
+    assert not bad, f"{path.name}: natural answers that fail:\n" + "\n".join(bad)
+
+
+# ---------------------------------------------------------------------------------------
+# every exercise is registered, in order, with hints; nothing is given away
+# ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_every_exercise_cell_names_its_registered_exercise_in_order(path):
+    from lelib.teach import course
+    nb = nbformat.read(path, as_version=4)
+    cells = _exercise_cells(nb)
+    names = [c.metadata.get("lelib", {}).get("exercise") for c in cells]
+    assert all(names), f"{path.name}: an exercise cell without metadata lelib.exercise"
+    registered = [e.name for e in course.exercises_of(path.stem)]
+    assert names == registered, (f"{path.name}: exercise cells {names} — the course registers "
+                                 f"{registered} (lelib/teach/course.py), in this order")
+    for cell, name in zip(cells, names):
+        assert re.search(rf"\bcheck\(\s*{re.escape(repr(name))}|\bcheck\(\s*\"{re.escape(name)}\"",
+                         cell.source), f"{path.name}: the cell of {name} does not call check({name!r}, …)"
+
+
+def test_every_exercise_of_01_to_09_has_its_own_hints():
+    from lelib.teach import course
+    seen = {}
+    for stem in course.NOTEBOOKS:
+        for ex in course.exercises_of(stem):
+            if stem[:2] in {f"{i:02d}" for i in range(1, 10)}:
+                assert ex.hints, f"{ex.name} ({stem}) has no hint"
+            for h in ex.hints:
+                assert len(h) >= 30, f"{ex.name}: hint too short to help: {h!r}"
+                assert h not in seen, f"{ex.name} repeats the hint of {seen.get(h)}: {h!r}"
+                seen[h] = ex.name
+
+
+def _forms(ex):
+    """Regular expressions that find a printed form of ``ex``'s reference in a text, or [] when
+    the reference cannot be recognised as text (one symbol, a one-digit integer, a zero matrix,
+    a choice)."""
+    import sympy as sp
+    ref = ex.reference
+    if ex.kind == "expression":
+        ref = sp.sympify(ref)
+        if isinstance(ref, sp.MatrixBase):
+            if all(e == 0 for e in ref):
+                return []
+        elif ref.is_Atom:
+            return []
+        out = []
+        s = sp.sstr(ref)
+        out.append(r"(?<![\w.*/^])" + re.escape(s) + r"(?![\w(.*/^])")
+        tex = sp.latex(ref)
+        out.append(r"(?<![\w{}^_\\])" + re.escape(tex) + r"(?![\w{}^_])")
+        out.append(re.escape(sp.srepr(ref)))
+        return out
+    return []
+
+
+_NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?(?![\w.])")
+
+
+def _significant(literal):
+    digits = re.sub(r"[eE].*$", "", literal).lstrip("+-").replace(".", "").lstrip("0")
+    return len(digits)
+
+
+def _number_found(ex, text):
+    """A literal in ``text`` that shows ``ex``'s numeric reference (to 3 significant digits, or a
+    fraction as per cent; an integer of two digits or more exactly), or None."""
+    if ex.kind != "number":
+        return None
+    v = float(ex.reference)
+    if v == int(v) and abs(v) < 10:
+        return None                                    # '4' is in every text
+    targets = [v] + ([100 * v] if 0 < abs(v) < 1 else [])
+    for m in _NUMBER.finditer(text):
+        lit = m.group(0)
+        x = float(lit)
+        if v == int(v) and abs(v) >= 10:
+            if x == v and "." not in lit:
+                return lit
+            continue
+        if _significant(lit) < 3:
+            continue
+        if any(t != 0 and float(f"{x:.3g}") == float(f"{t:.3g}") for t in targets):
+            return lit
+    return None
+
+
+def _found(ex, forms, text):
+    for f in forms:
+        m = re.search(f, text)
+        if m:
+            return m.group(0)
+    return _number_found(ex, text)
+
+
+def _course_texts(executed):
+    """(notebook stem, cell index, text) of every cell of the executed unanswered course, in
+    order: its source and what a reader sees of its outputs."""
+    out = []
+    for p in NOTEBOOKS:
+        for i, cell in enumerate(executed[(p.name, False)]["cells"]):
+            text = cell["source"]
+            if cell["cell_type"] == "code":
+                text += "\n" + _outputs_text(cell, textual=True)
+            out.append((p.stem, i, text, "exercise" in cell["metadata"].get("tags", []),
+                        cell["metadata"].get("lelib", {}).get("exercise")))
+    return out
+
+
+@pytest.mark.slow
+def test_nothing_is_given_away_before_it_is_asked(executed):
+    """No exercise's reference, in any printed form, is in a source or an output anywhere in the
+    course before that exercise's cell (earlier notebooks included)."""
+    from lelib.teach import exercises
+    texts = _course_texts(executed)
+    problems = []
+    for pos, (stem, i, _, is_ex, name) in enumerate(texts):
+        if not is_ex:
+            continue
+        ex = exercises.get(name)
+        forms = _forms(ex)
+        for stem2, j, text, _, _ in texts[:pos]:
+            hit = _found(ex, forms, text)
+            if hit:
+                problems.append(f"{ex.name} ({stem} cell {i}) is shown in {stem2} cell {j}: {hit[:80]!r}")
+    assert not problems, "answers given away before their exercise:\n" + "\n".join(problems)
+
+
+def test_the_readme_gives_no_exercise_away():
+    from lelib.teach import course
+    readme = (COURSE.parent / "README.md").read_text(encoding="utf-8")
+    problems = []
+    for ex in course.exercises_of():
+        hit = _found(ex, _forms(ex), readme)
+        if hit:
+            problems.append(f"{ex.name}: {hit[:80]!r}")
+    assert not problems, "the README shows the answers of: " + "; ".join(problems)

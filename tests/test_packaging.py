@@ -56,3 +56,12 @@ def test_quick_start_commands():
     assert "00-start-here.ipynb" in mk
     scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
     assert scripts["lelib"] == "lelib.cli:main"
+
+
+def test_license_is_an_spdx_string_with_a_setuptools_that_reads_it():
+    """``project.license`` as a table is deprecated by setuptools (PEP 639): the SPDX string,
+    which setuptools reads from version 77 on, installs without a deprecation warning."""
+    data = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    assert data["project"]["license"] == "MIT"
+    floors = [r for r in data["build-system"]["requires"] if _name(r) == "setuptools"]
+    assert floors and int(floors[0].split(">=")[1].split(".")[0]) >= 77, floors

@@ -16,7 +16,9 @@ assignments, the self-checks and the graders can never disagree with the library
   (``D3**``), ``share_m_D1`` (the tangential share of drive 1's peaks), ``dominant_D3``;
 * ``ps5-extrema`` — ``grad_m11``, ``hess_m11`` (in q2, q3), ``q2_star`` (the critical
   q2 of m11 at q3 = π), ``kind_m11``, ``newton_step`` (from :data:`NEWTON_START`),
-  ``kind_s31``.
+  ``kind_s31``;
+* the course notebooks' exercises (``ex0.1``, ``ex1.1`` …, and the paper's coefficients in
+  notebook 05) with their notebook, their number and their hints — :mod:`lelib.teach.course`.
 
 Symbols are matched by name; the probe domains follow the model: revolute coordinates
 are angles and prismatic ones joint coordinates (either sign: ρ = l2 + q2 + l3·cos q3 is
@@ -36,7 +38,7 @@ import sympy as sp
 from .. import paper
 
 __all__ = ["Exercise", "get", "names", "reference", "EXERCISES", "PAPER_SYMBOLS", "paper_motion",
-           "NEWTON_START", "EFFECT_CHOICES", "CRITICAL_CHOICES"]
+           "NEWTON_START", "EFFECT_CHOICES", "CRITICAL_CHOICES", "ranges_of", "coefficient_exercise"]
 
 #: the symbols of the paper's example, as the assignments define them
 PAPER_SYMBOLS = paper.SYMBOLS
@@ -58,6 +60,9 @@ class Exercise:
     digits: int | None = None          # numbers: also accept a value rounded to this many digits
     unit: str = ""
     choices: tuple = ()
+    notebook: str = ""                # the course notebook that asks it ('05-three-dof-example')
+    label: str = ""                   # its number there ('3.1'), or its paper name
+    hints: tuple = ()                 # the hints, in the order check(..., hint=True) gives them
 
     @property
     def reference(self):
@@ -113,13 +118,18 @@ EFFECT_CHOICES = ("tangential", "centrifugal", "Coriolis", "gravity")
 CRITICAL_CHOICES = ("minimum", "maximum", "saddle", "degenerate")
 
 
-def _paper_ranges():
-    m = _paper()
+def ranges_of(model):
+    """Probe domains of a model's symbols: revolute coordinates angles, prismatic ones joint
+    coordinates (either sign), masses (``m…``) masses, ``g`` positive, other parameters lengths."""
     r = {s.name: "mass" if s.name.startswith("m") else "positive" if s.name == "g" else "length"
-         for s in m.parameters}
-    for q, kind in zip(m.q, m.kinds):
+         for s in model.parameters}
+    for q, kind in zip(model.q, model.kinds):
         r[q.name] = "angle" if kind == "revolute" else "coordinate"
     return r
+
+
+def _paper_ranges():
+    return ranges_of(_paper())
 
 
 # =======================================================================================
@@ -239,6 +249,8 @@ def _build_registry():
                             "box m with edges a, b, c along x, y, z, one corner at the frame origin",
                             symbols="m a b c")
     reg.update(_applied())
+    from . import course
+    reg.update({e.name: e for e in course.exercises(reg)})
     return reg
 
 
@@ -283,8 +295,14 @@ def get(name) -> Exercise:
     except ValueError:
         raise ValueError(f"unknown exercise {name!r}: use a coefficient name of the 3-DOF example "
                          f"(m111, s221, k312, QG3, m11 …) or one of {', '.join(sorted(reg))}") from None
+    return coefficient_exercise(name)
+
+
+def coefficient_exercise(name, **fields):
+    """The exercise 'coefficient ``name`` of the paper's 3-DOF example' (reference:
+    :func:`lelib.coefficient`); ``fields`` add to it (notebook, label, hints)."""
     return Exercise(name, "expression", lambda: _coefficient(name), "ps3-coefficients",
-                    f"coefficient {name} of the paper's 3-DOF example", ranges=_paper_ranges())
+                    f"coefficient {name} of the paper's 3-DOF example", ranges=_paper_ranges(), **fields)
 
 
 def names(assignment=None):

@@ -355,20 +355,23 @@ def check_choice(answer, reference, choices, *, name="answer", reveal=False):
     return result(ok, name, "" if ok else "that is not the right choice.", "ok" if ok else "wrong", rev)
 
 
-def check(name, answer, *, reveal=False):
+def check(name, answer, *, reveal=False, hint=False):
     """Check the answer to a named exercise.
 
     ``name`` is a coefficient of the paper's 3-DOF example (``m111`` … ``m333``,
     ``s221`` … ``s331``, ``k211`` … ``k312``, totals ``m11`` …, ``QG1``…``QG3``; the
     reference is :func:`lelib.coefficient` of ``load_model('paper-3dof')``), or the name
-    of an exercise of :mod:`lelib.teach.exercises` (``A01``, ``H_tube``, ``QD_peak`` …).
-    Symbols are matched by name: ``q1 q2 q3 m1 m2 m3 R1 l1 l2 l3 a2 g``.
+    of an exercise of :mod:`lelib.teach.exercises` (``A01``, ``H_tube``, ``QD_peak``, the
+    course's ``ex3.1`` …).  Symbols are matched by name: ``q1 q2 q3 m1 m2 m3 R1 l1 l2 l3 a2 g``.
+    ``hint=True`` adds the exercise's next hint to the feedback of a wrong answer; the check
+    is recorded in the student's progress (:mod:`lelib.teach.progress`).
     """
-    from .. import exercises
+    from .. import exercises, progress
     if not isinstance(name, str):
         raise TypeError(f"name: expected an exercise name such as 'm311', got {type(name).__name__}")
     ex = exercises.get(name)
-    return ex.check(answer, reveal=reveal)
+    return progress.after_check(name, ex.check(answer, reveal=reveal), answered=answer is not None,
+                                hint=hint, reveal=reveal)
 
 
 def assert_answer(name, answer, *, reveal=False):
