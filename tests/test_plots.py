@@ -1,7 +1,7 @@
 """The paper's figures (lelib.viz.plots): the curves drawn are the right numbers, with the paper's
 labels, line styles and units, and the critical points sit where they were derived by hand.
 
-References not computed by lelib.viz.plots: the printed coefficients of section 4 (METHOD.md),
+References not computed by lelib.viz.plots: the printed coefficients of the paper's section 4,
 written out here, and lelib.Q_D (the inverse-dynamics path, not the ablation one).
 """
 from __future__ import annotations

@@ -2,8 +2,8 @@
 ``sympy.physics.mechanics``.
 
 The printed values are the paper's, typed once in tests/paper_printed.py (eqs. (19)–(21) and
-the coefficient list); the mechanics model is built here from the geometry reading of METHOD.md and the textbook
-inertia formulas, without any lelib function.
+the coefficient list); the mechanics model is built here from the geometry reading of
+docs/method.md (section 4) and the textbook inertia formulas, without any lelib function.
 """
 from __future__ import annotations
 
