@@ -155,7 +155,9 @@ def _kinetic_energy_puma():
 # =======================================================================================
 # the course, notebook by notebook
 # =======================================================================================
-# (notebook, label, name, hints, new exercise's fields or None when the name is registered)
+# (notebook, label, name, hints, new): ``new`` holds a new exercise's fields, or is None (or a
+# few fields to override) for an exercise the course shares with an assignment, "coefficient"
+# for a coefficient of the paper's arm
 def _table():
     from .. import kinematics as kin
     from ..dynamics import coefficient
@@ -205,7 +207,8 @@ def _table():
             "your D3 from 2.1, or lelib.D(arm, 3)."), None),
         (nb[2], "2.3", "dA02_q3", (
             "Does A_0,2 = A_0,1 A_1,2 contain q3 at all?",
-            "An index above k gives zero: the answer is the 4×4 zero matrix, sp.zeros(4, 4)."), None),
+            "An index above k gives zero: the answer is the 4×4 zero matrix, sp.zeros(4, 4)."),
+         dict(description="∂A_0,2/∂q3")),          # the assignment's own description tells why
         # 03 -----------------------------------------------------------------------------
         (nb[3], "3.1", "H_point", (
             "H = ∫ r rᵀ dm, and a point mass has all of its mass at one r.",
@@ -400,10 +403,10 @@ def exercises(registry):
     out = []
     for notebook, label, name, hints, new in _table():
         extra = dict(notebook=notebook, label=label, hints=tuple(hints))
-        if new is None:
-            ex = dataclasses.replace(registry[name], **extra)
-        elif new == "coefficient":
+        if new == "coefficient":
             ex = coefficient_exercise(name, **extra)
+        elif new is None or "build" not in new:       # shared with an assignment (new: overrides)
+            ex = dataclasses.replace(registry[name], **(new or {}), **extra)
         else:
             ex = Exercise(name, assignment="", **new, **extra)
         out.append(ex)

@@ -229,7 +229,7 @@ class Status:
     revealed: bool = False
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Report:
     """The course's exercises (or one notebook's) with their state; shows as a table."""
     rows: tuple
@@ -237,6 +237,9 @@ class Report:
     path: str = ""
     recording: bool = True
     counts: dict = field(default_factory=dict)
+
+    def __repr__(self):
+        return str(self)
 
     def __str__(self):
         head = self._title()
