@@ -14,8 +14,8 @@
 
 The ``paper-3dof`` geometry follows the reading of docs/method.md (section 4), which
 reproduces every printed coefficient: link 1 a thin-walled tube (mass m1, radius R1,
-length l1) rotating about the vertical axis z0; link 2 a bar of square section a2 × a2 and total length 2·l2,
-centred on its own frame, sliding along the horizontal x1 at height l1, its centre at
+length l1) rotating about the vertical axis z0; link 2 a bar of square section a2 × a2
+and total length 2·l2, centred on its own frame, sliding along the horizontal x1 at height l1, its centre at
 distance q2 from the vertical axis; joint 3 sits l2 beyond that centre, its axis
 horizontal and perpendicular to the arm (−y2), so q3 = 0 points the point mass m3
 (at distance l3) horizontally outward and q3 > 0 lifts it; gravity is −g along z0.
