@@ -104,11 +104,73 @@ def _extremum_values():
             "kind_m11": _kind(_num(HESS_M11).subs(at)), "newton_step": step, "kind_s31": _kind(H31)}
 
 
+def _course_values():
+    """The course notebooks' own exercises (lelib.teach.course), each worked out by hand."""
+    from lelib.analysis.trajectory import paper_trajectory
+    r = {}
+    # 00: the point mass's horizontal distance from the vertical axis (section 4's geometry)
+    r["ex0.1"] = l2 + q2 + l3 * c3
+    # 01: the planar 2R arm, standard DH  A_(i-1),i = R_z(q_i) T_x(l_i), written out
+    p1, p2 = sp.symbols("q1 q2", real=True)
+    L1, L2, M1, M2, G = sp.symbols("l1 l2 m1 m2 g", positive=True)
+
+    def rz_tx(q, length):
+        c, s_ = sp.cos(q), sp.sin(q)
+        return sp.Matrix([[c, -s_, 0, length * c], [s_, c, 0, length * s_], [0, 0, 1, 0], [0, 0, 0, 1]])
+    r["ex1.1"] = rz_tx(p1, L1)
+    r["ex1.2"] = sp.Matrix([[sp.cos(p1 + p2), -sp.sin(p1 + p2), 0, L1 * sp.cos(p1) + L2 * sp.cos(p1 + p2)],
+                            [sp.sin(p1 + p2), sp.cos(p1 + p2), 0, L1 * sp.sin(p1) + L2 * sp.sin(p1 + p2)],
+                            [0, 0, 1, 0], [0, 0, 0, 1]])
+    r["ex1.3"] = L1 * sp.sin(p1) + L2 * sp.sin(p1 + p2)
+    # 03: reading (B) of the bar — length l2, its centre l2/2 beyond q2 (parallel-axis theorem)
+    r["ex3.4"] = m2 * (l2 ** 2 / 12 + a2 ** 2 / 12 + (q2 + l2 / 2) ** 2)
+    # 04: point masses at the ends of the 2R arm, m_ij = Σ m ∂p/∂q_i · ∂p/∂q_j …
+    pa = sp.Matrix([L1 * sp.cos(p1), L1 * sp.sin(p1)])
+    pb = pa + sp.Matrix([L2 * sp.cos(p1 + p2), L2 * sp.sin(p1 + p2)])
+    dot = lambda u, v: (u.T * v)[0]
+    r["ex4.1"] = sp.expand(M1 * dot(pa.diff(p1), pa.diff(p1)) + M2 * dot(pb.diff(p1), pb.diff(p1)))
+    r["ex4.2"] = M2 * dot(pb.diff(p1), pb.diff(p2))
+    r["ex4.3"] = M2 * dot(pb.diff(p1), pb.diff(p2, 2))
+    r["ex4.4"] = M2 * dot(pb.diff(p1), pb.diff(p1, p2))
+    r["ex4.5"] = -(G * (M1 * pa[1] + M2 * pb[1])).diff(p1)
+    # 06: the paper's line — peak speed 2/T·|p1 − p0|; eq. (23) with the printed coefficients
+    # (the trajectory is lelib's input)
+    length = float(np.linalg.norm(np.subtract(lelib.paper.LINE_END, lelib.paper.LINE_START)))
+    r["ex6.1"] = 2 / lelib.paper.DURATION * length
+    acc = exercises.paper_motion()
+    D, _ = pp.eq23(acc.q, acc.qd, acc.qdd, P)
+    r["ex6.2"] = D[0, 2]
+    r["ex6.3"] = np.abs(D[:, 1]).max()
+    # 07: the same path in T/2 — rates ×2, accelerations ×4, Q_K = 2K q̇_l q̇_t ×4
+    r["ex7.1"] = 4.0
+    # 08: ∂m311/∂q3 of the printed m311; q2* = −m3 (l2 − l3)/(m2 + m3) for the given numbers;
+    # s31's Hessian at q2 = −l2 − l3, q3 = 0
+    r["ex8.1"] = pp.PRINTED["m311"].diff(q3)
+    r["ex8.2"] = -2.0 * (0.3 - 0.25) / (4.0 + 2.0)
+    H31 = _num(sp.hessian(pp.TOTALS["s31"], (q2, q3))).subs({q2: -P["l2"] - P["l3"], q3: 0})
+    r["ex8.3"] = _kind(H31)
+    # 09: drive 2 has no gravity: its peak scales as 1/T², half at T0·√2; the quasi-static
+    # limit of drive 3 is the largest |Q_G3| = m3 g l3 |cos q3| along the path
+    r["ex9.1"] = lelib.paper.DURATION * np.sqrt(2)
+    full = paper_trajectory(lelib.load_model("paper-3dof").numeric())
+    r["ex9.2"] = np.abs(pp.values(full.q, P)["QG3"]).max()
+    # 10: the zero patterns and symmetry keep m_kij with i ≤ j ≤ k; T = ½ q̇ᵀ M q̇ by Pinocchio
+    r["ex10.1"] = sum(k * (k + 1) // 2 for k in range(1, 7))
+    pin = pytest.importorskip("pinocchio")
+    from lelib.peers import to_pinocchio
+    pm = to_pinocchio(lelib.load_model("puma560"))
+    q0 = np.array([0.3, -0.6, 0.5, 0.0, 0.6, 0.0])
+    qd0 = np.array([1.0, -0.5, 0.8, 0.0, 0.3, -1.0])
+    r["ex10.2"] = float(pin.computeKineticEnergy(pm, pm.createData(), q0, qd0))
+    return r
+
+
 @pytest.fixture(scope="module")
 def independent():
     out = {**KINEMATICS, **H, **pp.PRINTED, **pp.TOTALS}
     out.update(_motion_values())
     out.update(_extremum_values())
+    out.update(_course_values())
     return out
 
 
