@@ -361,12 +361,15 @@ def test_nothing_is_given_away_before_it_is_asked(executed):
     assert not problems, "answers given away before their exercise:\n" + "\n".join(problems)
 
 
-def test_the_readme_gives_no_exercise_away():
+@pytest.mark.parametrize("doc", ["README.md", "docs/method.md"])
+def test_the_readme_and_the_method_give_no_exercise_away(doc):
+    """Neither the README nor the method description (linked from the top of every notebook)
+    shows an exercise's answer."""
     from lelib.teach import course
-    readme = (COURSE.parent / "README.md").read_text(encoding="utf-8")
+    text = (COURSE.parent / doc).read_text(encoding="utf-8")
     problems = []
     for ex in course.exercises_of():
-        hit = _found(ex, _forms(ex), readme)
+        hit = _found(ex, _forms(ex), text)
         if hit:
             problems.append(f"{ex.name}: {hit[:80]!r}")
-    assert not problems, "the README shows the answers of: " + "; ".join(problems)
+    assert not problems, f"{doc} shows the answers of: " + "; ".join(problems)
