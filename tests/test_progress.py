@@ -101,8 +101,9 @@ def test_hints_come_in_steps_and_are_remembered(tmp_path):
     assert "Hint 2 of 2" in out2                                # a new session goes on from there
 
 
-def test_hints_step_on_without_a_record(monkeypatch):
+def test_hints_step_on_without_a_record(monkeypatch, tmp_path):
     """Outside a notebook nothing is written, but the hints still come one after the other."""
+    monkeypatch.setenv("LELIB_DATA_DIR", str(tmp_path))
     monkeypatch.setattr(progress, "_session_hints", {})
     ex = exercises.get("ex8.1")
     q3 = sp.Symbol("q3")
@@ -110,7 +111,7 @@ def test_hints_step_on_without_a_record(monkeypatch):
     second = check("ex8.1", q3, hint=True)
     assert ex.hints[0] in first.message and ex.hints[1] in second.message
     assert first.details["hint"] == 1 and second.details["hint"] == 2
-    assert not progress.record_path().exists() or "ex8.1" not in progress._read(progress.record_path())
+    assert not progress.record_path().exists()
 
 
 def test_reset_forgets_an_exercise_a_notebook_or_everything(tmp_path):
