@@ -177,17 +177,17 @@ def _table():
             "Start on the vertical axis and walk outward along the arm: the bar's centre is "
             "q2 out, and the wrist sits l2 beyond the centre.",
             "From the wrist the mass is l3 away, tilted up by q3 from the horizontal: its "
-            "horizontal part is l3·cos(q3) — write sp.cos(q3)."),
+            "horizontal part is l3·cos(q3) — write `sp.cos(q3)`."),
          expr(_rho, "ρ, the horizontal distance of the point mass from the vertical axis")),
         # 01 -----------------------------------------------------------------------------
         (nb[1], "1.1", "ex1.1", (
             "Standard DH with θ = q1, d = 0, a = l1, α = 0: A_0,1 = R_z(q1)·T_x(l1).",
-            "rotz(q1) * trans(l1, 0, 0): the rotation block turns by q1, and the translation "
+            "`rotz(q1) * trans(l1, 0, 0)`: the rotation block turns by q1, and the translation "
             "column is the rotated vector (l1, 0, 0)."),
          expr(lambda: kin.A(r2, 1), "A_0,1 of the planar 2R arm", r2_r)),
         (nb[1], "1.2", "ex1.2", (
             "Eq. (5): A_0,2 = A_0,1 A_1,2, and A_1,2 has the form of A_0,1 with q2 and l2.",
-            "Multiply in the order of the chain: rotz(q1)*trans(l1, 0, 0)*rotz(q2)*trans(l2, 0, 0)."),
+            "Multiply in the order of the chain: `rotz(q1)*trans(l1, 0, 0)*rotz(q2)*trans(l2, 0, 0)`."),
          expr(lambda: kin.A(r2, 2), "A_0,2 of the planar 2R arm", r2_r)),
         (nb[1], "1.3", "ex1.3", (
             "The tip is the origin of frame 2: the last column of A_0,2; y is its second row.",
@@ -203,20 +203,20 @@ def _table():
         (nb[2], "2.2", "d2A03_q3q3", (
             "Joint 3's motion is the last factor of A_2,3, so ∂²A_2,3/∂q3² = A_2,3·D3·D3; "
             "nothing before it depends on q3.",
-            "Put A_0,2 in front: lelib.A(arm, 2) * lelib.link_transform(arm, 3) * D3 * D3 — "
-            "your D3 from 2.1, or lelib.D(arm, 3)."), None),
+            "Put A_0,2 in front: `lelib.A(arm, 2) * lelib.link_transform(arm, 3) * D3 * D3` — "
+            "your `D3` from 2.1, or `lelib.D(arm, 3)`."), None),
         (nb[2], "2.3", "dA02_q3", (
             "Does A_0,2 = A_0,1 A_1,2 contain q3 at all?",
-            "An index above k gives zero: the answer is the 4×4 zero matrix, sp.zeros(4, 4)."),
+            "An index above k gives zero: the answer is the 4×4 zero matrix, `sp.zeros(4, 4)`."),
          dict(description="∂A_0,2/∂q3")),          # the assignment's own description tells why
         # 03 -----------------------------------------------------------------------------
         (nb[3], "3.1", "H_point", (
             "H = ∫ r rᵀ dm, and a point mass has all of its mass at one r.",
             "r = (l3, 0, 0, 1)ᵀ, so H3 = m3·r·rᵀ — a column times a row: "
-            "sp.Matrix([l3, 0, 0, 1]) * sp.Matrix([[l3, 0, 0, 1]])."), None),
+            "`sp.Matrix([l3, 0, 0, 1]) * sp.Matrix([[l3, 0, 0, 1]])`."), None),
         (nb[3], "3.2", "Izz_tube", (
             "I_zz = ∫(x² + y²) dm: which two diagonal entries of H1 are ∫x² dm and ∫y² dm?",
-            "Add H1[0, 0] and H1[1, 1] (shown above); every element of the wall is at distance "
+            "Add `H1[0, 0]` and `H1[1, 1]` (shown above); every element of the wall is at distance "
             "R1 from the axis."), None),
         (nb[3], "3.3", "H_box", (
             "Integrate over 0 ≤ x ≤ a (not centred): ∫x² dm = m a²/3, and the first moment "
@@ -326,17 +326,17 @@ def _table():
         # 06 -----------------------------------------------------------------------------
         (nb[6], "6.1", "ex6.1", (
             "The speed of the point is ṡ times the length of the line, "
-            "np.linalg.norm(np.subtract(end, start)).",
+            "`np.linalg.norm(np.subtract(end, start))`.",
             "ṡ is largest at t = T/2, where ṡ_max = 2/T."),
          num(_peak_speed, "peak speed of the point mass along the line", "m/s", HAND_DIGITS)),
         (nb[6], "6.2", "ex6.2", (
             "At rest q̇ = 0: in the third equation of (23) only the m-terms and gravity remain.",
             "Q_D3 = m332 q̈2 + m333 q̈3 − Q_G3 with m332 = −m3 l3 sin q3, m333 = m3 l3², "
-            "Q_G3 = −m3 g l3 cos q3 — all at tr.q[0], with tr.qdd[0]."),
+            "Q_G3 = −m3 g l3 cos q3 — all at `tr.q[0]`, with `tr.qdd[0]`."),
          num(_qd3_at_rest, "Q_D3 at t = 0, from eq. (23)", "N·m", 4)),
         (nb[6], "6.3", "ex6.3", (
-            "lelib.Q_D(arm, q, qd, qdd) takes whole arrays: pass acc.q, acc.qd, acc.qdd.",
-            "Drive 2 is column 1 (arrays are 0-based); take np.abs(...).max()."),
+            "`lelib.Q_D(arm, q, qd, qdd)` takes whole arrays: pass `acc.q, acc.qd, acc.qdd`.",
+            "Drive 2 is column 1 (arrays are 0-based); take `np.abs(...).max()`."),
          num(lambda: _peak(2, paper.DURATION, "acceleration"),
              "peak |Q_D2| on the acceleration phase", "N")),
         # 07 -----------------------------------------------------------------------------
@@ -352,9 +352,9 @@ def _table():
             "At T = 1.5 s the wrist turns by about one radian: is the drive mostly moving the "
             "mass, or holding it up?"), None),
         (nb[7], "7.3", "D2_s0_error", (
-            "ablate(arm, acc, []) is the full drive force; ablate(arm, acc, ['s21', 's23']) the "
+            "`ablate(arm, acc, [])` is the full drive force; `ablate(arm, acc, ['s21', 's23'])` the "
             "one without the centrifugal terms. Column 1 is drive 2.",
-            "err = max|D2 − D2*| / max|D2| — np.abs(D2 - D2s).max() / np.abs(D2).max(), a "
+            "err = max|D2 − D2*| / max|D2| — `np.abs(D2 - D2s).max() / np.abs(D2).max()`, a "
             "fraction, not per cent."), None),
         # 08 -----------------------------------------------------------------------------
         (nb[8], "8.1", "ex8.1", (
@@ -380,7 +380,7 @@ def _table():
          num(_half_peak_duration, "duration that halves drive 2's peak", "s", HAND_DIGITS)),
         (nb[9], "9.2", "ex9.2", (
             "As T → ∞ every q̇ and q̈ → 0 along the same path, so Q_D → −Q_G.",
-            "lelib.Q_G(base['arm'], base['traj'].q) is Q_G at every sample; take drive 3's "
+            "`lelib.Q_G(base['arm'], base['traj'].q)` is Q_G at every sample; take drive 3's "
             "column and the largest |·|."),
          num(lambda: _peak(3, 1e4), "quasi-static peak of |Q_D3|", "N·m")),
         # 10 -----------------------------------------------------------------------------
@@ -390,8 +390,8 @@ def _table():
          dict(kind="number", build=_m_traces_puma, rtol=0.0,
               description="traces m_kij the PUMA 560 needs per configuration")),
         (nb[10], "10.2", "ex10.2", (
-            "lelib.M(puma, q0) is a 6×6 array; T = ½ q̇ᵀ M q̇.",
-            "0.5 * qd0 @ lelib.M(puma, q0) @ qd0"),
+            "`lelib.M(puma, q0)` is a 6×6 array; T = ½ q̇ᵀ M q̇.",
+            "Put the pieces together: `0.5 * qd0 @ lelib.M(puma, q0) @ qd0`."),
          num(_kinetic_energy_puma, "kinetic energy of the PUMA at q0, q̇0", "J")),
     ]
 

@@ -204,11 +204,11 @@ def after_check(name, result, *, answered=True, hint=False, reveal=False):
 
 def _hint_text(ex, given):
     if given is None:
-        return "There is no hint for this exercise; check(…, reveal=True) shows the answer."
+        return "There is no hint for this exercise; `check(…, reveal=True)` shows the answer."
     n = len(ex.hints)
     text = f"Hint {given + 1} of {n}: {ex.hints[given]}"
     if given == n - 1:
-        text += " (That was the last hint; check(…, reveal=True) shows the answer.)"
+        text += " (That was the last hint; `check(…, reveal=True)` shows the answer.)"
     return text
 
 
