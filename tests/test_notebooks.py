@@ -310,7 +310,7 @@ def _number_found(ex, text):
         lit = m.group(0)
         x = float(lit)
         if v == int(v) and abs(v) >= 10:
-            if x == v and "." not in lit:
+            if x == v:
                 return lit
             continue
         if _significant(lit) < 3:
@@ -373,3 +373,33 @@ def test_the_readme_and_the_method_give_no_exercise_away(doc):
         if hit:
             problems.append(f"{ex.name}: {hit[:80]!r}")
     assert not problems, f"{doc} shows the answers of: " + "; ".join(problems)
+
+
+def test_the_give_away_detector_sees_every_printed_form():
+    """The detector the two tests above rely on: it finds each exercise's reference when it is
+    printed as ``str``, LaTeX or ``srepr`` inside a sentence, and a numeric reference printed in
+    full, to 3 significant digits or (a fraction) as per cent — and it finds none of them in a
+    text that only talks about the exercise."""
+    import sympy as sp
+    from lelib.teach import course
+    neutral = "Exercise: derive it by hand, then check(name, answer); 2 q̇1 q̇2, cos q3, 0.5 T."
+    seen = 0
+    for ex in course.exercises_of():
+        forms = _forms(ex)
+        assert _found(ex, forms, neutral) is None, ex.name
+        if ex.kind == "expression" and forms:
+            ref = sp.sympify(ex.reference)
+            for shown in (sp.sstr(ref), sp.latex(ref), sp.srepr(ref)):
+                assert _found(ex, forms, f"so the answer is {shown}, as printed.") is not None, \
+                    (ex.name, shown)
+            seen += 1
+        elif ex.kind == "number" and not (ex.reference == int(ex.reference) and abs(ex.reference) < 10):
+            v = float(ex.reference)
+            shown = [repr(v), f"{v:#.3g}", f"{v:.6f}"] + ([f"{100 * v:#.3g} %"] if 0 < abs(v) < 1 else [])
+            for s in shown:
+                assert _found(ex, forms, f"we get {s} here") is not None, (ex.name, s)
+            seen += 1
+    # the exercises of the issue's examples are among those the detector can see
+    names = {ex.name for ex in course.exercises_of() if _forms(ex) or ex.kind == "number"}
+    assert {"m311", "k312", "s331", "ex3.4", "D2_s0_error", "ex8.2"} <= names
+    assert seen >= 30, seen
