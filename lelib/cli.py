@@ -2,6 +2,7 @@
 
     lelib coefficients MODEL [--json]
     lelib evaluate MODEL --q Q... [--qd ...] [--qdd ...] [--set NAME=VALUE ...] [--json]
+                   (vectors as spaces or commas: --q -0.5,0.2,0.1 or --q -0.5 0.2 0.1)
     lelib export MODEL --urdf [-o FILE] [--set NAME=VALUE ...]
     lelib models
 
@@ -23,6 +24,8 @@ import warnings
 import numpy as np
 
 from .expressions import parse_number
+from .notation import coefficient_name, parse_name
+from .patterns import NONZERO, ZERO
 
 __all__ = ["main", "UsageError"]
 
@@ -32,9 +35,45 @@ class UsageError(Exception):
     """Bad input from the command line: printed as one line, exit code 2."""
 
 
+#: options that take a vector: their values may begin with a minus sign (``--q -0.5,0.2``)
+_VECTOR_OPTIONS = ("--q", "--qd", "--qdd")
+_VECTOR_HINT = "write n numbers after it, e.g. {opt} -0.5,0.2,0.1 or {opt} -0.5 0.2 0.1"
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit code 2 (argparse's own convention)
+        for opt in _VECTOR_OPTIONS:
+            if message == f"argument {opt}: expected at least one argument":
+                message += f"; {_VECTOR_HINT.format(opt=opt)}"
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _is_option(token):
+    """An option, not a value: ``--json``, ``-h`` — but ``-0.5``, ``-.5,0.2`` are numbers."""
+    return token.startswith("-") and len(token) > 1 and not (token[1].isdigit() or token[1] == ".")
+
+
+def _vectors_joined(argv):
+    """``--q -0.5,0.2,0.1`` (or ``--q -0.5 0.2 0.1``) as ``--q=-0.5,0.2,0.1``.
+
+    argparse reads a token that begins with a minus and is not one plain negative number
+    (``-0.5,0.2,0.1``) as an unknown option and reports "expected at least one argument";
+    joined to its option with ``=`` it is a value.  Every token up to the next option is
+    one of the vector's values (``_floats`` names any that is not a number).
+    """
+    out, i = [], 0
+    while i < len(argv):
+        tok = argv[i]
+        j = i + 1
+        if tok in _VECTOR_OPTIONS:
+            while j < len(argv) and not _is_option(argv[j]):
+                j += 1
+        if j > i + 1:
+            out.append(f"{tok}={','.join(argv[i + 1:j])}")
+        else:
+            out.append(tok)
+        i = j
+    return out
 
 
 def _model(spec, sets=(), tip=None):
@@ -78,18 +117,61 @@ def _floats(vals, name, n):
 def cmd_coefficients(args):
     import sympy as sp
     from . import dynamics
+    from .notation import pairs
+    from .patterns import from_matrices
     m = _model(args.model, args.set, args.tip)
-    coeffs = dynamics.coefficients(m)
+    coeffs = dynamics.coefficients(m, lower=True)
     if args.json:
         print(json.dumps({k: sp.sstr(v) for k, v in coeffs.items()}, indent=2))
         return 0
-    print(f"# {m.name}: non-zero coefficients (1-based: m_kij, s_kij, k_kih per link; totals; gravity)")
-    pr = ", ".join(f"h={h}:({l},{t})" for h, (l, t) in enumerate(__import__("lelib").pairs(m.n), 1))
+    # the same (cached) per-link matrices that coefficients() listed
+    zp = from_matrices(m.kinds, dynamics.M_links(m), dynamics.S_links(m), dynamics.K_links(m))
+    print(f"# {m.name}: every non-zero coefficient (1-based: m_kij, s_kij, k_kih per link; "
+          "totals; gravity)")
+    pr = ", ".join(f"h={h}:({l},{t})" for h, (l, t) in enumerate(pairs(m.n), 1))
     if pr:
         print(f"# K columns: {pr}")
-    width = max(len(k) for k in coeffs) if coeffs else 0
-    for k, v in coeffs.items():
-        print(f"{k:<{width}} = {sp.sstr(v)}")
+    print(f"# zero patterns: {NONZERO} non-zero, {ZERO} zero.  An entry vanishes by section 2 (an index "
+          "above k),\n#   by an identity of every arm (s_kii = 0, k_ki(l,i) = 0 for l < i), by a "
+          "prismatic joint j\n#   (s_kij = 0, k_ki(j,t) = 0) or by this arm's geometry and masses "
+          "(see lelib.patterns)")
+    width = max((len(k) for k in coeffs), default=0)
+
+    def line(name, value):
+        print(f"{name:<{width}} = {value}")
+
+    def entry(name):
+        c = parse_name(name, m.n)
+        if c.kind == "m" and c.j < c.i:          # (2) is symmetric: say so rather than print it twice
+            line(name, coefficient_name("m", c.j, c.i, link=c.link, n=m.n) + " (symmetry)")
+        else:
+            line(name, sp.sstr(coeffs[name]))
+
+    per_link = [k for k in coeffs if k[0] in "msk" and parse_name(k, m.n).link is not None]
+    for k in range(1, m.n + 1):
+        counts = {}
+        for p in zp:
+            for why, v in p.counts(k).items():
+                counts[why] = counts.get(why, 0) + v
+        label = m.links[k - 1].name
+        print(f"#\n# link {k}" + (f" ({label})" if label else ""))
+        for row in zp.table(k).splitlines():
+            print(f"#   {row}")
+        print(f"#   zeros: {counts['index']} by section 2, {counts['identity']} by identities, "
+              f"{counts['prismatic']} by prismatic joints, {counts['arm']} by this arm")
+        for name in per_link:
+            if parse_name(name, m.n).link == k:
+                entry(name)
+    totals = [k for k in coeffs if k[0] in "msk" and parse_name(k, m.n).link is None]
+    if totals:
+        print("#\n# totals: M = Σ_k [m_kij], S = Σ_k [s_kij], K = Σ_k [k_kih]")
+        for name in totals:
+            entry(name)
+    gravity = [k for k in coeffs if k.startswith("QG")]
+    if gravity:
+        print("#\n# gravity: Q_G")
+        for name in gravity:
+            line(name, sp.sstr(coeffs[name]))
     return 0
 
 
@@ -165,13 +247,19 @@ def build_parser():
     c.add_argument("--tip", metavar="LINK", help=_TIP_HELP)
     c.set_defaults(func=cmd_coefficients)
 
-    e = sub.add_parser("evaluate", help="M, S, K, C, QG, QD, QM, QS, QK at one configuration")
-    e.add_argument("model")
-    e.add_argument("--q", nargs="+", required=True, help="joint values (n numbers)")
-    e.add_argument("--qd", nargs="+", help="joint velocities (default 0)")
-    e.add_argument("--qdd", nargs="+", help="joint accelerations (default 0)")
-    e.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
-    e.add_argument("--json", action="store_true")
+    e = sub.add_parser("evaluate", help="M, S, K, C, QG, QD, QM, QS, QK at one configuration",
+                       description="Evaluate the terms of eq. (1) and the kinetostatic split (7) at "
+                                   "one configuration.  Give each vector as n numbers separated by "
+                                   "spaces or commas; a list may begin with a minus sign: "
+                                   "--q -0.5,0.2,0.1 or --q -0.5 0.2 0.1.")
+    e.add_argument("model", help="built-in model name, model file or URDF file")
+    e.add_argument("--q", nargs="+", required=True, metavar="Q",
+                   help="joint values q_1 … q_n (rad for revolute, m for prismatic joints)")
+    e.add_argument("--qd", nargs="+", metavar="QD", help="joint velocities (default 0)")
+    e.add_argument("--qdd", nargs="+", metavar="QDD", help="joint accelerations (default 0)")
+    e.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="give a parameter a value (repeatable; the others take their defaults)")
+    e.add_argument("--json", action="store_true", help="one JSON object: name -> nested lists")
     e.add_argument("--tip", metavar="LINK", help=_TIP_HELP)
     e.set_defaults(func=cmd_evaluate)
 
@@ -197,7 +285,7 @@ def build_parser():
 
 def main(argv=None):
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_vectors_joined(sys.argv[1:] if argv is None else list(argv)))
     try:
         return int(args.func(args) or 0)
     except BrokenPipeError:

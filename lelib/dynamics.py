@@ -403,12 +403,19 @@ def coefficient(model, name, q=None, *, simplify=True):
     return mat[i, j]
 
 
-def coefficients(model, *, per_link=True, totals=True, gravity=True, simplify=True):
+def coefficients(model, *, per_link=True, totals=True, gravity=True, simplify=True, lower=False):
     """Every non-zero symbolic coefficient of eqs. (2)–(4) and Q_G by name:
     ``{'m111': m1*R1**2, …, 'QG3': …}``.
 
     Per-link ones first (m, s, k; link, i, j order), then totals, then gravity; zero
-    entries are omitted (M's lower half too: ``m_kji = m_kij``).
+    entries are omitted.  M's lower half (``m_kji = m_kij``, ``m_ji = m_ij``: (2) is
+    symmetric) is left out unless ``lower=True`` — the paper prints ``m332 = m323`` in (19)
+    and uses it in the third equation of (23).
+
+    >>> from lelib.models import load_model
+    >>> c = coefficients(load_model('paper-3dof'), lower=True)
+    >>> c['m332'] == c['m323'], 'm32' in c, 'm32' in coefficients(load_model('paper-3dof'))
+    (True, True, False)
     """
     n = model.n
     out = {}
@@ -420,7 +427,7 @@ def coefficients(model, *, per_link=True, totals=True, gravity=True, simplify=Tr
             for k, mat in enumerate(mats):
                 for i in range(n):
                     for j in range(cols):
-                        if kind == "m" and j < i:
+                        if kind == "m" and j < i and not lower:
                             continue
                         if mat[i, j] != 0:
                             out[coefficient_name(kind, i + 1, j + 1, link=k + 1, n=n)] = mat[i, j]
@@ -429,7 +436,7 @@ def coefficients(model, *, per_link=True, totals=True, gravity=True, simplify=Tr
                           ("k", K(model, simplify=simplify))):
             for i in range(mat.rows):
                 for j in range(mat.cols):
-                    if kind == "m" and j < i:
+                    if kind == "m" and j < i and not lower:
                         continue
                     if mat[i, j] != 0:
                         out[coefficient_name(kind, i + 1, j + 1, n=n)] = mat[i, j]

@@ -7,6 +7,9 @@
 ``scara``       a SCARA arm (R R P R), standard DH, numeric
 ``puma560``     PUMA 560, standard DH, Corke/Armstrong rigid-body parameters (no motor
                 inertia), numeric
+``ur5``         Universal Robots UR5, read from its URDF (example-robot-data's
+                ``ur5_robot.urdf``, shipped as ``lelib/data/ur5.urdf`` with its BSD licence),
+                6 revolute joints, numeric; ``tip=`` as for any URDF
 =============  =====================================================================
 
 ``load_model(name_or_path)`` also reads model files (YAML or JSON, see
@@ -36,8 +39,8 @@ from .bodies import Body, box, point_mass, slender_rod, solid_cylinder, thin_tub
 from .model import Link, Model
 from .transforms import trans
 
-__all__ = ["load_model", "builtin_models", "paper_3dof", "planar_2r", "scara", "puma560",
-           "PAPER_3DOF_DEFAULTS"]
+__all__ = ["load_model", "builtin_models", "paper_3dof", "planar_2r", "scara", "puma560", "ur5",
+           "PAPER_3DOF_DEFAULTS", "URDF_MODELS"]
 
 #: the paper-3dof defaults (the same dict as :data:`lelib.paper.PARAMETERS`; this name is kept
 #: for released notebooks)
@@ -116,7 +119,21 @@ def puma560() -> Model:
                  description="PUMA 560, Corke/Armstrong parameters, standard DH")
 
 
-_BUILTIN = {"paper-3dof": paper_3dof, "planar-2r": planar_2r, "scara": scara, "puma560": puma560}
+#: built-in arms that are URDF files shipped with lelib (``lelib/data``): name -> file
+URDF_MODELS = {"ur5": os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "ur5.urdf")}
+
+
+def ur5(tip=None) -> Model:
+    """The UR5 of Universal Robots from its URDF (``lelib/data/ur5.urdf``, a verbatim copy of
+    example-robot-data's ``ur5_robot.urdf``; the same file as ``examples/models/ur5.urdf``):
+    six revolute joints, numeric, chain ``world → wrist_3_link`` (``tip`` chooses another
+    last link, see :func:`lelib.urdf.read_urdf`)."""
+    from .urdf import read_urdf
+    return read_urdf(URDF_MODELS["ur5"], tip=tip)
+
+
+_BUILTIN = {"paper-3dof": paper_3dof, "planar-2r": planar_2r, "scara": scara, "puma560": puma560,
+            "ur5": ur5}
 
 
 def builtin_models():
@@ -125,13 +142,15 @@ def builtin_models():
 
 
 def load_model(spec, *, numeric=False, tip=None, **values) -> Model:
-    """A built-in model by name, a model file (``.yaml``/``.yml``/``.json``) by path, or a URDF
-    file (``.urdf``) or URDF text.
+    """A built-in model by name (``ur5`` is a URDF shipped with lelib), a model file
+    (``.yaml``/``.yml``/``.json``) by path, or a URDF file (``.urdf``) or URDF text.
 
     ``numeric=True`` substitutes the model's documented defaults (overridden by ``values``).
     ``tip``: a URDF chain's last link (:func:`lelib.urdf.read_urdf`).
     """
     from .urdf import is_urdf_text, read_urdf
+    if isinstance(spec, str) and spec in URDF_MODELS:
+        spec = URDF_MODELS[spec]
     urdf = is_urdf_text(spec) or (isinstance(spec, (str, os.PathLike))
                                   and str(spec).lower().endswith((".urdf", ".xacro")))
     if tip is not None and not urdf:
