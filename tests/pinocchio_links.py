@@ -83,3 +83,21 @@ def M(pm, q):
     d = pm.createData()
     Mq = pin.crba(pm, d, np.asarray(q, float))
     return np.triu(Mq) + np.triu(Mq, 1).T
+
+
+def link_drive_forces(pm, q, qd, qdd):
+    """Each body's part of the drive forces (the per-link balance (7)): (n_links, n) at one
+    state — body k's own spatial force ``f_k = I_k a_k + v_k ×* I_k v_k`` (gravity in ``a``,
+    from RNEA) projected on its joint Jacobian, ``Q_D,i^k = J_k,iᵀ f_k``."""
+    d = pm.createData()
+    q, qd, qdd = (np.asarray(x, float) for x in (q, qd, qdd))
+    pin.rnea(pm, d, q, qd, qdd)
+    pin.computeJointJacobians(pm, d, q)
+    out = []
+    for j in range(1, pm.njoints):
+        f = d.f[j].vector.copy()               # the force through joint j: body j and all beyond
+        for c in range(j + 1, pm.njoints):
+            if pm.parents[c] == j:
+                f -= d.liMi[c].act(d.f[c]).vector
+        out.append(pin.getJointJacobian(pm, d, j, pin.LOCAL).T @ f)
+    return np.array(out)

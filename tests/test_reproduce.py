@@ -3,6 +3,7 @@ with an independent recomputation, and bad input rejected with exit code 2 and o
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -136,3 +137,153 @@ def test_params_change_the_result(tmp_path):
     m = r["motion"]
     tr = lelib.analysis.trajectory.line_trajectory(arm, m["start"], m["end"], m["duration"], samples=61)
     assert r["peak_drive_forces"][2]["peak"] == pytest.approx(np.abs(lelib.Q_D(arm, tr.q, tr.qd, tr.qdd)[:, 2]).max())
+
+
+# ---------------------------------------------------------------------------------------
+# a real arm: lelib reproduce --model ur5, checked against Pinocchio reading the URDF itself
+# ---------------------------------------------------------------------------------------
+from lelib.reproduce import STUDIES, UR5, study_for          # noqa: E402
+
+UR5_URDF = str(lelib.models.URDF_MODELS["ur5"])
+
+
+@pytest.fixture(scope="module")
+def run_ur5(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce-ur5")
+    rc = main(["reproduce", "--model", "ur5", "--out", str(out), "--quiet"])
+    assert rc == 0
+    return out, json.loads((out / "report.json").read_text(encoding="utf-8"))
+
+
+@pytest.fixture(scope="module")
+def pin_ur5():
+    pytest.importorskip("pinocchio")
+    import pinocchio_links as pl
+    return pl, pl.pin_model(UR5_URDF)
+
+
+def _ur5_motion(r):
+    m = r["motion"]
+    arm = lelib.load_model("ur5")
+    return arm, lelib.analysis.trajectory.joint_trajectory(
+        arm, m["q_start"], m["q_end"], m["duration"], profile=m["profile"],
+        accel_fraction=m["accel_fraction"], samples=UR5.defaults["samples"])
+
+
+@pytest.mark.slow
+def test_ur5_every_file_is_written_and_drawn(run_ur5):
+    import matplotlib.image as mpimg
+    out, r = run_ur5
+    assert set(r["figures"]) == set(UR5.figures) and len(UR5.figures) == 14
+    for stem in UR5.figures:
+        assert ET.parse(out / f"{stem}.svg").getroot().tag.endswith("svg")
+        img = mpimg.imread(out / f"{stem}.png")[..., :3]
+        assert 1 - np.all(img > 0.97, axis=-1).mean() > 0.03, stem          # something is drawn
+        assert ((img.max(-1) - img.min(-1)) > 0.2).mean() > 0.002, stem     # in colour
+    md = (out / "report.md").read_text(encoding="utf-8")
+    assert md.startswith("# The method on a real arm: the UR5")
+    for heading in ("## Motion: a pick-and-place transfer", "## Which links load each drive",
+                    "## Zero patterns", "### m11", "q2 ∈ [-2.5, 0.5] rad, q3 ∈ [-2.5, 2.5] rad"):
+        assert heading in md, heading
+    assert r["study"] == "ur5" and r["model"] == "ur5" and len(r["links"]) == 6
+
+
+@pytest.mark.slow
+def test_ur5_drive_forces_and_shares_are_pinocchios(run_ur5, pin_ur5):
+    """Peak drive forces, the share of each effect and each link's part at the peak, from
+    Pinocchio's RNEA, CRBA, Coriolis matrix and body forces along the same motion."""
+    pl, pm = pin_ur5
+    _, r = run_ur5
+    arm, tr = _ur5_motion(r)
+    assert r["motion"]["samples"] == len(tr)
+    ref = pl.effects(pm, tr.q, tr.qd, tr.qdd)
+    for d in r["peak_drive_forces"]:
+        i = d["drive"] - 1
+        assert d["peak"] == pytest.approx(np.abs(ref["QD"][:, i]).max(), rel=1e-8)
+        assert d["t"] == pytest.approx(tr.t[np.argmax(np.abs(ref["QD"][:, i]))])
+    for d in r["influence"]["whole_motion"]:
+        i = d["drive"] - 1
+        peaks = {c: np.abs(ref[c][:, i]).max() for c in ("QM", "QS", "QK", "QG")}
+        total = sum(peaks.values())
+        for c, v in peaks.items():
+            assert d["share_peak"][c] == pytest.approx(v / total, rel=1e-6, abs=1e-9), (d["drive"], c)
+    # the tangential effect rules the base, gravity the shoulder and the elbow
+    share = lambda i, c: r["influence"]["whole_motion"][i - 1]["share_peak"][c]
+    assert share(1, "QM") > 0.8 and share(2, "QG") > 0.8 and share(3, "QG") > 0.8
+    for d in r["link_shares"]:
+        i = d["drive"] - 1
+        k = int(np.argmin(np.abs(tr.t - d["t_peak"])))
+        L = pl.link_drive_forces(pm, tr.q[k], tr.qd[k], tr.qdd[k])[:, i]
+        np.testing.assert_allclose(d["at_peak"], L / L.sum(), atol=1e-7)
+        assert all(abs(x) < 1e-12 for x in d["at_peak"][:i])           # links before the drive
+
+
+@pytest.mark.slow
+def test_ur5_extrema_and_zero_patterns_are_pinocchios(run_ur5, pin_ur5):
+    pl, pm = pin_ur5
+    _, r = run_ur5
+    fixed = r["surface"]["fixed"]
+    assert r["surface"]["joints"] == [2, 3]
+
+    def m11(q2, q3):
+        q = np.array([fixed["q1"], q2, q3, fixed["q4"], fixed["q5"], fixed["q6"]])
+        return pl.M(pm, q)[0, 0]
+
+    crit = {c["kind"]: c for c in r["extrema"]["m11"]["critical"]}
+    mx, mn = crit["maximum"], crit["minimum"]
+    assert (mx["q"][1], mx["q"][2]) == pytest.approx((0.0, 0.0), abs=1e-9)        # stretched out
+    assert (mn["q"][1], mn["q"][2]) == pytest.approx((-np.pi / 2, 0.0), abs=1e-6)  # straight up
+    h = 1e-4
+    for c, sign in ((mx, -1), (mn, 1)):
+        x, y = c["q"][1], c["q"][2]
+        assert c["value"] == pytest.approx(m11(x, y), rel=1e-8)
+        grad = [(m11(x + h, y) - m11(x - h, y)) / (2 * h), (m11(x, y + h) - m11(x, y - h)) / (2 * h)]
+        assert np.abs(grad).max() < 1e-6
+        for dx, dy in ((h, 0), (0, h), (h, h), (h, -h)):     # a strict extremum of Pinocchio's m11
+            assert sign * (m11(x + 50 * dx, y + 50 * dy) - c["value"]) > 0
+    assert r["extrema"]["m22"]["independent"] == [2]      # m_ii depends on the joints after i only
+    # zero patterns: the counts agree with Pinocchio's per-link parts at random configurations
+    Q = np.random.default_rng(4).uniform(-np.pi, np.pi, (8, 6))
+    parts = [np.abs(np.array(a)).max(axis=0) for a in zip(*(pl.link_parts(pm, q) for q in Q))]
+    scale = max(p.max() for p in parts)
+    for kind, ref in zip("msk", parts):
+        assert r["zero_patterns"][kind]["counts"]["nonzero"] == int((ref > 1e-7 * scale).sum()), kind
+
+
+@pytest.mark.slow
+def test_ur5_from_its_urdf_file_is_the_same_study(tmp_path):
+    over = {"samples": 41, "surface": {"resolution": 12}, "extrema": {"grid": 15}, "formats": ["png"]}
+    a = reproduce(str(tmp_path / "a"), over, model="ur5")
+    b = reproduce(str(tmp_path / "b"), over, model=str(Path(__file__).parents[1] / "examples/models/ur5.urdf"))
+    assert b["model_source"].endswith("examples/models/ur5.urdf") and a["model_source"] == "ur5"
+    for key in ("peak_drive_forces", "influence", "extrema", "joint_ranges", "zero_patterns"):
+        assert json.dumps(a[key]) == json.dumps(b[key]), key
+    assert sorted(p.name for p in (tmp_path / "b").iterdir()) == sorted(
+        [f"{s}.png" for s in UR5.figures] + ["report.json", "report.md"])
+
+
+def test_ur5_params_and_bad_input(tmp_path, capsys):
+    def err(argv):
+        rc = main(argv)
+        e = capsys.readouterr().err.strip()
+        assert rc == 2 and len(e.splitlines()) == 1, e
+        return e
+
+    out = str(tmp_path / "o")
+    assert "neither a study (paper-3dof, ur5) nor an existing model file" in err(
+        ["reproduce", "--model", "kuka", "--out", out])
+    other = str(Path(__file__).parents[1] / "examples/models/stanford.yaml")
+    assert "which has no study; the studies are paper-3dof, ur5" in err(
+        ["reproduce", "--model", other, "--out", out])
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"line": {"start": [0, 0, 0]}}')
+    assert "unknown key 'line'" in err(["reproduce", "--model", "ur5", "--out", out, "--params", str(bad)])
+    bad.write_text('{"surface": {"q4": [0, 1]}}')
+    assert "'surface' needs exactly two joints with a [low, high] range, got ['q2', 'q3', 'q4']" in err(
+        ["reproduce", "--model", "ur5", "--out", out, "--params", str(bad)])
+    bad.write_text('{"joints": {"end": [0, 0]}}')
+    assert "q_end: expected 6 finite joint values" in err(
+        ["reproduce", "--model", "ur5", "--out", out, "--params", str(bad)])
+    p = load_params(None, {"joints": {"end": [0.5, -1.4, 1.7, -1.9, -1.571, 1.68]}}, study=UR5)
+    assert p["joints"]["start"] == list(lelib.ur5.PICK) and p["joints"]["end"][0] == 0.5
+    assert study_for("paper-3dof") is STUDIES["paper-3dof"]

@@ -37,7 +37,8 @@ from ..paper import ABLATIONS
 from ..notation import Coefficient, pairs, parse_name, parse_sum
 
 __all__ = ["EFFECTS", "EFFECT_NAMES", "coefficient_history", "drive_forces", "pick",
-           "ablate", "ablate_many", "paper_ablations", "influence", "force_unit", "parse_zero"]
+           "ablate", "ablate_many", "ablations", "paper_ablations", "influence", "force_unit", "parse_zero",
+           "link_shares"]
 
 EFFECTS = ("QM", "QS", "QK", "QG", "QF")
 EFFECT_NAMES = {"QM": "tangential (M q̈)", "QS": "centrifugal (S q̇²)",
@@ -233,9 +234,51 @@ def _kept_sum(t, keep):
             - np.einsum("nki,ki->ni", t["QF"], keep["QF"]))
 
 
+def ablations(model, traj, specs, *, loads=None, terms=None):
+    """Drive forces with chosen coefficients or effects set to zero — the dashed curves of
+    Figs. 9–11 for any arm: ``{key: {...}}``, one entry per ``specs[key]``.
+
+    ``specs`` maps a key to ``dict(drive=i, zero=[...], label=...)`` (1-based drive; ``zero``
+    as in :func:`ablate`).  Each entry returns the spec with ``QD`` (the ablated force of
+    drive i, (N,)), ``full`` (the drive force ``D_i``) and the ablation's error relative to the
+    drive force's peak and RMS (``error_peak = max|D − D*| / max|D|``,
+    ``error_rms = rms(D − D*) / rms(D)``; None when the drive carries no force).  The
+    dynamics are evaluated once for all specs (:func:`ablate_many`).
+
+    >>> import lelib
+    >>> from lelib.analysis.trajectory import paper_trajectory
+    >>> arm = lelib.load_model('paper-3dof').numeric()
+    >>> ab = ablations(arm, paper_trajectory(arm), {'no gravity': dict(drive=3, zero=['g'], label='D3(g = 0)')})
+    >>> round(ab['no gravity']['error_peak'], 3)         # the wrist mostly holds m3 up
+    0.956
+    """
+    if not isinstance(specs, dict) or not specs:
+        raise TypeError("specs: expected a dict {key: dict(drive=i, zero=[...], label=...)}")
+    for k, spec in specs.items():
+        d = spec.get("drive") if isinstance(spec, dict) else None
+        if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or not 1 <= d <= model.n:
+            raise ValueError(f"specs[{k!r}]: 'drive' must be a joint number 1..{model.n}, got {d!r}")
+    keys = list(specs)
+    full, *ablated = (np.atleast_2d(x) for x in
+                      ablate_many(model, traj, [[]] + [specs[k]["zero"] for k in keys],
+                                  loads=loads, terms=terms))
+    out = {}
+    for k, abl in zip(keys, ablated):
+        spec = specs[k]
+        i = spec["drive"] - 1
+        abl = abl[:, i]
+        d = full[:, i] - abl
+        zero = [spec["zero"]] if isinstance(spec["zero"], str) else list(spec["zero"])
+        out[k] = dict(spec, zero=zero, QD=abl, full=full[:, i],
+                      error_peak=_ratio(np.abs(d).max(), np.abs(full[:, i]).max()),
+                      error_rms=_ratio(_rms(d), _rms(full[:, i])))
+    return out
+
+
 def paper_ablations(model, traj, *, loads=None, which=None, terms=None):
     """The paper's dashed curves of Figs. 9–11 — eq. (23) with the printed coefficients zeroed:
-    ``{key: {...}}`` for D1*, D1**, D2*, D2**, D3*, D3**.
+    ``{key: {...}}`` for D1*, D1**, D2*, D2**, D3*, D3** (:func:`ablations` of
+    :data:`lelib.paper.ABLATIONS`).
 
     Each entry holds ``drive`` (1-based), ``zero`` (the coefficients set to zero, as
     printed), ``label``, ``QD`` (the ablated drive force, (N,)), ``full`` (the drive force
@@ -259,19 +302,7 @@ def paper_ablations(model, traj, *, loads=None, which=None, terms=None):
         # D1* zeroes k11, k12 — "no Coriolis" only when n = 3 (K has C(3,2) = 3 columns)
         raise ValueError(f"paper ablations: defined for the paper's 3-joint arm; model {model.name!r} "
                          f"has {model.n} joints — use ablate() with your own names")
-    full, *ablated = (np.atleast_2d(x) for x in
-                      ablate_many(model, traj, [[]] + [ABLATIONS[k]["zero"] for k in keys],
-                                  loads=loads, terms=terms))
-    out = {}
-    for k, abl in zip(keys, ablated):
-        spec = ABLATIONS[k]
-        i = spec["drive"] - 1
-        abl = abl[:, i]
-        d = full[:, i] - abl
-        out[k] = dict(spec, zero=list(spec["zero"]), QD=abl, full=full[:, i],
-                      error_peak=_ratio(np.abs(d).max(), np.abs(full[:, i]).max()),
-                      error_rms=_ratio(_rms(d), _rms(full[:, i])))
-    return out
+    return ablations(model, traj, {k: ABLATIONS[k] for k in keys}, loads=loads, terms=terms)
 
 
 # =======================================================================================
@@ -325,3 +356,44 @@ def influence(model, traj, *, loads=None, terms=None):
         ))
     return out
 
+
+
+def link_shares(model, traj, *, loads=None):
+    """Which links load each drive along a trajectory — the per-link kinetostatic balance (7)
+    (:attr:`lelib.Kinetostatics.links`): a list, one dict per drive.
+
+    For drive i (``'drive'``, 1-based, with its ``'unit'``), over the links k = 1…n
+    (link k loads drive i only if k ≥ i: section 2):
+
+    * ``peak``, ``t_peak`` — ``max_t |Q_D,i|`` and when it occurs;
+    * ``at_peak[k]`` — link k's part of Q_D,i at that instant, as a signed fraction of it
+      (the fractions sum to 1; a negative one is a link that relieves the drive);
+    * ``share_peak[k] = max_t |Q_D,i^k| / Σ_k' max_t |Q_D,i^k'|`` — the share of link k's own
+      peak (None when drive i carries no force).
+
+    >>> import lelib
+    >>> from lelib.analysis.trajectory import paper_trajectory
+    >>> arm = lelib.load_model('paper-3dof').numeric()
+    >>> s = link_shares(arm, paper_trajectory(arm))
+    >>> [round(x, 3) for x in s[1]['at_peak']], s[2]['share_peak']   # the slide; the wrist
+    ([0.0, 0.978, 0.022], [0.0, 0.0, 1.0])
+    """
+    q, qd, qdd = _qqdqdd(model, traj)
+    if qd is None:
+        raise ValueError("traj: link shares need q, q̇ and q̈ — pass a Trajectory or (q, qd, qdd)")
+    ks = kinetostatics(model, q, qd, qdd, loads)
+    QD, L = np.atleast_2d(ks.QD), ks.links["QD"]
+    L = L[None] if L.ndim == 2 else L                     # (N, links, n)
+    t = getattr(traj, "t", None)
+    out = []
+    for i in range(model.n):
+        a = int(np.argmax(np.abs(QD[:, i])))
+        peak = float(abs(QD[a, i]))
+        pk = np.abs(L[:, :, i]).max(axis=0)
+        out.append(dict(
+            drive=i + 1, unit=force_unit(model, i + 1), peak=peak,
+            t_peak=None if t is None else float(t[a]),
+            at_peak=[float(x) / float(QD[a, i]) if peak > 0 else None for x in L[a, :, i]],
+            share_peak=[_ratio(x, pk.sum()) for x in pk],
+        ))
+    return out

@@ -37,7 +37,7 @@ from ..paper import ABLATIONS, FIGURES
 from ..notation import coefficient_unit
 
 __all__ = ["KIND_STYLE", "tex_name", "coefficient_figure", "drive_figure", "surface_figure",
-           "paper_figure", "save_figure", "new_figure"]
+           "spec_figure", "paper_figure", "save_figure", "new_figure"]
 
 #: marker style of a critical point by its class (:func:`lelib.analysis.extrema.classify`)
 KIND_STYLE = {"minimum": dict(marker="v", color="tab:blue"),
@@ -229,6 +229,33 @@ def surface_figure(model, name, box, *, joints=(2, 3), q_fixed=None, resolution=
     return fig
 
 
+def spec_figure(spec, model, traj=None, *, box=None, joints=(2, 3), q_fixed=None, resolution=200,
+                search=None, loads=None):
+    """The figure a spec describes — one entry of :data:`lelib.paper.FIGURES` or of a study of
+    :mod:`lelib.reproduce` (``kind`` ``'coefficients'`` with ``names``, ``'drive'`` with
+    ``drive`` and optional ``ablations``, ``'surface'`` with ``name``; ``title``).
+
+    Histories and drive forces need ``traj`` (for a drive, pass the phase to show); a
+    surface needs ``box`` over ``joints`` (the others at ``q_fixed``).
+    """
+    kind = spec.get("kind")
+    title = spec.get("title")
+    if kind in ("coefficients", "drive") and traj is None:
+        raise ValueError(f"figure {title or kind!r}: needs a trajectory (traj=...)")
+    if kind == "coefficients":
+        return coefficient_figure(model, traj, spec["names"], title=title)
+    if kind == "drive":
+        return drive_figure(model, traj, spec["drive"], ablations=spec.get("ablations"), loads=loads,
+                            title=title)
+    if kind == "surface":
+        if box is None:
+            raise ValueError(f"figure {title or kind!r}: needs box=[(low, high), (low, high)] for "
+                             f"joints {tuple(joints)}")
+        return surface_figure(model, spec["name"], box, joints=joints, q_fixed=q_fixed,
+                              resolution=resolution, search=search, title=title)
+    raise ValueError(f"figure: unknown kind {kind!r}; use 'coefficients', 'drive' or 'surface'")
+
+
 def paper_figure(number, model, traj=None, *, box=None, resolution=200, search=None, loads=None):
     """One of the paper's Figs. 4–15 (see :data:`lelib.paper.FIGURES`) for ``paper-3dof``-like models.
 
@@ -239,17 +266,11 @@ def paper_figure(number, model, traj=None, *, box=None, resolution=200, search=N
         raise ValueError(f"figure: the paper's figures here are {min(FIGURES)}–{max(FIGURES)}, "
                          f"got {number!r}")
     spec = FIGURES[number]
-    if spec["kind"] in ("coefficients", "drive") and traj is None:
-        raise ValueError(f"figure {number}: needs a trajectory (traj=...)")
-    if spec["kind"] == "coefficients":
-        return coefficient_figure(model, traj, spec["names"], title=spec["title"])
-    if spec["kind"] == "drive":
-        tr = traj.phase("acceleration") if "acceleration" in getattr(traj, "phases", {}) else traj
-        return drive_figure(model, tr, spec["drive"], loads=loads, title=spec["title"])
-    if box is None:
+    if spec["kind"] == "drive" and "acceleration" in getattr(traj, "phases", {}):
+        traj = traj.phase("acceleration")
+    if spec["kind"] == "surface" and box is None:
         raise ValueError(f"figure {number}: needs box=[(q2_low, q2_high), (q3_low, q3_high)]")
-    return surface_figure(model, spec["name"], box, resolution=resolution, search=search,
-                          title=spec["title"])
+    return spec_figure(spec, model, traj, box=box, resolution=resolution, search=search, loads=loads)
 
 
 def save_figure(fig, stem, formats=("png", "svg"), dpi=110):
