@@ -112,17 +112,58 @@ def independent():
     return out
 
 
+def _ur5_values():
+    """The UR5 exercises (course notebook 12) from Pinocchio reading the URDF itself: the
+    per-link inertia J_kᵀ I_k J_k, the split (7) from CRBA, the Coriolis matrix and the
+    generalized gravity along the same joint motion (lelib's input here), and m11 = CRBA's
+    M[0, 0] maximised over the box by scipy."""
+    pytest.importorskip("pinocchio")
+    from scipy.optimize import minimize
+    import pinocchio_links as pl
+    ur5 = lelib.ur5
+    pm = pl.pin_model(lelib.models.URDF_MODELS["ur5"])
+    Q = np.random.default_rng(7).uniform(-np.pi, np.pi, (8, 6))
+    Mk = np.abs(np.array([pl.link_inertias(pm, q) for q in Q])).max(axis=0)
+    pattern = (Mk[4] > 1e-9 * Mk.max()).astype(float)
+    tr = exercises.ur5_motion()
+    ef = pl.effects(pm, tr.q, tr.qd, tr.qdd)
+    peaks = lambda i: {c: np.abs(ef[c][:, i]).max() for c in ("QM", "QS", "QK", "QG")}
+    p2, p1 = peaks(1), peaks(0)
+    names = dict(zip(("QM", "QS", "QK", "QG"), exercises.EFFECT_CHOICES))
+    fixed = np.zeros(6)
+    for k, v in ur5.SURFACE_FIXED.items():
+        fixed[int(k[1:]) - 1] = v
+
+    def minus_m11(x):
+        q = fixed.copy()
+        q[1:3] = x
+        return -pl.M(pm, q)[0, 0]
+
+    box = [ur5.SURFACE_BOX["q2"], ur5.SURFACE_BOX["q3"]]
+    grid = [(a, b) for a in np.linspace(*box[0], 13) for b in np.linspace(*box[1], 21)]
+    start = min(grid, key=minus_m11)
+    best = minimize(minus_m11, start, bounds=box, method="L-BFGS-B", options=dict(ftol=1e-15, gtol=1e-12))
+    return {"ur5_m5_pattern": pattern, "ur5_share_g_D2": p2["QG"] / sum(p2.values()),
+            "ur5_dominant_D1": names[max(p1, key=p1.get)], "ur5_m11_max": -best.fun}
+
+
+@pytest.fixture(scope="module")
+def independent_ur5():
+    return _ur5_values()
+
+
 def _all_names():
     return sorted(set(exercises.names()) | set(pp.PRINTED) | set(pp.TOTALS))
 
 
-def test_every_exercise_has_an_independent_value(independent):
-    missing = [n for n in exercises.names() if n not in independent]
+def test_every_exercise_has_an_independent_value(independent, independent_ur5):
+    missing = [n for n in exercises.names() if n not in independent and n not in independent_ur5]
     assert not missing, f"no independent reference for {missing}: add one here"
 
 
 @pytest.mark.parametrize("name", _all_names())
-def test_the_reference_is_the_independent_value(name, independent):
+def test_the_reference_is_the_independent_value(name, request):
+    independent = request.getfixturevalue("independent_ur5" if name.startswith("ur5_") else "independent")
     ex = exercises.get(name)
     r = ex.check(independent[name])
     assert r.ok, f"{name}: {r.message}"
@@ -134,6 +175,9 @@ def test_the_reference_is_the_independent_value(name, independent):
         wrong = v + sp.ones(*v.shape)
     elif isinstance(v, sp.Expr):
         wrong = v + 1
+    elif set(np.unique(v)) <= {0.0, 1.0}:            # a zero pattern: one entry flipped
+        wrong = np.array(v, float)
+        wrong.flat[0] = 1 - wrong.flat[0]
     else:
         wrong = np.asarray(v, float) * 1.01 + 0.01
     assert not ex.check(wrong).ok, name

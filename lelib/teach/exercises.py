@@ -16,7 +16,12 @@ assignments, the self-checks and the graders can never disagree with the library
   (``D3**``), ``share_m_D1`` (the tangential share of drive 1's peaks), ``dominant_D3``;
 * ``ps5-extrema`` — ``grad_m11``, ``hess_m11`` (in q2, q3), ``q2_star`` (the critical
   q2 of m11 at q3 = π), ``kind_m11``, ``newton_step`` (from :data:`NEWTON_START`),
-  ``kind_s31``.
+  ``kind_s31``;
+* course notebook 12, the UR5 (:mod:`lelib.ur5`, :func:`ur5_motion`) — ``ur5_m5_pattern``
+  (the zero pattern of [m_5ij], 1 where an entry is not identically zero),
+  ``ur5_share_g_D2`` (gravity's share of drive 2's peaks along the pick-and-place),
+  ``ur5_dominant_D1`` (the effect that dominates the base), ``ur5_m11_max`` (the largest
+  value of m11 over the surfaces' box, the maximum that :func:`lelib.find_extrema` finds).
 
 Symbols are matched by name; the probe domains follow the model: revolute coordinates
 are angles and prismatic ones joint coordinates (either sign: ρ = l2 + q2 + l3·cos q3 is
@@ -36,7 +41,7 @@ import sympy as sp
 from .. import paper
 
 __all__ = ["Exercise", "get", "names", "reference", "EXERCISES", "PAPER_SYMBOLS", "paper_motion",
-           "NEWTON_START", "EFFECT_CHOICES", "CRITICAL_CHOICES"]
+           "ur5_motion", "NEWTON_START", "EFFECT_CHOICES", "CRITICAL_CHOICES"]
 
 #: the symbols of the paper's example, as the assignments define them
 PAPER_SYMBOLS = paper.SYMBOLS
@@ -104,6 +109,21 @@ def paper_motion():
     acceleration phase: a :class:`lelib.analysis.trajectory.Trajectory` (``t q qd qdd``)."""
     from ..analysis.trajectory import paper_trajectory
     return paper_trajectory(_paper_numeric(), phase="acceleration")
+
+
+@lru_cache(maxsize=None)
+def _ur5():
+    from ..models import load_model
+    return load_model("ur5")
+
+
+def ur5_motion():
+    """The UR5's pick-and-place transfer of :mod:`lelib.ur5` (course notebook 12): a
+    :class:`lelib.analysis.trajectory.Trajectory` in joint space with the paper's time law."""
+    from .. import ur5
+    from ..analysis.trajectory import joint_trajectory
+    return joint_trajectory(_ur5(), ur5.PICK, ur5.PLACE, ur5.DURATION, profile=ur5.PROFILE,
+                            accel_fraction=ur5.ACCEL_FRACTION, samples=ur5.SAMPLES)
 
 
 #: where the Newton step of ps5 starts, (q2, q3) with q1 = 0
@@ -228,6 +248,48 @@ def _applied():
     return {e.name: e for e in items}
 
 
+def _real_arm():
+    """Course notebook 12: the UR5 (:mod:`lelib.ur5`)."""
+    import numpy as np
+    from .. import ur5
+    from ..analysis import ablation, extrema
+    from ..patterns import zero_patterns
+    arm = _ur5()
+
+    def share(drive, effect):
+        return lambda: ablation.influence(arm, ur5_motion())[drive - 1]["share_peak"][effect]
+
+    def dominant():
+        s = ablation.influence(arm, ur5_motion())[0]["share_peak"]
+        names = dict(zip(("QM", "QS", "QK", "QG"), EFFECT_CHOICES))
+        return names[max(names, key=lambda c: s[c])]
+
+    def m11_max():
+        box = [ur5.SURFACE_BOX["q2"], ur5.SURFACE_BOX["q3"]]
+        q = np.zeros(6)
+        for k, v in ur5.SURFACE_FIXED.items():
+            q[int(k[1:]) - 1] = v
+        res = extrema.find_extrema(arm, ur5.LARGEST_INERTIA, box, joints=(2, 3), q_fixed=q)
+        return max(r.value for r in res.extrema if r.kind == "maximum")
+
+    E = Exercise
+    nb = "course-12-real-arm-ur5"
+    items = [
+        E("ur5_m5_pattern", "array",
+          lambda: zero_patterns(arm).m.nonzero[4].astype(float), nb,
+          "zero pattern of [m_5ij] of the UR5 (6×6: 1 where not identically zero, 0 where it vanishes)",
+          rtol=0.0, atol=0.1),
+        E("ur5_share_g_D2", "number", share(2, "QG"), nb,
+          "gravity's share of drive 2's peak forces along the pick-and-place", rtol=1e-5),
+        E("ur5_dominant_D1", "choice", dominant, nb,
+          "the effect with the largest share on drive 1 along the pick-and-place", choices=EFFECT_CHOICES),
+        E("ur5_m11_max", "number", m11_max, nb,
+          "the largest value of m11 over the box of (q2, q3), the wrist tool-down", rtol=1e-6,
+          unit="kg·m²"),
+    ]
+    return {e.name: e for e in items}
+
+
 def _build_registry():
     reg = {}
     ranges = _paper_ranges()
@@ -239,6 +301,7 @@ def _build_registry():
                             "box m with edges a, b, c along x, y, z, one corner at the frame origin",
                             symbols="m a b c")
     reg.update(_applied())
+    reg.update(_real_arm())
     return reg
 
 
