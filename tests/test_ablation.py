@@ -176,3 +176,56 @@ def test_more_bad_input_names_the_field(arm, traj):
 def test_one_rate_row_is_broadcast_like_lelib_Q_D(arm, traj):
     q, qd, qdd = traj.q[:5], traj.qd[7], traj.qdd[7]
     assert np.allclose(ablate(arm, (q, qd, qdd), []), lelib.Q_D(arm, q, qd, qdd), rtol=0, atol=1e-12)
+
+
+def test_link_shares_are_the_printed_per_link_terms():
+    """Each link's part of each drive force at the drive's peak, from the per-link coefficients
+    printed after (19)–(21): link 2's part of drive 2 is m222 q̈2 + s221 q̇1², link 3's
+    m322 q̈2 + m323 q̈3 + s321 q̇1² + s323 q̇3², and so on."""
+    from lelib.analysis.ablation import link_shares
+    from lelib.analysis.trajectory import paper_trajectory
+    P = lelib.paper.PARAMETERS
+    arm = lelib.load_model("paper-3dof").numeric()
+    tr = paper_trajectory(arm)
+    c = paper_printed.values(tr.q, P)
+    (w1, w2, w3), (a1, a2, a3) = tr.qd.T, tr.qdd.T
+    parts = {  # drive -> per link (1, 2, 3)
+        1: [c["m111"] * a1, c["m211"] * a1 + 2 * c["k211"] * w1 * w2,
+            c["m311"] * a1 + 2 * c["k311"] * w1 * w2 + 2 * c["k312"] * w1 * w3],
+        2: [0 * a1, c["m222"] * a2 + c["s221"] * w1 ** 2,
+            c["m322"] * a2 + c["m323"] * a3 + c["s321"] * w1 ** 2 + c["s323"] * w3 ** 2],
+        3: [0 * a1, 0 * a1, c["m332"] * a2 + c["m333"] * a3 + c["s331"] * w1 ** 2 - c["QG3"]],
+    }
+    for d in link_shares(arm, tr):
+        L = np.array(parts[d["drive"]])
+        total = L.sum(axis=0)
+        k = int(np.argmax(np.abs(total)))
+        assert d["peak"] == pytest.approx(abs(total[k]), rel=1e-10)
+        assert d["t_peak"] == tr.t[k]
+        np.testing.assert_allclose(d["at_peak"], L[:, k] / total[k], atol=1e-10)
+        pk = np.abs(L).max(axis=1)
+        np.testing.assert_allclose(d["share_peak"], pk / pk.sum(), atol=1e-10)
+
+
+def test_ablations_of_any_arm():
+    """ablations() with the paper's specs is paper_ablations(); an effect class zeroed in one drive
+    gives the neglect error of influence()."""
+    from lelib.analysis.ablation import ablations
+    from lelib.analysis.trajectory import paper_trajectory
+    arm = lelib.load_model("paper-3dof").numeric()
+    acc = paper_trajectory(arm, phase="acceleration")
+    a, b = ablations(arm, acc, lelib.paper.ABLATIONS), lelib.paper_ablations(arm, acc)
+    assert a.keys() == b.keys()
+    for k in a:
+        assert a[k]["error_peak"] == b[k]["error_peak"] and np.array_equal(a[k]["QD"], b[k]["QD"])
+    specs = {f"{i}{c}": dict(drive=i, zero=c, label="") for i in (1, 2, 3) for c in ("m", "s", "k", "g")}
+    ab, infl = ablations(arm, acc, specs), lelib.influence(arm, acc)
+    cls = dict(m="QM", s="QS", k="QK", g="QG")
+    for key, e in ab.items():
+        assert e["zero"] == [key[1]]
+        ref = infl[e["drive"] - 1]["neglect_error_peak"][cls[key[1]]]
+        assert e["error_peak"] == pytest.approx(ref, rel=1e-12, abs=1e-15), key
+    with pytest.raises(ValueError, match=r"specs\['x'\]: 'drive' must be a joint number 1..3, got 4"):
+        ablations(arm, acc, {"x": dict(drive=4, zero=["m"], label="")})
+    with pytest.raises(TypeError, match="specs: expected a dict"):
+        ablations(arm, acc, [])

@@ -102,3 +102,39 @@ def test_bad_input():
         zero_patterns(lelib.load_model("scara"), samples=0)
     with pytest.raises(ValueError, match="exact zero pattern is symbolic in q"):
         zero_patterns(lelib.load_model("paper-3dof"), np.zeros((2, 3)), exact=True)
+
+
+def test_the_built_in_ur5_is_the_examples_file():
+    """lelib/data/ur5.urdf (the built-in ``ur5``) is examples/models/ur5.urdf, byte for byte, and
+    ships with its licence; both read to the same model."""
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    packaged = Path(lelib.models.URDF_MODELS["ur5"])
+    assert packaged.read_bytes() == (root / "examples/models/ur5.urdf").read_bytes()
+    assert (packaged.parent / "licenses" / "example-robot-data-BSD-2-Clause.txt").read_text().startswith(
+        "BSD 2-Clause License")
+    a, b = lelib.load_model("ur5"), lelib.load_model(str(root / "examples/models/ur5.urdf"))
+    assert [L.name for L in a.links] == [L.name for L in b.links]
+    assert all((La.body.H - Lb.body.H).is_zero_matrix and (La.before - Lb.before).is_zero_matrix
+               for La, Lb in zip(a.links, b.links))
+    assert "ur5" in lelib.builtin_models()
+    with pytest.warns(UserWarning, match="locked at q = 0"):
+        assert lelib.load_model("ur5", tip="forearm_link").n == 3
+
+
+def test_the_ur5_study_moves_within_the_urdf_limits():
+    """The pick-and-place of lelib.ur5 stays inside the joint limits and speed limits the URDF
+    states (read here from the file; lelib ignores limits)."""
+    import xml.etree.ElementTree as ET
+    from lelib.analysis.trajectory import joint_trajectory
+    from lelib import ur5
+    root = ET.parse(lelib.models.URDF_MODELS["ur5"]).getroot()
+    arm = lelib.load_model("ur5")
+    names = arm.description.split("joints ")[1].split(", ")
+    lim = {j.get("name"): j.find("limit") for j in root.iter("joint") if j.find("limit") is not None}
+    tr = joint_trajectory(arm, ur5.PICK, ur5.PLACE, ur5.DURATION, profile=ur5.PROFILE,
+                          accel_fraction=ur5.ACCEL_FRACTION, samples=ur5.SAMPLES)
+    for i, nm in enumerate(names):
+        L = lim[nm]
+        assert float(L.get("lower")) <= tr.q[:, i].min() and tr.q[:, i].max() <= float(L.get("upper"))
+        assert np.abs(tr.qd[:, i]).max() <= float(L.get("velocity")), nm
