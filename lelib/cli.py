@@ -1,6 +1,6 @@
 """The ``lelib`` command line.
 
-    lelib coefficients MODEL [--json]
+    lelib coefficients MODEL [--json]      (per link, with its zero patterns; m332 = m323 (symmetry))
     lelib evaluate MODEL --q Q... [--qd ...] [--qdd ...] [--set NAME=VALUE ...] [--json]
                    (vectors as spaces or commas: --q -0.5,0.2,0.1 or --q -0.5 0.2 0.1)
     lelib export MODEL --urdf [-o FILE] [--set NAME=VALUE ...]
@@ -24,8 +24,7 @@ import warnings
 import numpy as np
 
 from .expressions import parse_number
-from .notation import coefficient_name, parse_name
-from .patterns import NONZERO, ZERO
+from .notation import coefficient_name, pairs, parse_name
 
 __all__ = ["main", "UsageError"]
 
@@ -117,8 +116,7 @@ def _floats(vals, name, n):
 def cmd_coefficients(args):
     import sympy as sp
     from . import dynamics
-    from .notation import pairs
-    from .patterns import from_matrices
+    from .patterns import NONZERO, ZERO, from_matrices
     m = _model(args.model, args.set, args.tip)
     coeffs = dynamics.coefficients(m, lower=True)
     if args.json:

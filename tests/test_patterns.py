@@ -2,8 +2,6 @@
 real arm's pattern against the per-link parts of Pinocchio's own reading of its URDF."""
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import pytest
 
