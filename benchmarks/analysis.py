@@ -3,7 +3,7 @@
     python benchmarks/analysis.py [--repeat 5] [--resolution 200] [--skip-reproduce] [--json]
 
 Targets (issue 3): a 200 × 200 surface of any paper-3dof coefficient in under 0.5 s;
-``lelib reproduce`` in under 30 s on a 2-core machine.  The surface is timed two ways on
+``lelib reproduce`` (the paper's arm and the UR5) in under 30 s each on a 2-core machine.  The surface is timed two ways on
 the same grid: :func:`lelib.analysis.extrema.surface` (the trace of D-insertion products,
 batched over all 40 000 configurations) and, as the reference measured in the same run,
 :func:`lelib.coefficient` (lelib's batched dynamics path, all terms per link).  The
@@ -54,18 +54,23 @@ def bench_surfaces(repeat=5, resolution=200):
     return rows
 
 
-def bench_reproduce():
-    with tempfile.TemporaryDirectory() as d:
-        t = time.perf_counter()
-        p = subprocess.run([sys.executable, "-m", "lelib", "reproduce", "--out", d, "--quiet"],
-                           capture_output=True, text=True)
-        wall = time.perf_counter() - t
-        if p.returncode != 0:
-            raise SystemExit(f"lelib reproduce failed: {p.stderr.strip()}")
-        inner = json.load(open(os.path.join(d, "report.json")))["seconds"]
-    return [dict(case="lelib reproduce (subprocess, incl. imports)", best_s=wall, median_s=wall,
-                 reference_s=inner, ratio=inner / wall, target_s=REPRODUCE_TARGET,
-                 ok=wall < REPRODUCE_TARGET)]
+def bench_reproduce(models=("paper-3dof", "ur5")):
+    """``lelib reproduce --model M`` as a user runs it; the reference is the run's own in-process
+    time (report.json's ``seconds``), so the ratio is the share that is not imports."""
+    rows = []
+    for model in models:
+        with tempfile.TemporaryDirectory() as d:
+            t = time.perf_counter()
+            p = subprocess.run([sys.executable, "-m", "lelib", "reproduce", "--model", model, "--out", d,
+                                "--quiet"], capture_output=True, text=True)
+            wall = time.perf_counter() - t
+            if p.returncode != 0:
+                raise SystemExit(f"lelib reproduce --model {model} failed: {p.stderr.strip()}")
+            inner = json.load(open(os.path.join(d, "report.json")))["seconds"]
+        rows.append(dict(case=f"lelib reproduce --model {model} (subprocess)", best_s=wall, median_s=wall,
+                         reference_s=inner, ratio=inner / wall, target_s=REPRODUCE_TARGET,
+                         ok=wall < REPRODUCE_TARGET))
+    return rows
 
 
 def main(argv=None):
