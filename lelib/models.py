@@ -125,7 +125,7 @@ URDF_MODELS = {"ur5": os.path.join(os.path.dirname(os.path.abspath(__file__)), "
 
 def ur5(tip=None) -> Model:
     """The UR5 of Universal Robots from its URDF (``lelib/data/ur5.urdf``, a verbatim copy of
-    example-robot-data's ``ur5_robot.urdf``; the same file as ``examples/models/ur5.urdf``):
+    example-robot-data's ``ur5_robot.urdf``; ``examples/models/ur5.urdf`` links to it):
     six revolute joints, numeric, chain ``world → wrist_3_link`` (``tip`` chooses another
     last link, see :func:`lelib.urdf.read_urdf`)."""
     from .urdf import read_urdf

@@ -168,6 +168,10 @@ def study_for(model) -> Study:
             return replace(s, defaults={**copy.deepcopy(s.defaults), "model": str(model)})
         raise ValueError(f"--model: {str(model)!r} holds model {name!r}, which has no study; the "
                          f"studies are {', '.join(STUDIES)} (lelib.reproduce.STUDIES)")
+    from .models import builtin_models
+    if model in builtin_models():
+        raise ValueError(f"--model: the built-in model {model!r} has no study; the studies are "
+                         f"{', '.join(STUDIES)} (lelib.reproduce.STUDIES)")
     raise ValueError(f"--model: {str(model)!r} is neither a study ({', '.join(STUDIES)}) nor an "
                      "existing model file")
 

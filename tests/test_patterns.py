@@ -103,14 +103,17 @@ def test_bad_input():
 
 
 def test_the_built_in_ur5_is_the_examples_file():
-    """lelib/data/ur5.urdf (the built-in ``ur5``) is examples/models/ur5.urdf, byte for byte, and
-    ships with its licence; both read to the same model."""
+    """lelib/data/ur5.urdf (the built-in ``ur5``) is the one copy of the file:
+    examples/models/ur5.urdf and the collection's licence there are links to the packaged ones,
+    which ship with the package; both paths read to the same model."""
     from pathlib import Path
     root = Path(__file__).resolve().parents[1]
     packaged = Path(lelib.models.URDF_MODELS["ur5"])
-    assert packaged.read_bytes() == (root / "examples/models/ur5.urdf").read_bytes()
-    assert (packaged.parent / "licenses" / "example-robot-data-BSD-2-Clause.txt").read_text().startswith(
-        "BSD 2-Clause License")
+    lic = packaged.parent / "licenses" / "example-robot-data-BSD-2-Clause.txt"
+    for link, target in ((root / "examples/models/ur5.urdf", packaged),
+                         (root / "examples/models/licenses" / lic.name, lic)):
+        assert link.is_symlink() and link.resolve() == target.resolve() and not target.is_symlink()
+    assert packaged.read_bytes().startswith(b'<?xml') and lic.read_text().startswith("BSD 2-Clause License")
     a, b = lelib.load_model("ur5"), lelib.load_model(str(root / "examples/models/ur5.urdf"))
     assert [L.name for L in a.links] == [L.name for L in b.links]
     assert all((La.body.H - Lb.body.H).is_zero_matrix and (La.before - Lb.before).is_zero_matrix

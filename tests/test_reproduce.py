@@ -272,6 +272,8 @@ def test_ur5_params_and_bad_input(tmp_path, capsys):
     out = str(tmp_path / "o")
     assert "neither a study (paper-3dof, ur5) nor an existing model file" in err(
         ["reproduce", "--model", "kuka", "--out", out])
+    assert "the built-in model 'puma560' has no study; the studies are paper-3dof, ur5" in err(
+        ["reproduce", "--model", "puma560", "--out", out])
     other = str(Path(__file__).parents[1] / "examples/models/stanford.yaml")
     assert "which has no study; the studies are paper-3dof, ur5" in err(
         ["reproduce", "--model", other, "--out", out])
