@@ -549,13 +549,15 @@ def _markdown(r, study, model):
             continue
         if s.get("independent"):
             w(f"{nm} does not depend on " + ", ".join(f"q{j}" for j in s["independent"]) + ".\n")
+        free = set(s.get("independent") or ())           # critical along the whole line of these
         iso = [c for c in crit if c["kind"] != "degenerate"]
         deg = [c for c in crit if c["kind"] == "degenerate"]
         if iso:
             w("| class | " + " | ".join(f"q{j} [{unit(j)}]" for j in js)
               + " | value | Hessian eigenvalues |\n|---|" + "---|" * len(js) + "---|---|")
             for c in iso:
-                w(f"| {c['kind']} | " + " | ".join(f"{_z(c['q'][j - 1]):.6g}" for j in js)
+                w(f"| {c['kind']} | " + " | ".join("any" if j in free else f"{_z(c['q'][j - 1]):.6g}"
+                                                    for j in js)
                   + f" | {_z(c['value']):.6g} | {', '.join(f'{_z(x):.4g}' for x in c['eigenvalues'])} |")
         if deg:
             vals = sorted({round(c['value'], 12) for c in deg})

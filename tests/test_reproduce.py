@@ -186,6 +186,9 @@ def test_ur5_every_file_is_written_and_drawn(run_ur5):
                     "## Zero patterns", "### m11", "q2 ∈ [-2.5, 0.5] rad, q3 ∈ [-2.5, 2.5] rad"):
         assert heading in md, heading
     assert r["study"] == "ur5" and r["model"] == "ur5" and len(r["links"]) == 6
+    # m22 does not depend on q2: its maximum is a line, its q2 is any
+    m22 = md.split("### m22")[1].split("###")[0]
+    assert "m22 does not depend on q2." in m22 and "| maximum | any | 0 |" in m22
 
 
 @pytest.mark.slow
