@@ -1,5 +1,5 @@
 """The UR5 as a worked example of the method — the one place that holds the choices made for it
-(course notebook 12, ``lelib reproduce --model ur5``, the exercises ``ur5_…``).
+(course notebook 11, ``lelib reproduce --model ur5``, the exercises ``ur5_…``).
 
 The arm is ``lelib.load_model('ur5')``: Universal Robots' UR5 as its URDF describes it (six
 revolute joints, the masses and inertias of example-robot-data's ``ur5_robot.urdf``).  As the

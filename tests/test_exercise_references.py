@@ -175,7 +175,7 @@ def independent():
 
 
 def _ur5_values():
-    """The UR5 exercises (course notebook 12) from Pinocchio reading the URDF itself: the
+    """The UR5 exercises (course notebook 11) from Pinocchio reading the URDF itself: the
     per-link inertia J_kᵀ I_k J_k, the split (7) from CRBA, the Coriolis matrix and the
     generalized gravity along the same joint motion (lelib's input here), and m11 = CRBA's
     M[0, 0] maximised over the box by scipy."""

@@ -39,7 +39,7 @@ def test_every_notebook_has_a_source_and_every_source_a_notebook():
     assert build.unpaired() == []
     expected = {f"course/{c}.ipynb" for c in COURSE} | {f"assignments/source/{a}/{a}.ipynb" for a in ASSIGNMENTS}
     assert {p.notebook for p in PAIRS} == expected
-    assert len(COURSE) >= 12 and len(ASSIGNMENTS) == 5      # 00–10, 12-real-arm-ur5 (and others)
+    assert len(COURSE) >= 12 and len(ASSIGNMENTS) == 5      # 00–11 (and others)
     for p in PAIRS:
         assert (ROOT / p.source).is_file(), p.source
         assert p.nbgrader == p.notebook.startswith("assignments/")

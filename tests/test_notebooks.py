@@ -32,7 +32,7 @@ NOTEBOOKS = sorted(COURSE.glob("[0-9][0-9]-*.ipynb"))
 EXPECTED = ["00-start-here", "01-homogeneous-transforms", "02-d-matrix", "03-pseudo-inertia",
             "04-equation-of-motion-2r", "05-three-dof-example", "06-trajectory-inverse-dynamics",
             "07-ablation", "08-extremum-analysis", "09-design-and-trajectory", "10-beyond-the-paper",
-            "12-real-arm-ur5"]
+            "11-real-arm-ur5"]
 
 
 ANSWER_LINE = re.compile(r"^(\w+) = None\b.*$", re.M)

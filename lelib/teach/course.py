@@ -1,4 +1,4 @@
-"""The exercises of the course notebooks (``course/00-start-here.ipynb`` … ``10-beyond-the-paper``),
+"""The exercises of the course notebooks (``course/00-start-here.ipynb`` … ``11-real-arm-ur5``),
 notebook by notebook: the name a notebook checks an answer by, its number there, its
 reference — computed by lelib when it is needed, like every exercise of
 :mod:`lelib.teach.exercises` — and its hints, in the steps ``check(name, answer, hint=True)``
@@ -29,7 +29,7 @@ __all__ = ["NOTEBOOKS", "exercises", "exercises_of", "notebook_of", "reading_b_a
 NOTEBOOKS = ("00-start-here", "01-homogeneous-transforms", "02-d-matrix", "03-pseudo-inertia",
              "04-equation-of-motion-2r", "05-three-dof-example", "06-trajectory-inverse-dynamics",
              "07-ablation", "08-extremum-analysis", "09-design-and-trajectory",
-             "10-beyond-the-paper")
+             "10-beyond-the-paper", "11-real-arm-ur5")
 
 #: a value worked out by hand passes when right to this many significant digits
 HAND_DIGITS = 3
@@ -170,7 +170,7 @@ def _table():
                                                     ranges=ranges)
     num = lambda build, desc, unit="", digits=None: dict(kind="number", build=build, description=desc,
                                                          rtol=1e-6, unit=unit, digits=digits)
-    nb = dict(zip(range(11), NOTEBOOKS))
+    nb = dict(zip(range(len(NOTEBOOKS)), NOTEBOOKS))
     return [
         # 00 -----------------------------------------------------------------------------
         (nb[0], "0.1", "ex0.1", (
@@ -393,6 +393,29 @@ def _table():
             "`lelib.M(puma, q0)` is a 6×6 array; T = ½ q̇ᵀ M q̇.",
             "Put the pieces together: `0.5 * qd0 @ lelib.M(puma, q0) @ qd0`."),
          num(_kinetic_energy_puma, "kinetic energy of the PUMA at q0, q̇0", "J")),
+        # 11 -----------------------------------------------------------------------------
+        (nb[11], "11.1", "ur5_m5_pattern", (
+            "m_5ij sums over link 5's body only: eq. (2) with k = 5, so it can be non-zero only "
+            "where i ≤ 5 and j ≤ 5 — row and column 6 are zero.",
+            "Inside that block a zero means the traces tr(D_i A H Aᵀ D_jᵀ) cancel for every pose: "
+            "`zp.m.nonzero[4]` is link 5's pattern (index 4 = link 5), `.astype(int)` makes it 0/1."),
+         None),
+        (nb[11], "11.2", "ur5_share_g_D2", (
+            "`influence(ur5, tr)` returns one row per drive; drive 2 is index 1.",
+            "Its `share_peak` maps each effect (QM, QS, QK, QG) to its peak over the sum of the "
+            "four peaks; gravity's key is 'QG'."),
+         None),
+        (nb[11], "11.3", "ur5_dominant_D1", (
+            "Compare the four peak shares of drive 1 (`influence(ur5, tr)[0]['share_peak']`).",
+            "Drive 1 turns about the vertical axis: gravity does no work along it, so Q_G1 ≡ 0 — "
+            "one of the other three is the largest."),
+         None),
+        (nb[11], "11.4", "ur5_m11_max", (
+            "`find_extrema(...)` returns a search whose `.extrema` are the classified critical "
+            "points; keep those whose `kind` is 'maximum'.",
+            "m11 is the base's inertia about the vertical axis: largest where the bodies are "
+            "farthest from that axis. Take the largest `value` of the maxima."),
+         None),
     ]
 
 

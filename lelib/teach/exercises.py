@@ -19,7 +19,7 @@ assignments, the self-checks and the graders can never disagree with the library
   ``kind_s31``;
 * the course notebooks' exercises (``ex0.1``, ``ex1.1`` …, and the paper's coefficients in
   notebook 05) with their notebook, their number and their hints — :mod:`lelib.teach.course`.
-* course notebook 12, the UR5 (:mod:`lelib.ur5`, :func:`ur5_motion`) — ``ur5_m5_pattern``
+* course notebook 11, the UR5 (:mod:`lelib.ur5`, :func:`ur5_motion`) — ``ur5_m5_pattern``
   (the zero pattern of [m_5ij], 1 where an entry is not identically zero),
   ``ur5_share_g_D2`` (gravity's share of drive 2's peaks along the pick-and-place),
   ``ur5_dominant_D1`` (the effect that dominates the base), ``ur5_m11_max`` (the largest
@@ -123,7 +123,7 @@ def _ur5():
 
 
 def ur5_motion():
-    """The UR5's pick-and-place transfer of :mod:`lelib.ur5` (course notebook 12): a
+    """The UR5's pick-and-place transfer of :mod:`lelib.ur5` (course notebook 11): a
     :class:`lelib.analysis.trajectory.Trajectory` in joint space with the paper's time law."""
     from .. import ur5
     from ..analysis.trajectory import joint_trajectory
@@ -283,7 +283,7 @@ def _real_arm():
         return max(r.value for r in res.extrema if r.kind == "maximum")
 
     E = Exercise
-    nb = "course-12-real-arm-ur5"
+    nb = "course-11-real-arm-ur5"
     items = [
         E("ur5_m5_pattern", "array",
           lambda: zero_patterns(arm).m.nonzero[4].astype(float), nb,
