@@ -553,6 +553,7 @@ def enter(spec, stdio=None, keep_fds=()):
     for d in (WORK, TMP, HOME, RUN):   # its writable space; /box itself stays root's
         _chown_tree(d, uid)
     libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)  # the intermediate dies with its parent
+    os.setpgid(0, 0)                # a signal to the launcher's group reaches the kernel once
     child = os.fork()               # the first child in the PID namespace
     if child:
         _forward_and_wait(child)    # never returns

@@ -497,6 +497,31 @@ def test_killing_its_parent_hurts_nothing_outside(kernel):
         k2.close()
 
 
+def test_interrupt_reaches_the_kernel(kernel):
+    """The kernel manager's SIGINT (nbgrader's interrupt on a cell time-out) arrives once."""
+    msg_id = kernel.kc.execute("import time\ntry:\n    time.sleep(60)\nexcept KeyboardInterrupt:\n"
+                               "    time.sleep(1)\n    print('interrupted once')")
+    time.sleep(1.5)
+    kernel.km.interrupt_kernel()
+    deadline = time.monotonic() + 20
+    out = ""
+    while time.monotonic() < deadline:
+        try:
+            m = kernel.kc.get_iopub_msg(timeout=1)
+        except Exception:
+            continue
+        if m["parent_header"].get("msg_id") != msg_id:
+            continue
+        if m["msg_type"] == "stream":
+            out += m["content"]["text"]
+        if m["msg_type"] == "error":
+            out += m["content"]["ename"]
+        if m["msg_type"] == "status" and m["content"]["execution_state"] == "idle":
+            break
+    assert out.strip() == "interrupted once"
+    assert kernel.value("'still here'") == "still here"
+
+
 def test_warm_kernel_cannot_reach_its_zygote(zygote, tmp_path):
     k = Kernel(tmp_path, zygote=zygote)
     try:
