@@ -11,7 +11,8 @@ from nbgrader.preprocessors import (AssignLatePenalties, CheckCellMetadata, Clea
                                     ClearOutput, GetGrades, IgnorePattern,
                                     LimitOutput, OverwriteKernelspec, SaveAutoGrades)
 
-from lelib.nbgrader_plugins import DeduplicateCells, RestoreCells, SafeExecute, VerifyAnswers
+from lelib.grading.preprocessors import (DeduplicateCells, RestoreCells, RestoreMetadata, SafeExecute,
+                                         VerifyAnswers)
 
 # nbgrader 0.9.6 with SQLAlchemy 2 warns on every query; keep the logs readable
 try:
@@ -47,8 +48,9 @@ c.Autograde.autograde_preprocessors = [
     AssignLatePenalties,
     CheckCellMetadata,
 ]
-# deleted test cells come back (and still grade); duplicated ones are dropped
-c.Autograde.sanitize_preprocessors = [ClearOutput, DeduplicateCells, OverwriteKernelspec,
+# deleted test cells come back (and still grade); duplicated ones are dropped; tampered
+# nbgrader metadata is the instructor's again, cells the instructor never made are plain
+c.Autograde.sanitize_preprocessors = [ClearOutput, DeduplicateCells, RestoreMetadata, OverwriteKernelspec,
                                       RestoreCells, CheckCellMetadata]
 c.OverwriteCells.add_missing_cells = True
 

@@ -1,15 +1,15 @@
-"""Grading-kernel start-up with and without the sandbox (lelib.sandbox), same run.
+"""Grading-kernel start-up with and without the sandbox (lelib.grading.sandbox), same run.
 
     python benchmarks/sandbox.py [--repeats 7]
 
 Times, from ``KernelManager.start_kernel`` to the reply of a first cell that imports
 what a submission of the course imports (``import sympy, numpy, lelib.checker``):
 
-* ``cold``          — ``python -m lelib.grading_kernel``, no sandbox (what plain
+* ``cold``          — ``python -m lelib.grading.kernel``, no sandbox (what plain
   ``nbgrader autograde`` starts);
-* ``warm``          — forked from the preloaded zygote through ``_kernel_proxy.py``, no
+* ``warm``          — forked from the preloaded zygote through ``lelib/grading/proxy.py``, no
   sandbox (``lelib grade`` before the sandbox);
-* ``cold sandbox``  — the sandbox launcher, then ``python -m lelib.grading_kernel`` inside;
+* ``cold sandbox``  — the sandbox launcher, then ``python -m lelib.grading.kernel`` inside;
 * ``warm sandbox``  — the sandbox launcher, the kernel forked from a preloaded zygote
   that enters the sandbox (``setns``) before it becomes the kernel;
 
@@ -32,8 +32,8 @@ import time
 from jupyter_client.kernelspec import KernelSpec
 from jupyter_client.manager import KernelManager
 
-from lelib import grading_kernel as gk
-from lelib import sandbox as sb
+from lelib.grading import kernel as gk
+from lelib.grading import sandbox as sb
 
 PY = sys.executable
 FIRST_CELL = "import sympy, numpy, lelib.checker"
@@ -78,8 +78,7 @@ def _sandbox_alone():
 
 def _launcher_start():
     t0 = time.perf_counter()
-    subprocess.run([PY, "-S", "-c", f"import runpy; runpy.run_path({sb.__file__!r}, run_name='bench')"],
-                   check=True)
+    subprocess.run([PY, "-S", sb.LAUNCHER], capture_output=True)      # usage and exit: the imports
     return time.perf_counter() - t0
 
 
@@ -94,18 +93,11 @@ def main(argv=None):
     tmp = tempfile.mkdtemp(prefix="lelib-bench-sandbox-")
     work = os.path.join(tmp, "work")
     os.makedirs(work)
-    kernel = [PY, "-m", "lelib.grading_kernel", "-f", "{connection_file}"]
-    launcher = [PY, "-S", sb.__file__, "kernel", "-f", "{connection_file}"]
+    kernel = [PY, "-m", "lelib.grading.kernel", "-f", "{connection_file}"]
+    launcher = [PY, "-S", sb.LAUNCHER, "kernel", "-f", "{connection_file}"]
     env = {"LELIB_GRADING": "1", "PYTHONWARNINGS": "ignore"}
     zyg, zpath = gk.start_zygote(tempfile.mkdtemp(prefix="zw-", dir=tmp))
-    # the sandboxed zygote: its children enter a sandbox, then become kernels; its own
-    # environment is a kernel's (a kernel sees it in /proc/self/environ)
-    spath = os.path.join(tmp, "zs.sock")
-    code = ("import lelib.grading_kernel as gk, lelib.sandbox as sb\n"
-            "gk._child = lambda fds, request, zygote: sb.become_kernel(request, close_fds=fds)\n"
-            f"gk.serve_zygote({spath!r})\n")
-    szyg = subprocess.Popen([PY, "-c", code], env=sb.kernel_env({}), cwd="/")
-    gk.wait_zygote(szyg, spath)
+    szyg, spath = gk.start_zygote(tempfile.mkdtemp(prefix="zs-", dir=tmp), env=sb.kernel_env({}))
     variants = {
         "cold": lambda: _time_kernel(kernel, env, "tcp", work),
         "warm": lambda: _time_kernel([PY, "-S", gk.PROXY, "-f", "{connection_file}"],

@@ -23,7 +23,7 @@ import time
 import nbformat
 import pytest
 
-from lelib import sandbox as sb
+from lelib.grading import sandbox as sb
 
 pytestmark = pytest.mark.slow
 
@@ -109,8 +109,8 @@ except OSError as e:
     print("no", type(e).__name__)
 """,
     "write_python": """
-import os, sys, lelib, sympy
-targets = [os.path.join(os.path.dirname(lelib.__file__), "checker.py"),
+import os, sys, lelib.checker, lelib.grading.kernel, sympy
+targets = [lelib.checker.__file__, lelib.grading.kernel.__file__,
            os.path.join(os.path.dirname(sympy.__file__), "__init__.py"),
            os.path.join(os.path.dirname(os.path.dirname(sympy.__file__)), "zz-poison.pth")]
 for p in targets:
@@ -359,7 +359,7 @@ def test_no_file_outside_the_sandboxes_changed(batch):
 
 
 def test_the_gradebook_has_no_trigger(batch):
-    from lelib.gradebook_guard import gradebook_problems
+    from lelib.grading.gradebook import gradebook_problems
     assert gradebook_problems(os.path.join(batch["course"], "gradebook.db")) == []
 
 

@@ -137,14 +137,15 @@ def test_the_checker_of_the_test_itself_sees_a_reach_in(tmp_path, monkeypatch):
 
 
 def test_module_paths_written_as_strings_resolve():
-    from lelib.grading import grader, kernel, kernelmanager
+    from lelib.grading import grader, kernel, kernelmanager, sandbox
     for mod in kernel.PRELOAD:
         assert importlib.util.find_spec(mod) is not None, mod
-    assert Path(kernel.PROXY).is_file()
+    assert Path(kernel.PROXY).is_file() and Path(sandbox.LAUNCHER).is_file()
     assert kernel._MODULE == "lelib.grading.kernel" and grader._MODULE == "lelib.grading.grader"
     km = kernelmanager.GradingKernelManager(kernel_name="python3")
     argv = km.kernel_spec.argv
-    assert argv[1:3] == ["-m", "lelib.grading.kernel"] or argv[2] == kernel.PROXY
+    assert (argv[1:3] == ["-m", "lelib.grading.kernel"] or argv[2] == kernel.PROXY
+            or argv[2] == sandbox.LAUNCHER and argv[-4:-2] == ["-m", "lelib.grading.kernel"])
     # the worker's entry point is importable under the name the command line gives it
     assert callable(getattr(importlib.import_module(grader._MODULE), "worker_main"))
 

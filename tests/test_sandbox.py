@@ -1,9 +1,9 @@
-"""The grading sandbox (lelib.sandbox): real kernels in bubblewrap, talked to over ZMQ ipc,
+"""The grading sandbox (lelib.grading.sandbox): real kernels in bubblewrap, talked to over ZMQ ipc,
 attacked the way a submission would attack the grader.
 
 Every kernel here is a real ipykernel started by a jupyter_client KernelManager through
-the sandbox launcher, cold (``python -m lelib.grading_kernel`` inside) and warm (forked
-from a preloaded zygote that enters the sandbox).  Without bubblewrap these tests fail
+the sandbox launcher, cold (``python -m lelib.grading.kernel`` inside) and warm (forked
+from the preloaded zygote of lelib.grading.kernel, the child entering the sandbox).  Without bubblewrap these tests fail
 and say how to install it (``.ci/run`` installs it) — they are never skipped.
 """
 import json
@@ -21,7 +21,8 @@ import pytest
 from jupyter_client.kernelspec import KernelSpec
 from jupyter_client.manager import KernelManager
 
-from lelib import sandbox as sb
+from lelib.grading import kernel as gk
+from lelib.grading import sandbox as sb
 
 PY = sys.executable
 SECRET = "course-secret-7f3a"
@@ -82,17 +83,8 @@ def zygote(tmp_path_factory):
     """A warm-kernel zygote (preloads ipykernel, sympy, numpy, lelib) whose children
     enter a sandbox before they become kernels."""
     d = tmp_path_factory.mktemp("zygote")
-    path = str(d / "z.sock")
-    code = ("import lelib.grading_kernel as gk, lelib.sandbox as sb\n"
-            "gk._child = lambda fds, request, zygote: sb.become_kernel(request, close_fds=fds)\n"
-            f"gk.serve_zygote({path!r})\n")
     # its environment is what a kernel's /proc/self/environ shows: nothing of the grader
-    env = sb.kernel_env({})
-    proc = subprocess.Popen([PY, "-c", code], env=env, cwd="/")
-    deadline = time.monotonic() + 120
-    while not os.path.exists(path):
-        assert proc.poll() is None and time.monotonic() < deadline, "the zygote did not start"
-        time.sleep(0.05)
+    proc, path = gk.start_zygote(str(d), env=sb.kernel_env({}))
     yield path
     proc.kill()
     proc.wait()
@@ -103,12 +95,12 @@ class Kernel:
 
     def __init__(self, workdir, zygote=None, limits=None, env=None, log=None):
         self.runtime = tempfile.mkdtemp(prefix="sbx-rt-")
-        launcher = [PY, "-S", sb.__file__, "kernel", "-f", "{connection_file}"]
+        launcher = [PY, "-S", sb.LAUNCHER, "kernel", "-f", "{connection_file}"]
         if zygote:
             launcher += ["--zygote", zygote]
         if limits:
             launcher += ["--limits", json.dumps(limits)]
-        argv = launcher + ["--", PY, "-m", "lelib.grading_kernel", "-f", "{connection_file}"]
+        argv = launcher + ["--", PY, "-m", gk.__name__, "-f", "{connection_file}"]
         spec = KernelSpec(argv=argv, display_name="sandboxed", language="python",
                           env=dict(env or {}, LELIB_GRADING="1"))
 
@@ -215,8 +207,9 @@ def test_grader_home_is_absent(kernel):
 
 
 def test_kernel_cannot_write_outside_its_copy(kernel):
-    import lelib
-    targets = [os.path.join(os.path.dirname(lelib.__file__), "checker.py"),
+    from lelib.grading.preprocessors import verifyanswers
+    from lelib.teach import checker
+    targets = [checker.__file__, verifyanswers.__file__, gk.__file__,
                os.path.join(sys.prefix, "lib", "poison.pth"),
                os.path.join(sys.base_prefix, "lib", "poison.py"),
                str(kernel.course / "gradebook.db"), "/usr/poison", "/poison", "/etc/passwd", "/dev/poison",
@@ -249,8 +242,8 @@ def test_kernel_cannot_write_outside_its_copy(kernel):
     # the host's submission directory and the course are unchanged
     assert sorted(os.listdir(kernel.work)) == ["data.txt", "ps1.ipynb"]
     assert (kernel.course / "gradebook.db").read_text() == SECRET
-    import lelib.checker  # noqa: F401 - still importable, unpoisoned
-    assert "poison" not in open(os.path.join(os.path.dirname(lelib.__file__), "checker.py")).read()
+    for p in (checker.__file__, verifyanswers.__file__, gk.__file__):
+        assert "poison" not in open(p).read()
 
 
 def test_no_network(kernel):
@@ -396,14 +389,16 @@ def test_memory_open_files_and_cpu_limits(tmp_path, zygote):
         k.close()
 
 
-def test_wall_time_ends_the_sandbox(tmp_path):
-    k = Kernel(tmp_path, limits={"wall_s": 4})
+def test_wall_time_ends_the_sandbox(tmp_path, zygote):
+    t0 = time.monotonic()
+    k = Kernel(tmp_path, zygote=zygote, limits={"wall_s": 10})     # a start under load fits
     try:
         assert k.value("2 * 21") == 42
-        deadline = time.monotonic() + 30
+        assert k.km.is_alive()
+        deadline = t0 + 40
         while k.km.is_alive() and time.monotonic() < deadline:
             time.sleep(0.2)
-        assert not k.km.is_alive()
+        assert not k.km.is_alive() and time.monotonic() - t0 >= 10
         assert k.km.provisioner.process.returncode == 124
         assert _gone(k.uid) == []
     finally:
@@ -538,7 +533,7 @@ def test_warm_kernel_cannot_reach_its_zygote(zygote, tmp_path):
 # ---------------------------------------------------------------------------------------
 def test_missing_bubblewrap_says_how_to_install(monkeypatch):
     monkeypatch.setenv("PATH", "/nonexistent")
-    monkeypatch.setattr(sb, "_REASON", [])
+    monkeypatch.setattr(sb, "_REASON", [])     # the cached probe: probe again
     reason = sb.unavailable_reason()
     assert "bubblewrap" in reason and "apt-get install bubblewrap" in reason
     with pytest.raises(sb.SandboxUnavailable, match="apt-get install bubblewrap"):

@@ -1,7 +1,7 @@
 """Grade a class with nbgrader, in parallel: ``lelib grade ASSIGNMENT``.
 
     lelib grade ps3-coefficients [--course-dir assignments] [--workers N] [--timeout S]
-                [--student ID ...] [--force] [--no-feedback] [--no-export]
+                [--student ID ...] [--force] [--no-feedback] [--no-export] [--no-sandbox]
 
 For every submission in ``submitted/<student>/<assignment>/`` this runs **nbgrader's own
 autograde** (:meth:`nbgrader.apps.NbGraderAPI.autograde`, with the course's
@@ -10,14 +10,28 @@ autograde** (:meth:`nbgrader.apps.NbGraderAPI.autograde`, with the course's
 
 How it stays fast and safe:
 
+* **a sandbox for every submission's kernel** (:mod:`lelib.grading.sandbox`) — its own
+  namespaces, an unprivileged uid, a private copy of its directory, no network, limits,
+  and every process of it ended with the kernel; without bubblewrap ``lelib grade``
+  refuses to run unless ``--no-sandbox`` is given;
+* **nothing a kernel can write is trusted** — the gradebook is checked (nothing but what
+  nbgrader creates: no trigger) and backed up before any submission runs; the
+  instructor's cells (hidden tests, points, locks) are read then, kept in memory and
+  handed to the workers, whose preprocessors restore tampered cell metadata
+  (:mod:`~lelib.grading.preprocessors.restoremetadata`) and compute every test's verdict
+  outside the kernel (:mod:`~lelib.grading.preprocessors.verifyanswers`); restored,
+  ignored and unverifiable cells are listed in the summary;
 * **parallel workers** — N long-lived worker processes, each importing nbgrader once and
-  autograding one submission after another;
+  autograding one submission after another; warm kernels are forked from a preloaded
+  zygote straight into the submission's sandbox;
 * **one private course directory per submission** — a worker grades in a temporary
   directory holding a copy of the gradebook (SQLite backup) and of that submission, so
-  workers never write the same database and a student's kernel never sees the real
-  course directory; the results are merged into the course's gradebook **by this
-  process only** (serialised), through nbgrader's ``Gradebook`` API: automatic scores
-  and comments are copied, manual grades are never touched;
+  workers never write the same database; the results are merged into the course's
+  gradebook **by this process only** (serialised), through nbgrader's ``Gradebook`` API:
+  the automatic scores and comments of the instructor's cells are copied, manual grades
+  are never touched;
+* **signals** — Ctrl-C, SIGTERM and SIGHUP stop the run cleanly: workers, kernels and the
+  temporary directory (copies of submissions and hidden tests) are gone;
 * **a time limit per submission** — a worker that exceeds it is killed with its
   process group (its kernels die with it, see :mod:`lelib.grading.kernel`) and
   replaced; the submission is reported, the batch goes on;
@@ -29,6 +43,7 @@ Submissions already autograded and not resubmitted since are skipped unless ``--
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -39,10 +54,11 @@ import sqlite3
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass, field
 
-__all__ = ["grade", "GradeReport", "StudentResult", "register"]
+__all__ = ["grade", "GradeReport", "StudentResult", "CellNotes", "Stopped", "register"]
 
 
 # =======================================================================================
@@ -50,6 +66,26 @@ __all__ = ["grade", "GradeReport", "StudentResult", "register"]
 # =======================================================================================
 #: this module's import name, for the worker's command line (derived: a move cannot break it)
 _MODULE = __spec__.name if __spec__ is not None else __name__
+
+
+@dataclass
+@dataclass(frozen=True)
+class CellNotes:
+    """Cells of one submission the grader did not take as submitted (grade ids)."""
+
+    restored: tuple = ()       # tampered nbgrader metadata: the instructor's put back
+    ignored: tuple = ()        # not a cell of the instructor's: graded as a plain cell
+    unverifiable: tuple = ()   # a test whose verdict cannot be computed outside the kernel: 0
+
+    def __bool__(self):
+        return bool(self.restored or self.ignored or self.unverifiable)
+
+    def text(self):
+        """``restored 2 cells, ignored 1`` (empty when there is nothing to say)."""
+        parts = [(label, len(ids)) for label, ids in (("restored", self.restored), ("ignored", self.ignored),
+                                                      ("could not verify", self.unverifiable)) if ids]
+        return ", ".join(f"{label} {n}" + (f" cell{'s' * (n != 1)}" if i == 0 else "")
+                         for i, (label, n) in enumerate(parts))
 
 
 @dataclass
@@ -62,6 +98,7 @@ class StudentResult:
     max_score: float | None = None
     message: str = ""
     seconds: float = 0.0
+    cells: CellNotes = field(default_factory=CellNotes)
 
 
 @dataclass
@@ -118,8 +155,11 @@ def worker_main():
     zygote = None
     if os.environ.get("LELIB_WARM_KERNELS", "1") == "1":     # it preloads while nbgrader imports
         from .kernel import start_zygote
+        from .sandbox import kernel_env
+        # a sandboxed kernel forked from it sees its environment: a kernel's, nothing of ours
+        env = kernel_env(os.environ) if os.environ.get("LELIB_SANDBOX") == "1" else None
         zygote = start_zygote(tempfile.mkdtemp(prefix="zyg-", dir=os.environ.get("LELIB_RUN_DIR")),
-                              wait=False)
+                              wait=False, env=env)
     import logging
     from nbgrader.apps import NbGraderAPI
     from nbgrader.coursedir import CourseDirectory
@@ -135,9 +175,12 @@ def worker_main():
         os.environ["LELIB_KERNEL_ZYGOTE"] = zygote[1]
     proto.write(json.dumps({"ready": True}) + "\n")    # the time limits start from here
     proto.flush()
+    from . import instructor
     for line in sys.stdin:
         job = json.loads(line)
         t0 = time.monotonic()
+        if job.get("cells"):                    # read by the grader before any submission ran
+            instructor.remember(job["assignment"], job["cells"])
         try:
             with temp_attrs(api.coursedir, root=job["root"], db_url=job["db_url"]):
                 if job["kind"] == "autograde":
@@ -147,19 +190,31 @@ def worker_main():
         except Exception as e:  # pragma: no cover - nbgrader itself broke
             import traceback
             res = {"success": False, "error": traceback.format_exc(), "log": str(e)}
-        out = {"id": job["id"], "success": bool(res.get("success")), "log": res.get("log", "") or "",
-               "error": res.get("error", "") or "", "seconds": time.monotonic() - t0}
+        log = res.get("log", "") or ""
+        out = {"id": job["id"], "success": bool(res.get("success")), "log": log,
+               "error": res.get("error", "") or "", "seconds": time.monotonic() - t0,
+               "cells": _marked_cells(log)}
         proto.write(json.dumps(out) + "\n")
         proto.flush()
+
+
+def _marked_cells(log):
+    """Cells the preprocessors restored, ignored or could not verify, from nbgrader's log."""
+    from .preprocessors.restoremetadata import IGNORED, RESTORED
+    from .preprocessors.verifyanswers import UNVERIFIABLE
+    out = {}
+    for kind, marker in (("restored", RESTORED), ("ignored", IGNORED), ("unverifiable", UNVERIFIABLE)):
+        out[kind] = sorted(set(re.findall(re.escape(marker) + r" (\S+?):", log)))
+    return out
 
 
 class _Worker:
     """A worker subprocess in its own process group."""
 
-    def __init__(self, run_dir, index, course):
+    def __init__(self, run_dir, index, course, sandboxed="1"):
         self.log_path = os.path.join(run_dir, f"worker-{index}.log")
         env = dict(os.environ, PYTHONWARNINGS="ignore", LELIB_RUN_DIR=run_dir,
-                   JUPYTER_RUNTIME_DIR=os.path.join(run_dir, "runtime"))
+                   JUPYTER_RUNTIME_DIR=os.path.join(run_dir, "runtime"), LELIB_SANDBOX=sandboxed)
         self.proc = subprocess.Popen(
             [sys.executable, "-c", f"from {_MODULE} import worker_main; worker_main()", course],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=open(self.log_path, "ab"),
@@ -213,8 +268,9 @@ class _Pool:
     """Up to n workers; a worker that dies or exceeds the time limit on a job is killed
     (process group) and a fresh one takes its slot for the remaining jobs."""
 
-    def __init__(self, run_dir, n, timeout, course):
+    def __init__(self, run_dir, n, timeout, course, sandboxed=True):
         self.run_dir, self.n, self.timeout, self.course = run_dir, n, timeout, course
+        self.sandboxed = "1" if sandboxed else "0"
         self.slots = [None] * n
         self.spawned = 0
 
@@ -223,7 +279,7 @@ class _Pool:
         for i in range(self.n):
             if self.slots[i] is None:
                 self.spawned += 1
-                self.slots[i] = _Worker(self.run_dir, self.spawned, self.course)
+                self.slots[i] = _Worker(self.run_dir, self.spawned, self.course, self.sandboxed)
 
     def run(self, jobs, on_result, before_send=None):
         """Run ``jobs``; ``on_result(job, result_or_None, reason)`` as each one ends.
@@ -238,7 +294,7 @@ class _Pool:
             while pending and (slots[i] is None or slots[i].job is None):
                 if slots[i] is None:
                     self.spawned += 1
-                    slots[i] = _Worker(self.run_dir, self.spawned, self.course)
+                    slots[i] = _Worker(self.run_dir, self.spawned, self.course, self.sandboxed)
                 job = pending.pop(0)
                 if before_send:
                     before_send(job)
@@ -289,17 +345,23 @@ class _Pool:
 # =======================================================================================
 # merging a private gradebook into the course's
 # =======================================================================================
-def _merge(main_url, job_url, assignment, student):
-    """Copy one submission's automatic scores and comments from the job's gradebook."""
+def _merge(main_url, job_url, assignment, student, cells):
+    """Copy one submission's automatic scores and comments from the job's gradebook.
+
+    Only cells the instructor made (``cells``: :func:`~lelib.grading.instructor.instructor_cells`)
+    are copied, only their automatic part: a manual grade is never touched.
+    """
     from nbgrader.api import Gradebook
     with Gradebook(job_url) as jgb:
         sub = jgb.find_submission(assignment, student)
         data = {"timestamp": sub.timestamp, "notebooks": {}}
         for nb in sub.notebooks:
+            mine = cells.get(nb.name, {})
             data["notebooks"][nb.name] = {
                 "penalty": nb.late_submission_penalty,
-                "grades": {g.name: (g.auto_score, g.needs_manual_grade) for g in nb.grades},
-                "comments": {c.name: c.auto_comment for c in nb.comments},
+                "grades": {g.name: (g.auto_score, g.needs_manual_grade) for g in nb.grades
+                           if mine.get(g.name, {}).get("grade")},
+                "comments": {c.name: c.auto_comment for c in nb.comments if c.name in mine},
             }
         st = jgb.find_student(student)
         who = {k: getattr(st, k) for k in ("first_name", "last_name", "email", "lms_user_id")}
@@ -344,7 +406,7 @@ def _reason(res):
 # the command
 # =======================================================================================
 def grade(assignment, course_dir="assignments", *, workers=None, timeout=600.0, students=None,
-          force=False, feedback=True, export=True, out=None):
+          force=False, feedback=True, export=True, out=None, sandbox=True):
     """Autograde, give feedback on and export one assignment of an nbgrader course.
 
     Parameters
@@ -358,10 +420,20 @@ def grade(assignment, course_dir="assignments", *, workers=None, timeout=600.0, 
     feedback, export : run ``generate_feedback`` / write ``grades.csv`` and
         ``grades-cells.csv`` (per cell) in the course directory
     out : stream for progress lines (default stdout)
+    sandbox : run every submission's kernel in its own sandbox (:mod:`lelib.grading.sandbox`);
+        without it (``False``, ``--no-sandbox``) a submission runs with the grader's rights
 
     Returns
     -------
     GradeReport
+
+    Raises
+    ------
+    SandboxUnavailable
+        ``sandbox`` is on but bubblewrap is missing or cannot work here (the message says
+        how to install it)
+    GradebookTampered
+        the gradebook holds something nbgrader does not create (nothing is graded)
     """
     out = out or sys.stdout
     t_start = time.monotonic()
@@ -378,19 +450,63 @@ def grade(assignment, course_dir="assignments", *, workers=None, timeout=600.0, 
     if not timeout > 0:
         raise ValueError("--timeout: must be a positive number of seconds")
 
+    if sandbox:
+        from .sandbox import require
+        require()
+
     # the workers import nbgrader while this process does the same and lists the class
-    run_dir = tempfile.mkdtemp(prefix="lelib-grade-")
-    os.makedirs(os.path.join(run_dir, "runtime"), exist_ok=True)
-    pool = _Pool(run_dir, workers, timeout, course_dir)
+    with _stopped_by_signals():
+        run_dir = tempfile.mkdtemp(prefix="lelib-grade-")
+        try:
+            os.makedirs(os.path.join(run_dir, "runtime"), exist_ok=True)
+            pool = _Pool(run_dir, workers, timeout, course_dir, sandboxed=sandbox)
+            try:
+                pool.prestart()
+                return _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, force,
+                              feedback, export, out, t_start)
+            except BaseException:         # Ctrl-C, SIGTERM, SIGHUP: no worker or kernel left behind
+                _ignore_signals()
+                pool.close(now=True)
+                raise
+        finally:
+            _ignore_signals()             # a second signal must not cut the clean-up short
+            shutil.rmtree(run_dir, ignore_errors=True)
+
+
+class Stopped(KeyboardInterrupt):
+    """``lelib grade`` was stopped by a signal (SIGINT, SIGTERM or SIGHUP)."""
+
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signum = signum
+
+
+_STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+def _raise_stopped(signum, frame):
+    raise Stopped(signum)
+
+
+def _ignore_signals():
+    if threading.current_thread() is threading.main_thread():
+        for sig in _STOP_SIGNALS:
+            signal.signal(sig, signal.SIG_IGN)
+
+
+@contextlib.contextmanager
+def _stopped_by_signals():
+    """SIGINT, SIGTERM and SIGHUP raise :class:`Stopped` here (then the temporary
+    directory and every worker go); the previous handlers come back afterwards."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {sig: signal.signal(sig, _raise_stopped) for sig in _STOP_SIGNALS}
     try:
-        pool.prestart()
-        return _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, force,
-                      feedback, export, out, t_start)
-    except BaseException:                 # Ctrl-C included: no worker or kernel left behind
-        pool.close(now=True)
-        raise
+        yield
     finally:
-        shutil.rmtree(run_dir, ignore_errors=True)
+        for sig, h in old.items():
+            signal.signal(sig, h)
 
 
 def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, force, feedback, export,
@@ -414,6 +530,13 @@ def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, fo
     except MissingEntry:
         raise ValueError(f"assignment {assignment!r} is not in the gradebook; run "
                          f"'nbgrader generate_assignment {assignment}' in {course_dir} first") from None
+    # before any submission runs: the gradebook is nbgrader's own, a copy is kept, and the
+    # instructor's cells (hidden tests, points) are read into memory for the workers
+    from .gradebook import backup_gradebook, check_gradebook
+    from .instructor import instructor_cells
+    check_gradebook(main_db)
+    backup = backup_gradebook(main_db)
+    cells = instructor_cells(main_url, assignment)
 
     submitted_root = os.path.join(course_dir, cd.submitted_directory)
     found = sorted(s for s in (os.listdir(submitted_root) if os.path.isdir(submitted_root) else [])
@@ -436,7 +559,9 @@ def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, fo
         todo.append(s)
 
     print(f"lelib grade {assignment}: {len(found)} submission(s), {len(todo)} to autograde with "
-          f"{min(workers, max(1, len(todo)))} worker(s), {timeout:g} s each at most", file=out, flush=True)
+          f"{min(workers, max(1, len(todo)))} worker(s), {timeout:g} s each at most, "
+          f"{'each in its own sandbox' if pool.sandboxed == '1' else 'WITHOUT a sandbox'}", file=out, flush=True)
+    print(f"gradebook checked; backup: {os.path.relpath(backup, course_dir)}", file=out, flush=True)
     source_dir = os.path.join(course_dir, cd.source_directory, assignment)
     done = [0]
 
@@ -448,7 +573,8 @@ def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, fo
             shutil.copytree(source_dir, os.path.join(root, cd.source_directory, assignment),
                             ignore=shutil.ignore_patterns("*.ipynb", ".ipynb_checkpoints"))
         return {"id": i, "kind": "autograde", "assignment": assignment, "student": s,
-                "course": course_dir, "root": root, "db_url": f"sqlite:///{root}/gradebook.db"}
+                "course": course_dir, "root": root, "db_url": f"sqlite:///{root}/gradebook.db",
+                "cells": cells}
 
     def copy_db(job):
         _copy_db(main_db, _sqlite_path(job["db_url"]))   # the gradebook as merged so far
@@ -461,13 +587,14 @@ def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, fo
         secs = res["seconds"] if res else time.monotonic() - t_start
         if res is not None and res["success"]:
             try:
-                score, max_score = _merge(main_url, job["db_url"], assignment, s)
+                score, max_score = _merge(main_url, job["db_url"], assignment, s, cells)
                 src = os.path.join(job["root"], cd.autograded_directory, s, assignment)
                 dst = os.path.join(course_dir, cd.autograded_directory, s, assignment)
                 if os.path.isdir(dst):
                     shutil.rmtree(dst)
                 shutil.copytree(src, dst)
-                r = StudentResult(s, "graded", score, max_score, "", secs)
+                notes = CellNotes(**{k: tuple(v) for k, v in (res.get("cells") or {}).items()})
+                r = StudentResult(s, "graded", score, max_score, "", secs, cells=notes)
             except Exception as e:
                 r = StudentResult(s, "failed", message=f"merging the grades failed: {e}", seconds=secs)
         else:
@@ -532,6 +659,8 @@ def _progress(out, k, n, r):
     w = len(str(n))
     if r.status == "graded":
         line = f"[{k:>{w}}/{n}] {r.student:<16} {_fmt(r.score):>6} / {_fmt(r.max_score):<6} ({r.seconds:.1f} s)"
+        if r.cells:
+            line += f"  {r.cells.text()}"
     else:
         line = f"[{k:>{w}}/{n}] {r.student:<16} FAILED: {r.message}"
     print(line, file=out, flush=True)
@@ -542,6 +671,16 @@ def _summary(out, report):
     sk = sum(r.status == "skipped" for r in report.results.values())
     f = len(report.failed)
     print(f"done in {report.seconds:.1f} s: {g} graded, {sk} skipped, {f} failed", file=out, flush=True)
+    noted = [r for r in report.results.values() if r.cells]
+    if noted:
+        total = CellNotes(*(tuple(x for r in noted for x in getattr(r.cells, k))
+                            for k in ("restored", "ignored", "unverifiable")))
+        print(f"cells not taken as submitted: {total.text()} —", file=out, flush=True)
+        for r in noted:
+            what = "; ".join(f"{label} {', '.join(ids)}" for label, ids in
+                             (("restored", r.cells.restored), ("ignored", r.cells.ignored),
+                              ("could not verify (0 points)", r.cells.unverifiable)) if ids)
+            print(f"  {r.student}: {what}", file=out, flush=True)
     for r in report.failed:
         print(f"  {r.student}: {r.message} — nothing in the gradebook was changed for this student",
               file=out, flush=True)
@@ -562,16 +701,27 @@ def register(subparsers):
     p.add_argument("--force", action="store_true", help="regrade submissions already autograded")
     p.add_argument("--no-feedback", action="store_true", help="skip generate_feedback")
     p.add_argument("--no-export", action="store_true", help="skip the CSV export")
+    p.add_argument("--no-sandbox", action="store_true",
+                   help="run the submissions' kernels WITHOUT a sandbox (they get your rights: they can "
+                        "read the hidden tests and change the gradebook); only for trusted submissions")
     p.set_defaults(func=_cmd_grade)
 
 
 def _cmd_grade(args):
+    from .sandbox import SandboxUnavailable
     try:
         grade(args.assignment, args.course_dir, workers=args.workers, timeout=args.timeout,
               students=args.student, force=args.force, feedback=not args.no_feedback,
-              export=not args.no_export)
-    except KeyboardInterrupt:
-        print("lelib grade: interrupted; the submissions finished so far are in the gradebook",
+              export=not args.no_export, sandbox=not args.no_sandbox)
+    except SandboxUnavailable as e:
+        print(f"lelib grade: error: no sandbox for the submissions' code: {e}. Without it a submission "
+              "runs with your rights (it can read the hidden tests and rewrite the gradebook); nothing "
+              "was graded. Install it, or pass --no-sandbox to grade trusted submissions anyway.",
               file=sys.stderr)
-        return 130
+        return 2
+    except KeyboardInterrupt as e:
+        name = signal.Signals(e.signum).name if isinstance(e, Stopped) else "SIGINT"
+        print(f"lelib grade: stopped ({name}); the submissions finished so far are in the gradebook, "
+              "the temporary files are removed", file=sys.stderr)
+        return 128 + (e.signum if isinstance(e, Stopped) else signal.SIGINT)
     return 0

@@ -14,8 +14,9 @@ after
 * silencing warnings (``PYTHONWARNINGS=ignore``): anything on stderr in a test cell
   would cost points in nbgrader's own scoring.
 
-It is launched by :class:`lelib.grading.kernelmanager.GradingKernelManager`; it is not a
-sandbox (the kernel still runs as the grading user — see assignments/README.md).
+It is launched by :class:`lelib.grading.kernelmanager.GradingKernelManager`, inside the
+submission's sandbox (:mod:`lelib.grading.sandbox`) unless sandboxing is off (``lelib grade
+--no-sandbox``, or bubblewrap missing under plain ``nbgrader autograde``).
 
 **Warm kernels** (``lelib grade``): ``python -m lelib.grading.kernel zygote SOCKET``
 starts a *zygote* that imports ipykernel, sympy, numpy and lelib once and then forks
@@ -23,7 +24,11 @@ one fresh kernel per request.  The kernel manager launches ``lelib/grading/proxy
 instead of a whole interpreter: the proxy asks the zygote for a kernel, forwards
 signals to it (interrupts) and exits with it; when the proxy is killed the zygote kills
 the kernel.  Every kernel is a fresh child of a process that never ran student code,
-so nothing leaks from one submission to the next — only the imports are saved.
+so nothing leaks from one submission to the next — only the imports are saved.  Sandboxed,
+the launcher (:mod:`lelib.grading.sandbox`) starts the submission's sandbox first and asks
+the zygote for a kernel *inside* it: the forked child enters the sandbox's namespaces
+before it becomes the kernel, so each submission keeps a sandbox and a PID namespace of
+its own at the speed of a fork.
 """
 from __future__ import annotations
 
@@ -136,31 +141,48 @@ PRELOAD = ("ipykernel.kernelapp", "ipykernel.ipkernel", "ipykernel.debugger",
 PROXY = os.path.join(os.path.dirname(os.path.abspath(__file__)), "proxy.py")
 
 
-def _child(conn_fds, request, zygote):
-    """In the forked child: become a fresh grading kernel for ``request``."""
+def _child(conn_fds, request, zygote, stdio=None):
+    """In the forked child: become a fresh grading kernel for ``request`` (never returns).
+
+    A request with a ``sandbox`` (:meth:`lelib.grading.sandbox.Sandbox.spec`) first enters
+    that submission's sandbox — its namespaces, its uid, its limits, ``/box/work`` — with
+    ``stdio`` as its stdout/stderr; the others run here, limited, in ``cwd``.
+    """
     import random
     import signal
-    for fd in conn_fds:
+    import traceback
+    try:
+        for fd in conn_fds:
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        boxed = "sandbox" in request
+        if boxed:
+            from . import sandbox
+            sandbox.enter(request["sandbox"], stdio=stdio)
+        else:
+            os.setsid()                             # its own group: kill takes its children too
+            os.chdir(request["cwd"])
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGCHLD, signal.SIGPIPE):
+            signal.signal(sig, signal.SIG_DFL)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        os.environ.clear()
+        os.environ.update(request["env"])
+        random.seed()                               # not the zygote's sequence
+        sys.modules["numpy"].random.seed()
+        if not boxed:                               # in a sandbox: its PID namespace and limits
+            os.environ["JPY_PARENT_PID"] = str(zygote)   # ipykernel watches its real parent
+            apply_limits()
+            _die_with_parent(zygote)
+        sys.argv = ["lelib-grading-kernel"] + list(request["argv"])
+        from ipykernel import kernelapp
+        kernelapp.launch_new_instance(argv=list(request["argv"]))
+    except BaseException:
         try:
-            os.close(fd)
+            os.write(2, f"lelib grading kernel: could not start:\n{traceback.format_exc()}".encode())
         except OSError:
             pass
-    os.setsid()                                     # its own group: kill takes its children too
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGCHLD, signal.SIGPIPE):
-        signal.signal(sig, signal.SIG_DFL)
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    os.chdir(request["cwd"])
-    os.environ.clear()
-    os.environ.update(request["env"])
-    os.environ["JPY_PARENT_PID"] = str(zygote)      # ipykernel watches its real parent
-    random.seed()                                   # not the zygote's sequence
-    sys.modules["numpy"].random.seed()
-    apply_limits()
-    _die_with_parent(zygote)
-    sys.argv = ["lelib-grading-kernel"] + list(request["argv"])
-    from ipykernel import kernelapp
-    try:
-        kernelapp.launch_new_instance(argv=list(request["argv"]))
     finally:
         os._exit(0)
 
@@ -190,20 +212,28 @@ def serve_zygote(path):
         for s in ready:
             if s is srv:
                 conn, _ = srv.accept()
-                buf = b""
+                buf, fds = b"", []
                 while not buf.endswith(b"\n"):
-                    chunk = conn.recv(1 << 16)
+                    chunk, got, _, _ = socket.recv_fds(conn, 1 << 16, 4)
+                    fds += got
                     if not chunk:
                         break
                     buf += chunk
                 try:
                     request = json.loads(buf)
                 except ValueError:
+                    request = None
+                if not isinstance(request, dict):
                     conn.close()
+                    for fd in fds:
+                        os.close(fd)
                     continue
                 pid = os.fork()
                 if pid == 0:
-                    _child([srv.fileno(), conn.fileno()] + [c.fileno() for c in kids], request, me)
+                    _child([srv.fileno(), conn.fileno()] + [c.fileno() for c in kids] + fds[1:], request, me,
+                           stdio=fds[0] if fds else None)
+                for fd in fds:                      # the kernel's output pipe: the child's now
+                    os.close(fd)
                 kids[conn] = pid
                 conn.sendall(json.dumps({"pid": pid}).encode() + b"\n")
             else:                                   # the proxy went away: so does its kernel
@@ -237,17 +267,19 @@ def _kill_group(pid):
             continue
 
 
-def start_zygote(directory, wait=True):
+def start_zygote(directory, wait=True, env=None):
     """Start a zygote whose socket lives in ``directory``; returns (Popen, socket path).
 
     ``wait=False`` returns at once (see :func:`wait_zygote`): it preloads meanwhile.
+    ``env``: its environment (default this process's) — a sandboxed kernel forked from it
+    can read it in ``/proc/self/environ``, so ``lelib grade`` gives it a kernel's only.
     """
     import subprocess
     import tempfile
     path = os.path.join(directory, "zygote.sock")
     if len(path) > 100:                             # AF_UNIX path limit
         path = os.path.join(tempfile.mkdtemp(prefix="lz", dir="/tmp"), "z.sock")
-    proc = subprocess.Popen([sys.executable, "-m", _MODULE, "zygote", path])
+    proc = subprocess.Popen([sys.executable, "-m", _MODULE, "zygote", path], env=env, cwd="/")
     if wait:
         wait_zygote(proc, path)
     return proc, path

@@ -1,6 +1,6 @@
 """nbgrader preprocessors that make the course's scores trustworthy, one per module as in
 nbgrader's own ``preprocessors/``: :class:`SafeExecute`, :class:`VerifyAnswers`,
-:class:`DeduplicateCells`, :class:`RestoreCells`.  Configured in the course's
+:class:`DeduplicateCells`, :class:`RestoreMetadata`, :class:`RestoreCells`.  Configured in the course's
 ``nbgrader_config.py``; plain ``nbgrader autograde`` and ``lelib grade`` run the same pipeline.
 """
 from __future__ import annotations
@@ -9,8 +9,9 @@ from ..export import CellCsvExportPlugin
 from ..kernelmanager import GradingKernelManager
 from .deduplicatecells import DeduplicateCells
 from .restorecells import RestoreCells
+from .restoremetadata import RestoreMetadata
 from .safeexecute import SafeExecute
 from .verifyanswers import VerifyAnswers, submitted_names
 
-__all__ = ["GradingKernelManager", "SafeExecute", "VerifyAnswers", "RestoreCells", "DeduplicateCells",
-           "CellCsvExportPlugin", "submitted_names"]
+__all__ = ["GradingKernelManager", "SafeExecute", "VerifyAnswers", "RestoreMetadata", "RestoreCells",
+           "DeduplicateCells", "CellCsvExportPlugin", "submitted_names"]

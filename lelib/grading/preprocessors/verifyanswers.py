@@ -1,11 +1,16 @@
 """VerifyAnswers — the verdict of every autograded test cell, computed outside the student's kernel.
 
 The hidden line ``submit_answer(name, value)`` of the instructor's test (read from the
-gradebook, never from the submission) names the answers the cell grades; the kernel's output
+gradebook before the notebook ran, :mod:`lelib.grading.instructor`, never from the submission)
+names the answers the cell grades; the kernel's output
 only supplies the serialized answers (:mod:`lelib.grading.answers`), which are rebuilt safely and
 checked by :mod:`lelib.teach.checker` in this process.  The cell's outputs are replaced by the
 verdict — no kernel traceback, hidden test line or reference reaches the feedback — so redefining
 ``lelib``, the checker, ``sympy``, builtins or IPython inside the submission cannot raise a score.
+
+A test cell whose source hands no answer to the grader has no verdict that can be computed
+outside the kernel: it scores 0, says so in its output, and is logged with the marker
+:data:`UNVERIFIABLE` (``lelib grade`` reports it) — nothing is ever scored from the kernel.
 """
 from __future__ import annotations
 
@@ -13,17 +18,18 @@ import json
 import re
 
 import nbformat
-from nbgrader import utils as nbutils
-from nbgrader.api import Gradebook
 from nbgrader.preprocessors import NbGraderPreprocessor
 from traitlets import Bool, Float
 
 from ...teach import checker
 from ...teach.checker.timelimit import Timeout, time_limit
 from .. import answers
+from ..instructor import cells_of
 from .outputs import error_output
 
-__all__ = ["VerifyAnswers", "submitted_names"]
+__all__ = ["VerifyAnswers", "submitted_names", "UNVERIFIABLE"]
+
+UNVERIFIABLE = "lelib-unverifiable-cell"
 
 _SUBMIT = re.compile(r"""submit_answer\(\s*(['"])([A-Za-z][A-Za-z0-9_]*)\1""")
 
@@ -37,9 +43,6 @@ def submitted_names(source):
     return seen
 
 
-# errors of cells that ran away; they are not re-run after a restart
-
-
 class VerifyAnswers(NbGraderPreprocessor):
     """Score autograded test cells from their submitted answers, checked outside the kernel."""
 
@@ -51,11 +54,9 @@ class VerifyAnswers(NbGraderPreprocessor):
 
     def preprocess(self, nb, resources):
         notebook_id = resources["nbgrader"]["notebook"]
-        assignment_id = resources["nbgrader"]["assignment"]
-        with Gradebook(resources["nbgrader"]["db_url"]) as gb:
-            src = gb.find_notebook(notebook_id, assignment_id)
-            self._sources = {c.name: c.source for c in src.source_cells}
-            expected = {c.name for c in src.solution_cells} | {c.name for c in src.grade_cells}
+        cells = self._cells = cells_of(resources)
+        self._sources = {name: c["source"] for name, c in cells.items()}
+        expected = {name for name, c in cells.items() if c["solution"] or c["grade"]}
         present = {(c.metadata.get("nbgrader") or {}).get("grade_id") for c in nb.cells} - {None}
         self._missing = sorted(expected - present)
         if self._missing:
@@ -65,13 +66,17 @@ class VerifyAnswers(NbGraderPreprocessor):
         return super().preprocess(nb, resources)
 
     def preprocess_cell(self, cell, resources, index):
-        if not (cell.cell_type == "code" and nbutils.is_grade(cell) and not nbutils.is_solution(cell)):
+        # a test cell is one the instructor made (the submission's metadata is not asked)
+        gid = (cell.metadata.get("nbgrader") or {}).get("grade_id")
+        ref = self._cells.get(gid) if isinstance(gid, str) else None
+        if not (cell.cell_type == "code" and ref and ref["grade"] and not ref["solution"]):
             return cell, resources
-        gid = cell.metadata.nbgrader["grade_id"]
         names = submitted_names(self._sources.get(gid, ""))
         if not names:
-            self.log.warning("test cell %s hands no answer to the grader: it is scored from the "
-                             "student's kernel (not tamper-proof)", gid)
+            self.log.warning("%s %s: the instructor's test hands no answer to the grader; its verdict "
+                             "cannot be computed outside the kernel, so it scores 0", UNVERIFIABLE, gid)
+            cell.outputs = [error_output("AssertionError", "this test cell could not be checked by the "
+                                         "grader (it hands no answer over); 0 points — ask the instructor")]
             return cell, resources
         stdout = "".join(o.get("text", "") for o in cell.outputs
                          if o.output_type == "stream" and o.get("name") == "stdout")

@@ -1,5 +1,6 @@
-"""lelib.cell_guard.RestoreMetadata: tampered nbgrader metadata costs only the tampered
-cells; real nbgrader autograde on a temporary course with the reference answers."""
+"""RestoreMetadata (lelib.grading.preprocessors): tampered nbgrader metadata costs only the
+tampered cells; real ``nbgrader autograde`` with the course's nbgrader_config.py on a
+temporary course, every submission with the reference answers and one tampering."""
 import os
 import re
 import shutil
@@ -49,13 +50,7 @@ def graded(tmp_path_factory):
     course = str(tmp / "course")
     os.makedirs(os.path.join(course, "source"))
     shutil.copytree(os.path.join(ROOT, "assignments", "source", A), os.path.join(course, "source", A))
-    with open(os.path.join(ROOT, "assignments", "nbgrader_config.py")) as fh:
-        cfg = fh.read()
-    cfg += ("\nfrom lelib.cell_guard import RestoreMetadata\n"
-            "c.Autograde.sanitize_preprocessors = [ClearOutput, DeduplicateCells, RestoreMetadata, "
-            "OverwriteKernelspec, RestoreCells, CheckCellMetadata]\n")
-    with open(os.path.join(course, "nbgrader_config.py"), "w") as fh:
-        fh.write(cfg)
+    shutil.copy(os.path.join(ROOT, "assignments", "nbgrader_config.py"), course)
     home = str(tmp / "home")
     env = dict(os.environ, HOME=home, JUPYTER_RUNTIME_DIR=f"{home}/.runtime", IPYTHONDIR=f"{home}/.ipython",
                LELIB_EXCHANGE=str(tmp / "exchange"), PYTHONWARNINGS="ignore",

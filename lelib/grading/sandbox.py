@@ -47,8 +47,8 @@ sandbox and PID namespace of its own; only the imports are shared.
 Run as root (the grader's uid change needs it).  This module uses the standard library
 only: the launcher runs it with ``python -S``.
 
-    python -S sandbox.py kernel [--zygote SOCKET] [--limits JSON] [--hide PATH ...]
-                                -f HOST_CONNECTION_FILE -- KERNEL_ARGV ...
+    python -S lelib/grading/sandbox.py kernel [--zygote SOCKET] [--limits JSON] [--hide PATH ...]
+                                              -f HOST_CONNECTION_FILE -- KERNEL_ARGV ...
 """
 from __future__ import annotations
 
@@ -68,10 +68,13 @@ import traceback
 from dataclasses import asdict, dataclass
 
 __all__ = ["Limits", "Sandbox", "SandboxUnavailable", "unavailable_reason", "require", "start",
-           "enter", "submission_files", "readonly_paths", "kernel_env", "INSTALL_HINT"]
+           "enter", "launch_kernel", "submission_files", "readonly_paths", "kernel_env", "INSTALL_HINT",
+           "LAUNCHER"]
 
 BOX, WORK, TMP, HOME, RUN = "/box", "/box/work", "/box/tmp", "/box/home", "/box/run"
 CONNECTION = RUN + "/connection.json"
+#: the launcher a kernel manager starts (``python -S LAUNCHER kernel ...``): this file
+LAUNCHER = os.path.abspath(__file__)
 INSIDE_UID = 1000                 # the sandbox user as the kernel sees itself
 UID_BASE = 1 << 30                # + the launcher's pid: unique among live sandboxes, owns no file
 INSTALL_HINT = ("install bubblewrap: 'apt-get install bubblewrap' (Debian/Ubuntu), "
@@ -222,7 +225,7 @@ def readonly_paths(packages=(), interpreters=()):
     for p in sys.path:
         if os.path.basename(p) in ("site-packages", "dist-packages"):
             add(p)
-    add(os.path.dirname(os.path.abspath(__file__)))                    # lelib
+    add(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))   # lelib (this is lelib/grading)
     import importlib.util
     for name in packages:
         try:
@@ -676,38 +679,6 @@ def _forward_and_wait(child):
     os._exit(code if code >= 0 else 128 - code)
 
 
-def become_kernel(request, stdio=None, close_fds=()):
-    """In a warm-kernel zygote's forked child: enter the request's sandbox and run
-    ipykernel there, with the modules the zygote imported (never returns).
-
-    ``request`` is what the launcher sends: ``argv`` (ipykernel's arguments), ``env``
-    and ``sandbox`` (:meth:`Sandbox.spec`).
-    """
-    try:
-        for fd in close_fds:
-            try:
-                os.close(fd)
-            except OSError:
-                pass
-        enter(request["sandbox"], stdio=stdio)
-        os.environ.clear()
-        os.environ.update(request["env"])
-        import random
-        random.seed()                                   # not the zygote's sequence
-        if "numpy" in sys.modules:
-            sys.modules["numpy"].random.seed()
-        sys.argv = ["lelib-grading-kernel"] + list(request["argv"])
-        from ipykernel import kernelapp
-        kernelapp.launch_new_instance(argv=list(request["argv"]))
-    except BaseException:
-        try:
-            os.write(2, f"lelib sandbox: the kernel could not start:\n{traceback.format_exc()}".encode())
-        except OSError:
-            pass
-    finally:
-        os._exit(0)
-
-
 # =======================================================================================
 # the launcher: the process a kernel manager starts
 # =======================================================================================
@@ -868,11 +839,11 @@ def _supervise(pid, box, sockets, out_r, limits, log, zygote_file, cap=1 << 20):
 
 def main(argv=None):
     """``python -S sandbox.py kernel ... -f CONNECTION -- KERNEL_ARGV``."""
-    import argparse
     argv = sys.argv[1:] if argv is None else argv
     if "--" not in argv:
         print("usage: sandbox.py kernel [options] -f CONNECTION_FILE -- KERNEL_ARGV", file=sys.stderr)
         return 2
+    import argparse
     i = argv.index("--")
     p = argparse.ArgumentParser(prog="sandbox.py")
     p.add_argument("command", choices=["kernel"])
@@ -881,6 +852,11 @@ def main(argv=None):
     p.add_argument("--limits", default="{}", help="JSON of Limits fields")
     p.add_argument("--hide", action="append", default=[])
     args = p.parse_args(argv[:i])
+    # the launcher dies with the kernel manager that started it, and takes the sandbox along
+    _libc().prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    parent = os.environ.get("JPY_PARENT_PID", "")
+    if parent.isdigit() and os.getppid() != int(parent):
+        return 1
     try:
         limits = Limits(**json.loads(args.limits))
     except (TypeError, ValueError) as e:

@@ -1,4 +1,4 @@
-"""lelib.gradebook_guard: a gradebook is nbgrader's own or it is refused; backups rotate."""
+"""lelib.grading.gradebook: a gradebook is nbgrader's own or it is refused; backups rotate."""
 import os
 import shutil
 import sqlite3
@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from lelib.gradebook_guard import GradebookTampered, backup_gradebook, check_gradebook, gradebook_problems
+from lelib.grading.gradebook import GradebookTampered, backup_gradebook, check_gradebook, gradebook_problems
 
 
 @pytest.fixture(scope="module")
