@@ -216,15 +216,19 @@ def test_safe_execute_survives_hangs_crashes_and_hogs(tmp_path, warm, request, m
 
 
 @pytest.mark.slow
-def test_warm_kernels_are_fresh_and_die_with_their_proxy(zygote, tmp_path):
-    """Each forked kernel starts clean (no state, own random stream) and dies when killed."""
+@pytest.mark.parametrize("sandboxed", ["0", "1"], ids=["proxy", "sandbox"])
+def test_warm_kernels_are_fresh_and_die_with_their_proxy(zygote, tmp_path, sandboxed, monkeypatch):
+    """Each forked kernel starts clean (no state, own random stream) and dies when killed —
+    through the proxy (no sandbox) or the sandbox launcher."""
     import asyncio
-    from lelib.grading import kernel
+    from lelib.grading import kernel, sandbox
     from lelib.grading.preprocessors import GradingKernelManager
+    monkeypatch.setenv("LELIB_SANDBOX", sandboxed)
 
     async def one():
         km = GradingKernelManager(kernel_name="python3")
-        assert km.kernel_spec.argv[2] == kernel.PROXY and os.path.exists(kernel.PROXY)
+        launcher = sandbox.LAUNCHER if sandboxed == "1" else kernel.PROXY
+        assert km.kernel_spec.argv[2] == launcher and os.path.exists(launcher)
         await km.start_kernel(cwd=str(tmp_path))
         kc = km.client()
         kc.start_channels()
@@ -250,19 +254,48 @@ def test_warm_kernels_are_fresh_and_die_with_their_proxy(zygote, tmp_path):
                 break
             time.sleep(0.1)
         assert kernels() == []
+    cwd = sandbox.WORK if sandboxed == "1" else str(tmp_path)
     for words in seen:
-        assert words[0] == "None" and words[1] == "True" and words[3] == "1" and words[4] == str(tmp_path)
+        assert words[0] == "None" and words[1] == "True" and words[3] == "1" and words[4] == cwd
     assert seen[0][2] != seen[1][2]
 
 
 def test_grading_kernel_manager_launches_the_limited_kernel(monkeypatch):
     monkeypatch.delenv("LELIB_KERNEL_ZYGOTE", raising=False)
+    monkeypatch.setenv("LELIB_SANDBOX", "0")
     from lelib.grading.preprocessors import GradingKernelManager
     km = GradingKernelManager(kernel_name="python3")
     spec = km.kernel_spec
-    assert spec.argv[:3] == [sys.executable, "-m", "lelib.grading.kernel"]
+    assert spec.argv[:3] == [sys.executable, "-m", "lelib.grading.kernel"] and km.transport == "tcp"
     assert spec.env["LELIB_GRADING"] == "1" and spec.env["PYTHONWARNINGS"] == "ignore"
     assert spec.env["LELIB_KERNEL_MEMORY_MB"] == "4096"
+
+
+def test_grading_kernel_manager_launches_it_in_a_sandbox(monkeypatch, tmp_path):
+    """Sandboxed (the default where bubblewrap works, required by lelib grade): the launcher
+    with the limits, the paths to hide, the kernel's command; ZMQ over ipc."""
+    import json
+    from traitlets.config import Config
+    from lelib.grading import sandbox
+    from lelib.grading.preprocessors import GradingKernelManager
+    monkeypatch.delenv("LELIB_KERNEL_ZYGOTE", raising=False)
+    monkeypatch.setenv("LELIB_SANDBOX", "1")
+    cfg = Config()
+    cfg.CourseDirectory.root = str(tmp_path)
+    cfg.GradingKernelManager.process_limit = 64
+    km = GradingKernelManager(kernel_name="python3", config=cfg)
+    argv = km.kernel_spec.argv
+    assert argv[:4] == [sys.executable, "-S", sandbox.LAUNCHER, "kernel"]
+    assert argv[argv.index("--") + 1:] == [sys.executable, "-m", "lelib.grading.kernel", "-f", "{connection_file}"]
+    limits = json.loads(argv[argv.index("--limits") + 1])
+    assert limits["processes"] == 64 and limits["memory_mb"] == 4096
+    assert argv[argv.index("--hide") + 1] == str(tmp_path)
+    assert km.transport == "ipc"
+    import asyncio
+    asyncio.run(km.pre_start_kernel())               # the connection file, the sockets' place
+    assert os.path.isdir(os.path.dirname(km.ip)) and len(km.ip) < 80
+    asyncio.run(km.cleanup_resources())
+    assert not os.path.exists(os.path.dirname(km.ip))
 
 
 def test_submitted_names_reads_the_instructor_source():

@@ -56,12 +56,18 @@ class GradingKernelManager(AsyncKernelManager):
         self.sandboxed = mode != "off"
         self._ipc_dir = None
         if self.sandboxed:
+            self.transport = "ipc"
+
+    async def _async_pre_start_kernel(self, **kw):
+        if self.sandboxed and self._ipc_dir is None:  # where the links to its sockets go
             base = os.environ.get("LELIB_RUN_DIR") or tempfile.gettempdir()
             if len(base) > 60:                         # AF_UNIX paths are short
                 base = "/tmp"
             self._ipc_dir = tempfile.mkdtemp(prefix="lelib-k-", dir=base)
-            self.transport = "ipc"
             self.ip = os.path.join(self._ipc_dir, "k")
+        return await super()._async_pre_start_kernel(**kw)
+
+    pre_start_kernel = _async_pre_start_kernel
 
     def limits(self):
         """The :class:`~lelib.grading.sandbox.Limits` of this manager's kernels."""
