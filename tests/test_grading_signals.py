@@ -1,0 +1,107 @@
+"""``lelib grade`` stopped by SIGTERM, SIGHUP or Ctrl-C (SIGINT) in the middle of a batch:
+it exits with 128 + the signal, its temporary directory (copies of the submissions and of
+the hidden tests) is gone, and no worker, zygote, launcher or sandboxed kernel survives."""
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import nbformat
+import pytest
+
+from lelib.grading import sandbox as sb
+
+pytestmark = pytest.mark.slow
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+A = "ps3-coefficients"
+
+
+def _env(tmp):
+    home = os.path.join(tmp, "home")
+    env = dict(os.environ, HOME=home, JUPYTER_RUNTIME_DIR=f"{home}/.runtime", IPYTHONDIR=f"{home}/.ipython",
+               LELIB_EXCHANGE=os.path.join(tmp, "exchange"), LELIB_CELL_TIMEOUT="60", PYTHONWARNINGS="ignore",
+               PATH=os.path.dirname(sys.executable) + os.pathsep + os.environ.get("PATH", ""))
+    env.pop("LELIB_GRADING", None)
+    return env
+
+
+@pytest.fixture(scope="module")
+def generated(tmp_path_factory):
+    """A course with ps3-coefficients generated and three submissions that sleep in m111."""
+    tmp = str(tmp_path_factory.mktemp("signals"))
+    course = os.path.join(tmp, "course")
+    os.makedirs(os.path.join(course, "source"))
+    shutil.copy(os.path.join(ROOT, "assignments", "nbgrader_config.py"), course)
+    shutil.copytree(os.path.join(ROOT, "assignments", "source", A), os.path.join(course, "source", A))
+    subprocess.run([os.path.join(os.path.dirname(sys.executable), "nbgrader"), "generate_assignment", A],
+                   cwd=course, env=_env(tmp), check=True, capture_output=True)
+    rel = nbformat.read(os.path.join(course, "release", A, f"{A}.ipynb"), 4)
+    for k in range(3):
+        nb = nbformat.from_dict(rel)
+        for c in nb.cells:
+            if c.metadata["nbgrader"]["grade_id"] == "answer_m111":
+                c.source = "import time\ntime.sleep(40)\nm111 = 0"
+        d = os.path.join(course, "submitted", f"s{k}", A)
+        os.makedirs(d)
+        nbformat.write(nb, os.path.join(d, f"{A}.ipynb"))
+    return course
+
+
+def _pids_mentioning(text):
+    out = []
+    for p in os.listdir("/proc"):
+        if p.isdigit() and int(p) != os.getpid():
+            try:
+                with open(f"/proc/{p}/cmdline", "rb") as fh:
+                    cmd = fh.read()
+                with open(f"/proc/{p}/environ", "rb") as fh:
+                    env = fh.read()
+            except OSError:
+                continue
+            if text.encode() in cmd or text.encode() in env:
+                out.append(int(p))
+    return out
+
+
+def _sandbox_pids():
+    out = set()
+    for p in os.listdir("/proc"):
+        if p.isdigit():
+            try:
+                with open(f"/proc/{p}/status") as fh:
+                    uid = next(int(ln.split()[1]) for ln in fh if ln.startswith("Uid:"))
+            except (OSError, StopIteration):
+                continue
+            if uid >= sb.UID_BASE:
+                out.add(int(p))
+    return out
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT], ids=lambda s: s.name)
+def test_a_signal_stops_the_run_and_leaves_nothing(generated, tmp_path, sig):
+    course = str(tmp_path / "course")
+    shutil.copytree(generated, course)
+    tmp = str(tmp_path / "tmp")
+    os.makedirs(tmp)
+    env = dict(_env(str(tmp_path)), TMPDIR=tmp)
+    before = _sandbox_pids()
+    proc = subprocess.Popen([sys.executable, "-m", "lelib", "grade", A, "--course-dir", course, "--workers", "2"],
+                            cwd=course, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # wait until the submissions' kernels run (sandboxed processes of this run exist)
+    deadline = time.monotonic() + 120
+    while not (_sandbox_pids() - before) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    assert _sandbox_pids() - before, "no kernel started"
+    assert [d for d in os.listdir(tmp) if d.startswith("lelib-grade-")]
+    time.sleep(1.0)
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + sig, (out, err)
+    assert f"stopped ({sig.name})" in err and err.count("\n") == 1, err
+    time.sleep(1.0)
+    assert os.listdir(tmp) == []                                   # the run directory is gone
+    assert _pids_mentioning(tmp) == []                             # workers, zygotes, launchers
+    assert _sandbox_pids() - before == set()                       # every kernel and its children
