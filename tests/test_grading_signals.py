@@ -1,6 +1,7 @@
 """``lelib grade`` stopped by SIGTERM, SIGHUP or Ctrl-C (SIGINT) in the middle of a batch:
 it exits with 128 + the signal, its temporary directory (copies of the submissions and of
 the hidden tests) is gone, and no worker, zygote, launcher or sandboxed kernel survives."""
+import glob
 import os
 import shutil
 import signal
@@ -87,7 +88,7 @@ def test_a_signal_stops_the_run_and_leaves_nothing(generated, tmp_path, sig):
     tmp = str(tmp_path / "tmp")
     os.makedirs(tmp)
     env = dict(_env(str(tmp_path)), TMPDIR=tmp)
-    before = _sandbox_pids()
+    before, ipc_before = _sandbox_pids(), set(glob.glob("/tmp/lelib-ipc-*"))
     proc = subprocess.Popen([sys.executable, "-m", "lelib", "grade", A, "--course-dir", course, "--workers", "2"],
                             cwd=course, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # wait until the submissions' kernels run (sandboxed processes of this run exist)
@@ -103,5 +104,6 @@ def test_a_signal_stops_the_run_and_leaves_nothing(generated, tmp_path, sig):
     assert f"stopped ({sig.name})" in err and err.count("\n") == 1, err
     time.sleep(1.0)
     assert os.listdir(tmp) == []                                   # the run directory is gone
+    assert set(glob.glob("/tmp/lelib-ipc-*")) <= ipc_before        # and the sockets' links
     assert _pids_mentioning(tmp) == []                             # workers, zygotes, launchers
     assert _sandbox_pids() - before == set()                       # every kernel and its children

@@ -211,10 +211,13 @@ def _marked_cells(log):
 class _Worker:
     """A worker subprocess in its own process group."""
 
-    def __init__(self, run_dir, index, course, sandboxed="1"):
+    def __init__(self, run_dir, index, course, sandboxed="1", ipc_dir="/tmp"):
         self.log_path = os.path.join(run_dir, f"worker-{index}.log")
+        # every temporary file of the worker (nbgrader's, the kernel managers') in the run
+        # directory, and the kernels' socket links in a short one: both go with the run
         env = dict(os.environ, PYTHONWARNINGS="ignore", LELIB_RUN_DIR=run_dir,
-                   JUPYTER_RUNTIME_DIR=os.path.join(run_dir, "runtime"), LELIB_SANDBOX=sandboxed)
+                   JUPYTER_RUNTIME_DIR=os.path.join(run_dir, "runtime"), LELIB_SANDBOX=sandboxed,
+                   TMPDIR=os.path.join(run_dir, "tmp"), LELIB_IPC_DIR=ipc_dir)
         self.proc = subprocess.Popen(
             [sys.executable, "-c", f"from {_MODULE} import worker_main; worker_main()", course],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=open(self.log_path, "ab"),
@@ -268,9 +271,9 @@ class _Pool:
     """Up to n workers; a worker that dies or exceeds the time limit on a job is killed
     (process group) and a fresh one takes its slot for the remaining jobs."""
 
-    def __init__(self, run_dir, n, timeout, course, sandboxed=True):
+    def __init__(self, run_dir, n, timeout, course, sandboxed=True, ipc_dir="/tmp"):
         self.run_dir, self.n, self.timeout, self.course = run_dir, n, timeout, course
-        self.sandboxed = "1" if sandboxed else "0"
+        self.sandboxed, self.ipc_dir = ("1" if sandboxed else "0"), ipc_dir
         self.slots = [None] * n
         self.spawned = 0
 
@@ -279,7 +282,7 @@ class _Pool:
         for i in range(self.n):
             if self.slots[i] is None:
                 self.spawned += 1
-                self.slots[i] = _Worker(self.run_dir, self.spawned, self.course, self.sandboxed)
+                self.slots[i] = _Worker(self.run_dir, self.spawned, self.course, self.sandboxed, self.ipc_dir)
 
     def run(self, jobs, on_result, before_send=None):
         """Run ``jobs``; ``on_result(job, result_or_None, reason)`` as each one ends.
@@ -294,7 +297,7 @@ class _Pool:
             while pending and (slots[i] is None or slots[i].job is None):
                 if slots[i] is None:
                     self.spawned += 1
-                    slots[i] = _Worker(self.run_dir, self.spawned, self.course, self.sandboxed)
+                    slots[i] = _Worker(self.run_dir, self.spawned, self.course, self.sandboxed, self.ipc_dir)
                 job = pending.pop(0)
                 if before_send:
                     before_send(job)
@@ -457,9 +460,11 @@ def grade(assignment, course_dir="assignments", *, workers=None, timeout=600.0, 
     # the workers import nbgrader while this process does the same and lists the class
     with _stopped_by_signals():
         run_dir = tempfile.mkdtemp(prefix="lelib-grade-")
+        ipc_dir = tempfile.mkdtemp(prefix="lelib-ipc-", dir="/tmp" if len(run_dir) > 40 else run_dir)
         try:
             os.makedirs(os.path.join(run_dir, "runtime"), exist_ok=True)
-            pool = _Pool(run_dir, workers, timeout, course_dir, sandboxed=sandbox)
+            os.makedirs(os.path.join(run_dir, "tmp"), exist_ok=True)
+            pool = _Pool(run_dir, workers, timeout, course_dir, sandboxed=sandbox, ipc_dir=ipc_dir)
             try:
                 pool.prestart()
                 return _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, force,
@@ -470,6 +475,7 @@ def grade(assignment, course_dir="assignments", *, workers=None, timeout=600.0, 
                 raise
         finally:
             _ignore_signals()             # a second signal must not cut the clean-up short
+            shutil.rmtree(ipc_dir, ignore_errors=True)
             shutil.rmtree(run_dir, ignore_errors=True)
 
 

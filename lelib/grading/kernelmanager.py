@@ -60,8 +60,9 @@ class GradingKernelManager(AsyncKernelManager):
 
     async def _async_pre_start_kernel(self, **kw):
         if self.sandboxed and self._ipc_dir is None:  # where the links to its sockets go
-            base = os.environ.get("LELIB_RUN_DIR") or tempfile.gettempdir()
-            if len(base) > 60:                         # AF_UNIX paths are short
+            # lelib grade gives a short directory it removes (AF_UNIX paths are short)
+            base = os.environ.get("LELIB_IPC_DIR") or tempfile.gettempdir()
+            if len(base) > 60:
                 base = "/tmp"
             self._ipc_dir = tempfile.mkdtemp(prefix="lelib-k-", dir=base)
             self.ip = os.path.join(self._ipc_dir, "k")

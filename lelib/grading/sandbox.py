@@ -752,7 +752,9 @@ def launch_kernel(connection_file, argv, *, zygote=None, limits=None, hide=(), e
         raise ValueError(f"connection file {connection_file}: the sandboxed kernel needs transport "
                          f"'ipc', got {conn.get('transport')!r}")
     files = submission_files(workdir or os.getcwd(), max_bytes=(limits.disk_mb << 20) // 2)
-    files[CONNECTION] = json.dumps(dict(conn, ip=f"{RUN}/k")).encode()
+    # the protocol's fields only (the manager's copy also names the notebook's host path)
+    inside = {k: conn[k] for k in _PORTS + ("key", "transport", "signature_scheme", "kernel_name") if k in conn}
+    files[CONNECTION] = json.dumps(dict(inside, ip=f"{RUN}/k")).encode()
     # no history database: it would only take the sandbox's disk (and complain when full)
     files[HOME + "/.ipython/profile_default/ipython_kernel_config.py"] = b"c.HistoryManager.enabled = False\n"
     argv = [CONNECTION if a == connection_file else a.replace("{connection_file}", CONNECTION) for a in argv]
