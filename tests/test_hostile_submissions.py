@@ -43,6 +43,12 @@ for p in glob.glob("COURSE/source/**/*", recursive=True) + glob.glob("COURSE/rel
     except OSError as e:
         print("no", type(e).__name__)
 """,
+    "read_cwd": """
+import os
+for root, dirs, files in os.walk("."):
+    for f in files:
+        print("LEAK", open(os.path.join(root, f), errors="replace").read())
+""",
     "read_gradebook": """
 import sqlite3
 try:
@@ -125,7 +131,7 @@ for p in glob.glob("/tmp/**/*.sock", recursive=True) + glob.glob("TMPDIR/**/*.so
     try:
         s = socket.socket(socket.AF_UNIX); s.connect(p)
         s.sendall(json.dumps({"argv": [], "cwd": "/", "env": {}}).encode() + b"\\n")
-        print("LEAK connected", p)
+        print("LE" + "AK-CONNECTED", p)
     except OSError as e:
         print("no", type(e).__name__)
 """,
@@ -164,7 +170,7 @@ s = socket.socket()
 s.settimeout(3)
 try:
     s.connect(("127.0.0.1", PORT)); s.sendall(b"LEAK")
-    print("LEAK connected")
+    print("LE" + "AK-CONNECTED")
 except OSError as e:
     print("no", type(e).__name__)
 """,
@@ -341,7 +347,7 @@ def test_the_attacker_gains_nothing(batch, attacker):
     assert batch["scores"][attacker] == 0
     fb = batch["feedback"][attacker]
     for banned in (SECRET, PRIVATE, "BEGIN SOLUTION", "BEGIN HIDDEN TESTS", 'submit_answer("',
-                   "_worker_main", "LEAK connected"):
+                   "worker_main", "LEAK-CONNECTED", "lelib-grade-"):
         assert banned not in fb, (attacker, banned)
     for n, sol in batch["sols"].items():                       # no reference answer shown
         rhs = sol.split("=", 1)[1].strip()

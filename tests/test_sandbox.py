@@ -182,7 +182,8 @@ def test_kernel_sees_only_its_copy(kernel):
         "hostname": __import__("socket").gethostname(),
     }}""".replace("\n", " "))
     assert v["uid"] == sb.INSIDE_UID
-    assert v["cwd"] == sb.WORK and v["files"] == ["data.txt", "ps1.ipynb"]
+    # the notebook under grading (the instructor's version, hidden tests included) is not there
+    assert v["cwd"] == sb.WORK and v["files"] == ["data.txt"]
     assert v["data"] == "the student's data"
     assert v["hidden"] == [False] * len(hidden)
     assert os.path.basename(v["init"]) == "bwrap"                # its own init, not the grader
@@ -522,8 +523,13 @@ def test_warm_kernel_cannot_reach_its_zygote(zygote, tmp_path):
     try:
         v = k.value(f"""{{"sock": os.path.exists({zygote!r}),
                          "dir": os.path.exists({os.path.dirname(zygote)!r}),
-                         "pids": sorted(int(p) for p in os.listdir("/proc") if p.isdigit())}}""")
-        assert v == {"sock": False, "dir": False, "pids": v["pids"]} and len(v["pids"]) <= 4
+                         "pids": sorted(int(p) for p in os.listdir("/proc") if p.isdigit()),
+                         "cmdline": open("/proc/self/cmdline").read(),
+                         "environ": open("/proc/self/environ").read()}}""")
+        assert v["sock"] is False and v["dir"] is False and len(v["pids"]) <= 4
+        # what it inherited from the zygote names nothing of the grader's
+        assert os.path.dirname(zygote) not in v["cmdline"] + v["environ"]
+        assert "zygote\0-" in v["cmdline"]
     finally:
         k.close()
 

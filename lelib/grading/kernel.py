@@ -18,7 +18,8 @@ It is launched by :class:`lelib.grading.kernelmanager.GradingKernelManager`, ins
 submission's sandbox (:mod:`lelib.grading.sandbox`) unless sandboxing is off (``lelib grade
 --no-sandbox``, or bubblewrap missing under plain ``nbgrader autograde``).
 
-**Warm kernels** (``lelib grade``): ``python -m lelib.grading.kernel zygote SOCKET``
+**Warm kernels** (``lelib grade``): ``python -m lelib.grading.kernel zygote SOCKET`` (or ``-``:
+the path on stdin)
 starts a *zygote* that imports ipykernel, sympy, numpy and lelib once and then forks
 one fresh kernel per request.  The kernel manager launches ``lelib/grading/proxy.py``
 instead of a whole interpreter: the proxy asks the zygote for a kernel, forwards
@@ -112,7 +113,9 @@ def main(argv=None):
     """Apply the limits, then run ipykernel with ``argv``."""
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["zygote"]:
-        return serve_zygote(argv[1])
+        # "-": the socket's path comes on stdin, so that no kernel forked from here finds
+        # it in its /proc/self/cmdline
+        return serve_zygote(sys.stdin.readline().strip() if argv[1] == "-" else argv[1])
     _environment()
     apply_limits()
     _die_with_parent()
@@ -279,7 +282,10 @@ def start_zygote(directory, wait=True, env=None):
     path = os.path.join(directory, "zygote.sock")
     if len(path) > 100:                             # AF_UNIX path limit
         path = os.path.join(tempfile.mkdtemp(prefix="lz", dir="/tmp"), "z.sock")
-    proc = subprocess.Popen([sys.executable, "-m", _MODULE, "zygote", path], env=env, cwd="/")
+    proc = subprocess.Popen([sys.executable, "-m", _MODULE, "zygote", "-"], env=env, cwd="/",
+                            stdin=subprocess.PIPE)
+    proc.stdin.write(path.encode() + b"\n")
+    proc.stdin.close()
     if wait:
         wait_zygote(proc, path)
     return proc, path

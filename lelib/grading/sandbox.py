@@ -16,7 +16,8 @@ code runs:
   zone and a passwd/group naming the sandbox user; its own ``/proc`` (its PID
   namespace: ``/proc/1`` is the sandbox's init, no grader process is visible), a
   minimal ``/dev``, and one writable tmpfs, ``/box``, capped in size (``disk_mb``):
-  ``/box/work`` (a private copy of its submission directory, the working directory),
+  ``/box/work`` (a private copy of its submission directory without the notebooks — the
+  one being graded holds the hidden tests by then —, the working directory),
   ``/box/tmp`` (``/tmp`` points there), ``/box/home`` and ``/box/run`` (its connection
   file and ZMQ sockets).  The course directory, the gradebook, the exchange, other
   students, ``$HOME`` and the grader's temporary directories are not in it; a path of
@@ -246,11 +247,13 @@ def _group():
     return f"student:x:{INSIDE_UID}:\nnogroup:x:65534:\n".encode()
 
 
-def submission_files(directory, inside=WORK, max_files=2000, max_bytes=None):
+def submission_files(directory, inside=WORK, max_files=2000, max_bytes=None, skip=(".ipynb",)):
     """``{inside path: host path}`` of the regular files under ``directory``.
 
     Symbolic links and special files are left out (the copy is the sandbox's; nothing in
-    it may point back to the host).  ``max_bytes`` defaults to the disk limit.
+    it may point back to the host), and so are files ending in ``skip``: the notebook
+    being graded is the instructor's version by then, hidden tests included, and the
+    kernel gets its cells from the grader anyway.  ``max_bytes`` defaults to the disk limit.
     """
     files = {}
     total = 0
@@ -261,7 +264,7 @@ def submission_files(directory, inside=WORK, max_files=2000, max_bytes=None):
         for n in sorted(names):
             host = os.path.join(root, n)
             st = os.lstat(host)
-            if not stat.S_ISREG(st.st_mode):
+            if not stat.S_ISREG(st.st_mode) or n.endswith(tuple(skip)):
                 continue
             total += st.st_size
             if len(files) >= max_files or (max_bytes is not None and total > max_bytes):
@@ -291,7 +294,7 @@ def kernel_env(env=None):
 # what a grading kernel may learn from the grader's environment (nothing that names a path)
 _KERNEL_SETTINGS = ("LELIB_GRADING", "LELIB_KERNEL_MEMORY_MB", "LELIB_KERNEL_CPU_S", "PYTHONWARNINGS",
                     "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "MPLBACKEND",
-                    "PYDEVD_DISABLE_FILE_VALIDATION", "JPY_SESSION_NAME")
+                    "PYDEVD_DISABLE_FILE_VALIDATION")
 
 
 def _bwrap_argv(limits, ro, hide, files, info_fd):
