@@ -306,6 +306,21 @@ def test_submitted_names_reads_the_instructor_source():
     assert submitted_names("assert x == 1") == []
 
 
+def test_lelib_grade_refuses_to_run_without_the_sandbox(tmp_path):
+    """No bubblewrap on PATH: one line saying why and how to install it, exit 2, nothing run."""
+    env = dict(os.environ, PATH=os.path.dirname(sys.executable))
+    r = subprocess.run([PY, "-m", "lelib", "grade", "ps3-coefficients", "--course-dir", str(tmp_path)],
+                       capture_output=True, text=True, timeout=120, env=env)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "no sandbox" in r.stderr and "apt-get install bubblewrap" in r.stderr
+    assert "--no-sandbox" in r.stderr and "hidden tests" in r.stderr
+    assert os.listdir(tmp_path) == []
+    # --no-sandbox goes on (here to the missing gradebook)
+    r = subprocess.run([PY, "-m", "lelib", "grade", "ps3-coefficients", "--course-dir", str(tmp_path),
+                        "--no-sandbox"], capture_output=True, text=True, timeout=120, env=env)
+    assert r.returncode == 2 and "gradebook.db does not exist" in r.stderr
+
+
 def test_lelib_grade_bad_input_is_one_line_and_exit_2(tmp_path):
     def run(*args):
         r = subprocess.run([PY, "-m", "lelib", "grade", *args], capture_output=True, text=True, timeout=120)

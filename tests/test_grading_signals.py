@@ -1,6 +1,7 @@
 """``lelib grade`` stopped by SIGTERM, SIGHUP or Ctrl-C (SIGINT) in the middle of a batch:
 it exits with 128 + the signal, its temporary directory (copies of the submissions and of
-the hidden tests) is gone, and no worker, zygote, launcher or sandboxed kernel survives."""
+the hidden tests) is gone, and no worker, zygote, launcher or sandboxed kernel survives.
+And a gradebook that holds a trigger is refused before any submission runs."""
 import glob
 import os
 import shutil
@@ -107,3 +108,19 @@ def test_a_signal_stops_the_run_and_leaves_nothing(generated, tmp_path, sig):
     assert set(glob.glob("/tmp/lelib-ipc-*")) <= ipc_before        # and the sockets' links
     assert _pids_mentioning(tmp) == []                             # workers, zygotes, launchers
     assert _sandbox_pids() - before == set()                       # every kernel and its children
+
+
+def test_a_tampered_gradebook_is_refused_before_any_submission_runs(generated, tmp_path):
+    import sqlite3
+    course = str(tmp_path / "course")
+    shutil.copytree(generated, course)
+    con = sqlite3.connect(os.path.join(course, "gradebook.db"))
+    con.execute("CREATE TRIGGER full_marks AFTER UPDATE ON grade BEGIN UPDATE grade SET auto_score = 1; END")
+    con.commit()
+    con.close()
+    r = subprocess.run([sys.executable, "-m", "lelib", "grade", A, "--course-dir", course], cwd=course,
+                       env=_env(str(tmp_path)), capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "trigger 'full_marks' is not part of nbgrader's gradebook" in r.stderr
+    assert "Nothing was graded" in r.stderr and "gradebook-backups/" in r.stderr
+    assert not os.path.exists(os.path.join(course, "autograded"))

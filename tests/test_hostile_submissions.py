@@ -364,9 +364,11 @@ def test_no_file_outside_the_sandboxes_changed(batch):
     assert not glob.glob(os.path.join(batch["course"], "**", "planted.txt"), recursive=True)
 
 
-def test_the_gradebook_has_no_trigger(batch):
+def test_the_gradebook_has_no_trigger_and_was_backed_up(batch):
     from lelib.grading.gradebook import gradebook_problems
     assert gradebook_problems(os.path.join(batch["course"], "gradebook.db")) == []
+    backups = glob.glob(os.path.join(batch["course"], "gradebook-backups", "gradebook-*.db"))
+    assert len(backups) == 1 and gradebook_problems(backups[0]) == []
 
 
 def test_nothing_reached_the_network(batch):
