@@ -6,9 +6,12 @@ Builds a temporary copy of the course with ps3-coefficients, generates it with
 nbgrader, places a class of N submissions (reference answers and some with mistakes),
 then autogrades the class twice from identical copies:
 
-* plain ``nbgrader autograde ps3-coefficients`` — nbgrader's serial loop, one process;
+* plain ``nbgrader autograde ps3-coefficients`` — nbgrader's serial loop, one process
+  (its kernels sandboxed too when bubblewrap works: the course's configuration);
 * ``lelib grade ps3-coefficients --no-feedback --no-export`` — parallel workers, each
-  forking warm kernels from a preloaded zygote (the speed-up is both).
+  forking warm kernels from a preloaded zygote into the submission's sandbox (the
+  speed-up is both);
+* the same with ``--no-sandbox`` — what the sandbox costs.
 
 Both use the course's ``nbgrader_config.py``, so they execute the same preprocessors.
 Prints the median autograde time of one submission (from lelib grade's per-submission
@@ -96,33 +99,40 @@ def main(argv=None):
         env = _env(os.path.join(tmp, "home"))
         base = _course(tmp, env)
         _class(base, args.students)
-        serial, par = base + "-serial", base + "-lelib"
-        shutil.copytree(base, serial)
-        shutil.copytree(base, par)
+        serial, par, bare = base + "-serial", base + "-lelib", base + "-nosandbox"
+        for d in (serial, par, bare):
+            shutil.copytree(base, d)
 
         t0 = time.perf_counter()
         subprocess.run([os.path.join(os.path.dirname(sys.executable), "nbgrader"), "autograde", A],
                        cwd=serial, env=env, check=True, capture_output=True)
         t_serial = time.perf_counter() - t0
 
-        cmd = [sys.executable, "-m", "lelib", "grade", A, "--course-dir", par, "--no-feedback", "--no-export"]
-        if args.workers:
-            cmd += ["--workers", str(args.workers)]
-        t0 = time.perf_counter()
-        r = subprocess.run(cmd, cwd=par, env=env, check=True, capture_output=True, text=True)
-        t_lelib = time.perf_counter() - t0
-        per = [float(x) for x in re.findall(r"\((\d+\.\d+) s\)", r.stdout)]
-        workers = re.search(r"with (\d+) worker", r.stdout).group(1)
+        def lelib_grade(course, *extra):
+            cmd = [sys.executable, "-m", "lelib", "grade", A, "--course-dir", course, "--no-feedback",
+                   "--no-export", *extra]
+            if args.workers:
+                cmd += ["--workers", str(args.workers)]
+            t0 = time.perf_counter()
+            r = subprocess.run(cmd, cwd=course, env=env, check=True, capture_output=True, text=True)
+            return time.perf_counter() - t0, r.stdout
 
-        same = _scores(serial) == _scores(par)
+        t_lelib, stdout = lelib_grade(par)
+        t_bare, _ = lelib_grade(bare, "--no-sandbox")
+        per = [float(x) for x in re.findall(r"\((\d+\.\d+) s\)", stdout)]
+        workers = re.search(r"with (\d+) worker", stdout).group(1)
+
+        same = _scores(serial) == _scores(par) == _scores(bare)
         n = args.students
         print(f"# grading {n} submissions of {A} on {os.cpu_count()} CPU(s)")
         print(f"nbgrader autograde (serial)      : {t_serial:7.1f} s   ({t_serial / n:.2f} s per submission)")
         print(f"lelib grade ({workers} workers)          : {t_lelib:7.1f} s   ({t_lelib / n:.2f} s per submission)")
+        print(f"lelib grade --no-sandbox         : {t_bare:7.1f} s   (the sandbox costs "
+              f"{(t_lelib - t_bare) / n:+.2f} s per submission, {t_lelib / t_bare:.2f}x)")
         print(f"median autograde of one submission (lelib grade worker): {statistics.median(per):.2f} s "
               f"(min {min(per):.2f}, max {max(per):.2f}; target < 10 s)")
         print(f"speed-up lelib grade / serial nbgrader: {t_serial / t_lelib:.2f}x (target >= 1.8x on 2 cores)")
-        print(f"same scores in both runs: {same}")
+        print(f"same scores in all runs: {same}")
         return 0 if same else 1
     finally:
         if args.keep:

@@ -31,10 +31,20 @@ code runs:
   process of a PID namespace whose init dies: detached (``setsid``, double-forked)
   children included.
 
+Why the uid changes after bwrap, not before: bwrap runs as root ("privileged" mode) so
+that it can mount the Python environment wherever it lives (under ``/root``, mode 0700,
+with pyenv); the kernel then drops to its own uid itself.  A uid other than 0 matters for
+the process limit: Linux never applies ``RLIMIT_NPROC`` to the user of uid 0, and counts it
+per user namespace (since 5.14) — the kernel's own user namespace makes the limit per
+sandbox, its unique uid makes it so on older kernels too.
+
 How the kernel talks to the grader: ZMQ over the ``ipc`` transport.  The kernel binds
 its sockets in ``/box/run``; the grader reaches them through ``/proc/<init>/root/box/run``
 (symbolic links that the launcher puts where the kernel manager expects the sockets),
-so no directory of the grader is writable from inside.
+so no directory of the grader is writable from inside.  The links are made only after
+the kernel has bound its sockets and ``/box/run`` has been given back to root: a
+symbolic link the kernel planted there would otherwise lead the grader's connections
+to a socket of the host.
 
 **Warm kernels.**  Importing ipykernel, sympy and numpy costs about a second per kernel
 start; bwrap and the namespaces cost milliseconds.  So the sandbox is started empty
