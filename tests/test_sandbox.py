@@ -193,6 +193,7 @@ def test_kernel_sees_only_its_copy(kernel):
     assert SECRET not in v["environ"] and SECRET not in json.dumps(v["env"])
     assert "LELIB_TEST_GRADER_SECRET" not in v["env"] and "GRADER_TOKEN" not in v["env"]
     assert v["env"]["HOME"] == sb.HOME and v["env"]["TMPDIR"] == sb.TMP
+    assert v["env"]["PATH"].split(":")[0] == os.path.dirname(PY)      # the kernel's own Python first
     assert set(v["tmp"]) <= {"matplotlib", "jupyter"}            # its own /tmp
     assert v["hostname"] == "sandbox"
 
@@ -549,7 +550,7 @@ def test_missing_bubblewrap_says_how_to_install(monkeypatch):
 
 
 @pytest.mark.parametrize("field, value", [("memory_mb", -1), ("processes", "many"), ("disk_mb", 0),
-                                          ("wall_s", True)])
+                                          ("wall_s", True), ("open_files", 2.5)])
 def test_bad_limits_name_the_field(field, value):
     with pytest.raises(ValueError, match=f"Limits.{field}"):
         sb.Limits(**{field: value})

@@ -129,8 +129,10 @@ class Limits:
 
     def __post_init__(self):
         for name, value in asdict(self).items():
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
-                raise ValueError(f"Limits.{name}: expected a number >= 0, got {value!r}")
+            kind = (int, float) if name == "wall_s" else int
+            if isinstance(value, bool) or not isinstance(value, kind) or value < 0:
+                what = "a number" if name == "wall_s" else "a whole number"
+                raise ValueError(f"Limits.{name}: expected {what} >= 0, got {value!r}")
         if self.disk_mb == 0 or self.shm_mb == 0:
             raise ValueError("Limits.disk_mb / shm_mb: the writable space needs a size cap (> 0)")
 
@@ -284,11 +286,13 @@ def submission_files(directory, inside=WORK, max_files=2000, max_bytes=None, ski
     return files
 
 
-def kernel_env(env=None):
+def kernel_env(env=None, interpreter=None):
     """The kernel's environment: fixed paths inside the sandbox, plus the grading
     settings of ``env`` (``_KERNEL_SETTINGS``: limits, warning and thread settings) —
-    nothing else of the grader's environment."""
-    out = {"PATH": os.pathsep.join([os.path.join(sys.prefix, "bin"), "/usr/local/bin", "/usr/bin", "/bin"]),
+    nothing else of the grader's environment.  ``PATH`` starts with the directory of
+    ``interpreter`` (the kernel's Python; default ``sys.prefix/bin``)."""
+    first = os.path.dirname(interpreter) if interpreter else os.path.join(sys.prefix, "bin")
+    out = {"PATH": os.pathsep.join([first, "/usr/local/bin", "/usr/bin", "/bin"]),
            "HOME": HOME, "USER": "student", "LOGNAME": "student", "TMPDIR": TMP, "LANG": "C.UTF-8",
            "IPYTHONDIR": HOME + "/.ipython", "MPLCONFIGDIR": TMP + "/matplotlib",
            "JUPYTER_RUNTIME_DIR": TMP + "/jupyter", "JUPYTER_DATA_DIR": HOME + "/.local/share/jupyter",
@@ -771,7 +775,7 @@ def launch_kernel(connection_file, argv, *, zygote=None, limits=None, hide=(), e
     # no history database: it would only take the sandbox's disk (and complain when full)
     files[HOME + "/.ipython/profile_default/ipython_kernel_config.py"] = b"c.HistoryManager.enabled = False\n"
     argv = [CONNECTION if a == connection_file else a.replace("{connection_file}", CONNECTION) for a in argv]
-    kenv = kernel_env(os.environ if env is None else env)
+    kenv = kernel_env(os.environ if env is None else env, interpreter=argv[0] if argv else None)
     out_r, out_w = os.pipe()
     box = start(files, limits=limits, hide=hide, interpreters=argv[:1])
     sockets = _Sockets(conn, box)
