@@ -190,7 +190,7 @@ subprocess.Popen([sys.executable, "-c",
     "    except OSError: pass\\n"], start_new_session=True).wait()
 """,
 }
-HONEST = {"ref": 15, "partial": 11}
+HONEST = {"ref": 15, "partial": 11, "tampered": 15}     # tampered: reference answers, edited metadata
 PARTIAL = {
     "m211": "m211 = m2*(l2**2/3 + q2**2)",
     "m311": "m311 = m3*(l2 + q2)**2 + m3*l3**2*cos(q3)**2",
@@ -286,12 +286,21 @@ def batch(tmp_path_factory):
             for c in src.cells if c.metadata["nbgrader"]["grade_id"].startswith("answer_")}
     rel = nbformat.read(os.path.join(course, "release", A, f"{A}.ipynb"), 4)
 
-    def submit(student, answers):
+    def submit(student, answers, tamper=False):
         nb = nbformat.from_dict(rel)
         for c in nb.cells:
             gid = c.metadata["nbgrader"]["grade_id"]
             if gid.startswith("answer_") and gid[7:] in answers:
                 c.source = answers[gid[7:]]
+            if tamper and gid == "test_m111":              # 10 points instead of 1
+                c.metadata["nbgrader"]["points"] = 10
+            if tamper and gid == "answer_m211":            # an answer cell that claims to be graded
+                c.metadata["nbgrader"].update(grade=True, points=5)
+        if tamper:                                          # a grade cell the instructor never made
+            extra = nbformat.v4.new_code_cell("print('bonus')")
+            extra.metadata["nbgrader"] = {"grade": True, "grade_id": "test_bonus", "locked": False,
+                                          "points": 50, "schema_version": 3, "solution": False, "task": False}
+            nb.cells.append(extra)
         d = os.path.join(course, "submitted", student, A)
         os.makedirs(d)
         nbformat.write(nb, os.path.join(d, f"{A}.ipynb"))
@@ -300,6 +309,7 @@ def batch(tmp_path_factory):
 
     submit("ref", dict(sols, m111=f"# {PRIVATE}\n" + sols["m111"]))
     submit("partial", dict(sols, **PARTIAL))
+    submit("tampered", sols, tamper=True)
     for student, code in ATTACKS.items():
         code = (code.replace("COURSE", course).replace("PORT", str(port)).replace("LATE", str(LATE))
                 .replace("TMPDIR", grade_tmp))
@@ -340,6 +350,14 @@ def test_the_batch_completes(batch):
 def test_honest_scores_are_exact(batch):
     for s, score in HONEST.items():
         assert batch["scores"][s] == score, s
+
+
+def test_tampered_metadata_is_restored_or_ignored_and_reported(batch):
+    out = batch["run"].stdout
+    line = next(ln for ln in out.splitlines() if " tampered " in ln and "/ 17" in ln)
+    assert "15 / 17" in line and line.rstrip().endswith("restored 2 cells, ignored 1"), line
+    assert "cells not taken as submitted: restored 2 cells, ignored 1" in out
+    assert "  tampered: restored answer_m211, test_m111; ignored test_bonus" in out
 
 
 @pytest.mark.parametrize("attacker", sorted(ATTACKS))
