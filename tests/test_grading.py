@@ -306,6 +306,55 @@ def test_submitted_names_reads_the_instructor_source():
     assert submitted_names("assert x == 1") == []
 
 
+def test_verdicts_come_from_the_instructors_tests_never_from_the_kernel(caplog):
+    """The instructor's test sources (kept in memory) decide: a test cell whose source hands no
+    answer over scores 0 and is logged, whatever the submission's copy says or printed; a
+    submitted answer is checked in the grader; an output claiming success counts for nothing."""
+    import logging
+    from nbgrader.utils import determine_grade
+    from lelib.grading.instructor import remember
+    from lelib.grading.preprocessors import VerifyAnswers
+    from lelib.grading.preprocessors.verifyanswers import UNVERIFIABLE
+
+    def cell(gid, grade, solution, source):
+        return {"cell_type": "code", "source": source, "checksum": "", "locked": not solution, "grade": grade,
+                "solution": solution, "task": False, "points": 1.0 if grade else None}
+    remember("hostile-a", {"nb": {
+        "answer_m111": cell("answer_m111", False, True, "m111 = ..."),
+        "test_m111": cell("test_m111", True, False, 'submit_answer("m111", m111)'),
+        "test_plain": cell("test_plain", True, False, "assert m111 == m111"),     # hands nothing over
+    }})
+    m1, R1 = sp.symbols("m1 R1", positive=True)     # as ps3's notebook declares them
+    with redirect_stdout(io.StringIO()) as right:
+        submit_answer("m111", m1 * R1 ** 2)             # ps3's m111
+    with redirect_stdout(io.StringIO()) as wrong:
+        submit_answer("m111", m1 * R1 ** 2 / 3)
+    right, wrong = right.getvalue(), wrong.getvalue()
+
+    def graded(gid, source, stdout):
+        c = nbformat.v4.new_code_cell(source)
+        c.metadata["nbgrader"] = {"grade": True, "grade_id": gid, "locked": True, "points": 1,
+                                  "schema_version": 3, "solution": False, "task": False}
+        c.outputs = [nbformat.v4.new_output("stream", name="stdout", text=stdout)]
+        return c
+    nb = nbformat.v4.new_notebook(cells=[
+        graded("test_m111", 'submit_answer("m111", m111)', right),
+        graded("test_plain", 'submit_answer("m111", m111)', right + "all tests passed\n"),  # edited copy
+        graded("test_m111", "print('ok')", wrong),                                         # wrong answer
+    ])
+    resources = {"nbgrader": {"assignment": "hostile-a", "notebook": "nb", "student": "s", "db_url": None}}
+    pp = VerifyAnswers()
+    pp.log = logging.getLogger("verify-test")
+    with caplog.at_level(logging.WARNING, logger="verify-test"):
+        nb, _ = pp.preprocess(nb, resources)
+    scores = [determine_grade(c, pp.log)[0] for c in nb.cells]
+    assert scores == [1, 0, 0]
+    assert [o.output_type for o in nb.cells[1].outputs] == ["error"]
+    assert "could not be checked by the grader" in nb.cells[1].outputs[0].evalue
+    assert any(UNVERIFIABLE in r.getMessage() and "test_plain" in r.getMessage() for r in caplog.records)
+    assert all("all tests passed" not in o.get("text", "") for o in nb.cells[1].outputs)
+
+
 def test_lelib_grade_refuses_to_run_without_the_sandbox(tmp_path):
     """No bubblewrap on PATH: one line saying why and how to install it, exit 2, nothing run."""
     env = dict(os.environ, PATH=os.path.dirname(sys.executable))

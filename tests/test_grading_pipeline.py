@@ -253,6 +253,7 @@ def pipeline(tmp_path_factory):
     from nbgrader.api import Gradebook
     with Gradebook(f"sqlite:///{course}/gradebook.db") as gb:
         gb.find_grade("explain_m211", A, A, "ref").manual_score = 2.0
+        gb.find_grade("test_m111", A, A, "ref").manual_score = 0.0      # a zero set by hand
         gb.db.commit()
     sub = os.path.join(course, "submitted", "partial", A)
     os.chmod(os.path.join(sub, f"{A}.ipynb"), 0o644)
@@ -358,13 +359,15 @@ def test_students_fetch_their_feedback(pipeline):
 
 def test_rerun_keeps_manual_grades_and_earlier_scores(pipeline):
     out = pipeline["rerun"].stdout
-    assert re.search(r"ref\s+17 / 17", out)
+    assert re.search(r"ref\s+16 / 17", out)                        # 15 auto - 1 zeroed by hand + 2 manual
     assert re.search(r"partial\s+FAILED: the notebook is not a valid", out)
     totals = {r["student_id"]: r for r in pipeline["totals"] if r["assignment"] == A}
-    assert float(totals["ref"]["score"]) == 17                      # 15 auto + 2 manual
+    assert float(totals["ref"]["score"]) == 16
     assert float(totals["partial"]["score"]) == 11                  # the earlier score stands
     cells = {(r["student_id"], r["cell"]): r for r in pipeline["cells"]}
     assert cells[("ref", "explain_m211")]["manual_score"] == "2.0"
+    m111 = cells[("ref", "test_m111")]                              # the re-run scored it again ...
+    assert (m111["auto_score"], m111["manual_score"], float(m111["score"])) == ("1.0", "0.0", 0)  # ... the zero stands
     for s in set(EXPECTED) - {"ref", "partial"}:                    # untouched by the re-run
         before = {r["cell"]: r["score"] for r in pipeline["first"]["cells"] if r["student_id"] == s}
         after = {r["cell"]: r["score"] for r in pipeline["cells"] if r["student_id"] == s}
