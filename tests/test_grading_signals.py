@@ -68,6 +68,14 @@ def _pids_mentioning(text):
     return out
 
 
+def _cmdline(pid):
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as fh:
+            return fh.read().replace(b"\0", b" ").decode(errors="replace")[:200]
+    except OSError:
+        return "(gone)"
+
+
 def _sandbox_pids():
     out = set()
     for p in os.listdir("/proc"):
@@ -103,11 +111,16 @@ def test_a_signal_stops_the_run_and_leaves_nothing(generated, tmp_path, sig):
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + sig, (out, err)
     assert f"stopped ({sig.name})" in err and err.count("\n") == 1, err
-    time.sleep(1.0)
     assert os.listdir(tmp) == []                                   # the run directory is gone
     assert set(glob.glob("/tmp/lelib-ipc-*")) <= ipc_before        # and the sockets' links
-    assert _pids_mentioning(tmp) == []                             # workers, zygotes, launchers
-    assert _sandbox_pids() - before == set()                       # every kernel and its children
+    # orphaned kernels notice their parent's end within about a second; a loaded machine
+    # may take longer, so wait (bounded) for the last ones to go
+    deadline = time.monotonic() + 30
+    while (_pids_mentioning(tmp) or _sandbox_pids() - before) and time.monotonic() < deadline:
+        time.sleep(0.5)
+    left = {p: _cmdline(p) for p in _pids_mentioning(tmp) + sorted(_sandbox_pids() - before)}
+    assert _pids_mentioning(tmp) == [], left                       # workers, zygotes, launchers
+    assert _sandbox_pids() - before == set(), left                 # every kernel and its children
 
 
 def test_a_tampered_gradebook_is_refused_before_any_submission_runs(generated, tmp_path):
