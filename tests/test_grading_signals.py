@@ -76,8 +76,9 @@ def _cmdline(pid):
         return "(gone)"
 
 
-def _sandbox_pids():
-    out = set()
+def _sandbox_uids():
+    """{pid: host uid} of the sandboxed processes on the machine."""
+    out = {}
     for p in os.listdir("/proc"):
         if p.isdigit():
             try:
@@ -86,7 +87,7 @@ def _sandbox_pids():
             except (OSError, StopIteration):
                 continue
             if uid >= sb.UID_BASE:
-                out.add(int(p))
+                out[int(p)] = uid
     return out
 
 
@@ -97,16 +98,25 @@ def test_a_signal_stops_the_run_and_leaves_nothing(generated, tmp_path, sig):
     tmp = str(tmp_path / "tmp")
     os.makedirs(tmp)
     env = dict(_env(str(tmp_path)), TMPDIR=tmp)
-    before, ipc_before = _sandbox_pids(), set(glob.glob("/tmp/lelib-ipc-*"))
+    ipc_before = set(glob.glob("/tmp/lelib-ipc-*"))
     proc = subprocess.Popen([sys.executable, "-m", "lelib", "grade", A, "--course-dir", course, "--workers", "2"],
                             cwd=course, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # a sandbox's uid is UID_BASE + the pid of the process of this run that made it (launcher
+    # or zygote child, both with this test's TMPDIR): that tells this run's kernels from
+    # those of any other run on the machine
+    ours = set()
+
+    def mine():
+        ours.update(sb.UID_BASE + p for p in _pids_mentioning(tmp))
+        return {p for p, uid in _sandbox_uids().items() if uid in ours}
     # wait until the submissions' kernels run (sandboxed processes of this run exist)
     deadline = time.monotonic() + 120
-    while not (_sandbox_pids() - before) and time.monotonic() < deadline and proc.poll() is None:
+    while not mine() and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
-    assert _sandbox_pids() - before, "no kernel started"
+    assert mine(), "no kernel of this run started in a sandbox"
     assert [d for d in os.listdir(tmp) if d.startswith("lelib-grade-")]
     time.sleep(1.0)
+    mine()
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + sig, (out, err)
@@ -116,11 +126,11 @@ def test_a_signal_stops_the_run_and_leaves_nothing(generated, tmp_path, sig):
     # orphaned kernels notice their parent's end within about a second; a loaded machine
     # may take longer, so wait (bounded) for the last ones to go
     deadline = time.monotonic() + 30
-    while (_pids_mentioning(tmp) or _sandbox_pids() - before) and time.monotonic() < deadline:
+    while (_pids_mentioning(tmp) or mine()) and time.monotonic() < deadline:
         time.sleep(0.5)
-    left = {p: _cmdline(p) for p in _pids_mentioning(tmp) + sorted(_sandbox_pids() - before)}
+    left = {p: _cmdline(p) for p in _pids_mentioning(tmp) + sorted(mine())}
     assert _pids_mentioning(tmp) == [], left                       # workers, zygotes, launchers
-    assert _sandbox_pids() - before == set(), left                 # every kernel and its children
+    assert mine() == set(), left                                   # every kernel and its children
 
 
 def test_a_tampered_gradebook_is_refused_before_any_submission_runs(generated, tmp_path):
