@@ -216,15 +216,19 @@ def test_safe_execute_survives_hangs_crashes_and_hogs(tmp_path, warm, request, m
 
 
 @pytest.mark.slow
-def test_warm_kernels_are_fresh_and_die_with_their_proxy(zygote, tmp_path):
-    """Each forked kernel starts clean (no state, own random stream) and dies when killed."""
+@pytest.mark.parametrize("sandboxed", ["0", "1"], ids=["proxy", "sandbox"])
+def test_warm_kernels_are_fresh_and_die_with_their_proxy(zygote, tmp_path, sandboxed, monkeypatch):
+    """Each forked kernel starts clean (no state, own random stream) and dies when killed —
+    through the proxy (no sandbox) or the sandbox launcher."""
     import asyncio
-    from lelib.grading import kernel
+    from lelib.grading import kernel, sandbox
     from lelib.grading.preprocessors import GradingKernelManager
+    monkeypatch.setenv("LELIB_SANDBOX", sandboxed)
 
     async def one():
         km = GradingKernelManager(kernel_name="python3")
-        assert km.kernel_spec.argv[2] == kernel.PROXY and os.path.exists(kernel.PROXY)
+        launcher = sandbox.LAUNCHER if sandboxed == "1" else kernel.PROXY
+        assert km.kernel_spec.argv[2] == launcher and os.path.exists(launcher)
         await km.start_kernel(cwd=str(tmp_path))
         kc = km.client()
         kc.start_channels()
@@ -250,19 +254,48 @@ def test_warm_kernels_are_fresh_and_die_with_their_proxy(zygote, tmp_path):
                 break
             time.sleep(0.1)
         assert kernels() == []
+    cwd = sandbox.WORK if sandboxed == "1" else str(tmp_path)
     for words in seen:
-        assert words[0] == "None" and words[1] == "True" and words[3] == "1" and words[4] == str(tmp_path)
+        assert words[0] == "None" and words[1] == "True" and words[3] == "1" and words[4] == cwd
     assert seen[0][2] != seen[1][2]
 
 
 def test_grading_kernel_manager_launches_the_limited_kernel(monkeypatch):
     monkeypatch.delenv("LELIB_KERNEL_ZYGOTE", raising=False)
+    monkeypatch.setenv("LELIB_SANDBOX", "0")
     from lelib.grading.preprocessors import GradingKernelManager
     km = GradingKernelManager(kernel_name="python3")
     spec = km.kernel_spec
-    assert spec.argv[:3] == [sys.executable, "-m", "lelib.grading.kernel"]
+    assert spec.argv[:3] == [sys.executable, "-m", "lelib.grading.kernel"] and km.transport == "tcp"
     assert spec.env["LELIB_GRADING"] == "1" and spec.env["PYTHONWARNINGS"] == "ignore"
     assert spec.env["LELIB_KERNEL_MEMORY_MB"] == "4096"
+
+
+def test_grading_kernel_manager_launches_it_in_a_sandbox(monkeypatch, tmp_path):
+    """Sandboxed (the default where bubblewrap works, required by lelib grade): the launcher
+    with the limits, the paths to hide, the kernel's command; ZMQ over ipc."""
+    import json
+    from traitlets.config import Config
+    from lelib.grading import sandbox
+    from lelib.grading.preprocessors import GradingKernelManager
+    monkeypatch.delenv("LELIB_KERNEL_ZYGOTE", raising=False)
+    monkeypatch.setenv("LELIB_SANDBOX", "1")
+    cfg = Config()
+    cfg.CourseDirectory.root = str(tmp_path)
+    cfg.GradingKernelManager.process_limit = 64
+    km = GradingKernelManager(kernel_name="python3", config=cfg)
+    argv = km.kernel_spec.argv
+    assert argv[:4] == [sys.executable, "-S", sandbox.LAUNCHER, "kernel"]
+    assert argv[argv.index("--") + 1:] == [sys.executable, "-m", "lelib.grading.kernel", "-f", "{connection_file}"]
+    limits = json.loads(argv[argv.index("--limits") + 1])
+    assert limits["processes"] == 64 and limits["memory_mb"] == 4096
+    assert argv[argv.index("--hide") + 1] == str(tmp_path)
+    assert km.transport == "ipc"
+    import asyncio
+    asyncio.run(km.pre_start_kernel())               # the connection file, the sockets' place
+    assert os.path.isdir(os.path.dirname(km.ip)) and len(km.ip) < 80
+    asyncio.run(km.cleanup_resources())
+    assert not os.path.exists(os.path.dirname(km.ip))
 
 
 def test_submitted_names_reads_the_instructor_source():
@@ -271,6 +304,70 @@ def test_submitted_names_reads_the_instructor_source():
           '### END HIDDEN TESTS\nassert_answer("m111", m111)'
     assert submitted_names(src) == ["m111", "QG3"]
     assert submitted_names("assert x == 1") == []
+
+
+def test_verdicts_come_from_the_instructors_tests_never_from_the_kernel(caplog):
+    """The instructor's test sources (kept in memory) decide: a test cell whose source hands no
+    answer over scores 0 and is logged, whatever the submission's copy says or printed; a
+    submitted answer is checked in the grader; an output claiming success counts for nothing."""
+    import logging
+    from nbgrader.utils import determine_grade
+    from lelib.grading.instructor import remember
+    from lelib.grading.preprocessors import VerifyAnswers
+    from lelib.grading.preprocessors.verifyanswers import UNVERIFIABLE
+
+    def cell(gid, grade, solution, source):
+        return {"cell_type": "code", "source": source, "checksum": "", "locked": not solution, "grade": grade,
+                "solution": solution, "task": False, "points": 1.0 if grade else None}
+    remember("hostile-a", {"nb": {
+        "answer_m111": cell("answer_m111", False, True, "m111 = ..."),
+        "test_m111": cell("test_m111", True, False, 'submit_answer("m111", m111)'),
+        "test_plain": cell("test_plain", True, False, "assert m111 == m111"),     # hands nothing over
+    }})
+    m1, R1 = sp.symbols("m1 R1", positive=True)     # as ps3's notebook declares them
+    with redirect_stdout(io.StringIO()) as right:
+        submit_answer("m111", m1 * R1 ** 2)             # ps3's m111
+    with redirect_stdout(io.StringIO()) as wrong:
+        submit_answer("m111", m1 * R1 ** 2 / 3)
+    right, wrong = right.getvalue(), wrong.getvalue()
+
+    def graded(gid, source, stdout):
+        c = nbformat.v4.new_code_cell(source)
+        c.metadata["nbgrader"] = {"grade": True, "grade_id": gid, "locked": True, "points": 1,
+                                  "schema_version": 3, "solution": False, "task": False}
+        c.outputs = [nbformat.v4.new_output("stream", name="stdout", text=stdout)]
+        return c
+    nb = nbformat.v4.new_notebook(cells=[
+        graded("test_m111", 'submit_answer("m111", m111)', right),
+        graded("test_plain", 'submit_answer("m111", m111)', right + "all tests passed\n"),  # edited copy
+        graded("test_m111", "print('ok')", wrong),                                         # wrong answer
+    ])
+    resources = {"nbgrader": {"assignment": "hostile-a", "notebook": "nb", "student": "s", "db_url": None}}
+    pp = VerifyAnswers()
+    pp.log = logging.getLogger("verify-test")
+    with caplog.at_level(logging.WARNING, logger="verify-test"):
+        nb, _ = pp.preprocess(nb, resources)
+    scores = [determine_grade(c, pp.log)[0] for c in nb.cells]
+    assert scores == [1, 0, 0]
+    assert [o.output_type for o in nb.cells[1].outputs] == ["error"]
+    assert "could not be checked by the grader" in nb.cells[1].outputs[0].evalue
+    assert any(UNVERIFIABLE in r.getMessage() and "test_plain" in r.getMessage() for r in caplog.records)
+    assert all("all tests passed" not in o.get("text", "") for o in nb.cells[1].outputs)
+
+
+def test_lelib_grade_refuses_to_run_without_the_sandbox(tmp_path):
+    """No bubblewrap on PATH: one line saying why and how to install it, exit 2, nothing run."""
+    env = dict(os.environ, PATH=os.path.dirname(sys.executable))
+    r = subprocess.run([PY, "-m", "lelib", "grade", "ps3-coefficients", "--course-dir", str(tmp_path)],
+                       capture_output=True, text=True, timeout=120, env=env)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "no sandbox" in r.stderr and "apt-get install bubblewrap" in r.stderr
+    assert "--no-sandbox" in r.stderr and "hidden tests" in r.stderr
+    assert os.listdir(tmp_path) == []
+    # --no-sandbox goes on (here to the missing gradebook)
+    r = subprocess.run([PY, "-m", "lelib", "grade", "ps3-coefficients", "--course-dir", str(tmp_path),
+                        "--no-sandbox"], capture_output=True, text=True, timeout=120, env=env)
+    assert r.returncode == 2 and "gradebook.db does not exist" in r.stderr
 
 
 def test_lelib_grade_bad_input_is_one_line_and_exit_2(tmp_path):
