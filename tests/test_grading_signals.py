@@ -113,8 +113,12 @@ def test_a_signal_stops_the_run_and_leaves_nothing(generated, tmp_path, sig):
     deadline = time.monotonic() + 120
     while not mine() and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
-    assert mine(), "no kernel of this run started in a sandbox"
-    assert [d for d in os.listdir(tmp) if d.startswith("lelib-grade-")]
+    def state():
+        if proc.poll() is None:
+            return "lelib grade still running"
+        return f"lelib grade ended ({proc.returncode}): {proc.stderr.read()[-800:]}"
+    assert mine(), f"no kernel of this run started in a sandbox; {state()}"
+    assert [d for d in os.listdir(tmp) if d.startswith("lelib-grade-")], (os.listdir(tmp), state())
     time.sleep(1.0)
     mine()
     proc.send_signal(sig)
