@@ -28,7 +28,7 @@ from .notation import pairs
 
 __all__ = ["Chain", "chain", "angular_columns", "PairIndex", "pair_index", "base_inertias",
            "Terms", "terms", "batched", "map_chunks", "pair_weights", "drive_forces",
-           "load_forces", "MEMO_N"]
+           "load_forces", "solve_inertia", "SINGULAR", "MEMO_N"]
 
 # working set of one chunk: a few MB keeps the intermediates in cache (faster than big
 # chunks: 7.5 vs 10.5 µs per PUMA 560 configuration at 6 vs 32 MB) and bounds memory for any N
@@ -355,3 +355,27 @@ def load_forces(n, ch: Chain, loads, rows=slice(None)):
         w = angular_columns(Dl[:, :k + 1])                                   # ω_i
         out[:, k, :k + 1] += np.einsum("na,nia->ni", f, v) + np.einsum("na,nia->ni", tau, w)
     return out
+
+
+# =======================================================================================
+# forward dynamics: M q̈ = rhs
+# =======================================================================================
+#: M is singular (to working precision) when its smallest eigenvalue is below this
+#: fraction of the largest: a joint that moves no mass, or a degenerate configuration
+SINGULAR = 1e-12
+
+
+def solve_inertia(M, rhs, q, index=0):
+    """``q̈ = M⁻¹ rhs`` for a batch (N, n, n), (N, n); a singular M at some configuration is
+    a ValueError naming it and its q — the forward dynamics of eq. (1) for the direct and
+    the compiled path alike.  ``index``: the caller's number of the first row (an int) or
+    of every row (an array)."""
+    ev = np.linalg.eigvalsh(M)
+    bad = ev[:, 0] <= SINGULAR * np.maximum(ev[:, -1], np.finfo(float).tiny)
+    if np.any(bad):
+        s = int(np.argmax(bad))
+        at = int(index[s]) if np.ndim(index) else int(index) + s
+        raise ValueError(f"M: the inertia matrix is singular at configuration {at} "
+                         f"(q = {np.round(q[s], 6).tolist()}, smallest eigenvalue "
+                         f"{ev[s, 0]:.3g}); every joint must move some mass — give the links bodies")
+    return np.linalg.solve(M, rhs[..., None])[..., 0]

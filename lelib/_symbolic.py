@@ -22,9 +22,10 @@ from dataclasses import dataclass
 import sympy as sp
 
 from .kinematics import A, body_twists, chain_frames
+from .transforms import inverse
 
 __all__ = ["tidy", "TIDY_MAX_TERMS", "LinkTerms", "link_terms", "Totals", "composite_totals",
-           "totals", "trace_abt", "load_forces"]
+           "totals", "trace_abt", "inverse_dynamics", "load_forces"]
 
 #: entries with more terms than this are left expanded by :func:`tidy`
 TIDY_MAX_TERMS = 40
@@ -235,6 +236,55 @@ def totals(model, qs, simplify) -> Totals:
                 h[(i, j, l)] = _tidy_sum(sp.Add(*[hk.get((i, j, l), 0) for hk in lt.h]))
     out = Totals(Mt, h, G)
     store[key] = out
+    return out
+
+
+# =======================================================================================
+# inverse dynamics without forming M, S, K
+# =======================================================================================
+def inverse_dynamics(model, qs, qd, qdd, atom=None):
+    """Drive forces ``Q_D = M q̈ + S q̇² + 2K q̇_lq̇_t − Q_G`` (eqs. (1), (6), no external loads)
+    as n expressions, by the Lagrange–Euler traces summed before they are split into M, S, K.
+
+    The velocity and acceleration terms of (1) are one trace each:
+    ``Σ_j m_ij q̈_j + Σ_jl h_ijl q̇_j q̇_l = Σ_k tr(∂A_0,k/∂q_i H_k Ä_0,kᵀ)`` with
+    ``Ä_0,k = Σ_j ∂A_0,k/∂q_j q̈_j + Σ_jl ∂²A_0,k/∂q_j∂q_l q̇_j q̇_l``, and gravity is the
+    same trace with ``Ä_0,k`` replaced by ``−g̃ e_4ᵀ`` (the base accelerated upwards).  In link
+    k's frame (every trace is frame-independent, since the twists have a zero last row):
+    ``Ä_0,k = A_0,k Λ_k`` with ``V_k = A_k−1,k⁻¹ V_k−1 A_k−1,k + E_k q̇_k`` (the velocity
+    twist), ``Ψ_k = A⁻¹ Ψ_k−1 A + E_k q̈_k + [A⁻¹ V_k−1 A, E_k] q̇_k`` (its rate, ``Ψ_0 = −g̃ e_4ᵀ``),
+    ``Λ_k = Ψ_k + V_k²``; then ``Z_k = H_k Λ_kᵀ + A_k,k+1 Z_k+1 A_k,k+1ᵀ`` (links k…n in
+    frame k, like W̄) and ``Q_D,k = tr(E_k Z_k)``, ``E_k`` joint k's twist in its link's
+    frame.  O(n) matrix products instead of the O(n³) traces of M, S and K.
+    ``qdd`` may be zeros (the velocity and gravity terms alone); ``atom`` as in
+    :func:`link_terms`.
+    """
+    at = atom or (lambda M: M)
+    n = model.n
+    g = model.gravity
+    Psi = sp.zeros(4, 4)
+    Psi[:3, 3] = -sp.Matrix(g)                      # gravity as an upward base acceleration
+    V = sp.zeros(4, 4)
+    frames, twists, lam = [], [], []
+    for k, L in enumerate(model.links):
+        T = at(L.transform(qs[k]))                  # A_k−1,k
+        Ti = inverse(T)
+        E = inverse(L.after) * L.joint.D * L.after  # joint k's twist in link k's frame
+        Vin = at(Ti * V * T)
+        V = at(Vin + E * qd[k])
+        Psi = at(Ti * Psi * T + E * qdd[k] + (Vin * E - E * Vin) * qd[k])
+        lam.append(at(Psi + V * V))
+        frames.append(T)
+        twists.append(E)
+    out = [sp.Integer(0)] * n
+    Z = None
+    for k in range(n - 1, -1, -1):
+        Zk = model.links[k].body.H * lam[k].T
+        if Z is not None:
+            T = frames[k + 1]
+            Zk = Zk + T * Z * T.T
+        Z = at(Zk)
+        out[k] = trace_abt(twists[k], Z.T)
     return out
 
 

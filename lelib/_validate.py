@@ -16,6 +16,8 @@ Error messages name the argument and the fix; nothing here returns a silent defa
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import sympy as sp
 
@@ -92,6 +94,15 @@ def _dtype_note(q):
 
 def as_q(model, q, name="q"):
     """A numeric configuration array, checked: returns ``(array (N, n), was_1d)``."""
+    if type(q) is np.ndarray and q.dtype == np.float64 and 0 < q.size:
+        # the common case, checked in a few hundred ns (one configuration: a slider)
+        n = model.n
+        if q.ndim == 1 and q.shape[0] == n:
+            if _finite_sum(q.tolist()):
+                return q[None, :], True
+        elif q.ndim == 2 and q.shape[1] == n:
+            if math.isfinite(float(q.sum())):
+                return q, False
     if isinstance(q, (sp.Basic, sp.MatrixBase)):
         raise TypeError(f"{name}: got a sympy object; pass a numeric array for numeric evaluation")
     try:
@@ -119,6 +130,12 @@ def as_q(model, q, name="q"):
         bad = np.argwhere(~np.isfinite(arr))[0]
         raise ValueError(f"{name}: values must be finite; {name}[{bad[0]}, {bad[1]}] = {arr[tuple(bad)]}")
     return arr, one
+
+
+def _finite_sum(values):
+    """All finite: a finite sum proves it (an overflow or a NaN makes it not finite, and
+    then the full check decides)."""
+    return math.isfinite(sum(values))
 
 
 def as_rate(model, v, qa, name):

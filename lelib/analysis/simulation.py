@@ -26,11 +26,6 @@ from .._validate import as_q, as_rate, check_loads, require_numeric
 
 __all__ = ["forward_dynamics", "simulate", "Simulation"]
 
-# M is singular (to working precision) when its smallest eigenvalue is below this
-# fraction of the largest: a joint that moves no mass, or a degenerate configuration.
-_SINGULAR = 1e-12
-
-
 def _drive_array(model, value, shape, name):
     """Drive forces as a float array broadcast to ``shape`` (N, n), with a clear error."""
     try:
@@ -85,14 +80,7 @@ def forward_dynamics(model, q, qd, QD=None, loads=None):
         bias = np.einsum("nip,np->ni", t.h, _numeric.pair_weights(n, qda[rows])) - t.QG
         if loads:
             bias = bias - _numeric.load_forces(n, t.chain, loads, rows).sum(axis=1)
-        ev = np.linalg.eigvalsh(t.M)
-        bad = ev[:, 0] <= _SINGULAR * np.maximum(ev[:, -1], np.finfo(float).tiny)
-        if np.any(bad):
-            s = int(np.argmax(bad))
-            raise ValueError(f"M: the inertia matrix is singular at configuration {rows.start + s} "
-                             f"(q = {np.round(qa[rows][s], 6).tolist()}, smallest eigenvalue "
-                             f"{ev[s, 0]:.3g}); every joint must move some mass — give the links bodies")
-        return np.linalg.solve(t.M, (tau[rows] - bias)[..., None])[..., 0]
+        return _numeric.solve_inertia(t.M, tau[rows] - bias, qa[rows], rows.start)
 
     qdd = _numeric.map_chunks(model, qa, solve)
     return qdd[0] if one else qdd
@@ -113,8 +101,11 @@ def simulate(model, q0, qd0, t_end, dt, drive=None, loads=None):
 
     Parameters
     ----------
-    model : Model
-        A numeric model.
+    model : Model or CompiledModel
+        A numeric model, or one compiled with ``outputs`` including ``'FD'``
+        (:func:`lelib.compiled.compile_model`): its generated code then evaluates every
+        stage, and with the C backend, a zero or constant drive and no loads, the whole
+        integration runs in the generated library.
     q0, qd0 : array (n,) or (B, n)
         Initial configuration(s) and rates; a batch of B initial states is integrated at once.
     t_end : float
@@ -137,6 +128,13 @@ def simulate(model, q0, qd0, t_end, dt, drive=None, loads=None):
         if not np.isfinite(val) or val <= 0:
             raise ValueError(f"{name}: must be a finite number > 0, got {val}")
     t_end, dt = float(t_end), float(dt)
+    compiled = model if hasattr(model, "accelerations") else None
+    if compiled is not None:
+        model = compiled.model
+        if "FD" not in compiled.outputs:
+            raise ValueError("model: this compiled model has no forward dynamics; compile it "
+                             "with compile_model(model, outputs=(..., 'FD'))")
+    require_numeric(model, "simulation")
     q, one = as_q(model, q0, "q0")
     qd, one_d = as_q(model, qd0, "qd0")
     if qd.shape[0] == 1 and q.shape[0] > 1:
@@ -158,12 +156,25 @@ def simulate(model, q0, qd0, t_end, dt, drive=None, loads=None):
         const = _drive_array(model, drive, q.shape, "drive")
         force = lambda t, q, qd: const
 
-    def f(t, q, qd):
-        return forward_dynamics(model, q, qd, force(t, q, qd), loads)
+    if compiled is None:
+        def f(t, q, qd):
+            return forward_dynamics(model, q, qd, force(t, q, qd), loads)
+    else:
+        def f(t, q, qd):
+            return compiled.forward_dynamics(q, qd, force(t, q, qd), loads)
 
     steps = int(np.ceil(t_end / dt - 1e-9))
     t = np.minimum(np.arange(steps + 1) * dt, t_end)
     t[-1] = t_end
+    if compiled is not None and not callable(drive) and not check_loads(model, loads):
+        # constant drive: the whole integration in the generated code, when it can (C)
+        tau = np.zeros(q.shape) if drive is None else force(0.0, q, qd)
+        run = compiled.integrate(q, qd, np.ascontiguousarray(tau), np.diff(t))
+        if run is not None:
+            Q, QDt, QDD = run
+            if one:
+                Q, QDt, QDD = Q[:, 0], QDt[:, 0], QDD[:, 0]
+            return Simulation(t, Q, QDt, QDD)
     Q = np.empty((steps + 1,) + q.shape)
     QDt = np.empty_like(Q)
     QDD = np.empty_like(Q)

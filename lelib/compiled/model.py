@@ -1,8 +1,10 @@
 """The compiled model: :func:`compile_model` and :class:`CompiledModel`, the same quantities,
-shapes and names as the direct path (``lelib.M``, ``lelib.S`` …), from generated code."""
+shapes and names as the direct path (``lelib.M``, ``lelib.S`` …), from generated code —
+C through :mod:`lelib.compiled.native` when a C compiler is available, numpy otherwise."""
 from __future__ import annotations
 
 import time
+import warnings
 
 import numpy as np
 import sympy as sp
@@ -12,34 +14,46 @@ from .._validate import as_q, as_rate
 from ..dynamics import Q_F
 from ..model import Model
 from . import cache as _cache
-from .codegen import KERNELS, LINKS, OUTPUTS, TOTALS, generate, kernels_for, load_source, shapes, symbolized
+from . import native as _native
+from .codegen import (KERNELS, LINKS, OUTPUTS, RATES, TOTALS, c_source, kernels_for, load_source,
+                      program, python_source, shapes, symbolized)
 
-__all__ = ["compile_model", "CompiledModel"]
+__all__ = ["compile_model", "CompiledModel", "BACKENDS"]
 
-_DEFAULT_CHUNK = 1024        # configurations per vector pass: temporaries stay in cache
+_DEFAULT_CHUNK = 1024        # configurations per vector pass of the numpy code: cache-sized
+#: ``'auto'`` — C when a compiler builds it, else numpy; ``'c'`` — C or an error; ``'numpy'``
+BACKENDS = ("auto", "c", "numpy")
 
 
 # =======================================================================================
 def compile_model(model, outputs=TOTALS, *, params="substitute", values=None, cache=True,
-                  cache_dir=None, chunk=None):
-    """Generate (or load from the cache) numpy code for ``outputs`` of ``model``.
+                  cache_dir=None, chunk=None, backend="auto"):
+    """Generate (or load from the cache) code for ``outputs`` of ``model``.
 
     Parameters
     ----------
     model : Model (numeric, or symbolic with defaults / ``values``)
-    outputs : names from ``OUTPUTS`` — ``'M', 'S', 'K', 'QG', 'QD', 'M_links', 'S_links',
-        'K_links', 'QG_links'``, or ``'all'``.  ``'QD'`` implies M, S, K and QG.
+    outputs : names from ``OUTPUTS`` — ``'M', 'S', 'K', 'QG', 'QD', 'FD', 'M_links',
+        'S_links', 'K_links', 'QG_links'``, or ``'all'``.  ``'QD'`` is the inverse dynamics
+        (eqs. (1), (6)), ``'FD'`` the forward dynamics (M and the velocity and gravity terms,
+        solved for q̈; :meth:`CompiledModel.forward_dynamics`, and
+        :func:`lelib.analysis.simulation.simulate` with the compiled model).
     params : ``'substitute'`` — the model's parameters become numbers (``model.numeric(values)``);
         ``'arguments'`` — they stay arguments of every method (defaults ``model.defaults``
         updated by ``values``).
     cache : read and write the on-disk cache (:func:`lelib.compiled.cache_directory`).
     cache_dir : override the cache directory.
-    chunk : configurations per vector pass (bounded memory for any N; default 1024).
+    chunk : configurations per vector pass of the numpy code (bounded memory for any N;
+        default 1024).
+    backend : ``'auto'`` (C when the system's C compiler builds the library, else numpy),
+        ``'c'`` (C, or a RuntimeError saying why not) or ``'numpy'``.
     """
     if params not in ("substitute", "arguments"):
         raise ValueError(f"params: expected 'substitute' or 'arguments', got {params!r}")
     if not isinstance(model, Model):
         raise TypeError(f"model: expected a lelib Model, got {type(model).__name__}")
+    if backend not in BACKENDS:
+        raise ValueError(f"backend: expected one of {list(BACKENDS)}, got {backend!r}")
     if isinstance(outputs, str):
         outputs = OUTPUTS if outputs == "all" else (outputs,)
     outputs = tuple(dict.fromkeys(outputs))
@@ -59,10 +73,16 @@ def compile_model(model, outputs=TOTALS, *, params="substitute", values=None, ca
             defaults[name] = v
     key = _cache.model_key(target, outputs, params)
     kernels = kernels_for(outputs)
-    path = _cache.cache_directory(cache_dir) / f"{_safe(target.name)}-{key[:20]}.py"
+    folder = _cache.cache_directory(cache_dir)
+    stem = f"{_safe(target.name)}-{key[:20]}"
+    path = folder / f"{stem}.py"
     t0 = time.perf_counter()
+    want_c = backend != "numpy"
     source = _cache.read(path, key) if cache else None
-    from_cache = source is not None
+    csrc = _cache.read(folder / f"{stem}.csrc", key) if cache and want_c else None
+    lib = _native.cached_library(folder / f"{stem}.native", key) if cache and want_c else None
+    from_cache = source is not None and (not want_c or lib is not None or csrc is not None)
+    nparams = 0
     if not from_cache:
         smodel, consts = symbolized(target)
         # parameters keep their names and order (sorted by name)
@@ -71,13 +91,47 @@ def compile_model(model, outputs=TOTALS, *, params="substitute", values=None, ca
         leftover = [s for s in smodel.free_symbols if s not in consts and s not in set(plist)]
         if leftover:  # pragma: no cover - guarded by model.numeric above
             raise ValueError(f"model {model.name!r}: unexpected symbols {leftover}")
-        source = generate(smodel, kernels, plist, consts, key)
+        prog = program(smodel, kernels, plist, consts)
+        source = python_source(prog, key)
+        csrc = c_source(prog, key) if want_c else None
         if cache:
             _cache.write(path, source)
+            if csrc is not None:
+                _cache.write(folder / f"{stem}.csrc", csrc)
     ns = load_source(source, path)
-    return CompiledModel(target, outputs, params, defaults, ns, source,
-                         path if cache else None, key, from_cache,
-                         time.perf_counter() - t0, chunk or _DEFAULT_CHUNK)
+    nparams = len(ns[0]["PARAMETERS"])
+    native, native_error = None, None
+    if want_c:
+        try:
+            if lib is None:
+                if _native.compiler() is None:
+                    raise _native.BuildError("no C compiler (set CC, or install cc/gcc/clang)")
+                lib = _build(csrc, folder if cache else None, stem, key)
+            native = _native.load(lib, kernels, target.n, nparams)
+        except (_native.BuildError, OSError) as e:
+            native_error = str(e)
+            if backend == "c":
+                raise RuntimeError(f"backend='c': {native_error}") from None
+    return CompiledModel(target, outputs, params, defaults, ns, source, path if cache else None,
+                         key, from_cache, time.perf_counter() - t0, chunk or _DEFAULT_CHUNK,
+                         native=native, native_error=native_error, c_source=csrc)
+
+
+def _build(csrc, folder, stem, key):
+    """Build the C library into the cache (with its manifest), or into a temporary place
+    that is removed once loaded (``folder`` None: no cache)."""
+    if folder is None:
+        import tempfile
+        tmp = tempfile.mkdtemp(prefix="lelib-native-")
+        return _native.build(csrc, tmp, stem)
+    try:
+        lib = _native.build(csrc, folder, stem)
+    except OSError as e:                    # an unwritable cache: build privately instead
+        warnings.warn(f"lelib.compiled: cannot write the C library into {folder} ({e}); "
+                      "set LELIB_CACHE_DIR to a writable directory", stacklevel=4)
+        return _build(csrc, None, stem, key)
+    _native.manifest(folder / f"{stem}.native", key, lib)
+    return lib
 
 
 def _safe(name):
@@ -89,12 +143,13 @@ class CompiledModel:
     path (``lelib.M``, ``lelib.S`` …), batched over a leading axis of configurations.
 
     Attributes: ``model``, ``n``, ``outputs``, ``params`` ('substitute' or 'arguments'),
-    ``parameters`` (argument names), ``source`` (the generated module), ``path`` (its
-    cache file), ``key``, ``from_cache``, ``seconds`` (compile or load time).
+    ``parameters`` (argument names), ``backend`` ('c' or 'numpy'), ``native_error`` (why
+    not C, when the backend is numpy), ``source`` (the generated numpy module), ``c_source``,
+    ``path`` (its cache file), ``key``, ``from_cache``, ``seconds`` (compile or load time).
     """
 
     def __init__(self, model, outputs, params, defaults, ns, source, path, key, from_cache,
-                 seconds, chunk):
+                 seconds, chunk, *, native=None, native_error=None, c_source=None):
         self.model = model
         self.n = model.n
         self.outputs = outputs
@@ -102,19 +157,26 @@ class CompiledModel:
         self.parameters = tuple(ns[0]["PARAMETERS"])
         self.defaults = defaults
         self.source = source
+        self.c_source = c_source
         self.path = path
         self.key = key
         self.from_cache = from_cache
         self.seconds = seconds
         self.chunk = int(chunk)
+        self.native_error = native_error
+        self._native = native
         vec, sca = ns
         self._kernels = {k: vec[f"kernel_{k}"] for k in vec["KERNELS"]}
         self._scalar = {k: sca[f"kernel_{k}"] for k in sca["KERNELS"]}
         self._shapes = shapes(self.n)
 
+    @property
+    def backend(self):
+        return "c" if self._native is not None else "numpy"
+
     def __repr__(self):
         return (f"CompiledModel({self.model.name!r}, n={self.n}, outputs={list(self.outputs)}, "
-                f"params={self.params!r})")
+                f"params={self.params!r}, backend={self.backend!r})")
 
     # -- evaluation ---------------------------------------------------------------------
     def _values(self, N, values):
@@ -156,25 +218,34 @@ class CompiledModel:
     def _check(self, kern):
         if kern not in self._kernels:
             need = [o for o in OUTPUTS if kern == o or (kern == "terms" and o in TOTALS)
-                    or (kern == "dynamics" and o == "QD") or (kern == "links" and o in LINKS)]
+                    or (kern == "mb" and o == "FD") or (kern == "links" and o in LINKS)]
             raise ValueError(f"outputs: {need or kern} not compiled for this model; use "
                              f"compile_model(model, outputs={tuple(self.outputs) + tuple(need)!r})")
 
     def _run(self, kern, q, values):
-        self._check(kern)
+        if kern not in self._kernels:
+            self._check(kern)
         qa, one = as_q(self.model, q)
-        res = self._eval(kern, qa, self._values(qa.shape[0], values))
+        return self._eval(kern, qa, (), self._values(qa.shape[0], values) if values or
+                          self.parameters else (), one)
+
+    def _eval(self, kern, qa, rates, P, one=False):
+        """Run kernel ``kern`` on validated configurations qa (N, n), the rates its
+        :data:`~lelib.compiled.codegen.RATES` name (arrays like qa) and parameters P:
+        ``{part: (N, *shape)}``, without the batch axis when ``one``."""
+        if self._native is not None:
+            return self._native.run(kern, qa, rates, P, one)
+        res = self._eval_numpy(kern, qa, rates, P)
         return {p: v[0] for p, v in res.items()} if one else res
 
-    def _eval(self, kern, qa, P):
-        """Run kernel ``kern`` on validated configurations qa (N, n) and parameters P."""
+    def _eval_numpy(self, kern, qa, rates, P):
         N = qa.shape[0]
         parts = KERNELS[kern]
         if N == 1:
             # one configuration: the scalar kernel on Python floats into Python lists
             outs = [[0.0] * int(np.prod(self._shapes[p])) for p in parts]
-            self._scalar[kern](qa[0].tolist(), tuple(float(np.reshape(x, -1)[0]) for x in P),
-                               *outs)
+            self._scalar[kern](qa[0].tolist(), *[r[0].tolist() for r in rates],
+                               tuple(float(np.reshape(x, -1)[0]) for x in P), *outs)
             return {p: np.array(o).reshape((1,) + self._shapes[p]) for p, o in zip(parts, outs)}
         res = {p: np.empty((N,) + self._shapes[p]) for p in parts}
         if N == 0:
@@ -187,10 +258,10 @@ class CompiledModel:
         f = self._kernels[kern]
         for a in range(0, N, ch):
             b = min(N, a + ch)
-            qT = np.ascontiguousarray(qa[a:b].T)
+            ins = [np.ascontiguousarray(x[a:b].T) for x in (qa,) + tuple(rates)]
             Pc = tuple(x[a:b] if isinstance(x, np.ndarray) else x for x in P)
             views = [B[:, :b - a] for B in bufs]
-            f(qT, Pc, *views)
+            f(*ins, Pc, *views)
             for x, B in zip(flat, views):
                 x[a:b] = B.T
         return res
@@ -225,27 +296,62 @@ class CompiledModel:
             t.S_links, t.K_links = hl[..., ix.s_cols], hl[..., ix.k_cols]
         return t
 
+    def _loads(self, qa, loads, values):
+        """The generalized forces of external loads by the direct path (scalar parameters)."""
+        nm = self.model if not self.parameters else self.model.numeric({**self.defaults,
+                                                                        **values})
+        return Q_F(nm, qa, loads)
+
     def Q_D(self, q, qd, qdd, loads=None, **values):
-        """Drive forces ``Q_D = M q̈ + S q̇² + 2K q̇_lq̇_t − Q_G − Q_F``, eqs. (1), (6)."""
-        self._check("dynamics")
+        """Drive forces ``Q_D = M q̈ + S q̇² + 2K q̇_lq̇_t − Q_G − Q_F``, eqs. (1), (6) — the
+        traces summed before they are split into M, S, K
+        (:func:`lelib._symbolic.inverse_dynamics`): O(n) operations per configuration."""
+        self._check("QD")
         qa, one = as_q(self.model, q)
         qda = as_rate(self.model, qd, qa, "qd")
         qdda = as_rate(self.model, qdd, qa, "qdd")
-        N = qa.shape[0]
-        P = self._values(N, values)
-        out = np.empty((N, self.n))
-        # chunk by chunk: M, h, Q_G are never held for all N at once
-        for a in range(0, max(N, 1), self.chunk):
-            rows = slice(a, min(N, a + self.chunk))
-            Pc = tuple(x[rows] if isinstance(x, np.ndarray) else x for x in P)
-            r = self._eval("dynamics", qa[rows], Pc)
-            out[rows] = _numeric.drive_forces(r["M"], r["h"], r["QG"], qda[rows], qdda[rows])
+        out = self._eval("QD", qa, (qda, qdda), self._values(qa.shape[0], values))["QD"]
         if loads:
-            # external loads by the direct path (scalar parameter values only)
-            nm = self.model if not self.parameters else self.model.numeric({**self.defaults,
-                                                                            **values})
-            out = out - Q_F(nm, qa, loads)
+            out = out - self._loads(qa, loads, values)
         return out[0] if one else out
+
+    def forward_dynamics(self, q, qd, QD=None, loads=None, **values):
+        """Accelerations ``q̈ = M⁻¹ (Q_D + Q_G + Q_F − S q̇² − 2K q̇_lq̇_t)`` — eq. (1) solved
+        for q̈, as :func:`lelib.analysis.simulation.forward_dynamics` (same errors for a
+        singular M).  ``QD`` (n,) or (N, n), zero if omitted."""
+        self._check("mb")
+        qa, one = as_q(self.model, q)
+        qda = as_rate(self.model, qd, qa, "qd")
+        tau = np.zeros(qa.shape) if QD is None else as_rate(self.model, QD, qa, "QD")
+        P = self._values(qa.shape[0], values)
+        if loads:
+            tau = tau + self._loads(qa, loads, values)
+        out = self.accelerations(qa, qda, tau, P)
+        return out[0] if one else out
+
+    def accelerations(self, qa, qda, tau, P=()):
+        """q̈ for validated arrays (N, n) — the step :meth:`forward_dynamics` and the
+        simulation share."""
+        if self._native is not None:
+            qdd, piv = self._native.fd(qa, qda, tau, P)
+            if (piv[0] > 1e-8) if piv.shape[0] == 1 else bool(piv.min() > 1e-8):
+                return qdd
+            low = piv <= 1e-8                        # possibly singular: the exact check decides
+            r = self._native.run("mb", qa[low], (qda[low],), _rows(P, low))
+            qdd[low] = _numeric.solve_inertia(r["M"], tau[low] - r["bias"], qa[low],
+                                              np.flatnonzero(low))
+            return qdd
+        r = self._eval("mb", qa, (qda,), P)
+        return _numeric.solve_inertia(r["M"], tau - r["bias"], qa)
+
+    def integrate(self, q, qd, tau, steps, P=()):
+        """Fixed-step RK4 over the step sizes ``steps`` at constant drive ``tau``, in C:
+        ``(q, q̇, q̈)`` each (T, N, n), or None when the backend is numpy or some M on the
+        way may be singular (the caller then steps in Python, with its exact checks)."""
+        if self._native is None or "mb" not in self._kernels:
+            return None
+        Q, V, A, piv = self._native.rk4(q, qd, tau, P, steps)
+        return None if np.any(piv <= 1e-8) else (Q, V, A)
 
     def M_links(self, q, **values):
         """Per-link parts [m_kij] of eq. (2): (…, n_links, n, n)."""
@@ -262,3 +368,7 @@ class CompiledModel:
     def Q_G_links(self, q, **values):
         """Gravity forces of each link separately: (…, n_links, n)."""
         return self._run("QG_links", q, values)["QG_links"]
+
+
+def _rows(P, mask):
+    return tuple(x[mask] if isinstance(x, np.ndarray) else x for x in P)
