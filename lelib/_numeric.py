@@ -2,24 +2,36 @@
 
 Everything here works on validated arrays ``q`` of shape (N, n) and returns named results
 (:class:`Chain`, :class:`Terms`); :mod:`lelib.dynamics` and :mod:`lelib.kinematics` put the
-paper's names on top.  Two ideas make it fast:
+paper's names on top.  The ideas that make it fast:
 
 * **Twists** — ``∂A_0,k/∂q_i = Δ_i A_0,k`` (i ≤ k) with the base-frame twist
-  ``Δ_i = F_i D_i F_i⁻¹`` (``F_i`` the frame just after joint i's motion): D-insertion
-  written once per joint instead of once per (k, i).
+  ``Δ_i = A_0,i E_i A_0,i⁻¹`` (``E_i = F_i⁻¹ D_i F_i`` joint i's twist in link i's frame, a
+  constant): D-insertion written once per joint instead of once per (k, i).
 * **Link sums** — since ``m_kij = 0`` for ``k < max(i, j)`` (section 2), the links beyond
   m can be summed first, ``W̄_m = Σ_{k≥m} A_0,k H_k A_0,kᵀ``, so that
   ``M_ij = tr(Δ_i W̄_max(i,j) Δ_jᵀ)``: the structurally zero terms are never formed and
-  M's symmetry halves the work.
+  M's symmetry halves the work.  The velocity-product tensor
+  ``h_ijl = tr(Δ_i W̄_m (Δ_jΔ_l)ᵀ)`` (m = max(i, l)) is, with ``Ω_j`` the rotation block of
+  Δ_j, ``Σ Ω_j ∘ (Δ_i W̄_l Δ_lᵀ)`` for i ≤ l and ``Σ Ω_j ∘ (Δ_l W̄_i Δ_iᵀ)ᵀ`` for i > l:
+  one matrix ``C = [Δ_i W̄ Δ_lᵀ]`` per configuration holds every h.
+* **Inverse dynamics without M, S, K** — ``Q_D,i = Σ_k tr(Δ_i W_k Λ_kᵀ)`` with
+  ``Ä_0,k = Λ_k A_0,k`` (:func:`inverse_dynamics`): O(n) products.
+* **Data layout** — inside a chunk the arrays are joint-major, so that every product with a
+  constant of the model (the link terms, ``E_i``, ``H_k``) is one large matrix product per
+  joint; batches are evaluated in chunks of a few MB (the intermediates stay in cache,
+  memory is bounded for any N).
 
-Batches are evaluated in chunks of a few MB (the intermediates stay in cache, memory is
-bounded for any N); the last small batch of each model is remembered, so that ``M(q)``,
-``S(q)``, ``K(q)``, ``Q_G(q)`` at one configuration (a slider's refresh) cost one evaluation.
+The results of recent batches are remembered per model (:class:`Memo`): ``M(q)``, ``S(q)``,
+``K(q)``, ``Q_G(q)`` at the same q cost one evaluation, the velocity products are formed only
+when asked for, and the memo is keyed on the configurations' content (a caller's array
+changed in place is a new batch), bounded in entries and bytes.
 """
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass, fields, replace
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -28,14 +40,19 @@ from .notation import pairs
 
 __all__ = ["Chain", "chain", "angular_columns", "PairIndex", "pair_index", "base_inertias",
            "Terms", "terms", "batched", "map_chunks", "pair_weights", "drive_forces",
-           "load_forces", "solve_inertia", "SINGULAR", "MEMO_N"]
+           "inverse_dynamics", "load_forces", "solve_inertia", "SINGULAR", "Memo", "memo", "quantities",
+           "MEMO_N", "MEMO_ENTRIES", "MEMO_BYTES", "CHUNK_BYTES", "chunk_size"]
 
 # working set of one chunk: a few MB keeps the intermediates in cache (faster than big
-# chunks: 7.5 vs 10.5 µs per PUMA 560 configuration at 6 vs 32 MB) and bounds memory for any N
-CHUNK_BYTES = 6 * 2 ** 20
+# chunks) and bounds memory for any N
+CHUNK_BYTES = 2 * 2 ** 20
 
-#: batches up to this size are remembered (the last one per model)
+#: batches up to this size are always remembered (one configuration: a slider)
 MEMO_N = 8
+#: at most this many batches are remembered per model …
+MEMO_ENTRIES = 4
+#: … holding at most this many bytes together (a larger batch is computed, not kept)
+MEMO_BYTES = 64 * 2 ** 20
 
 
 # =======================================================================================
@@ -46,53 +63,61 @@ class Chain:
     """Frames and twists at a batch of configurations (N, n).
 
     ``links`` — ``A_(i-1),i`` (N, n, 4, 4); ``A`` — ``A_0,k`` (N, n, 4, 4), eq. (5);
-    ``Delta`` — base-frame twists Δ_i (N, n, 4, 4) with ``∂A_0,k/∂q_i = Δ_i A_0,k`` (i ≤ k).
+    ``D3`` — the top three rows of the base-frame twists Δ_i (N, n, 3, 4) (their last row
+    is zero); ``Delta`` — the twists themselves (N, n, 4, 4), with
+    ``∂A_0,k/∂q_i = Δ_i A_0,k`` (i ≤ k).  The arrays may be views of joint-major ones.
     """
 
     links: np.ndarray
     A: np.ndarray
-    Delta: np.ndarray
+    D3: np.ndarray
+
+    @cached_property
+    def Delta(self):
+        N, n = self.D3.shape[:2]
+        out = np.zeros((N, n, 4, 4))
+        out[:, :, :3] = self.D3
+        return out
 
     def rows(self, sl):
         """The chain of the configurations ``sl`` (a slice of the batch)."""
-        return Chain(self.links[sl], self.A[sl], self.Delta[sl])
+        return Chain(self.links[sl], self.A[sl], self.D3[sl])
 
 
-def _joint_motions(arr, q):
-    """``B_i exp(D_i q_i)`` for all joints at once (N, n, 4, 4): the fixed part before the
-    motion times the motion, from the model's precomputed Rodrigues terms."""
+def _chain_jm(arr, q):
+    """Joint-major chain of validated q (N, n): links, A_0,k (n, N, 4, 4), Δ's rows (n, N, 3, 4)."""
     N, n = q.shape
-    T = np.empty((N, n, 1, 4))
-    T[..., 0, 0] = 1.0
-    T[..., 0, 1] = np.sin(q)
-    T[..., 0, 2] = 1.0 - np.cos(q)
-    T[..., 0, 3] = q
-    return (T @ arr.motion.reshape(n, 4, 16)).reshape(N, n, 4, 4)
+    T = np.empty((n, N, 3))
+    qt = q.T
+    np.sin(qt, out=T[..., 0])
+    np.cos(qt, out=T[..., 1])
+    np.subtract(1.0, T[..., 1], out=T[..., 1])
+    T[..., 2] = qt
+    LT = arr.link_terms                                # A = T0 + sin q T1 + (1−cos q) T2 + q T3
+    links = (T @ LT[:, 1:]).reshape(n, N, 4, 4)        # one product per joint
+    links += LT[:, 0].reshape(n, 1, 4, 4)
+    A0 = np.empty_like(links)
+    A0[0] = links[0]
+    for i in range(1, n):                              # the one sequential step: A_0,k (5)
+        np.matmul(A0[i - 1], links[i], out=A0[i])
+    # Δ_i = A_0,i E_i A_0,i⁻¹: rows [R Ω' Rᵀ | R v' − (R Ω' Rᵀ) p] of R = rotation, p = origin
+    R = A0[:, :, :3, :3]
+    X = (A0.reshape(n, N * 4, 4)[:, :, :3] @ arr.twist).reshape(n, N, 4, 4)[:, :, :3]
+    D3 = np.empty((n, N, 3, 4))
+    np.matmul(X[..., :3], np.swapaxes(R, -1, -2), out=D3[..., :3])
+    D3[..., 3] = X[..., 3] - (D3[..., :3] @ A0[:, :, :3, 3:])[..., 0]
+    return links, A0, D3
 
 
 def chain(model, q) -> Chain:
     """Frames and twists for validated ``q`` of shape (N, n)."""
-    arr = model.arrays
-    N, n = q.shape
-    BJ = _joint_motions(arr, q)                         # before · motion
-    links = BJ @ arr.after[None]
-    A0 = links.copy()
-    for i in range(1, n):                               # the one sequential step: A_0,k (5)
-        np.matmul(A0[:, i - 1], links[:, i], out=A0[:, i])
-    F = BJ.copy()                                       # frame just after joint i's motion
-    F[:, 1:] = A0[:, :-1] @ BJ[:, 1:]
-    # Δ_i = F_i D_i F_i⁻¹ for all joints at once; D's zero last row keeps Δ's exactly zero
-    Finv = np.zeros((N, n, 4, 4))
-    Rt = np.swapaxes(F[..., :3, :3], -1, -2)
-    Finv[..., :3, :3] = Rt
-    Finv[..., :3, 3:] = -(Rt @ F[..., :3, 3:])
-    Finv[..., 3, 3] = 1.0
-    Delta = (F @ arr.D) @ Finv
-    return Chain(links, A0, Delta)
+    links, A0, D3 = _chain_jm(model.arrays, q)
+    return Chain(links.transpose(1, 0, 2, 3), A0.transpose(1, 0, 2, 3), D3.transpose(1, 0, 2, 3))
 
 
 def angular_columns(Delta):
-    """Angular-velocity columns ``ω_i = vee(Δ_i[:3, :3])`` of twists (…, k, 4, 4) → (…, k, 3).
+    """Angular-velocity columns ``ω_i = vee(Δ_i[:3, :3])`` of twists (…, k, 4, 4) or their
+    top rows (…, k, 3, 4) → (…, k, 3).
 
     Zero for prismatic joints; ``ω = Σ_i ω_i q̇_i`` for the links i ≤ k move.
     """
@@ -119,28 +144,34 @@ class PairIndex(NamedTuple):
 def pair_index(n) -> PairIndex:
     pf = [(j, l) for j in range(n) for l in range(j, n)]
     pos = {p: x for x, p in enumerate(pf)}
-    J = np.array([p[0] for p in pf])
-    L = np.array([p[1] for p in pf])
-    s_cols = np.array([pos[(j, j)] for j in range(n)])
+    J = np.array([p[0] for p in pf], dtype=int)
+    L = np.array([p[1] for p in pf], dtype=int)
+    s_cols = np.array([pos[(j, j)] for j in range(n)], dtype=int)
     k_cols = np.array([pos[(l - 1, t - 1)] for (l, t) in pairs(n)], dtype=int)
     full = np.array([[pos[(min(j, l), max(j, l))] for l in range(n)] for j in range(n)])
     return PairIndex(J, L, s_cols, k_cols, full)
 
 
 @lru_cache(maxsize=64)
-def _masks(n):
-    """Upper triangle (i ≤ j), i ≤ l per pair column, and U with ``U[m, k] = 1`` for k ≥ m
-    (``W̄ = U W`` sums the links from m on)."""
-    L = pair_index(n).L
-    iu = np.triu(np.ones((n, n), bool))
-    i_le_l = np.arange(n)[:, None] <= L[None, :]
-    U = np.triu(np.ones((n, n)))
-    return iu, i_le_l, U
+def _upper(n):
+    """The upper triangle (i ≤ j) of an n × n matrix."""
+    return np.triu(np.ones((n, n), bool))
+
+
+@lru_cache(maxsize=64)
+def _blocks(n):
+    """Positions in ``C = [Δ_i W̄ Δ_lᵀ]`` ((3n)², row-major) of the entries ``[i, l, a, e]``
+    that h needs: block (i, l) for i ≤ l, block (l, i) transposed for i > l."""
+    i, l, a, e = np.meshgrid(*[np.arange(k) for k in (n, n, 3, 3)], indexing="ij")
+    return np.where(i <= l, (i * 3 + a) * 3 * n + l * 3 + e,
+                    (l * 3 + e) * 3 * n + i * 3 + a).ravel()
 
 
 def chunk_size(n, per_link=False):
+    """Configurations per chunk: :data:`CHUNK_BYTES` over the bytes one configuration's
+    intermediates take."""
     npf = n * (n + 1) // 2
-    per = 8 * (n * 16 * 6 + npf * 12 * 3 + 2 * n * npf + 2 * n * n)
+    per = 8 * (n * 16 * 6 + 3 * 9 * n * n + n * n * n + n * npf * 2 + 2 * n * n)
     if per_link:
         per += 8 * (n * npf * 12 + n * n * npf * 2)
     return max(1, CHUNK_BYTES // per)
@@ -152,10 +183,16 @@ def base_inertias(A0, H):
 
     ``A0`` (N, n, 4, 4), ``H`` (n, 4, 4) → ``(W, W̄)``, each (N, n, 4, 4).
     """
-    N, n = A0.shape[:2]
-    W = A0 @ H[None] @ np.swapaxes(A0, -1, -2)
-    Wb = (_masks(n)[2] @ W.reshape(N, n, 16)).reshape(N, n, 4, 4)
+    W = (A0 @ H[None]) @ np.swapaxes(A0, -1, -2)
+    Wb = np.cumsum(W[:, ::-1], axis=1)[:, ::-1]
     return W, Wb
+
+
+def _inertias_jm(arr, A0):
+    """Joint-major W_k (n, N, 4, 4): ``A_0,k H_k`` is one product per link."""
+    n, N = A0.shape[:2]
+    AH = (A0.reshape(n, N * 4, 4) @ arr.H).reshape(n, N, 4, 4)
+    return AH @ np.swapaxes(A0, -1, -2)
 
 
 # =======================================================================================
@@ -206,52 +243,97 @@ class Terms:
         return replace(self, chain=None, **{k: v[i] for k, v in self.arrays().items()})
 
 
-def terms(model, q, *, per_link=False, need_h=True) -> Terms:
-    """All terms for validated ``q`` (N, n), one chunk.  ``need_h=False`` stops at M and Q_G
-    (and their per-link parts): the velocity products are the costly part."""
+class _Chunk:
+    """One chunk's intermediates (joint-major): what the velocity products, the per-link
+    parts and the loads need once M and Q_G are known."""
+
+    __slots__ = ("links", "A0", "D3", "W", "_Y")
+
+    def __init__(self, arr, q):
+        self.links, self.A0, self.D3 = _chain_jm(arr, q)
+        self.W = _inertias_jm(arr, self.A0)
+        self._Y = None
+
+    @property
+    def Y(self):
+        """``Y_j = Δ_j W̄_j`` (3 rows), ``W̄_m = Σ_{k≥m} W_k``."""
+        if self._Y is None:
+            self._Y = self.D3 @ np.cumsum(self.W[::-1], axis=0)[::-1]
+        return self._Y
+
+    @property
+    def nbytes(self):
+        return sum(x.nbytes for x in (self.links, self.A0, self.D3, self.W, self._Y)
+                   if x is not None)
+
+    def chain(self):
+        return Chain(self.links.transpose(1, 0, 2, 3), self.A0.transpose(1, 0, 2, 3),
+                     self.D3.transpose(1, 0, 2, 3))
+
+    def totals(self, arr):
+        """M (N, n, n) and Q_G (N, n): ``M_ij = <Δ_i, Δ_j W̄_j>`` (i ≤ j, mirrored) and
+        ``Q_G,i = g̃ᵀ Δ_i W̄_i e_4`` (W̄_i's last column: ``A_0,kᵀ e_4 = e_4``)."""
+        n, N = self.D3.shape[:2]
+        Df = self.D3.reshape(n, N, 12).transpose(1, 0, 2)
+        Yf = self.Y.reshape(n, N, 12).transpose(1, 0, 2)
+        Mu = Df @ np.swapaxes(Yf, 1, 2)
+        M = np.where(_upper(n), Mu, np.swapaxes(Mu, 1, 2))
+        QG = (self.Y[..., 3] @ arr.gravity).T
+        return M, np.ascontiguousarray(QG)
+
+    def velocity_products(self):
+        """h (N, n, n(n+1)/2): ``C = [Δ_i W̄ Δ_lᵀ]`` (3n × 3n per configuration) and
+        ``h_ijl = Σ Ω_j ∘ C_il`` with C_il the block (i, l) for i ≤ l, (l, i) transposed else."""
+        n, N = self.D3.shape[:2]
+        D = self.D3.transpose(1, 0, 2, 3).reshape(N, 3 * n, 4)
+        Y = self.Y.transpose(1, 0, 2, 3).reshape(N, 3 * n, 4)
+        C = (D @ np.swapaxes(Y, 1, 2)).reshape(N, -1)   # [(i a), (l e)] = Δ_i W̄_l Δ_lᵀ
+        Ch = C[:, _blocks(n)].reshape(N, n * n, 9)       # [(i, l), (a e)]: block (i,l) or (l,i)ᵀ
+        Om = np.ascontiguousarray(np.swapaxes(             # Ω_j [a e] → (N, 9, n)
+            self.D3.transpose(1, 0, 2, 3)[..., :3].reshape(N, n, 9), 1, 2))
+        Hf = (Ch @ Om).reshape(N, n, n, n)                 # [i, l, j]
+        ix = pair_index(n)
+        return Hf[:, :, ix.L, ix.J]
+
+
+def _chunk_terms(model, ck, *, per_link=False, need_h=True):
+    """The :class:`Terms` of one chunk."""
     arr = model.arrays
-    N, n = q.shape
-    ch = chain(model, q)
-    A0, Dl = ch.A, ch.Delta
-    W, Wb = base_inertias(A0, arr.H)
-    iu, i_le_l, _ = _masks(n)
-    D3 = Dl[:, :, :3, :]                                   # Δ has a zero last row
-    Df = D3.reshape(N, n, 12)
-    ix = pair_index(n)
-    Y = D3 @ Wb                                            # Y_j = Δ_j W̄_j
-    Yf = Y.reshape(N, n, 12)
-    Mu = Df @ np.swapaxes(Yf, 1, 2)                        # <Δ_i, Δ_j W̄_j>, valid for i ≤ j
-    Mt = np.where(iu, Mu, np.swapaxes(Mu, 1, 2))           # symmetry: mirror the upper half
-    # Σ_{k≥i} A_0,k H_k e4 is W̄_i's last column (A_0,kᵀ e4 = e4)
-    QG = (D3 @ Wb[..., 3:])[..., 0] @ arr.gravity         # g̃ᵀ Δ_i W̄_i e4
-    out = Terms(M=Mt, QG=QG, chain=ch)
-    P = None
+    M, QG = ck.totals(arr)
+    out = Terms(M=M, QG=QG, chain=ck.chain())
     if need_h:
-        P = D3[:, ix.J] @ Dl[:, ix.L]                      # Δ_j Δ_l, j ≤ l (3×4 blocks)
-        G = P @ Wb[:, ix.L]                                # Δ_j Δ_l W̄_l
-        R1 = Df @ np.swapaxes(G.reshape(N, -1, 12), 1, 2)  # <Δ_i W̄_l, Δ_jΔ_l>  (i ≤ l)
-        R2 = Yf @ np.swapaxes(P.reshape(N, -1, 12), 1, 2)  # <Δ_i W̄_i, Δ_jΔ_l>  (i > l)
-        h = np.where(i_le_l, R1, R2)                       # (N, n, npf)
-        out.h, out.S, out.K = h, h[:, :, ix.s_cols], h[:, :, ix.k_cols]
+        ix = pair_index(model.n)
+        out.h = ck.velocity_products()
+        out.S, out.K = out.h[:, :, ix.s_cols], out.h[:, :, ix.k_cols]
     if per_link:
-        _link_terms(model, out, Dl, D3, W, P, ix)
+        _link_terms(model, out, ck, need_h)
     return out
 
 
-def _link_terms(model, out, Dl, D3, W, P, ix):
+def terms(model, q, *, per_link=False, need_h=True) -> Terms:
+    """All terms for validated ``q`` (N, n), one chunk.  ``need_h=False`` stops at M and Q_G
+    (and their per-link parts): the velocity products are the costly part."""
+    return _chunk_terms(model, _Chunk(model.arrays, q), per_link=per_link, need_h=need_h)
+
+
+def _link_terms(model, out, ck, need_h):
     """Per-link parts: m_kij = <Δ_i, Δ_j W_k> (i, j ≤ k), h_kijl = <Δ_i, Δ_jΔ_l W_k>
     (i, l ≤ k) and link k's gravity forces; the zero patterns of section 2 are masked."""
-    N, n = Dl.shape[:2]
+    n, N = ck.D3.shape[:2]
+    D3 = ck.D3.transpose(1, 0, 2, 3)                       # (N, n, 3, 4)
+    W = ck.W.transpose(1, 0, 2, 3)                         # (N, k, 4, 4)
     Df = D3.reshape(N, n, 12)
     ar = np.arange(n)
     Yk = D3[:, None, :] @ W[:, :, None]                    # (N, k, j, 3, 4)
     mk = np.einsum("nia,nkja->nkij", Df, Yk.reshape(N, n, n, 12))
     mask_m = (ar[:, None, None] >= ar[None, :, None]) & (ar[:, None, None] >= ar[None, None, :])
     out.M_links = np.where(mask_m, mk, 0.0)
-    c = out.chain.A @ model.arrays.H[None, :, :, 3:4]      # A_0,k H_k e4 : (N, n, 4, 1)
-    qg = np.einsum("a,niab,nkb->nki", model.arrays.gravity, Dl[:, :, :3, :], c[..., 0])
+    c = W[..., 3]                                          # A_0,k H_k e4 (A_0,kᵀ e4 = e4)
+    qg = np.einsum("a,niab,nkb->nki", model.arrays.gravity, D3, c)
     out.QG_links = np.where(ar[:, None] >= ar[None, :], qg, 0.0)
-    if P is not None:
+    if need_h:
+        ix = pair_index(n)
+        P = D3[:, ix.J, :, :3] @ D3[:, ix.L]               # Δ_j Δ_l (rows), j ≤ l
         Gk = P[:, None] @ W[:, :, None]                    # (N, k, p, 3, 4)
         hk = np.einsum("nia,nkpa->nkip", Df, Gk.reshape(N, n, -1, 12))
         mask_h = (ar[:, None, None] >= ar[None, :, None]) & (ar[:, None, None] >= ix.L[None, None, :])
@@ -259,43 +341,162 @@ def _link_terms(model, out, Dl, D3, W, P, ix):
         out.h_links, out.S_links, out.K_links = hk, hk[..., ix.s_cols], hk[..., ix.k_cols]
 
 
-def batched(model, qa, *, per_link=False, need_h=True) -> Terms:
-    """All terms for ``qa`` (N, n), chunked.  For N ≤ :data:`MEMO_N` the result may be the
-    model's remembered one (shared: callers that hand arrays out copy them); the memo always
-    holds h."""
+# =======================================================================================
+# the memo of recent batches
+# =======================================================================================
+#: the fields computed together: totals, velocity products, and their per-link parts
+_GROUPS = {"T": ("M", "QG"), "H": ("h", "S", "K"), "L": ("M_links", "QG_links"),
+           "LH": ("h_links", "S_links", "K_links")}
+_GROUP_OF = {f: g for g, fs in _GROUPS.items() for f in fs}
+
+
+class Memo:
+    """What has been computed at one batch of configurations: its chunks' intermediates
+    (kept while they fit in the memo's budget) and every field asked for so far, filled on
+    demand — M and Q_G first, the velocity products only when S, K, h … are asked for."""
+
+    def __init__(self, model, q, keep):
+        self.q = q
+        self.keep = keep                 # remembered: hold the intermediates and by-products
+        self.step = chunk_size(model.n)
+        self.chunks = None
+        self.values = {}
+
+    @property
+    def nbytes(self):
+        b = self.q.nbytes + sum(v.nbytes for v in self.values.values())
+        return b + (sum(c.nbytes for c in self.chunks) if self.chunks else 0)
+
+    def _chunks(self, model):
+        """The chunks' intermediates: kept ones, or computed now (and kept if ``keep``)."""
+        if self.chunks is not None:
+            return self.chunks
+        N = self.q.shape[0]
+        cks = (_Chunk(model.arrays, self.q[a:a + self.step]) for a in range(0, N, self.step))
+        if self.keep:
+            self.chunks = list(cks)
+            return self.chunks
+        return cks
+
+    def fields(self, model, names):
+        """``{name: array}`` for the fields ``names`` (shared with the memo when it is
+        remembered: callers copy what they hand out)."""
+        missing = [k for k in names if k not in self.values]
+        if missing:
+            self._fill(model, missing)
+        return {k: self.values[k] for k in names}
+
+    def _fill(self, model, missing):
+        N, n = self.q.shape
+        groups = {_GROUP_OF[k] for k in missing}
+        store = set(missing)
+        if self.keep:                               # by-products are kept for the next call
+            store |= {f for g in groups for f in _GROUPS[g]}
+        ix = pair_index(n)
+        out = {}
+        for a, ck in zip(range(0, N, self.step), self._chunks(model)):
+            t = {}
+            if "T" in groups:
+                t["M"], t["QG"] = ck.totals(model.arrays)
+            if "H" in groups:
+                h = t["h"] = ck.velocity_products()
+                t["S"], t["K"] = h[:, :, ix.s_cols], h[:, :, ix.k_cols]
+            if "L" in groups or "LH" in groups:
+                lt = Terms(M=None, QG=None)
+                _link_terms(model, lt, ck, "LH" in groups)
+                t.update({k: getattr(lt, k) for k in _GROUPS["L"] + _GROUPS["LH"]
+                          if getattr(lt, k) is not None})
+            for k in store:
+                v = t[k]
+                if N <= self.step:
+                    out[k] = v
+                    continue
+                if k not in out:
+                    out[k] = np.empty((N,) + v.shape[1:])
+                out[k][a:a + v.shape[0]] = v
+        self.values.update(out)
+
+    def chain(self, model):
+        """The chain of the whole batch when it is one chunk (else None)."""
+        if self.q.shape[0] > self.step:
+            return None
+        return next(iter(self._chunks(model))).chain()
+
+
+_MEMO_LOCK = threading.Lock()
+
+
+def _names(per_link, need_h):
+    names = list(_GROUPS["T"]) + (list(_GROUPS["H"]) if need_h else [])
+    if per_link:
+        names += list(_GROUPS["L"]) + (list(_GROUPS["LH"]) if need_h else [])
+    return names
+
+
+def memo(model, qa, names=None):
+    """The :class:`Memo` of configurations ``qa`` for ``model``: found by content among the
+    recent ones (the caller's array may have changed in place since: its bytes are the key),
+    or a new one — remembered if it fits in :data:`MEMO_BYTES` with its intermediates."""
     N, n = qa.shape
-    if N <= MEMO_N:
-        cache = model.cache
-        tag = qa.tobytes()
-        memo = cache.get("memo")
-        if memo is not None and memo[0] == tag and (memo[1].has_links or not per_link):
-            return memo[1]
-        r = terms(model, qa, per_link=per_link)
-        cache["memo"] = (tag, r)
-        return r
-    step = chunk_size(n, per_link)
-    if N <= step:
-        return terms(model, qa, per_link=per_link, need_h=need_h)
-    # chunk by chunk into the result: the working set stays one chunk's, and the chains
-    # (needed only chunk by chunk, for loads) are not kept
-    out = None
-    for a in range(0, N, step):
-        r = terms(model, qa[a:a + step], per_link=per_link, need_h=need_h)
-        if out is None:
-            out = Terms(**{k: np.empty((N,) + v.shape[1:]) for k, v in r.arrays().items()})
-        for k, v in r.arrays().items():
-            getattr(out, k)[a:a + step] = v
+    key = (qa.shape, qa.tobytes())
+    with _MEMO_LOCK:
+        recent = model.cache.setdefault("memo", OrderedDict())
+        m = recent.get(key)
+        if m is not None:
+            recent.move_to_end(key)
+            return m
+    npf = n * (n + 1) // 2
+    links = names is not None and any(k.endswith("_links") for k in names)
+    est = 8 * N * (n * 72 + n * n * 3 + n * npf * 3 + (n * n * npf * 3 + n * n * n * 2 if links
+                                                        else 0))
+    keep = N <= MEMO_N or est <= MEMO_BYTES // 2
+    m = Memo(model, np.array(qa), keep)
+    if keep:
+        with _MEMO_LOCK:
+            recent[key] = m
+            _trim(recent)
+    return m
+
+
+def _trim(recent):
+    while len(recent) > MEMO_ENTRIES or (len(recent) > 1 and
+                                         sum(m.nbytes for m in recent.values()) > MEMO_BYTES):
+        recent.popitem(last=False)
+
+
+def quantities(model, qa, names, *, copy=True):
+    """``{name: array}`` of the fields ``names`` at ``qa`` (N, n) through the model's memo;
+    copies when the memo keeps the arrays (``copy``), so that callers own what they get."""
+    m = memo(model, qa, names)
+    out = m.fields(model, names)
+    if m.keep:
+        with _MEMO_LOCK:                                    # the memo grew: stay in budget
+            _trim(model.cache.get("memo", {}))
+        if copy:
+            out = {k: v.copy() for k, v in out.items()}
     return out
+
+
+def batched(model, qa, *, per_link=False, need_h=True, copy=False) -> Terms:
+    """All terms for ``qa`` (N, n), chunked, through the model's memo (without ``copy`` the
+    arrays may be the memo's own: read them, do not hand them out)."""
+    m = memo(model, qa, _names(per_link, need_h))
+    t = Terms(**quantities(model, qa, _names(per_link, need_h), copy=copy))
+    t.chain = m.chain(model)
+    return t
 
 
 def map_chunks(model, qa, fn, *, per_link=False, need_h=True):
     """``fn(terms, rows)`` chunk by chunk — ``terms`` of the configurations ``qa[rows]`` —
-    stacked along the batch axis: a quantity derived from the terms (Q_D, C, …) never holds
-    M, S, K for all N at once, so memory stays bounded for any N.  ``fn`` returns an array
-    or a dict of arrays with the chunk's rows first."""
+    stacked along the batch axis: a quantity derived from the terms (C, kinetostatics …)
+    never holds M, S, K for all N at once, so memory stays bounded for any N; a batch the
+    memo holds (or a small one) is served from it.  ``fn`` returns an array or a dict of
+    arrays with the chunk's rows first."""
     N, n = qa.shape
     step = chunk_size(n, per_link)
-    if N <= max(step, MEMO_N):
+    recent = model.cache.get("memo")
+    held = recent is not None and (qa.shape, qa.tobytes()) in recent
+    if N <= MEMO_N or (held and (not per_link or N <= step)):
         return fn(batched(model, qa, per_link=per_link, need_h=need_h), slice(0, N))
     out = None
     for a in range(0, N, step):
@@ -322,10 +523,53 @@ def pair_weights(n, qd):
 
 
 def drive_forces(M, h, QG, qd, qdd):
-    """``M q̈ + S q̇² + 2K q̇_lq̇_t − Q_G`` (eqs. (1), (6)) from evaluated terms, batched;
-    shared by the direct and the compiled path."""
+    """``M q̈ + S q̇² + 2K q̇_lq̇_t − Q_G`` (eqs. (1), (6)) from evaluated terms, batched."""
     return (np.einsum("nij,nj->ni", M, qdd)
             + np.einsum("nip,np->ni", h, pair_weights(M.shape[-1], qd)) - QG)
+
+
+def _rows_of(X, Y):
+    """The top rows of the product of two twist-like matrices (zero last rows): (…, 3, 4)."""
+    return X[..., :3] @ Y
+
+
+def _inverse_dynamics_chunk(arr, ck, qd, qdd):
+    """Q_D of one chunk (N, n): ``Q_D,i = <Δ_i, Σ_{k≥i} Λ_k W_k>`` with the base-frame
+    ``Λ_k = Σ_{j≤k} (Δ_j q̈_j + [V_j−1, V_j]) + V_k² − g̃ e_4ᵀ`` and ``V_k = Σ_{j≤k} Δ_j q̇_j``
+    (``Ä_0,k = (Λ_k + g̃ e_4ᵀ) A_0,k``; gravity is the base accelerated upwards)."""
+    D3 = ck.D3                                             # (n, N, 3, 4)
+    V = np.cumsum(D3 * qd.T[:, :, None, None], axis=0)     # V_k (rows)
+    Vp = np.zeros_like(V)
+    Vp[1:] = V[:-1]                                        # V_k−1
+    br = _rows_of(Vp, V) - _rows_of(V, Vp)                 # [V_k−1, V_k] = [V_k−1, Δ_k] q̇_k
+    Lam = np.cumsum(D3 * qdd.T[:, :, None, None] + br, axis=0) + _rows_of(V, V)
+    Lam[..., 3] -= arr.gravity                             # − g̃ e_4ᵀ: only the last column
+    U = np.cumsum((Lam @ ck.W)[::-1], axis=0)[::-1]        # Σ_{k≥i} Λ_k W_k
+    return np.einsum("inab,inab->ni", D3, U)
+
+
+def inverse_dynamics(model, qa, qd, qdd, loads=()):
+    """Drive forces ``Q_D = M q̈ + S q̇² + 2K q̇_lq̇_t − Q_G − Q_F`` (eqs. (1), (6)) for
+    validated arrays (N, n), chunked, without forming M, S, K: the traces
+    ``Σ_k tr(∂A_0,k/∂q_i H_k Ä_0,kᵀ)`` summed as they stand in the Lagrange equations
+    (:func:`lelib._symbolic.inverse_dynamics` is the same recursion in link frames).  A batch
+    the memo holds with M and h is served from them; ``loads`` are checked ones."""
+    N, n = qa.shape
+    arr = model.arrays
+    recent = model.cache.get("memo")
+    m = recent.get((qa.shape, qa.tobytes())) if recent is not None else None
+    if m is not None and "h" in m.values and not loads:
+        v = m.values
+        return drive_forces(v["M"], v["h"], v["QG"], qd, qdd)
+    step = chunk_size(n)
+    out = np.empty((N, n))
+    for a in range(0, N, step):
+        b = min(N, a + step)
+        ck = _Chunk(arr, qa[a:b])
+        out[a:b] = _inverse_dynamics_chunk(arr, ck, qd[a:b], qdd[a:b])
+        if loads:
+            out[a:b] -= load_forces(n, ck.chain(), loads, slice(a, b)).sum(axis=1)
+    return out
 
 
 def _load_vector(ld, name, rows):
@@ -341,7 +585,7 @@ def load_forces(n, ch: Chain, loads, rows=slice(None)):
     column of joint i; ``ch`` is the chain of the configurations ``rows`` of the batch."""
     N = ch.A.shape[0]
     out = np.zeros((N, n, n))
-    A0, Dl = ch.A, ch.Delta
+    A0, D3 = ch.A, ch.D3
     for ld in loads:
         k = ld.link - 1
         f = np.broadcast_to(_load_vector(ld, "force", rows), (N, 3))
@@ -351,8 +595,8 @@ def load_forces(n, ch: Chain, loads, rows=slice(None)):
             f = np.einsum("nab,nb->na", R, f)
             tau = np.einsum("nab,nb->na", R, tau)
         p = A0[:, k] @ np.append(np.asarray(ld.point, dtype=float), 1.0)   # (N, 4) world point
-        v = np.einsum("niab,nb->nia", Dl[:, :k + 1, :3, :], p)               # ∂p/∂q_i, i ≤ k
-        w = angular_columns(Dl[:, :k + 1])                                   # ω_i
+        v = np.einsum("niab,nb->nia", D3[:, :k + 1], p)                    # ∂p/∂q_i, i ≤ k
+        w = angular_columns(D3[:, :k + 1])                                 # ω_i
         out[:, k, :k + 1] += np.einsum("na,nia->ni", f, v) + np.einsum("na,nia->ni", tau, w)
     return out
 

@@ -30,7 +30,7 @@ from .transforms import is_symbolic, unit_axis
 __all__ = [
     "Body", "pseudo_inertia", "inertia_from_pseudo", "inertia_about_origin",
     "point_mass", "slender_rod", "thin_tube", "solid_cylinder", "box", "sphere",
-    "massless", "validate_pseudo_inertia",
+    "massless", "validate_pseudo_inertia", "validate_pseudo_inertia_values",
 ]
 
 _TOL = 1e-9
@@ -161,9 +161,16 @@ def validate_pseudo_inertia(H, *, where: str = "body"):
         i, j = np.argwhere(~np.isfinite(A))[0]
         raise ValueError(f"{where}: pseudo-inertia entries must be finite floating-point numbers; "
                          f"H[{i + 1},{j + 1}] = {H[i, j]} overflows")
+    validate_pseudo_inertia_values(A, where=where)
+
+
+def validate_pseudo_inertia_values(A, *, where: str = "body"):
+    """The numeric part of :func:`validate_pseudo_inertia` for a finite float array (4, 4):
+    symmetric, mass, inertia about the centre of mass, triangle inequalities."""
     scale = max(1.0, float(np.abs(A).max()))
-    if not np.allclose(A, A.T, rtol=0, atol=_TOL * scale):
-        i, j = np.unravel_index(np.argmax(np.abs(A - A.T)), A.shape)
+    asym = np.abs(A - A.T)
+    if float(asym.max()) > _TOL * scale:
+        i, j = np.unravel_index(np.argmax(asym), A.shape)
         raise ValueError(f"{where}: pseudo-inertia must be symmetric (H = Hᵀ); "
                          f"H[{i + 1},{j + 1}] = {A[i, j]:g} but H[{j + 1},{i + 1}] = {A[j, i]:g}")
     m = A[3, 3]
@@ -179,7 +186,7 @@ def validate_pseudo_inertia(H, *, where: str = "body"):
     Io = np.trace(J) * np.eye(3) - J
     Ic = Io - m * (c @ c * np.eye(3) - np.outer(c, c))
     ev = np.linalg.eigvalsh((Ic + Ic.T) / 2)
-    tol = _TOL * max(1.0, float(np.abs(ev).max()))
+    tol = _TOL * max(1.0, abs(float(ev[0])), abs(float(ev[-1])))
     if ev[0] < -tol:
         raise ValueError(f"{where}: inertia about the centre of mass must be positive semi-definite; "
                          f"principal moments {np.round(ev, 12).tolist()}")

@@ -47,13 +47,11 @@ __all__ = [
 
 
 def _numeric_field(model, q, name, *, per_link=False):
-    """One field of the numeric terms, for q (n,) or (N, n); arrays the memo shares are copied."""
+    """One field of the numeric terms, for q (n,) or (N, n), through the model's memo: the
+    same q again (M, then S, K, Q_G: a slider's refresh) costs no second chain, and what is
+    not asked for (the velocity products, for M or Q_G) is not formed."""
     qa, one = as_q(model, q)
-    need_h = name not in ("M", "QG", "M_links", "QG_links")
-    r = _numeric.map_chunks(model, qa, lambda t, rows: getattr(t, name),
-                            per_link=per_link, need_h=need_h)
-    if qa.shape[0] <= _numeric.MEMO_N:
-        r = r.copy()
+    r = _numeric.quantities(model, qa, [name])[name]
     return r[0] if one else r
 
 
@@ -64,9 +62,7 @@ def dynamics_terms(model, q, *, per_link=False) -> DynamicsTerms:
     Returns a :class:`DynamicsTerms`; for q of shape (n,) its arrays have no batch axis.
     """
     qa, one = as_q(model, q)
-    out = _numeric.batched(model, qa, per_link=per_link)
-    if qa.shape[0] <= _numeric.MEMO_N:          # the memo's arrays are shared: hand out copies
-        out = out.copy()
+    out = _numeric.batched(model, qa, per_link=per_link, copy=True)
     return out.row(0) if one else out
 
 
@@ -336,13 +332,7 @@ def Q_D(model, q=None, qd=None, qdd=None, loads=None, *, simplify=True):
         qda = as_rate(model, qd, qa, "qd")
         qdda = as_rate(model, qdd, qa, "qdd")
 
-        def drive(t, rows):
-            out = _numeric.drive_forces(t.M, t.h, t.QG, qda[rows], qdda[rows])
-            if loads:
-                out -= _numeric.load_forces(model.n, t.chain, loads, rows).sum(axis=1)
-            return out
-
-        out = _numeric.map_chunks(model, qa, drive)
+        out = _numeric.inverse_dynamics(model, qa, qda, qdda, loads)
         return out[0] if one else out
     return kinetostatics(model, q, qd, qdd, loads, simplify=simplify).QD
 

@@ -21,17 +21,21 @@ Examples
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 import sympy as sp
 
-from .bodies import Body, massless
+from .bodies import Body, massless, validate_pseudo_inertia_values
 from .transforms import generator, joint_motion, rotx, rotz, trans, unit_axis
 
 __all__ = ["Joint", "Link", "Model", "joint_symbols"]
 
 JOINT_KINDS = ("revolute", "prismatic")
+
+#: numeric copies for float values kept per symbolic model (the last ones used)
+NUMERIC_RECENT = 8
 
 
 def joint_symbols(n):
@@ -64,6 +68,8 @@ class Joint:
 def _as_matrix(T, field_name):
     if T is None:
         return sp.eye(4)
+    if isinstance(T, sp.ImmutableMatrix) and T.shape == (4, 4):
+        return T                            # already sympy entries: nothing to convert
     try:
         M = sp.Matrix(T)
     except Exception:
@@ -344,10 +350,106 @@ class Model:
                 raise ValueError(f"numeric: {k} must be a number, got {v!r}")
         vals = {s.name: v for s, v in self.defaults.items() if s.name in free}
         vals.update(given)
+        if vals and free <= set(vals) and all(isinstance(v, (float, np.floating))
+                                              for v in vals.values()):
+            # float values (a slider): the last few copies are kept, a new one is built from
+            # the compiled plan; exact values (ints, rationals) take the exact path below
+            key = tuple(sorted((k, float(v)) for k, v in vals.items()))
+            recent = self._cache.setdefault("numeric_recent", {})
+            m = recent.pop(key, None) or self._numeric_floats(vals)
+            if m is not None:
+                recent[key] = m
+                while len(recent) > NUMERIC_RECENT:
+                    recent.pop(next(iter(recent)))
+                return m
         m = self.subs(vals) if vals else self
         if m.free_symbols:
             raise ValueError(f"model {self.name!r}: no value for {sorted(s.name for s in m.free_symbols)}; "
                              "pass them, e.g. model.numeric(m1=1.0)")
+        return m
+
+    # -- numeric copies for float values (a slider's refresh) ---------------------------
+    def _numeric_plan(self):
+        """What :meth:`numeric` substitutes: every entry with a parameter in it, evaluated by
+        one compiled function of the parameters (built once per model); None if an entry
+        cannot be evaluated that way (the exact path is used then)."""
+        names = sorted(s.name for s in self.free_symbols)
+        syms = [self.symbol(nm) for nm in names]
+        mats = {}
+        for i, L in enumerate(self.links):
+            mats[(i, "before")], mats[(i, "after")], mats[(i, "H")] = L.before, L.after, L.body.H
+        mats[(None, "gravity")] = self.gravity
+        slots, exprs, flat, floats = {}, [], {}, {}
+        for key, M in mats.items():
+            entries = list(M)
+            idx = [j for j, e in enumerate(entries) if e.free_symbols]
+            if not idx:
+                continue
+            slots[key] = [(j, len(exprs) + t) for t, j in enumerate(idx)]
+            exprs += [entries[j] for j in idx]
+            flat[key] = entries
+            floats[key] = np.array([0.0 if j in idx else float(e) for j, e in enumerate(entries)])
+        try:
+            fn = sp.lambdify(syms, exprs, modules="math")
+        except Exception:  # pragma: no cover - an entry math cannot evaluate
+            return None
+        return names, fn, slots, flat, floats
+
+    def _numeric_floats(self, vals):
+        """:meth:`numeric` for float values: the parameters' entries evaluated as floats
+        (what sympy's Float arithmetic gives, to rounding), the bodies validated on the
+        floats, and the numeric arrays ready; None (→ the exact path) when a value is not
+        finite or the plan cannot be used."""
+        plan = self._cached("numeric_plan", self._numeric_plan)
+        if plan is None:
+            return None
+        names, fn, slots, flat, floats = plan
+        try:
+            x = fn(*[float(vals[nm]) for nm in names])
+        except (ArithmeticError, ValueError):
+            return None
+        if not all(math.isfinite(v) for v in x):
+            return None
+        new = {}
+        for key, pos in slots.items():
+            entries, A = list(flat[key]), floats[key].copy()
+            for j, t in pos:
+                entries[j] = sp.Float(x[t])
+                A[j] = x[t]
+            shape = (3, 1) if key[1] == "gravity" else (4, 4)
+            new[key] = (sp.ImmutableMatrix(*shape, entries), A.reshape(shape))
+        links, arr = [], {"before": [], "after": [], "H": []}
+        for i, L in enumerate(self.links):
+            parts = {f: new.get((i, f)) for f in ("before", "after", "H")}
+            for f, cur in (("before", L.before), ("after", L.after), ("H", L.body.H)):
+                arr[f].append(parts[f][1] if parts[f] else np.array(cur.tolist(), dtype=float))
+            if not any(parts.values()):
+                links.append(L)
+                continue
+            body = L.body
+            if parts["H"]:
+                if body.check:
+                    try:
+                        validate_pseudo_inertia_values(parts["H"][1], where=body.label or "body")
+                    except ValueError as e:
+                        raise ValueError(f"link {i + 1}: {e}") from None
+                body = Body(parts["H"][0], body.label, body.check)
+            links.append(replace(L, body=body,
+                                 before=parts["before"][0] if parts["before"] else L.before,
+                                 after=parts["after"][0] if parts["after"] else L.after))
+        g = new.get((None, "gravity"))
+        gravity = g[0] if g else self.gravity
+        garr = g[1][:, 0] if g else np.array([float(v) for v in self.gravity])
+        m = Model.__new__(Model)
+        set_ = object.__setattr__
+        set_(m, "_frozen", False)
+        set_(m, "_cache", {"free_symbols": frozenset()})
+        for k, v in (("links", tuple(links)), ("gravity", gravity), ("name", self.name),
+                     ("description", self.description), ("defaults", {})):
+            set_(m, k, v)
+        set_(m, "_frozen", True)
+        m._cache["arrays"] = _arrays(m.links, np.stack(arr["before"]), np.stack(arr["after"]),
+                                     np.stack(arr["H"]), garr)
         return m
 
     def __repr__(self):
@@ -367,34 +469,41 @@ class Model:
                              "for numeric evaluation or pass symbolic q")
         # float() of each (already numeric) entry: exact for Floats, ~15× faster than evalf
         f = lambda M: np.array(M.tolist(), dtype=float)
-        before = np.stack([f(L.before) for L in self.links])
-        axes = np.array([L.joint.axis for L in self.links], dtype=float)
-        revolute = np.array([L.kind == "revolute" for L in self.links])
-        # exp(D q) = T0 + sin q · Ts + (1 − cos q) · Tc + q · Tq (Rodrigues / translation),
-        # folded with the fixed part before the motion: B·exp(D q) needs no matrix product
-        n = len(self.links)
-        K = np.zeros((n, 3, 3))
-        K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -axes[:, 2], axes[:, 1], -axes[:, 0]
-        K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = axes[:, 2], -axes[:, 1], axes[:, 0]
-        r = revolute[:, None, None].astype(float)
-        Ts, Tc, Tq = np.zeros((n, 4, 4)), np.zeros((n, 4, 4)), np.zeros((n, 4, 4))
-        Ts[:, :3, :3] = r * K
-        Tc[:, :3, :3] = r * (K @ K)
-        Tq[:, :3, 3] = (1 - r[:, 0]) * axes
-        # the generators D (lelib.transforms.generator) from the axes, without sympy
-        D = np.zeros((n, 4, 4))
-        D[:, :3, :3] = r * K
-        D[:, :3, 3] = (1 - r[:, 0]) * axes
-        return _Arrays(
-            before=before,
-            after=np.stack([f(L.after) for L in self.links]),
-            H=np.stack([f(L.body.H) for L in self.links]),
-            axes=axes,
-            revolute=revolute,
-            gravity=np.array([float(x) for x in self.gravity]),
-            D=D,
-            motion=np.stack([before, before @ Ts, before @ Tc, before @ Tq], axis=1),
-        )
+        return _arrays(self.links, np.stack([f(L.before) for L in self.links]),
+                       np.stack([f(L.after) for L in self.links]),
+                       np.stack([f(L.body.H) for L in self.links]),
+                       np.array([float(x) for x in self.gravity]))
+
+
+def _arrays(links, before, after, H, gravity):
+    """The numeric path's arrays from the links' float matrices (n, 4, 4) and gravity (3,)."""
+    axes = np.array([L.joint.axis for L in links], dtype=float)
+    revolute = np.array([L.kind == "revolute" for L in links])
+    # exp(D q) = T0 + sin q · Ts + (1 − cos q) · Tc + q · Tq (Rodrigues / translation),
+    # folded with the fixed part before the motion: B·exp(D q) needs no matrix product
+    n = len(links)
+    K = np.zeros((n, 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -axes[:, 2], axes[:, 1], -axes[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = axes[:, 2], -axes[:, 1], axes[:, 0]
+    r = revolute[:, None, None].astype(float)
+    Ts, Tc, Tq = np.zeros((n, 4, 4)), np.zeros((n, 4, 4)), np.zeros((n, 4, 4))
+    Ts[:, :3, :3] = r * K
+    Tc[:, :3, :3] = r * (K @ K)
+    Tq[:, :3, 3] = (1 - r[:, 0]) * axes
+    # the generators D (lelib.transforms.generator) from the axes, without sympy
+    D = np.zeros((n, 4, 4))
+    D[:, :3, :3] = r * K
+    D[:, :3, 3] = (1 - r[:, 0]) * axes
+    motion = np.stack([before, before @ Ts, before @ Tc, before @ Tq], axis=1)
+    # the link's twist in its own frame, F⁻¹ D F (F = the part after the motion; rigid)
+    Finv = np.zeros((n, 4, 4))
+    Rt = np.swapaxes(after[:, :3, :3], -1, -2)
+    Finv[:, :3, :3], Finv[:, :3, 3] = Rt, -(Rt @ after[:, :3, 3:])[..., 0]
+    Finv[:, 3, 3] = 1.0
+    return _Arrays(before=before, after=after, H=H, axes=axes, revolute=revolute,
+                   gravity=gravity, D=D, motion=motion,
+                   link_terms=np.ascontiguousarray((motion @ after[:, None]).reshape(n, 4, 16)),
+                   twist=np.ascontiguousarray((Finv @ D @ after)[:, :3, :]))
 
 
 @dataclass(frozen=True)
@@ -408,3 +517,7 @@ class _Arrays:
     D: np.ndarray
     #: (n, 4, 4, 4): B, B·Ts, B·Tc, B·Tq with ``B exp(D q) = B + sin q B·Ts + (1−cos q) B·Tc + q B·Tq``
     motion: np.ndarray = None
+    #: (n, 4, 16): the same times F — ``A_(i-1),i = T0 + sin q T1 + (1 − cos q) T2 + q T3``
+    link_terms: np.ndarray = None
+    #: (n, 3, 4): joint i's twist in link i's frame, ``F⁻¹ D F`` (its last row is zero)
+    twist: np.ndarray = None
