@@ -20,56 +20,219 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import sympy as sp
+from sympy import binomial
 
 from .kinematics import A, body_twists, chain_frames
 from .transforms import inverse
 
-__all__ = ["tidy", "TIDY_MAX_TERMS", "LinkTerms", "link_terms", "Totals", "composite_totals",
+__all__ = ["tidy", "TIDY_MAX_TERMS", "TrigRing", "PARTS", "LinkTerms", "link_terms", "Totals", "composite_totals",
            "totals", "trace_abt", "inverse_dynamics", "load_forces"]
 
 #: entries with more terms than this are left expanded by :func:`tidy`
 TIDY_MAX_TERMS = 40
 
 
-def tidy(expr):
+def tidy(expr, ring=None):
     """Readable form of a coefficient: powers of sin reduced with sin² = 1 − cos², then factored.
+
+    ``ring`` (a :class:`TrigRing`) shares the conversion of common subexpressions between
+    the coefficients of one model.
 
     >>> x, m = sp.symbols('x m')
     >>> tidy(m * sp.sin(x)**2 + m * sp.cos(x)**2)
     m
     """
-    e = sp.expand(sp.sympify(expr))
+    e = sp.sympify(expr)
+    p = ring.polynomial(e) if ring is not None else None
+    if p is None:
+        ring = TrigRing.of(e)
+        p = ring.polynomial(e) if ring is not None else None
+    if p is None:                      # not a polynomial in sin, cos and symbols: by hand
+        e = _reduce_sin_powers(sp.expand(e))
+    else:
+        e = p.as_expr()                # expanded, every sin to the power 0 or 1
     if e == 0:
         return sp.Integer(0)
+    terms = len(sp.Add.make_args(e))
+    if terms > TIDY_MAX_TERMS:
+        # factoring a long trigonometric polynomial (a 6-DOF arm's) costs minutes and reads no
+        # better: such entries stay expanded
+        return e
+    best = min((e, _factor(e, terms)), key=sp.count_ops)
+    # angle sums (cos q1 cos q2 − sin q1 sin q2 → cos(q1 + q2)) for expressions of readable size;
+    # they need two angles or more
+    if sp.count_ops(best) <= 80:
+        t = ring.angle_sums(p) if p is not None else (
+            sp.trigsimp(best) if len({f.args[0] for f in e.atoms(sp.sin, sp.cos)}) >= 2 else None)
+        if t is not None:
+            t = _factor(t, len(sp.Add.make_args(t)))
+            if sp.count_ops(t) < sp.count_ops(best):
+                best = t
+    return best
 
+
+#: sums of more terms than this get their common factors pulled out (``factor_terms``) but
+#: no search for squared factors (which costs seconds on a real arm's coefficients)
+FACTOR_MAX_TERMS = 16
+
+
+def _factor(e, terms):
+    """Common factors out, and squared factors found (square-free decomposition): the forms
+    the paper prints, ``m3 (l2 + q2 + l3 cos q3)²``, without a full factorization."""
+    return sp.factor_terms(sp.sqf(e) if terms <= FACTOR_MAX_TERMS else e)
+
+
+def _reduce_sin_powers(e):
     def red(p):
         b, ex = p.as_base_exp()
         if isinstance(b, sp.sin) and ex.is_Integer and ex >= 2:
             return b ** (ex % 2) * (1 - sp.cos(b.args[0]) ** 2) ** (ex // 2)
         return p
 
-    e = sp.expand(e.replace(lambda x: x.is_Pow and isinstance(x.base, sp.sin), red))
-    if e == 0:
-        return sp.Integer(0)
-    if len(sp.Add.make_args(e)) > TIDY_MAX_TERMS:
-        # factoring a long trigonometric polynomial (a 6-DOF arm's) costs minutes and reads no
-        # better: such entries stay expanded
-        return e
-    best = min((e, sp.factor(e)), key=sp.count_ops)
-    # angle sums (cos q1 cos q2 − sin q1 sin q2 → cos(q1 + q2)) for expressions of readable size;
-    # they need two angles or more (trigsimp is the costliest step: skipped otherwise)
-    angles = {a for f in best.atoms(sp.sin, sp.cos) for a in f.args[0].free_symbols}
-    if len(angles) >= 2 and sp.count_ops(best) <= 80:
-        t = sp.factor(sp.trigsimp(best))
-        if sp.count_ops(t) < sp.count_ops(best):
-            best = t
-    return best
+    return sp.expand(e.replace(lambda x: x.is_Pow and isinstance(x.base, sp.sin), red))
 
 
-def _tidy_sum(e):
+class _NotPolynomial(Exception):
+    pass
+
+
+class TrigRing:
+    """Polynomials in the sines and cosines of some angles (plain symbols) and in symbols,
+    over the rationals (the reals when there are floats), reduced modulo
+    ``sin² + cos² − 1`` (every sine to the power 0 or 1): expansion and reduction in
+    sympy's sparse polynomial ring, orders of magnitude faster than on expressions, with
+    the conversion of every subexpression remembered (a model's coefficients share most of
+    theirs).  Two spare generators (S, C) stand for an angle sum."""
+
+    def __init__(self, angles, symbols, floats=False):
+        self.angles = sorted(set(angles), key=str)
+        S, C = sp.Dummy("S"), sp.Dummy("C")
+        gens = ([S, C] + [sp.sin(a) for a in self.angles] + [sp.cos(a) for a in self.angles]
+                + sorted(set(symbols) | set(self.angles), key=str))
+        self.domain = sp.RR if floats else sp.QQ
+        self.ring, *self.g = sp.ring(gens, self.domain, sp.lex)
+        self.index = {x: i for i, x in enumerate(gens)}
+        na = len(self.angles)
+        self.pairs = [(2 + i, 2 + na + i) for i in range(na)]   # (sin, cos) positions
+        self.memo = {}
+
+    @classmethod
+    def of(cls, e):
+        """A ring for the expression ``e`` alone (None if it has angles that are not symbols
+        after expanding sums and multiples)."""
+        trig = e.atoms(sp.sin, sp.cos)
+        args = set()
+        for f in trig:
+            a = f.args[0]
+            args |= {a} if a.is_Symbol else set(a.free_symbols)
+        return cls(args, e.free_symbols, bool(e.atoms(sp.Float)))
+
+    @classmethod
+    def of_model(cls, model, qs):
+        """A ring for every coefficient of ``model`` at the joint values ``qs``."""
+        syms = set(model.free_symbols) | {q for q in qs if isinstance(q, sp.Symbol)}
+        floats = any(M.atoms(sp.Float) for L in model.links for M in (L.before, L.after, L.body.H))
+        return cls([q for q, L in zip(qs, model.links) if isinstance(q, sp.Symbol)
+                    and L.kind == "revolute"], syms, floats or bool(model.gravity.atoms(sp.Float)))
+
+    # -- conversion ---------------------------------------------------------------------
+    def polynomial(self, e):
+        """``e`` as a reduced polynomial of the ring, or None if it is not one."""
+        try:
+            return self._conv(e)
+        except (_NotPolynomial, sp.CoercionFailed, ValueError, TypeError):
+            return None
+
+    def _conv(self, e):
+        r = self.memo.get(e)
+        if r is not None:
+            return r
+        R = self.ring
+        i = self.index.get(e)
+        if i is not None:
+            r = self.g[i]
+        elif e.is_Number:
+            if e.is_Float and self.domain == sp.QQ:
+                raise _NotPolynomial
+            r = R.ground_new(self.domain.from_sympy(e))
+        elif e.is_Add:
+            r = R.zero
+            for a in e.args:
+                r = r + self._conv(a)
+        elif e.is_Mul:
+            r = R.one
+            for a in e.args:
+                r = self.reduce(r * self._conv(a))
+        elif e.is_Pow and e.exp.is_Integer and e.exp >= 0:
+            r = self.reduce(self._conv(e.base) ** int(e.exp))
+        elif isinstance(e, (sp.sin, sp.cos)) and not e.args[0].is_Symbol:
+            x = sp.expand_trig(e)              # cos(q2 + q3), sin(2 q3) … in sines and cosines
+            if x == e:
+                raise _NotPolynomial
+            r = self._conv(x)
+        else:
+            raise _NotPolynomial
+        self.memo[e] = r
+        return r
+
+    def reduce(self, p, pairs=None):
+        """p with every ``sin^k`` (k ≥ 2) replaced by ``sin^(k mod 2) (1 − cos²)^(k div 2)``."""
+        pairs = self.pairs if pairs is None else pairs
+        if not any(m[s] >= 2 for m in p.itermonoms() for s, _ in pairs):
+            return p
+        terms = dict(p)
+        for s, c in pairs:
+            if not any(m[s] >= 2 for m in terms):
+                continue
+            out = {}
+            for m, v in terms.items():
+                k, r = divmod(m[s], 2)
+                if k == 0:
+                    out[m] = out.get(m, 0) + v
+                    continue
+                for t in range(k + 1):
+                    mm = list(m)
+                    mm[s], mm[c] = r, m[c] + 2 * t
+                    mm = tuple(mm)
+                    out[mm] = out.get(mm, 0) + v * (binomial(k, t) * (-1) ** t)
+            terms = {m: v for m, v in out.items() if v}
+        return self.ring.from_dict(terms) if terms else self.ring.zero
+
+    # -- angle sums -----------------------------------------------------------------------
+    def angle_sums(self, p):
+        """p with ``cos(q_i + q_j)``, ``sin(q_i + q_j)`` for the pair of angles that shortens
+        it most (``cos q_j``, ``sin q_j`` eliminated through ``q_j = (q_i + q_j) − q_i``),
+        as an expression, or None if no pair does."""
+        na, g = len(self.angles), self.g
+        meet = set()                            # pairs that meet in some term
+        for mono in p.itermonoms():
+            present = [i for i, (s, c) in enumerate(self.pairs) if mono[s] or mono[c]]
+            meet |= {(i, j) for i in present for j in present if i != j}
+        best, size = None, len(p)
+        S, C = g[0], g[1]
+        for i, j in sorted(meet):
+            (si, ci), (sj, cj) = self.pairs[i], self.pairs[j]
+            t = p.compose([(g[cj], C * g[ci] + S * g[si]), (g[sj], S * g[ci] - C * g[si])])
+            t = self.reduce(t, self.pairs + [(0, 1)])
+            if len(t) < size:
+                best, size = (t, self.angles[i], self.angles[j]), len(t)
+        if best is None:
+            return None
+        t, a, b = best
+        Sx, Cx = self.ring.symbols[:2]
+        return t.as_expr().xreplace({Cx: sp.cos(a + b), Sx: sp.sin(a + b)})
+
+
+def _tidy_sum(e, ring=None):
     """A sum of tidied per-link terms stays as it is unless tidying it is shorter."""
-    t = tidy(e)
+    t = tidy(e, ring)
     return t if sp.count_ops(t) < sp.count_ops(e) else e
+
+
+def _model_ring(model, qs):
+    """The model's :class:`TrigRing` at ``qs`` (kept in its cache: the conversions are shared
+    by the per-link terms and the totals)."""
+    return _store(model).setdefault(("ring", qs), TrigRing.of_model(model, qs))
 
 
 def trace_abt(X, Y):
@@ -95,44 +258,58 @@ class LinkTerms:
     QG: list
 
 
-def link_terms(model, qs, simplify, atom=None) -> LinkTerms:
-    """Per-link terms of (2)–(4) and Q_G.  ``atom`` (code generation) is applied to the
-    intermediate matrices; results are then not cached."""
-    key = ("links", qs, bool(simplify))
+PARTS = ("m", "h", "QG")
+
+
+def link_terms(model, qs, simplify, atom=None, parts=PARTS, progress=None) -> LinkTerms:
+    """Per-link terms of (2)–(4) and Q_G — only the ``parts`` asked for (``'m'``, ``'h'``,
+    ``'QG'``; the velocity products h are the costly ones, built only when S or K are
+    asked for); the others are None.  ``atom`` (code generation) is applied to the
+    intermediate matrices; results are then not cached.  ``progress(message)`` is told
+    each link as it is done (real arms take seconds)."""
     store = _store(model) if atom is None else {}
-    if key in store:
-        return store[key]
-    f = tidy if simplify else (lambda e: e)
     at = atom or (lambda M: M)
     n = model.n
-    g4 = sp.Matrix(list(model.gravity) + [0])
-    frames = chain_frames(model, qs, atom) if any(g4) else None
-    m_links, h_links, g_links = [], [], []
-    for k in range(1, n + 1):
-        H = model.links[k - 1].body.H
-        if all(x == 0 for x in H):
-            m_links.append({}); h_links.append({}); g_links.append({})
-            continue
-        E = body_twists(model, k, qs, expand=bool(simplify), atom=atom)   # E_i, frame k
-        EH = [at(E[i] * H) for i in range(k)]
-        mk, hk, gk = {}, {}, {}
-        # m_kij = tr(E_i H E_jᵀ), i ≤ j ≤ k (symmetric: the other half is mirrored)
-        for i in range(k):
-            for j in range(i, k):
-                mk[(i, j)] = f(trace_abt(EH[i], E[j]))
-        # h_kijl = tr(E_i H (E_j E_l)ᵀ), j ≤ l ≤ k: s_kij = h_kijj, k_kih = h_kilt
-        EE = {(j, l): at(E[j] * E[l]) for j in range(k) for l in range(j, k)}
-        for i in range(k):
-            for (j, l), P in EE.items():
-                hk[(i, j, l)] = f(trace_abt(EH[i], P))
-        for i in range(k):
-            # ∂A_0,k/∂q_i H e4 = A_0,k E_i H e4
-            gk[i] = (f((g4.T * (frames[k - 1] * (EH[i][:, 3])))[0, 0]) if frames is not None
-                     else sp.Integer(0))
-        m_links.append(mk); h_links.append(hk); g_links.append(gk)
-    out = LinkTerms(m_links, h_links, g_links)
-    store[key] = out
-    return out
+    done = {p: store.get(("links", qs, bool(simplify), p)) for p in PARTS}
+    if simplify and any(done[p] is None for p in parts):
+        ring = _model_ring(model, qs)
+        f = lambda e: tidy(e, ring)
+    else:
+        f = lambda e: e
+    todo = [p for p in parts if done[p] is None]
+    if todo:
+        g4 = sp.Matrix(list(model.gravity) + [0])
+        frames = chain_frames(model, qs, atom) if "QG" in todo and any(g4) else None
+        new = {p: [] for p in todo}
+        for k in range(1, n + 1):
+            H = model.links[k - 1].body.H
+            if all(x == 0 for x in H):
+                for p in todo:
+                    new[p].append({})
+                continue
+            E = body_twists(model, k, qs, expand=bool(simplify), atom=atom)   # E_i, frame k
+            EH = [at(E[i] * H) for i in range(k)]
+            if "m" in todo:
+                # m_kij = tr(E_i H E_jᵀ), i ≤ j ≤ k (symmetric: the other half is mirrored)
+                new["m"].append({(i, j): f(trace_abt(EH[i], E[j]))
+                                 for i in range(k) for j in range(i, k)})
+            if "h" in todo:
+                # h_kijl = tr(E_i H (E_j E_l)ᵀ), j ≤ l ≤ k: s_kij = h_kijj, k_kih = h_kilt
+                EE = {(j, l): at(E[j] * E[l]) for j in range(k) for l in range(j, k)}
+                new["h"].append({(i, j, l): f(trace_abt(EH[i], P))
+                                 for i in range(k) for (j, l), P in EE.items()})
+            if "QG" in todo:
+                # ∂A_0,k/∂q_i H e4 = A_0,k E_i H e4
+                new["QG"].append({i: (f((g4.T * (frames[k - 1] * (EH[i][:, 3])))[0, 0])
+                                      if frames is not None else sp.Integer(0))
+                                  for i in range(k)})
+            if progress is not None:
+                count = sum(len(new[p][-1]) for p in todo)
+                progress(f"{model.name}: link {k}/{n} — {count} per-link coefficients "
+                         f"({', '.join(todo)})")
+        for p in todo:
+            store[("links", qs, bool(simplify), p)] = done[p] = new[p]
+    return LinkTerms(*(done[p] if p in parts else None for p in PARTS))
 
 
 # =======================================================================================
@@ -211,32 +388,36 @@ def composite_totals(model, qs, atom=None) -> Totals:
     return out
 
 
-def totals(model, qs, simplify) -> Totals:
+def totals(model, qs, simplify, parts=("M", "h", "QG"), progress=None) -> Totals:
     """Totals for the public functions: tidied sums of the per-link terms (``simplify``), or
-    the composite traces as built."""
+    the composite traces as built.  Only ``parts`` (``'M'``, ``'h'``, ``'QG'``) are formed;
+    the others are None."""
     if not simplify:
         return composite_totals(model, qs)
-    key = ("totals", qs, True)
     store = _store(model)
-    if key in store:
-        return store[key]
-    lt = link_terms(model, qs, simplify)
     n = model.n
-    Mt = sp.zeros(n, n)
-    h = {}
-    G = sp.zeros(n, 1)
-    for i in range(n):
-        for j in range(i, n):
-            Mt[i, j] = _tidy_sum(sp.Add(*[mk.get((i, j), 0) for mk in lt.m]))
-            Mt[j, i] = Mt[i, j]
-        G[i] = _tidy_sum(sp.Add(*[gk.get(i, 0) for gk in lt.QG]))
-    for i in range(n):
-        for j in range(n):
-            for l in range(j, n):
-                h[(i, j, l)] = _tidy_sum(sp.Add(*[hk.get((i, j, l), 0) for hk in lt.h]))
-    out = Totals(Mt, h, G)
-    store[key] = out
-    return out
+    done = {p: store.get(("totals", qs, p)) for p in ("M", "h", "QG")}
+    todo = [p for p in parts if done[p] is None]
+    if todo:
+        lt = link_terms(model, qs, simplify, parts=[{"M": "m"}.get(p, p) for p in todo],
+                        progress=progress)
+        ring = _model_ring(model, qs)
+        _tidy = lambda e: _tidy_sum(e, ring)
+        if "M" in todo:
+            Mt = sp.zeros(n, n)
+            for i in range(n):
+                for j in range(i, n):
+                    Mt[i, j] = Mt[j, i] = _tidy(sp.Add(*[mk.get((i, j), 0) for mk in lt.m]))
+            done["M"] = Mt
+        if "QG" in todo:
+            done["QG"] = sp.Matrix(n, 1, lambda i, _: _tidy(
+                sp.Add(*[gk.get(i, 0) for gk in lt.QG])))
+        if "h" in todo:
+            done["h"] = {(i, j, l): _tidy(sp.Add(*[hk.get((i, j, l), 0) for hk in lt.h]))
+                         for i in range(n) for j in range(n) for l in range(j, n)}
+        for p in todo:
+            store[("totals", qs, p)] = done[p]
+    return Totals(*(done[p] if p in parts else None for p in ("M", "h", "QG")))
 
 
 # =======================================================================================

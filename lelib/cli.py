@@ -118,7 +118,9 @@ def cmd_coefficients(args):
     from . import dynamics
     from .patterns import NONZERO, ZERO, from_matrices
     m = _model(args.model, args.set, args.tip)
-    coeffs = dynamics.coefficients(m, lower=True)
+    # a 6-joint arm takes seconds: say how far it got, on stderr (stdout stays the result)
+    coeffs = dynamics.coefficients(m, lower=True,
+                                   progress=lambda msg: print(msg, file=sys.stderr, flush=True))
     if args.json:
         print(json.dumps({k: sp.sstr(v) for k, v in coeffs.items()}, indent=2))
         return 0

@@ -76,7 +76,7 @@ def M(model, q=None, *, simplify=True):
     """
     if numeric_path(model, q):
         return _numeric_field(model, q, "M")
-    return _symbolic.totals(model, symbolic_q(model, q), simplify).M
+    return _symbolic.totals(model, symbolic_q(model, q), simplify, ("M",)).M
 
 
 def S(model, q=None, *, simplify=True):
@@ -86,7 +86,7 @@ def S(model, q=None, *, simplify=True):
     """
     if numeric_path(model, q):
         return _numeric_field(model, q, "S")
-    t = _symbolic.totals(model, symbolic_q(model, q), simplify)
+    t = _symbolic.totals(model, symbolic_q(model, q), simplify, ("h",))
     return sp.Matrix(model.n, model.n, lambda i, j: t.h_of(i, j, j))
 
 
@@ -98,7 +98,7 @@ def K(model, q=None, *, simplify=True):
     """
     if numeric_path(model, q):
         return _numeric_field(model, q, "K")
-    t = _symbolic.totals(model, symbolic_q(model, q), simplify)
+    t = _symbolic.totals(model, symbolic_q(model, q), simplify, ("h",))
     pr = pairs(model.n)
     return sp.Matrix(model.n, len(pr), lambda i, c: t.h_of(i, pr[c][0] - 1, pr[c][1] - 1))
 
@@ -111,7 +111,7 @@ def M_links(model, q=None, *, simplify=True):
     """
     if numeric_path(model, q):
         return _numeric_field(model, q, "M_links", per_link=True)
-    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify)
+    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify, parts=("m",))
     n = model.n
     return [sp.Matrix(n, n, lambda i, j: mk.get((min(i, j), max(i, j)), sp.Integer(0)))
             for mk in lt.m]
@@ -121,7 +121,7 @@ def S_links(model, q=None, *, simplify=True):
     """Per-link parts ``[s_kij]`` of eq. (3)."""
     if numeric_path(model, q):
         return _numeric_field(model, q, "S_links", per_link=True)
-    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify)
+    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify, parts=("h",))
     n = model.n
     return [sp.Matrix(n, n, lambda i, j: hk.get((i, j, j), sp.Integer(0))) for hk in lt.h]
 
@@ -130,7 +130,7 @@ def K_links(model, q=None, *, simplify=True):
     """Per-link parts ``[k_kih]`` of eq. (4) (``[k_1ih]`` is all zero)."""
     if numeric_path(model, q):
         return _numeric_field(model, q, "K_links", per_link=True)
-    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify)
+    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify, parts=("h",))
     n = model.n
     pr = pairs(n)
     return [sp.Matrix(n, len(pr), lambda i, c: hk.get((i, pr[c][0] - 1, pr[c][1] - 1), sp.Integer(0)))
@@ -155,7 +155,7 @@ def Q_G(model, q=None, *, gravity=None, simplify=True):
     model = _with_gravity(model, gravity)
     if numeric_path(model, q):
         return _numeric_field(model, q, "QG")
-    return _symbolic.totals(model, symbolic_q(model, q), simplify).QG
+    return _symbolic.totals(model, symbolic_q(model, q), simplify, ("QG",)).QG
 
 
 def Q_G_links(model, q=None, *, gravity=None, simplify=True):
@@ -164,7 +164,7 @@ def Q_G_links(model, q=None, *, gravity=None, simplify=True):
     model = _with_gravity(model, gravity)
     if numeric_path(model, q):
         return _numeric_field(model, q, "QG_links", per_link=True)
-    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify)
+    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify, parts=("QG",))
     return [sp.Matrix(model.n, 1, lambda i, _: gk.get(i, sp.Integer(0))) for gk in lt.QG]
 
 
@@ -217,7 +217,7 @@ def christoffel_symbols(model, q=None, *, simplify=True):
         full = _numeric.pair_index(n).full
         G = _numeric.map_chunks(model, qa, lambda t, rows: t.h[:, :, full])   # (N, i, j, l)
         return G[0] if one else G
-    t = _symbolic.totals(model, symbolic_q(model, q), simplify)
+    t = _symbolic.totals(model, symbolic_q(model, q), simplify, ("h",))
     return [[[t.h_of(i, j, l) for l in range(n)] for j in range(n)] for i in range(n)]
 
 
@@ -393,7 +393,8 @@ def coefficient(model, name, q=None, *, simplify=True):
     return mat[i, j]
 
 
-def coefficients(model, *, per_link=True, totals=True, gravity=True, simplify=True, lower=False):
+def coefficients(model, *, per_link=True, totals=True, gravity=True, simplify=True, lower=False,
+                 progress=None):
     """Every non-zero symbolic coefficient of eqs. (2)–(4) and Q_G by name:
     ``{'m111': m1*R1**2, …, 'QG3': …}``.
 
@@ -401,6 +402,8 @@ def coefficients(model, *, per_link=True, totals=True, gravity=True, simplify=Tr
     entries are omitted.  M's lower half (``m_kji = m_kij``, ``m_ji = m_ij``: (2) is
     symmetric) is left out unless ``lower=True`` — the paper prints ``m332 = m323`` in (19)
     and uses it in the third equation of (23).
+    ``progress(message)``, if given, is told each link as its coefficients are done (a
+    6-joint arm takes seconds).
 
     >>> from lelib.models import load_model
     >>> c = coefficients(load_model('paper-3dof'), lower=True)
@@ -410,6 +413,10 @@ def coefficients(model, *, per_link=True, totals=True, gravity=True, simplify=Tr
     n = model.n
     out = {}
     pr = pairs(n)
+    if progress is not None:
+        qs = symbolic_q(model, None)
+        _symbolic.link_terms(model, qs, simplify, parts=_symbolic.PARTS if per_link or totals
+                             else ("QG",), progress=progress)
     if per_link:
         Ml, Sl, Kl = (M_links(model, simplify=simplify), S_links(model, simplify=simplify),
                       K_links(model, simplify=simplify))

@@ -101,21 +101,24 @@ def puma560() -> Model:
     numbers, so they are kept verbatim with the realisability check off (``check=False``).
     """
     pi = sp.pi
+    # the published decimals as exact rationals ("0.4318" is 2159/5000): symbolic results
+    # cancel exactly (no 1e-18 residues) and the floats of the numeric path are unchanged
     R = sp.Rational
     data = [  # a, alpha, d, mass, com, [Ixx, Iyy, Izz, Ixy, Iyz, Ixz]
-        (0, pi / 2, 0, 0, (0, 0, 0), [0, 0.35, 0, 0, 0, 0]),
-        (0.4318, 0, 0, 17.4, (-0.3638, 0.006, 0.2275), [0.13, 0.524, 0.539, 0, 0, 0]),
-        (0.0203, -pi / 2, 0.15005, 4.8, (-0.0203, -0.0141, 0.070), [0.066, 0.086, 0.0125, 0, 0, 0]),
-        (0, pi / 2, 0.4318, 0.82, (0, 0.019, 0), [1.8e-3, 1.3e-3, 1.8e-3, 0, 0, 0]),
-        (0, -pi / 2, 0, 0.34, (0, 0, 0), [0.3e-3, 0.4e-3, 0.3e-3, 0, 0, 0]),
-        (0, 0, 0, 0.09, (0, 0, 0.032), [0.15e-3, 0.15e-3, 0.04e-3, 0, 0, 0]),
+        ("0", pi / 2, "0", "0", ("0", "0", "0"), ["0", "0.35", "0", "0", "0", "0"]),
+        ("0.4318", 0, "0", "17.4", ("-0.3638", "0.006", "0.2275"), ["0.13", "0.524", "0.539", "0", "0", "0"]),
+        ("0.0203", -pi / 2, "0.15005", "4.8", ("-0.0203", "-0.0141", "0.070"),
+         ["0.066", "0.086", "0.0125", "0", "0", "0"]),
+        ("0", pi / 2, "0.4318", "0.82", ("0", "0.019", "0"), ["1.8e-3", "1.3e-3", "1.8e-3", "0", "0", "0"]),
+        ("0", -pi / 2, "0", "0.34", ("0", "0", "0"), ["0.3e-3", "0.4e-3", "0.3e-3", "0", "0", "0"]),
+        ("0", 0, "0", "0.09", ("0", "0", "0.032"), ["0.15e-3", "0.15e-3", "0.04e-3", "0", "0", "0"]),
     ]
-    del R
     links = []
     for i, (a, alpha, d, m, c, I) in enumerate(data):
-        body = Body.from_inertia(m, c, I, label=f"puma link {i + 1}", check=False)
-        links.append(Link.dh(a=a, alpha=alpha, d=d, body=body, name=f"link {i + 1}"))
-    return Model(links, gravity=(0, 0, -9.81), name="puma560",
+        body = Body.from_inertia(R(m), [R(x) for x in c], [R(x) for x in I],
+                                 label=f"puma link {i + 1}", check=False)
+        links.append(Link.dh(a=R(a), alpha=alpha, d=R(d), body=body, name=f"link {i + 1}"))
+    return Model(links, gravity=(0, 0, R("-9.81")), name="puma560",
                  description="PUMA 560, Corke/Armstrong parameters, standard DH")
 
 

@@ -125,11 +125,12 @@ def kernels_for(outputs):
 # symbolic model with its numbers as symbols
 # =======================================================================================
 def symbolized(model):
-    """A copy of ``model`` whose non-zero floats are symbols (constants of the code).
+    """A copy of ``model`` whose non-zero floats and fractions are symbols (constants of the
+    code).
 
     Numbers kept as symbols stop sympy from distributing them over sums
     (``0.43 (a − b)`` would become ``0.43 a − 0.43 b``), so the CSE sees the structure.
-    Exact numbers (integers, rationals, π) stay as they are.  Returns the model and
+    Integers stay as they are.  Returns the model and
     ``{symbol: float}``.
     """
     consts = {}
@@ -143,8 +144,12 @@ def symbolized(model):
         return consts[v]
 
     def conv(M):
-        # sorted: the constants' numbering (and so the generated code) is deterministic
-        return M.applyfunc(lambda e: e.xreplace({f: sym(f) for f in sorted(e.atoms(sp.Float))}))
+        # sorted: the constants' numbering (and so the generated code) is deterministic;
+        # exact decimals (rationals) too, else sympy would distribute them over sums
+        def one(e):
+            nums = sorted(a for a in e.atoms(sp.Float, sp.Rational) if not a.is_Integer)
+            return e.xreplace({f: sym(f) for f in nums})
+        return M.applyfunc(one)
 
     links = [replace(L, body=Body(conv(L.body.H), L.body.label, False), before=conv(L.before),
                      after=conv(L.after)) for L in model.links]
