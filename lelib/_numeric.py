@@ -87,25 +87,24 @@ class Chain:
 def _chain_jm(arr, q):
     """Joint-major chain of validated q (N, n): links, A_0,k (n, N, 4, 4), Δ's rows (n, N, 3, 4)."""
     N, n = q.shape
-    T = np.empty((n, N, 3))
     qt = q.T
-    np.sin(qt, out=T[..., 0])
-    np.cos(qt, out=T[..., 1])
-    np.subtract(1.0, T[..., 1], out=T[..., 1])
-    T[..., 2] = qt
-    LT = arr.link_terms                                # A = T0 + sin q T1 + (1−cos q) T2 + q T3
-    links = (T @ LT[:, 1:]).reshape(n, N, 4, 4)        # one product per joint
-    links += LT[:, 0].reshape(n, 1, 4, 4)
-    A0 = np.empty_like(links)
-    A0[0] = links[0]
-    for i in range(1, n):                              # the one sequential step: A_0,k (5)
-        np.matmul(A0[i - 1], links[i], out=A0[i])
+    T = np.stack((np.sin(qt), 1.0 - np.cos(qt), qt), axis=-1)     # (n, N, 3)
+    # A_(i-1),i = T0 + sin q T1 + (1 − cos q) T2 + q T3: one product per joint
+    links = (T @ arr.link_terms[:, 1:]).reshape(n, N, 4, 4) + arr.link_terms[:, :1].reshape(n, 1, 4, 4)
+    acc = links[0]
+    A = [acc]
+    for L in list(links)[1:]:                          # the one sequential step: A_0,k (5)
+        acc = acc @ L
+        A.append(acc)
+    A0 = np.stack(A)
     # Δ_i = A_0,i E_i A_0,i⁻¹: rows [R Ω' Rᵀ | R v' − (R Ω' Rᵀ) p] of R = rotation, p = origin
     R = A0[:, :, :3, :3]
-    X = (A0.reshape(n, N * 4, 4)[:, :, :3] @ arr.twist).reshape(n, N, 4, 4)[:, :, :3]
-    D3 = np.empty((n, N, 3, 4))
-    np.matmul(X[..., :3], np.swapaxes(R, -1, -2), out=D3[..., :3])
-    D3[..., 3] = X[..., 3] - (D3[..., :3] @ A0[:, :, :3, 3:])[..., 0]
+    if N <= 32:                                        # few configurations: fewest calls
+        X = R @ arr.twist[:, None]
+    else:                                              # many: one product per joint
+        X = (A0.reshape(n, N * 4, 4)[:, :, :3] @ arr.twist).reshape(n, N, 4, 4)[:, :, :3]
+    Om = X[..., :3] @ np.swapaxes(R, -1, -2)
+    D3 = np.concatenate((Om, X[..., 3:] - Om @ A0[:, :, :3, 3:]), axis=-1)
     return links, A0, D3
 
 
@@ -355,17 +354,15 @@ class Memo:
     (kept while they fit in the memo's budget) and every field asked for so far, filled on
     demand — M and Q_G first, the velocity products only when S, K, h … are asked for."""
 
+    __slots__ = ("q", "keep", "step", "chunks", "values", "nbytes")
+
     def __init__(self, model, q, keep):
         self.q = q
         self.keep = keep                 # remembered: hold the intermediates and by-products
         self.step = chunk_size(model.n)
         self.chunks = None
         self.values = {}
-
-    @property
-    def nbytes(self):
-        b = self.q.nbytes + sum(v.nbytes for v in self.values.values())
-        return b + (sum(c.nbytes for c in self.chunks) if self.chunks else 0)
+        self.nbytes = q.nbytes
 
     def _chunks(self, model):
         """The chunks' intermediates: kept ones, or computed now (and kept if ``keep``)."""
@@ -381,10 +378,11 @@ class Memo:
     def fields(self, model, names):
         """``{name: array}`` for the fields ``names`` (shared with the memo when it is
         remembered: callers copy what they hand out)."""
-        missing = [k for k in names if k not in self.values]
+        v = self.values
+        missing = [k for k in names if k not in v]
         if missing:
             self._fill(model, missing)
-        return {k: self.values[k] for k in names}
+        return {k: v[k] for k in names}
 
     def _fill(self, model, missing):
         N, n = self.q.shape
@@ -394,6 +392,7 @@ class Memo:
             store |= {f for g in groups for f in _GROUPS[g]}
         ix = pair_index(n)
         out = {}
+        one = N <= self.step
         for a, ck in zip(range(0, N, self.step), self._chunks(model)):
             t = {}
             if "T" in groups:
@@ -408,13 +407,16 @@ class Memo:
                           if getattr(lt, k) is not None})
             for k in store:
                 v = t[k]
-                if N <= self.step:
+                if one:
                     out[k] = v
                     continue
                 if k not in out:
                     out[k] = np.empty((N,) + v.shape[1:])
                 out[k][a:a + v.shape[0]] = v
         self.values.update(out)
+        if self.keep:
+            self.nbytes = (self.q.nbytes + sum(x.nbytes for x in self.values.values())
+                           + (sum(c.nbytes for c in self.chunks) if self.chunks else 0))
 
     def chain(self, model):
         """The chain of the whole batch when it is one chunk (else None)."""
@@ -438,19 +440,26 @@ def memo(model, qa, names=None):
     recent ones (the caller's array may have changed in place since: its bytes are the key),
     or a new one — remembered if it fits in :data:`MEMO_BYTES` with its intermediates."""
     N, n = qa.shape
-    key = (qa.shape, qa.tobytes())
-    with _MEMO_LOCK:
+    raw = qa.tobytes()                       # a copy: the key, and the memo's own q
+    key = (qa.shape, raw)
+    recent = model.cache.get("memo")
+    if recent is None:
         recent = model.cache.setdefault("memo", OrderedDict())
-        m = recent.get(key)
-        if m is not None:
-            recent.move_to_end(key)
-            return m
-    npf = n * (n + 1) // 2
-    links = names is not None and any(k.endswith("_links") for k in names)
-    est = 8 * N * (n * 72 + n * n * 3 + n * npf * 3 + (n * n * npf * 3 + n * n * n * 2 if links
-                                                        else 0))
-    keep = N <= MEMO_N or est <= MEMO_BYTES // 2
-    m = Memo(model, np.array(qa), keep)
+    m = recent.get(key)
+    if m is not None:
+        with _MEMO_LOCK:
+            if key in recent:
+                recent.move_to_end(key)
+        return m
+    if N <= MEMO_N:
+        keep = True
+    else:
+        npf = n * (n + 1) // 2
+        links = names is not None and any(k.endswith("_links") for k in names)
+        est = 8 * N * (n * 72 + n * n * 3 + n * npf * 3
+                       + (n * n * npf * 3 + n * n * n * 2 if links else 0))
+        keep = est <= MEMO_BYTES // 2
+    m = Memo(model, np.frombuffer(raw).reshape(qa.shape), keep)
     if keep:
         with _MEMO_LOCK:
             recent[key] = m
@@ -459,29 +468,40 @@ def memo(model, qa, names=None):
 
 
 def _trim(recent):
-    while len(recent) > MEMO_ENTRIES or (len(recent) > 1 and
-                                         sum(m.nbytes for m in recent.values()) > MEMO_BYTES):
+    """Oldest first out, until at most :data:`MEMO_ENTRIES` batches of at most
+    :data:`MEMO_BYTES` together remain (the newest one always stays)."""
+    while len(recent) > 1 and (len(recent) > MEMO_ENTRIES or
+                               sum(m.nbytes for m in recent.values()) > MEMO_BYTES):
         recent.popitem(last=False)
+
+
+def _lookup(model, qa, names, copy):
+    m = memo(model, qa, names)
+    out = m.fields(model, names)
+    if m.keep:
+        if m.q.shape[0] > MEMO_N:
+            with _MEMO_LOCK:                                # the memo grew: stay in budget
+                _trim(model.cache.get("memo", {}))
+        if copy:
+            out = {k: v.copy() for k, v in out.items()}
+    return m, out
 
 
 def quantities(model, qa, names, *, copy=True):
     """``{name: array}`` of the fields ``names`` at ``qa`` (N, n) through the model's memo;
     copies when the memo keeps the arrays (``copy``), so that callers own what they get."""
-    m = memo(model, qa, names)
-    out = m.fields(model, names)
-    if m.keep:
-        with _MEMO_LOCK:                                    # the memo grew: stay in budget
-            _trim(model.cache.get("memo", {}))
-        if copy:
-            out = {k: v.copy() for k, v in out.items()}
-    return out
+    return _lookup(model, qa, names, copy)[1]
 
 
-def batched(model, qa, *, per_link=False, need_h=True, copy=False) -> Terms:
+def batched(model, qa, *, per_link=False, need_h=True, copy=False, one=False) -> Terms:
     """All terms for ``qa`` (N, n), chunked, through the model's memo (without ``copy`` the
-    arrays may be the memo's own: read them, do not hand them out)."""
-    m = memo(model, qa, _names(per_link, need_h))
-    t = Terms(**quantities(model, qa, _names(per_link, need_h), copy=copy))
+    arrays may be the memo's own: read them, do not hand them out).  ``one``: configuration
+    0 alone (no batch axis), copied, without its chain."""
+    names = _names(per_link, need_h)
+    m, out = _lookup(model, qa, names, copy and not one)
+    if one:
+        return Terms(**{k: v[0].copy() for k, v in out.items()})
+    t = Terms(**out)
     t.chain = m.chain(model)
     return t
 

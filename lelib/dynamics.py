@@ -51,8 +51,8 @@ def _numeric_field(model, q, name, *, per_link=False):
     same q again (M, then S, K, Q_G: a slider's refresh) costs no second chain, and what is
     not asked for (the velocity products, for M or Q_G) is not formed."""
     qa, one = as_q(model, q)
-    r = _numeric.quantities(model, qa, [name])[name]
-    return r[0] if one else r
+    r = _numeric.quantities(model, qa, [name], copy=not one)[name]
+    return r[0].copy() if one else r
 
 
 def dynamics_terms(model, q, *, per_link=False) -> DynamicsTerms:
@@ -62,8 +62,7 @@ def dynamics_terms(model, q, *, per_link=False) -> DynamicsTerms:
     Returns a :class:`DynamicsTerms`; for q of shape (n,) its arrays have no batch axis.
     """
     qa, one = as_q(model, q)
-    out = _numeric.batched(model, qa, per_link=per_link, copy=True)
-    return out.row(0) if one else out
+    return _numeric.batched(model, qa, per_link=per_link, copy=True, one=one)
 
 
 # =======================================================================================

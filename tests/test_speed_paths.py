@@ -203,3 +203,180 @@ def test_benchmark_script_smoke(tmp_path):
     names = {t["name"] for t in rep["targets"]}
     assert {"direct_vs_pinocchio", "compiled_vs_pinocchio", "interactive_us", "trajectory_ms",
             "growth_exponent"} <= names
+
+
+# ---------------------------------------------------------------------------------------
+# the memo of recent batches: keyed on content, shared between calls, bounded
+# ---------------------------------------------------------------------------------------
+def test_memo_follows_the_callers_array_changed_in_place(rng):
+    """A caller that changes its array in place gets the new configurations' terms: the
+    memo is keyed on the array's content, never on its identity."""
+    m = load_model("puma560")
+    for N in (1, 300):
+        Q = rng.uniform(-np.pi, np.pi, (N, 6))
+        M0, S0 = lelib.M(m, Q), lelib.S(m, Q)
+        Q[N // 2] += 0.7                                  # in place: same object, new content
+        Q += 0.0
+        fresh = load_model("puma560")
+        for f in (lelib.M, lelib.S, lelib.K, lelib.Q_G):
+            np.testing.assert_array_equal(f(m, Q), f(fresh, Q))
+        assert np.abs(lelib.M(m, Q)[N // 2] - M0[N // 2]).max() > 1e-3
+        np.testing.assert_array_equal(lelib.S(m, Q)[:N // 2], S0[:N // 2])
+
+
+def test_memo_shares_one_chain_between_the_calls_a_user_writes(rng, monkeypatch):
+    """M, S, K, Q_G at the same batch: one chain; M and Q_G alone never form the velocity
+    products; Q_D at a batch the memo holds with M and h is served from them."""
+    m = load_model("puma560")
+    Q, qd, qdd = rng.uniform(-np.pi, np.pi, (3, 500, 6))
+    ref = _numeric.terms(load_model("puma560"), Q)
+    calls = []
+    real = _numeric._chain_jm
+    monkeypatch.setattr(_numeric, "_chain_jm", lambda arr, q: calls.append(len(q)) or real(arr, q))
+    G = lelib.Q_G(m, Q)
+    M = lelib.M(m, Q)
+    memo = next(iter(m.cache["memo"].values()))
+    assert "h" not in memo.values and "S" not in memo.values
+    S, K = lelib.S(m, Q), lelib.K(m, Q)
+    assert sum(calls) == len(Q)                           # every chunk's chain once
+    for got, key in ((M, "M"), (S, "S"), (K, "K"), (G, "QG")):
+        np.testing.assert_allclose(got, getattr(ref, key), rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(lelib.Q_D(m, Q, qd, qdd),
+                               _numeric.drive_forces(ref.M, ref.h, ref.QG, qd, qdd),
+                               rtol=1e-12, atol=1e-12)
+    assert sum(calls) == len(Q)
+
+
+def test_memo_is_bounded_in_entries_and_bytes(rng, monkeypatch):
+    m = load_model("puma560")
+    for _ in range(3 * _numeric.MEMO_ENTRIES):
+        lelib.M(m, rng.uniform(-1, 1, (50, 6)))
+    recent = m.cache["memo"]
+    assert len(recent) <= _numeric.MEMO_ENTRIES
+    # a tight budget: what is kept stays under it, a batch too large for it is not kept
+    monkeypatch.setattr(_numeric, "MEMO_BYTES", 2 * 2 ** 20)
+    small, big = rng.uniform(-1, 1, (20, 6)), rng.uniform(-1, 1, (5000, 6))
+    lelib.S(m, small)
+    lelib.S(m, big)
+    assert (big.shape, big.tobytes()) not in recent
+    assert sum(x.nbytes for x in recent.values()) <= 2 * 2 ** 20
+    # what the memo holds is never what callers get: their copies are theirs
+    K1 = lelib.K(m, small)
+    K1[:] = 1e9
+    assert np.abs(lelib.K(m, small)).max() < 1e3
+
+
+def test_direct_inverse_dynamics_is_the_paper_equation(rng, chain, rel):
+    """Q_D by the O(n) recursion equals M q̈ + S q̇² + 2K q̇_lq̇_t − Q_G − Q_F formed from the
+    terms, for chains of every convention (prismatic joints, massless links) and loads."""
+    for model in (load_model("puma560"), load_model("paper-3dof").numeric(),
+                  chain(rng, 6)[0], chain(rng, 4, "explicit", massless=(2,))[0]):
+        n = model.n
+        Q, qd, qdd = rng.uniform(-2, 2, (3, 40, n))
+        t = _numeric.terms(model, Q)
+        loads = [lelib.Load(link=n, force=(1.0, -2.0, 3.0), moment=(0.1, 0.2, -0.3),
+                            point=(0.1, 0.0, 0.2))]
+        ref = _numeric.drive_forces(t.M, t.h, t.QG, qd, qdd)
+        rel(lelib.Q_D(model, Q, qd, qdd), ref, rtol=1e-12)
+        rel(lelib.Q_D(model, Q, qd, qdd, loads), ref - lelib.Q_F(model, Q, loads), rtol=1e-12)
+
+
+def test_one_configuration_is_validated_as_strictly_by_the_fast_check():
+    m = load_model("puma560")
+    for bad in ([np.nan] + [0.0] * 5, [0.0] * 5 + [np.inf]):
+        with pytest.raises(ValueError, match="finite"):
+            lelib.M(m, np.array(bad))
+        with pytest.raises(ValueError, match="finite"):
+            lelib.M(m, np.array([bad, [0.0] * 6]))
+    # finite values whose sum overflows are still accepted
+    big = np.array([1e308, 1e308, 0.0, 0.0, 0.0, 0.0])
+    assert np.all(np.isfinite(lelib.M(m, big)))
+
+
+# ---------------------------------------------------------------------------------------
+# Model.numeric for float values
+# ---------------------------------------------------------------------------------------
+def test_numeric_copy_for_floats_is_the_substituted_model(rel):
+    sym = load_model("paper-3dof")
+    vals = dict(m3=2.5, l2=0.37)
+    fast = sym.numeric(**vals)
+    slow = sym.subs({**{k: v for k, v in sym.numeric().defaults.items()},
+                     **{s.name: v for s, v in sym.defaults.items()}, **vals})
+    assert fast.is_numeric and not fast.defaults and fast.name == sym.name
+    for a, b in zip(fast.links, slow.links):
+        for x, y in ((a.before, b.before), (a.after, b.after), (a.body.H, b.body.H)):
+            assert not x.free_symbols
+            np.testing.assert_allclose(np.array(x.tolist(), float), np.array(y.tolist(), float),
+                                       rtol=1e-15, atol=0)
+    q = np.array([0.3, 0.1, -0.4])
+    for f in ("before", "after", "H", "gravity", "motion", "link_terms", "twist"):
+        np.testing.assert_allclose(getattr(fast.arrays, f), getattr(slow.arrays, f),
+                                   rtol=1e-15, atol=1e-17)
+    rel(lelib.M(fast, q), lelib.M(slow, q), rtol=1e-14)
+    assert sym.numeric(**vals) is fast                    # the last copies are kept
+    # exact values stay exact
+    ex = sym.numeric(m1=8, R1=sp.Rational(2, 25), l1=sp.Rational(3, 5), m2=4, l2=sp.Rational(3, 10),
+                     a2=sp.Rational(3, 50), m3=2, l3=sp.Rational(1, 4), g=sp.Rational(981, 100))
+    assert not any(M.atoms(sp.Float) for L in ex.links for M in (L.before, L.after, L.body.H))
+    assert lelib.Q_G(ex)[2] == -sp.Rational(981, 100) * 2 * sp.Rational(1, 4) * sp.cos(ex.q[2])
+    # a value that makes a body impossible is refused as by the exact path
+    with pytest.raises(ValueError, match="link 1: .*mass must be > 0"):
+        sym.numeric(m1=-1.0)
+    with pytest.raises(ValueError, match="link 1: .*mass must be > 0"):
+        sym.numeric(m1=-1)
+
+
+# ---------------------------------------------------------------------------------------
+# symbolic output of real arms: exact, part by part
+# ---------------------------------------------------------------------------------------
+def test_puma560_symbolic_coefficients_are_exact():
+    """The published decimals are exact rationals: no float residue survives in M or Q_G,
+    and numeric evaluation of the exact coefficients is the numeric path."""
+    p = load_model("puma560")
+    Ml, G = lelib.M_links(p), lelib.Q_G(p)
+    assert not any(e.atoms(sp.Float) for Mk in Ml for e in Mk)
+    assert not any(e.atoms(sp.Float) for e in G)
+    q = np.array([0.3, -0.7, 1.1, 0.2, -0.4, 0.9])
+    sub = dict(zip(p.q, q))
+    np.testing.assert_allclose(np.array(Ml[5].subs(sub).evalf(), float), lelib.M_links(p, q)[5],
+                               rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(np.array(G.subs(sub).evalf(), float)[:, 0], lelib.Q_G(p, q),
+                               rtol=1e-12, atol=1e-13)
+
+
+def test_only_the_parts_asked_for_are_built():
+    """M (or Q_G) alone never builds the velocity products h; progress names every link."""
+    from lelib import _symbolic
+    arm = load_model("paper-3dof")
+    lelib.M(arm)
+    lelib.Q_G_links(arm)
+    built = {k[-1] for k in arm.cache["symbolic"] if k[0] == "links"}
+    assert built == {"m", "QG"}
+    said = []
+    c = lelib.coefficients(arm, progress=said.append)
+    assert len(said) == arm.n and all(f"link {k}/3" in s for k, s in enumerate(said, 1))
+    assert {k[-1] for k in arm.cache["symbolic"] if k[0] == "links"} == set(_symbolic.PARTS)
+    assert c["k312"] == lelib.K_links(arm)[2][0, 1]
+
+
+def test_tidy_in_the_polynomial_ring_equals_tidy_by_expressions(rng):
+    """The ring's expansion and sin² reduction agree with sympy's own on random trigonometric
+    polynomials (with prismatic symbols, angle sums and multiples)."""
+    from lelib._symbolic import TrigRing, tidy
+    q1, q2, q3, a, b = sp.symbols("q1 q2 q3 a b", real=True)
+    atoms = [sp.sin(q1), sp.cos(q1), sp.sin(q2), sp.cos(q2), sp.cos(q1 + q2), sp.sin(2 * q3),
+             a, b, q3, sp.Rational(3, 7)]
+    for _ in range(12):
+        e = sp.Add(*[sp.Mul(*[atoms[i] ** int(rng.integers(1, 4))
+                              for i in rng.choice(len(atoms), 3, replace=False)])
+                     for _ in range(4)])
+        ring = TrigRing.of(e)
+        p = ring.polynomial(e)
+        assert p is not None
+        got, tidied = p.as_expr(), tidy(e)
+        assert not any(isinstance(x.base, sp.sin) and x.exp >= 2 for x in got.atoms(sp.Pow))
+        f = sp.lambdify((q1, q2, q3, a, b), [e, got, tidied])
+        for x in rng.uniform(-2, 2, (5, 5)):
+            ref, *others = f(*x)
+            for v in others:
+                assert abs(v - ref) <= 1e-12 * max(1.0, abs(ref))

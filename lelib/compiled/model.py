@@ -23,6 +23,11 @@ __all__ = ["compile_model", "CompiledModel", "BACKENDS"]
 _DEFAULT_CHUNK = 1024        # configurations per vector pass of the numpy code: cache-sized
 #: ``'auto'`` — C when a compiler builds it, else numpy; ``'c'`` — C or an error; ``'numpy'``
 BACKENDS = ("auto", "c", "numpy")
+#: the most joints for which code is generated, per backend: beyond, the straight-line code
+#: of the O(n³) traces is slower than the direct engine's batched products (numpy code,
+#: n ≥ 8 for dense chains) or takes minutes to build (C, n > 10) — such a model is
+#: evaluated by the direct engine (``backend == 'direct'``), see benchmarks/README.md
+MAX_GENERATED_JOINTS = {"c": 10, "numpy": 7}
 
 
 # =======================================================================================
@@ -73,10 +78,18 @@ def compile_model(model, outputs=TOTALS, *, params="substitute", values=None, ca
             defaults[name] = v
     key = _cache.model_key(target, outputs, params)
     kernels = kernels_for(outputs)
+    t0 = time.perf_counter()
+    gen = ("c" if backend != "numpy" and _native.compiler() is not None else "numpy")
+    if backend == "c" and gen != "c":
+        raise RuntimeError("backend='c': no C compiler (set CC, or install cc/gcc/clang)")
+    if target.n > MAX_GENERATED_JOINTS[gen]:
+        return CompiledModel(target, outputs, params, defaults, None, None, None, key, False,
+                             time.perf_counter() - t0, chunk or _DEFAULT_CHUNK, kernels=kernels,
+                             native_error=f"n = {target.n} > {MAX_GENERATED_JOINTS[gen]}: the "
+                                          "direct engine is faster (no code generated)")
     folder = _cache.cache_directory(cache_dir)
     stem = f"{_safe(target.name)}-{key[:20]}"
     path = folder / f"{stem}.py"
-    t0 = time.perf_counter()
     want_c = backend != "numpy"
     source = _cache.read(path, key) if cache else None
     csrc = _cache.read(folder / f"{stem}.csrc", key) if cache and want_c else None
@@ -149,12 +162,14 @@ class CompiledModel:
     """
 
     def __init__(self, model, outputs, params, defaults, ns, source, path, key, from_cache,
-                 seconds, chunk, *, native=None, native_error=None, c_source=None):
+                 seconds, chunk, *, native=None, native_error=None, c_source=None, kernels=None):
         self.model = model
         self.n = model.n
         self.outputs = outputs
         self.params = params
-        self.parameters = tuple(ns[0]["PARAMETERS"])
+        self._direct = ns is None
+        self.parameters = (tuple(s.name for s in model.parameters) if self._direct
+                           else tuple(ns[0]["PARAMETERS"]))
         self.defaults = defaults
         self.source = source
         self.c_source = c_source
@@ -165,14 +180,20 @@ class CompiledModel:
         self.chunk = int(chunk)
         self.native_error = native_error
         self._native = native
-        vec, sca = ns
-        self._kernels = {k: vec[f"kernel_{k}"] for k in vec["KERNELS"]}
-        self._scalar = {k: sca[f"kernel_{k}"] for k in sca["KERNELS"]}
+        if self._direct:
+            self._kernels = {k: None for k in kernels}
+            self._scalar = {}
+        else:
+            vec, sca = ns
+            self._kernels = {k: vec[f"kernel_{k}"] for k in vec["KERNELS"]}
+            self._scalar = {k: sca[f"kernel_{k}"] for k in sca["KERNELS"]}
         self._shapes = shapes(self.n)
 
     @property
     def backend(self):
-        return "c" if self._native is not None else "numpy"
+        """``'c'``, ``'numpy'`` (generated code) or ``'direct'`` (too many joints for generated
+        code to pay: :data:`MAX_GENERATED_JOINTS`)."""
+        return "direct" if self._direct else "c" if self._native is not None else "numpy"
 
     def __repr__(self):
         return (f"CompiledModel({self.model.name!r}, n={self.n}, outputs={list(self.outputs)}, "
@@ -235,8 +256,24 @@ class CompiledModel:
         ``{part: (N, *shape)}``, without the batch axis when ``one``."""
         if self._native is not None:
             return self._native.run(kern, qa, rates, P, one)
-        res = self._eval_numpy(kern, qa, rates, P)
+        res = (self._eval_direct if self._direct else self._eval_numpy)(kern, qa, rates, P)
         return {p: v[0] for p, v in res.items()} if one else res
+
+    def _eval_direct(self, kern, qa, rates, P):
+        """The kernel's parts by the direct engine (:mod:`lelib._numeric`)."""
+        if any(isinstance(x, np.ndarray) for x in P):
+            raise ValueError(f"values: one value per configuration needs generated code; model "
+                             f"{self.model.name!r} (n = {self.n}) is evaluated by the direct "
+                             "engine — give scalar values")
+        nm = (self.model if not self.parameters else
+              self.model.numeric({p: float(v) for p, v in zip(self.parameters, P)}))
+        if kern == "QD":
+            return {"QD": _numeric.inverse_dynamics(nm, qa, *rates)}
+        if kern == "mb":
+            return {"M": _numeric.quantities(nm, qa, ["M"])["M"],
+                    "bias": _numeric.inverse_dynamics(nm, qa, rates[0], np.zeros_like(qa))}
+        names = {"links": ("M_links", "h_links", "QG_links")}.get(kern, KERNELS[kern])
+        return _numeric.quantities(nm, qa, list(names))
 
     def _eval_numpy(self, kern, qa, rates, P):
         N = qa.shape[0]
