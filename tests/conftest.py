@@ -3,6 +3,8 @@ Pinocchio twins, built independently of lelib's numeric path (only the fixed tra
 and the link parameters are shared, never a computed quantity)."""
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 import sympy as sp
@@ -14,6 +16,11 @@ from lelib.model import Link, Model
 # recursive algorithms then compute everything the tests compare with.
 from lelib.peers import model_spec as spec_from_model
 from lelib.peers import pinocchio_from_spec as pinocchio_model
+
+# compiled models in the suite use the generated numpy code (kernels started by the tests
+# inherit it): a C build into each test's private cache would add seconds to every test;
+# tests/test_compiled_native.py asks for the C backend explicitly
+os.environ.setdefault("LELIB_COMPILED_BACKEND", "numpy")
 
 
 # ---------------------------------------------------------------------------------------

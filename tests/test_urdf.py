@@ -424,7 +424,10 @@ def test_cli_evaluate_and_coefficients_take_a_urdf(rel):
     # two joints: m_kij of link 2 about the shoulder lift, exact rationals
     H2 = _read(UR5, tip="upper_arm_link").links[1].body.H      # about y: J_xx + J_zz
     assert sp.Rational(d["m222"]) == H2[0, 0] + H2[2, 2]
-    assert "warning: " in err and "wrist_1_joint" in err and err.count("\n") == 1
+    # one warning line (the locked branch), then one progress line per link
+    lines = err.splitlines()
+    assert "warning: " in lines[0] and "wrist_1_joint" in lines[0]
+    assert lines[1:] == [l for l in lines[1:] if l.startswith("ur5: link ")] and len(lines) == 3
 
 
 def test_cli_export_writes_a_urdf_that_reads_back(tmp_path):

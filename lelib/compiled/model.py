@@ -3,6 +3,7 @@ shapes and names as the direct path (``lelib.M``, ``lelib.S`` …), from generat
 C through :mod:`lelib.compiled.native` when a C compiler is available, numpy otherwise."""
 from __future__ import annotations
 
+import os
 import time
 import warnings
 
@@ -28,11 +29,15 @@ BACKENDS = ("auto", "c", "numpy")
 #: n ≥ 8 for dense chains) or takes minutes to build (C, n > 10) — such a model is
 #: evaluated by the direct engine (``backend == 'direct'``), see benchmarks/README.md
 MAX_GENERATED_JOINTS = {"c": 10, "numpy": 7}
+#: the environment variable that sets the default backend (a test suite or a machine whose
+#: compiler should not be used sets ``numpy``)
+BACKEND_VARIABLE = "LELIB_COMPILED_BACKEND"
+_fallback_said = False       # the fall-back to numpy code is said once per process
 
 
 # =======================================================================================
 def compile_model(model, outputs=TOTALS, *, params="substitute", values=None, cache=True,
-                  cache_dir=None, chunk=None, backend="auto"):
+                  cache_dir=None, chunk=None, backend=None):
     """Generate (or load from the cache) code for ``outputs`` of ``model``.
 
     Parameters
@@ -50,13 +55,22 @@ def compile_model(model, outputs=TOTALS, *, params="substitute", values=None, ca
     cache_dir : override the cache directory.
     chunk : configurations per vector pass of the numpy code (bounded memory for any N;
         default 1024).
-    backend : ``'auto'`` (C when the system's C compiler builds the library, else numpy),
-        ``'c'`` (C, or a RuntimeError saying why not) or ``'numpy'``.
+    backend : ``'auto'`` (C when the system's C compiler builds the library, else numpy
+        code, said once per process with a RuntimeWarning), ``'c'`` (C, or a RuntimeError
+        saying why not) or ``'numpy'``; default: the environment variable
+        ``LELIB_COMPILED_BACKEND``, else ``'auto'``.  Models of more joints than
+        :data:`MAX_GENERATED_JOINTS` are evaluated by the direct engine (``backend`` of the
+        result ``'direct'``): generated code would be slower there.
     """
     if params not in ("substitute", "arguments"):
         raise ValueError(f"params: expected 'substitute' or 'arguments', got {params!r}")
     if not isinstance(model, Model):
         raise TypeError(f"model: expected a lelib Model, got {type(model).__name__}")
+    if backend is None:
+        backend = os.environ.get(BACKEND_VARIABLE) or "auto"
+        if backend not in BACKENDS:
+            raise ValueError(f"{BACKEND_VARIABLE}: expected one of {list(BACKENDS)}, got "
+                             f"{backend!r}")
     if backend not in BACKENDS:
         raise ValueError(f"backend: expected one of {list(BACKENDS)}, got {backend!r}")
     if isinstance(outputs, str):
@@ -125,9 +139,19 @@ def compile_model(model, outputs=TOTALS, *, params="substitute", values=None, ca
             native_error = str(e)
             if backend == "c":
                 raise RuntimeError(f"backend='c': {native_error}") from None
+            _say_fallback(native_error)
     return CompiledModel(target, outputs, params, defaults, ns, source, path if cache else None,
                          key, from_cache, time.perf_counter() - t0, chunk or _DEFAULT_CHUNK,
                          native=native, native_error=native_error, c_source=csrc)
+
+
+def _say_fallback(why):
+    global _fallback_said
+    if not _fallback_said:
+        _fallback_said = True
+        warnings.warn(f"lelib.compiled: {why}; using the generated numpy code (slower; said "
+                      f"once; backend='numpy' or {BACKEND_VARIABLE}=numpy to choose it)",
+                      RuntimeWarning, stacklevel=3)
 
 
 def _build(csrc, folder, stem, key):
