@@ -41,7 +41,9 @@ test: install-test
 reproduce: install
 	$(BIN)/lelib reproduce --out out
 
+# roboticstoolbox-python is the benchmark's second peer (its batched C rne), not a test need
 bench: install-test
+	$(BIN)/python -m pip install roboticstoolbox-python
 	$(BIN)/python benchmarks/run.py
 
 # Every .ipynb from its text source (notebooks/**/*.md), then the solutions from the assignments.

@@ -70,6 +70,7 @@ TARGETS = {  # name: (limit, unit, description)
     "numeric_ms": (1.0, "ms", "Model.numeric() of paper-3dof (a new parameter value)"),
     "compiled_vs_direct_growth": (1.0, "×", "compiled / direct M+S+K+Q_G, worst n of the growth"),
     "puma_coefficients_s": (20.0, "s", "lelib coefficients puma560 (simplified, exact, per link)"),
+    "ur5_coefficients_s": (20.0, "s", "lelib coefficients ur5.urdf (simplified, exact, per link)"),
 }
 
 
@@ -625,7 +626,8 @@ def main(argv=None):
               "growth_exponent": gr["exponent"],
               **{k: report["symbolic"].get(k) for k in ("paper_coefficients_s",
                                                           "puma_symbolic_cse_s", "puma_compile_s",
-                                                          "puma_coefficients_s")},
+                                                          "puma_coefficients_s",
+                                                          "ur5_coefficients_s")},
               **{k: rt[k] for k in ("four_calls_vs_pinocchio", "direct_qd_vs_rnea",
                                     "compiled_qd_vs_rnea", "compiled_qd_vs_rtb",
                                     "compiled_n1_vs_pinocchio", "direct_n1_vs_pinocchio",
