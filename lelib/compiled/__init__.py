@@ -1,4 +1,5 @@
-"""Compiled evaluation: a model turned into generated numpy code, cached on disk.
+"""Compiled evaluation: a model turned into generated code — C built by the system's
+compiler (:mod:`lelib.compiled.native`), numpy code when there is none — cached on disk.
 
 :func:`compile_model` builds the paper's traces symbolically — the per-link traces of
 eqs. (2)–(4) from the body twists and the composite (W̄) totals, both from
@@ -13,6 +14,10 @@ Parameters can be substituted (``params='substitute'``: the model's numeric valu
 constants of the code) or kept as arguments (``params='arguments'``: every free symbol
 of the model is an argument, defaulting to ``model.defaults``, scalar or one value per
 configuration).
+
+The C program and the numpy code are printed from the same common-subexpression program;
+a chain of more joints than :data:`lelib.compiled.model.MAX_GENERATED_JOINTS` is evaluated
+by the direct engine instead (straight-line code would be slower there).
 
 Examples
 --------

@@ -180,8 +180,8 @@ class CompiledModel:
     path (``lelib.M``, ``lelib.S`` …), batched over a leading axis of configurations.
 
     Attributes: ``model``, ``n``, ``outputs``, ``params`` ('substitute' or 'arguments'),
-    ``parameters`` (argument names), ``backend`` ('c' or 'numpy'), ``native_error`` (why
-    not C, when the backend is numpy), ``source`` (the generated numpy module), ``c_source``,
+    ``parameters`` (argument names), ``backend`` ('c', 'numpy' or 'direct'), ``native_error``
+    (why not C, when the backend is not C), ``source`` (the generated numpy module), ``c_source``,
     ``path`` (its cache file), ``key``, ``from_cache``, ``seconds`` (compile or load time).
     """
 
