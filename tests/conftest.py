@@ -17,10 +17,14 @@ from lelib.model import Link, Model
 from lelib.peers import model_spec as spec_from_model
 from lelib.peers import pinocchio_from_spec as pinocchio_model
 
-# compiled models in the suite use the generated numpy code (kernels started by the tests
-# inherit it): a C build into each test's private cache would add seconds to every test;
-# tests/test_compiled_native.py asks for the C backend explicitly
-os.environ.setdefault("LELIB_COMPILED_BACKEND", "numpy")
+
+
+def pytest_configure(config):
+    """Compiled models in the suite use the generated numpy code (kernels started by the
+    tests inherit it): a C build into each test's private cache would add seconds to every
+    test; tests/test_compiled_native.py asks for the C backend explicitly.  Set here, not at
+    import: benchmarks/peers.py imports this module and must keep the machine's backend."""
+    os.environ.setdefault("LELIB_COMPILED_BACKEND", "numpy")
 
 
 # ---------------------------------------------------------------------------------------
