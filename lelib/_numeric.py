@@ -51,8 +51,10 @@ CHUNK_BYTES = 2 * 2 ** 20
 MEMO_N = 8
 #: at most this many batches are remembered per model …
 MEMO_ENTRIES = 4
-#: … holding at most this many bytes together (a larger batch is computed, not kept)
-MEMO_BYTES = 64 * 2 ** 20
+#: … holding at most this many bytes together (a larger batch is computed, not kept): PUMA 560
+#: at N = 10⁴ with its intermediates (≈ 60 MB) fits, so that M(q), S(q), K(q), Q_G(q) at the
+#: same q share one chain
+MEMO_BYTES = 96 * 2 ** 20
 
 
 # =======================================================================================
@@ -458,7 +460,7 @@ def memo(model, qa, names=None):
         links = names is not None and any(k.endswith("_links") for k in names)
         est = 8 * N * (n * 72 + n * n * 3 + n * npf * 3
                        + (n * n * npf * 3 + n * n * n * 2 if links else 0))
-        keep = est <= MEMO_BYTES // 2
+        keep = est <= MEMO_BYTES
     m = Memo(model, np.frombuffer(raw).reshape(qa.shape), keep)
     if keep:
         with _MEMO_LOCK:
