@@ -47,14 +47,12 @@ __all__ = [
 
 
 def _numeric_field(model, q, name, *, per_link=False):
-    """One field of the numeric terms, for q (n,) or (N, n); arrays the memo shares are copied."""
+    """One field of the numeric terms, for q (n,) or (N, n), through the model's memo: the
+    same q again (M, then S, K, Q_G: a slider's refresh) costs no second chain, and what is
+    not asked for (the velocity products, for M or Q_G) is not formed."""
     qa, one = as_q(model, q)
-    need_h = name not in ("M", "QG", "M_links", "QG_links")
-    r = _numeric.map_chunks(model, qa, lambda t, rows: getattr(t, name),
-                            per_link=per_link, need_h=need_h)
-    if qa.shape[0] <= _numeric.MEMO_N:
-        r = r.copy()
-    return r[0] if one else r
+    r = _numeric.quantities(model, qa, [name], copy=not one)[name]
+    return r[0].copy() if one else r
 
 
 def dynamics_terms(model, q, *, per_link=False) -> DynamicsTerms:
@@ -64,10 +62,7 @@ def dynamics_terms(model, q, *, per_link=False) -> DynamicsTerms:
     Returns a :class:`DynamicsTerms`; for q of shape (n,) its arrays have no batch axis.
     """
     qa, one = as_q(model, q)
-    out = _numeric.batched(model, qa, per_link=per_link)
-    if qa.shape[0] <= _numeric.MEMO_N:          # the memo's arrays are shared: hand out copies
-        out = out.copy()
-    return out.row(0) if one else out
+    return _numeric.batched(model, qa, per_link=per_link, copy=True, one=one)
 
 
 # =======================================================================================
@@ -80,7 +75,7 @@ def M(model, q=None, *, simplify=True):
     """
     if numeric_path(model, q):
         return _numeric_field(model, q, "M")
-    return _symbolic.totals(model, symbolic_q(model, q), simplify).M
+    return _symbolic.totals(model, symbolic_q(model, q), simplify, ("M",)).M
 
 
 def S(model, q=None, *, simplify=True):
@@ -90,7 +85,7 @@ def S(model, q=None, *, simplify=True):
     """
     if numeric_path(model, q):
         return _numeric_field(model, q, "S")
-    t = _symbolic.totals(model, symbolic_q(model, q), simplify)
+    t = _symbolic.totals(model, symbolic_q(model, q), simplify, ("h",))
     return sp.Matrix(model.n, model.n, lambda i, j: t.h_of(i, j, j))
 
 
@@ -102,7 +97,7 @@ def K(model, q=None, *, simplify=True):
     """
     if numeric_path(model, q):
         return _numeric_field(model, q, "K")
-    t = _symbolic.totals(model, symbolic_q(model, q), simplify)
+    t = _symbolic.totals(model, symbolic_q(model, q), simplify, ("h",))
     pr = pairs(model.n)
     return sp.Matrix(model.n, len(pr), lambda i, c: t.h_of(i, pr[c][0] - 1, pr[c][1] - 1))
 
@@ -115,7 +110,7 @@ def M_links(model, q=None, *, simplify=True):
     """
     if numeric_path(model, q):
         return _numeric_field(model, q, "M_links", per_link=True)
-    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify)
+    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify, parts=("m",))
     n = model.n
     return [sp.Matrix(n, n, lambda i, j: mk.get((min(i, j), max(i, j)), sp.Integer(0)))
             for mk in lt.m]
@@ -125,7 +120,7 @@ def S_links(model, q=None, *, simplify=True):
     """Per-link parts ``[s_kij]`` of eq. (3)."""
     if numeric_path(model, q):
         return _numeric_field(model, q, "S_links", per_link=True)
-    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify)
+    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify, parts=("h",))
     n = model.n
     return [sp.Matrix(n, n, lambda i, j: hk.get((i, j, j), sp.Integer(0))) for hk in lt.h]
 
@@ -134,7 +129,7 @@ def K_links(model, q=None, *, simplify=True):
     """Per-link parts ``[k_kih]`` of eq. (4) (``[k_1ih]`` is all zero)."""
     if numeric_path(model, q):
         return _numeric_field(model, q, "K_links", per_link=True)
-    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify)
+    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify, parts=("h",))
     n = model.n
     pr = pairs(n)
     return [sp.Matrix(n, len(pr), lambda i, c: hk.get((i, pr[c][0] - 1, pr[c][1] - 1), sp.Integer(0)))
@@ -159,7 +154,7 @@ def Q_G(model, q=None, *, gravity=None, simplify=True):
     model = _with_gravity(model, gravity)
     if numeric_path(model, q):
         return _numeric_field(model, q, "QG")
-    return _symbolic.totals(model, symbolic_q(model, q), simplify).QG
+    return _symbolic.totals(model, symbolic_q(model, q), simplify, ("QG",)).QG
 
 
 def Q_G_links(model, q=None, *, gravity=None, simplify=True):
@@ -168,7 +163,7 @@ def Q_G_links(model, q=None, *, gravity=None, simplify=True):
     model = _with_gravity(model, gravity)
     if numeric_path(model, q):
         return _numeric_field(model, q, "QG_links", per_link=True)
-    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify)
+    lt = _symbolic.link_terms(model, symbolic_q(model, q), simplify, parts=("QG",))
     return [sp.Matrix(model.n, 1, lambda i, _: gk.get(i, sp.Integer(0))) for gk in lt.QG]
 
 
@@ -221,7 +216,7 @@ def christoffel_symbols(model, q=None, *, simplify=True):
         full = _numeric.pair_index(n).full
         G = _numeric.map_chunks(model, qa, lambda t, rows: t.h[:, :, full])   # (N, i, j, l)
         return G[0] if one else G
-    t = _symbolic.totals(model, symbolic_q(model, q), simplify)
+    t = _symbolic.totals(model, symbolic_q(model, q), simplify, ("h",))
     return [[[t.h_of(i, j, l) for l in range(n)] for j in range(n)] for i in range(n)]
 
 
@@ -336,13 +331,7 @@ def Q_D(model, q=None, qd=None, qdd=None, loads=None, *, simplify=True):
         qda = as_rate(model, qd, qa, "qd")
         qdda = as_rate(model, qdd, qa, "qdd")
 
-        def drive(t, rows):
-            out = _numeric.drive_forces(t.M, t.h, t.QG, qda[rows], qdda[rows])
-            if loads:
-                out -= _numeric.load_forces(model.n, t.chain, loads, rows).sum(axis=1)
-            return out
-
-        out = _numeric.map_chunks(model, qa, drive)
+        out = _numeric.inverse_dynamics(model, qa, qda, qdda, loads)
         return out[0] if one else out
     return kinetostatics(model, q, qd, qdd, loads, simplify=simplify).QD
 
@@ -403,7 +392,8 @@ def coefficient(model, name, q=None, *, simplify=True):
     return mat[i, j]
 
 
-def coefficients(model, *, per_link=True, totals=True, gravity=True, simplify=True, lower=False):
+def coefficients(model, *, per_link=True, totals=True, gravity=True, simplify=True, lower=False,
+                 progress=None):
     """Every non-zero symbolic coefficient of eqs. (2)–(4) and Q_G by name:
     ``{'m111': m1*R1**2, …, 'QG3': …}``.
 
@@ -411,6 +401,8 @@ def coefficients(model, *, per_link=True, totals=True, gravity=True, simplify=Tr
     entries are omitted.  M's lower half (``m_kji = m_kij``, ``m_ji = m_ij``: (2) is
     symmetric) is left out unless ``lower=True`` — the paper prints ``m332 = m323`` in (19)
     and uses it in the third equation of (23).
+    ``progress(message)``, if given, is told each link as its coefficients are done (a
+    6-joint arm takes seconds).
 
     >>> from lelib.models import load_model
     >>> c = coefficients(load_model('paper-3dof'), lower=True)
@@ -420,6 +412,10 @@ def coefficients(model, *, per_link=True, totals=True, gravity=True, simplify=Tr
     n = model.n
     out = {}
     pr = pairs(n)
+    if progress is not None:
+        qs = symbolic_q(model, None)
+        _symbolic.link_terms(model, qs, simplify, parts=_symbolic.PARTS if per_link or totals
+                             else ("QG",), progress=progress)
     if per_link:
         Ml, Sl, Kl = (M_links(model, simplify=simplify), S_links(model, simplify=simplify),
                       K_links(model, simplify=simplify))
