@@ -5,7 +5,8 @@ beyond the generated-code limit, and the fall-back when no C compiler exists.
 Each fast path is checked against numbers it did not compute: Pinocchio's own ``rnea`` and
 ``aba`` on the same chain, and the direct path (itself checked against Pinocchio and the
 paper in tests/test_ref_*.py).  The suite's default backend is numpy (tests/conftest.py);
-the tests here ask for C explicitly and skip only where no C compiler exists.
+the tests here ask for C explicitly and need a C compiler (``.ci/run`` installs gcc); without
+one they fail saying so rather than pass unseen.
 """
 from __future__ import annotations
 
@@ -23,7 +24,12 @@ from lelib.compiled import model as compiled_model
 from lelib.compiled import native
 from lelib.models import load_model
 
-needs_cc = pytest.mark.skipif(native.compiler() is None, reason="no C compiler on this machine")
+@pytest.fixture
+def _cc():
+    assert native.compiler() is not None, "no C compiler on this machine: install gcc (.ci/run does)"
+
+
+needs_cc = pytest.mark.usefixtures("_cc")
 FAST = ("M", "S", "K", "QG", "QD", "FD")
 
 
