@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 PORT   ?= 8888
 
-.PHONY: lab instructor-lab test install install-test notebooks reproduce bench solutions clean
+.PHONY: lab instructor-lab test install install-test notebooks reproduce bench solutions clean hub hub-stop hub-env
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -35,7 +35,7 @@ lab: install
 instructor-lab: install
 	cd assignments && $(abspath $(BIN))/jupyter lab --port=$(PORT) $(ALLOW_ROOT)
 
-test: install-test
+test: install-test hub-env
 	$(BIN)/python -m pytest
 
 reproduce: install
@@ -54,5 +54,31 @@ notebooks: install
 solutions: install
 	$(BIN)/lelib solutions
 
+# The course hub (deploy/hub/README.md): JupyterHub on 127.0.0.1:$(HUB_PORT), run as root.
+# Every account runs its server from $(HUB_ENV), built from a Python that every account can
+# execute ($(HUB_PYTHON), not a per-user install) with the project and its course extra.
+HUB_PYTHON ?= /usr/bin/python3
+HUB_ENV    ?= .hub-venv
+HUB_PORT   ?= 8000
+HUB_ARGS   ?=
+CHP        := deploy/hub/node_modules/.bin/configurable-http-proxy
+
+$(HUB_ENV)/.installed: pyproject.toml
+	$(HUB_PYTHON) -m venv $(HUB_ENV)
+	$(HUB_ENV)/bin/python -m pip install -e '.[course,hub]'
+	touch $@
+
+$(CHP): deploy/hub/package-lock.json
+	npm ci --prefix deploy/hub --no-audit --no-fund
+	touch $@
+
+hub-env: $(HUB_ENV)/.installed $(CHP)
+
+hub: hub-env
+	$(HUB_ENV)/bin/python deploy/hub/hubctl.py start --port $(HUB_PORT) $(HUB_ARGS)
+
+hub-stop:
+	$(HUB_ENV)/bin/python deploy/hub/hubctl.py stop
+
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache
+	rm -rf $(VENV) $(HUB_ENV) build *.egg-info .pytest_cache

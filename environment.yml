@@ -23,9 +23,14 @@ dependencies:
   - scipy>=1.10
   - ipympl>=0.9
   - pinocchio>=3.0
+  # hub (deploy/hub)
+  - jupyterhub>=5.0
+  - jupyterhub-ltiauthenticator>=1.6
   # test
   - pytest>=7.4
   - pytest-timeout>=2.2
   - hypothesis>=6.90
   - playwright>=1.40
   - tomli>=2.0
+  - pip:
+      - django-static-mathjax>=3.2.2     # MathJax 3 for offline feedback (course)

@@ -553,12 +553,15 @@ def test_every_kind_is_documented():
         assert kind in KINDS
 
 
-def test_assert_answer_raises_with_the_feedback_only(monkeypatch):
+def test_assert_answer_raises_with_the_feedback_only(monkeypatch, capsys):
     monkeypatch.delenv("LELIB_GRADING", raising=False)
     with pytest.raises(AssertionError) as e:
         assert_answer("s221", m2 * q2)
     assert str(e.value) == "s221 is not right: the sign is wrong."
-    assert assert_answer("s221", -m2 * q2).ok
+    # a right answer prints the verdict and returns nothing: nbgrader's Validate scores a test
+    # cell's value when it has one ("Cell output is CheckResult(...) ... float")
+    assert assert_answer("s221", -m2 * q2) is None
+    assert capsys.readouterr().out.strip() == check("s221", -m2 * q2).message
 
 
 def test_assert_answer_is_a_no_op_in_a_grading_kernel(monkeypatch):

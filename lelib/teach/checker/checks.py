@@ -388,5 +388,4 @@ def assert_answer(name, answer, *, reveal=False):
     res = check(name, answer, reveal=reveal)
     if not res.ok:
         raise AssertionError(res.message)
-    print(res.message)
-    return res
+    print(res.message)      # returns nothing: nbgrader's Validate would try to score a value
