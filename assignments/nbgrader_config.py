@@ -13,6 +13,7 @@ from nbgrader.preprocessors import (AssignLatePenalties, CheckCellMetadata, Clea
 
 from lelib.grading.preprocessors import (DeduplicateCells, RestoreCells, RestoreMetadata, SafeExecute,
                                          VerifyAnswers)
+from lelib.grading import feedbackmath
 
 # nbgrader 0.9.6 with SQLAlchemy 2 warns on every query; keep the logs readable
 try:
@@ -54,5 +55,6 @@ c.Autograde.sanitize_preprocessors = [ClearOutput, DeduplicateCells, RestoreMeta
                                       RestoreCells, CheckCellMetadata]
 c.OverwriteCells.add_missing_cells = True
 
-# feedback never shows hidden tests
+# feedback never shows hidden tests, and renders its LaTeX offline (MathJax inlined, no CDN)
 c.GenerateFeedback.preprocessors = [GetGrades, CSSHTMLHeaderPreprocessor, ClearHiddenTests]
+feedbackmath.configure(c)

@@ -277,8 +277,8 @@ def build_parser():
 
     # modules that contribute subcommands: each has register(subparsers) -> None
     from . import reproduce
-    from .grading import grader, solutions
-    for module in (reproduce, grader, solutions):
+    from .grading import feedback, grader, solutions
+    for module in (reproduce, grader, feedback, solutions):
         module.register(sub)
     return p
 
@@ -292,7 +292,8 @@ def main(argv=None):
         # the reader (`| head`) closed the pipe: not an error; silence the flush at exit
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except (UsageError, ValueError, TypeError, KeyError, OSError) as e:
+    except (UsageError, ValueError, TypeError, KeyError, OSError) as e:   # OSError: a missing
+        # directory, a full disk, a permission: the message names the path and the fix
         msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         if isinstance(e, KeyError):
             msg = msg.strip("'\"")

@@ -58,6 +58,9 @@ import threading
 import time
 from dataclasses import dataclass, field
 
+from .coursedir import check_disk, find_course_dir
+from .failures import keep_log
+
 __all__ = ["grade", "GradeReport", "StudentResult", "CellNotes", "Stopped", "register"]
 
 
@@ -391,6 +394,11 @@ def _reason(res):
     text = (res.get("log", "") or "") + "\n" + (res.get("error", "") or "")
     if re.search(r"NotJSONError|does not appear to be JSON|Unreadable Notebook|JSONDecodeError", text):
         return "the notebook is not a valid .ipynb file (it cannot be read as JSON); ask for a resubmission"
+    added = re.findall(r"Cell '([^']+)' does not exist in the database", text)
+    if added and "ValidationError" in text:          # nbgrader then strips its id and fails on it
+        return (f"the notebook has graded cell(s) that are not part of the assignment ({', '.join(added)}): "
+                "a cell added or pasted by the student; delete it from the submission and grade again, "
+                "or ask for a resubmission")
     if "ValidationError" in text or "is not valid under any of the given schemas" in text:
         return "the notebook does not follow the .ipynb format; ask for a resubmission"
     if "SchemaTooOld" in text or "SchemaTooNew" in text:
@@ -408,14 +416,15 @@ def _reason(res):
 # =======================================================================================
 # the command
 # =======================================================================================
-def grade(assignment, course_dir="assignments", *, workers=None, timeout=600.0, students=None,
+def grade(assignment, course_dir=None, *, workers=None, timeout=600.0, students=None,
           force=False, feedback=True, export=True, out=None, sandbox=True):
     """Autograde, give feedback on and export one assignment of an nbgrader course.
 
     Parameters
     ----------
     assignment : assignment id (a folder of ``source/`` already in the gradebook)
-    course_dir : the course directory (with ``nbgrader_config.py``)
+    course_dir : the course directory (with ``nbgrader_config.py``); default: found as
+        nbgrader finds it (:func:`lelib.grading.coursedir.find_course_dir`)
     workers : parallel workers (default: the number of CPUs)
     timeout : seconds per submission before its worker is killed
     students : only these student ids (default: every submission)
@@ -441,9 +450,8 @@ def grade(assignment, course_dir="assignments", *, workers=None, timeout=600.0, 
     out = out or sys.stdout
     t_start = time.monotonic()
     _quiet()
-    course_dir = os.path.abspath(course_dir)
-    if not os.path.isdir(course_dir):
-        raise FileNotFoundError(f"--course-dir: {course_dir} is not a directory")
+    course_dir = find_course_dir(course_dir)
+    check_disk(course_dir)
     if not isinstance(assignment, str) or not re.fullmatch(r"[\w.-]+", assignment):
         raise ValueError(f"assignment: expected an assignment id such as ps3-coefficients, got {assignment!r}")
     workers = (os.cpu_count() or 1) if workers is None else int(workers)
@@ -604,7 +612,9 @@ def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, fo
             except Exception as e:
                 r = StudentResult(s, "failed", message=f"merging the grades failed: {e}", seconds=secs)
         else:
-            r = StudentResult(s, "failed", message=reason or _reason(res), seconds=secs)
+            why = reason or _reason(res)
+            r = StudentResult(s, "failed", message=f"{why} ({keep_log(course_dir, assignment, s, res, why)})",
+                              seconds=secs)
             with Gradebook(main_url) as gb:       # listed in the export (score 0 or earlier)
                 gb.update_or_create_student(s)
         report.results[s] = r
@@ -646,15 +656,11 @@ def _feedback(pool, students, assignment, course_dir, main_url, cd, report, out)
 
 
 def _export(main_url, assignment, course_dir):
-    """nbgrader's CSV export of the assignment, plus the per-cell CSV."""
+    """grades-<assignment>.csv, the cumulative grades.csv and grades-cells.csv (:mod:`.export`)."""
     from nbgrader.api import Gradebook
-    from nbgrader.plugins import CsvExportPlugin
-    from .export import CellCsvExportPlugin
-    paths = [os.path.join(course_dir, "grades.csv"), os.path.join(course_dir, "grades-cells.csv")]
+    from .export import export_grades
     with Gradebook(main_url) as gb:
-        CsvExportPlugin(to=paths[0], assignment=[assignment]).export(gb)
-        CellCsvExportPlugin(to=paths[1], assignment=[assignment]).export(gb)
-    return paths
+        return export_grades(gb, course_dir, assignment)
 
 
 def _fmt(x):
@@ -700,7 +706,8 @@ def register(subparsers):
     p = subparsers.add_parser("grade", help="autograde an nbgrader assignment in parallel, then "
                                             "feedback and CSV export")
     p.add_argument("assignment", help="assignment id, e.g. ps3-coefficients")
-    p.add_argument("--course-dir", default="assignments", help="nbgrader course directory (default: assignments)")
+    p.add_argument("--course-dir", default=None, help="nbgrader course directory (default: the current "
+                   "directory if it is one, else CourseDirectory.root of ~/.jupyter, else ./assignments)")
     p.add_argument("--workers", type=int, default=None, help="parallel workers (default: CPUs)")
     p.add_argument("--timeout", type=float, default=600.0, help="seconds per submission (default 600)")
     p.add_argument("--student", action="append", default=None, help="only this student (repeatable)")
