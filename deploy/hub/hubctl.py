@@ -85,7 +85,10 @@ def _world_reachable(path: Path):
 
 
 def _run(cmd, **kw):
-    r = subprocess.run(cmd, capture_output=True, text=True, **kw)
+    try:
+        r = subprocess.run(cmd, capture_output=True, text=True, **kw)
+    except OSError as e:
+        raise HubError(f"{cmd[0]}: {e.strerror}") from None
     if r.returncode != 0:
         raise HubError(f"{' '.join(map(str, cmd))} failed: {(r.stderr or r.stdout).strip().splitlines()[-1:]}")
     return r
@@ -238,7 +241,7 @@ def start(args):
 Add people (each gets a system account if missing; --password sets its password):
   {me} add-instructor NAME --password PW
   {me} add-student NAME --password PW        (repeat per student; --course ID for another course)
-Then log in at {url}/hub/login. Stop the hub with: make hub-stop""")
+Then log in at {url}/hub/login. Stop the hub with: {"make hub-stop" if str(state) == DEFAULT_STATE else f"{me} stop --state {state}"}""")
     return 0
 
 
@@ -253,10 +256,14 @@ def _answers(url):
 
 
 def _last_line(path: Path):
+    """The log's last error (a Python exception, a critical line), else its last line."""
     try:
-        lines = [ln for ln in path.read_text(errors="replace").splitlines() if ln.strip()]
+        lines = [ln.strip() for ln in path.read_text(errors="replace").splitlines() if ln.strip()]
     except OSError:
         return "(no log)"
+    for ln in reversed(lines):
+        if ln.startswith(("[E ", "[C ")) or (": " in ln and ln.split(":")[0].endswith(("Error", "Exception"))):
+            return ln[:300]
     return lines[-1][:300] if lines else "(empty log)"
 
 
@@ -324,12 +331,12 @@ def add_student(args):
     api, course = _enrol(args, lambda cid: [f"nbgrader-{cid}"])
     # the roster lives in the gradebook, written by the grader account (nbgrader's own command)
     token = (Path(args.state) / f"service-{course['id']}.token").read_text().strip()
-    cmd = ["runuser", "-u", course["grader"], "--", str(Path(api.s["env"]) / "bin" / "nbgrader"),
-           "db", "student", "add", args.name]
+    cmd = [str(Path(api.s["env"]) / "bin" / "nbgrader"), "db", "student", "add", args.name]
     for opt in ("first_name", "last_name", "email", "lms_user_id"):
         if getattr(args, opt):
             cmd += [f"--{opt.replace('_', '-')}", getattr(args, opt)]
-    _run(cmd, cwd=course["root"], env={"HOME": course["home"], "PATH": f"{api.s['env']}/bin:/usr/bin:/bin",
+    acct = pwd.getpwnam(course["grader"])
+    _run(cmd, cwd=course["root"], user=acct.pw_uid, group=acct.pw_gid, extra_groups=[], env={"HOME": course["home"], "PATH": f"{api.s['env']}/bin:/usr/bin:/bin",
                                        "LELIB_EXCHANGE": api.s["exchange"], "JUPYTERHUB_API_TOKEN": token,
                                        "JUPYTERHUB_API_URL": api.url, "PYTHONWARNINGS": "ignore"})
     print(f"{args.name}: student of {course['id']} (hub group nbgrader-{course['id']}, gradebook roster)")

@@ -91,7 +91,9 @@ roles = [
 services.append({"name": "lelib-hubctl", "api_token": _secret("hubctl_token")})
 for course in S["courses"]:
     cid, grader, home = course["id"], course["grader"], course["home"]
-    groups[f"formgrade-{cid}"] = {"users": []}
+    # the grader account is a hub user of its course's formgrade group: the formgrader asks
+    # the hub for its own account's courses (it cannot log in: its system account has no password)
+    groups[f"formgrade-{cid}"] = {"users": [grader]}
     groups[f"nbgrader-{cid}"] = {"users": []}
     roles += [
         {"name": f"formgrade-{cid}", "groups": [f"formgrade-{cid}"],
