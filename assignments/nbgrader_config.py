@@ -28,8 +28,9 @@ c = get_config()  # noqa: F821 - provided by traitlets when this file is loaded
 c.CourseDirectory.course_id = "lelib"
 c.CourseDirectory.root = os.path.dirname(os.path.abspath(__file__))
 
-# the filesystem exchange: one shared, world-writable directory per machine / hub
-c.Exchange.root = os.environ.get("LELIB_EXCHANGE", "/usr/local/share/nbgrader/exchange")
+# the filesystem exchange: one shared, world-writable directory per machine / hub; the
+# default is nbgrader's own, so that students' nbgrader finds it with no configuration
+c.Exchange.root = os.environ.get("LELIB_EXCHANGE", "/srv/nbgrader/exchange")
 
 # executing submissions
 c.Execute.timeout = int(os.environ.get("LELIB_CELL_TIMEOUT", "30"))   # seconds per cell

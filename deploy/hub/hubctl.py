@@ -226,7 +226,7 @@ def start(args):
         if proc.poll() is not None:
             raise HubError(f"JupyterHub exited ({proc.returncode}); its log: {state / 'jupyterhub.log'}: "
                            + _last_line(state / "jupyterhub.log"))
-        if _answers(f"{url}/hub/api/") and all(_answers(f"http://127.0.0.1:{c['port']}/services/{c['id']}/api/status")
+        if _hub_ready(url) and all(_answers(f"http://127.0.0.1:{c['port']}/services/{c['id']}/api/status")
                                                 for c in courses):
             break
         if time.monotonic() > end:
@@ -243,6 +243,15 @@ Add people (each gets a system account if missing; --password sets its password)
   {me} add-student NAME --password PW        (repeat per student; --course ID for another course)
 Then log in at {url}/hub/login. Stop the hub with: {"make hub-stop" if str(state) == DEFAULT_STATE else f"{me} stop --state {state}"}""")
     return 0
+
+
+def _hub_ready(url):
+    """The hub's API answers through the proxy (a 404 page from the proxy's error target is not it)."""
+    try:
+        with urllib.request.urlopen(f"{url}/hub/api/", timeout=3) as r:
+            return "version" in json.loads(r.read())
+    except (OSError, ValueError):
+        return False
 
 
 def _answers(url):
