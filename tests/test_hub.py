@@ -305,8 +305,18 @@ class Person:
         p.locator(f"#{then_list} .list_item", has_text=A).first.wait_for(timeout=timeout * 1000)
 
 
+_NOTEBOOK_JS = """
+    window.lelibNotebook = () => {
+        const app = window.jupyterapp;
+        const panel = Array.from(app.shell.widgets('main')).find(
+            w => w.context && w.context.path.endsWith('%s') && w.content && w.content.model);
+        if (panel && app.shell.currentWidget !== panel) { app.shell.activateById(panel.id); }
+        return panel;
+    };
+""" % NB_PATH
+
 _INDEX_JS = """(gid) => {
-    const nb = window.jupyterapp.shell.currentWidget.content;
+    const nb = window.lelibNotebook().content;
     const cells = nb.model.cells;
     for (let i = 0; i < cells.length; i++) {
         const c = cells.get(i);
@@ -317,7 +327,7 @@ _INDEX_JS = """(gid) => {
 }"""
 
 _EDIT_JS = """(i) => {
-    const nb = window.jupyterapp.shell.currentWidget.content;
+    const nb = window.lelibNotebook().content;
     nb.activeCellIndex = i;
     nb.scrollToItem ? nb.scrollToItem(i) : nb.activeCell.node.scrollIntoView();
     nb.mode = 'edit';
@@ -408,16 +418,20 @@ def test_a_course_on_the_hub_in_the_browser(hub, browser):
         s.shot("fetched")
         assert (s.hub.home(s.who) / NB_PATH).exists()
 
-        s.page.goto(f"{hub.url}/user/{s.name}/lab/tree/{NB_PATH}")
+        # open the notebook from the Assignments tab: unfold ps3, click its notebook
+        fetched = s.page.locator("#fetched_assignments_list")
+        fetched.locator(".list_item", has_text=A).first.locator("a").first.click()
+        fetched.locator(".nested_list_item a", has_text=A).first.click()
         s.page.wait_for_selector(".jp-NotebookPanel .jp-Notebook-ExecutionIndicator[data-status='idle']",
                                  timeout=180_000)
+        s.page.evaluate(_NOTEBOOK_JS)
+        s.page.wait_for_function("() => !!window.lelibNotebook()", timeout=60_000)
         answers = dict(sols, **(BOB_ERRORS if s.who == "bob" else {}))
         for name, text in answers.items():
             _type_into_cell(s.page, f"answer_{name}", text)
         _type_into_cell(s.page, "explain_m211", WRITTEN[s.who])
         s.page.keyboard.press("Control+s")
-        s.page.wait_for_function("() => !window.jupyterapp.shell.currentWidget.context.model.dirty",
-                                 timeout=60_000)
+        s.page.wait_for_function("() => !window.lelibNotebook().context.model.dirty", timeout=60_000)
         saved = nbformat.read(s.hub.home(s.who) / NB_PATH, 4)
         got = {c.metadata["nbgrader"]["grade_id"][7:]: c.source for c in saved.cells
                if c.metadata.get("nbgrader", {}).get("grade_id", "").startswith("answer_")}
