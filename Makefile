@@ -55,24 +55,34 @@ solutions: install
 	$(BIN)/lelib solutions
 
 # The course hub (deploy/hub/README.md): JupyterHub on 127.0.0.1:$(HUB_PORT), run as root.
-# Every account runs its server from $(HUB_ENV), built from a Python that every account can
-# execute ($(HUB_PYTHON), not a per-user install) with the project and its course extra.
+# Every account runs its server from $(HUB_ENV): outside the repository (students need not be
+# able to read it), built from a Python every account can execute ($(HUB_PYTHON), not a
+# per-user install), holding a copy of the project with the course and hub extras — refreshed
+# whenever lelib's sources change.
 HUB_PYTHON ?= /usr/bin/python3
-HUB_ENV    ?= .hub-venv
+HUB_ENV    ?= /opt/lelib-hub/venv
 HUB_PORT   ?= 8000
 HUB_ARGS   ?=
 CHP        := deploy/hub/node_modules/.bin/configurable-http-proxy
+LELIB_SOURCES := $(shell find lelib -type f \( -name '*.py' -o -name '*.j2' -o -name '*.json' \) 2>/dev/null)
 
-$(HUB_ENV)/.installed: pyproject.toml
+$(HUB_ENV)/bin/python:
 	$(HUB_PYTHON) -m venv $(HUB_ENV)
-	$(HUB_ENV)/bin/python -m pip install -e '.[course,hub]'
+
+$(HUB_ENV)/.deps: pyproject.toml | $(HUB_ENV)/bin/python
+	$(HUB_ENV)/bin/python -m pip install '.[course,hub]'
+	touch $@
+
+$(HUB_ENV)/.lelib: $(LELIB_SOURCES) $(HUB_ENV)/.deps
+	$(HUB_ENV)/bin/python -m pip install --no-deps --force-reinstall .
+	rm -rf build
 	touch $@
 
 $(CHP): deploy/hub/package-lock.json
 	npm ci --prefix deploy/hub --no-audit --no-fund
 	touch $@
 
-hub-env: $(HUB_ENV)/.installed $(CHP)
+hub-env: $(HUB_ENV)/.lelib $(CHP)
 
 hub: hub-env
 	$(HUB_ENV)/bin/python deploy/hub/hubctl.py start --port $(HUB_PORT) $(HUB_ARGS)
@@ -81,4 +91,4 @@ hub-stop:
 	$(HUB_ENV)/bin/python deploy/hub/hubctl.py stop
 
 clean:
-	rm -rf $(VENV) $(HUB_ENV) build *.egg-info .pytest_cache
+	rm -rf $(VENV) build *.egg-info .pytest_cache

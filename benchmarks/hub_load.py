@@ -44,7 +44,7 @@ import urllib.request
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-HUB_ENV = Path(os.environ.get("LELIB_HUB_ENV", ROOT / ".hub-venv"))
+HUB_ENV = Path(os.environ.get("LELIB_HUB_ENV", "/opt/lelib-hub/venv"))      # make hub-env
 HUBCTL = ROOT / "deploy" / "hub" / "hubctl.py"
 A = "ps3-coefficients"
 NB = f"lelib/{A}/{A}.ipynb"

@@ -48,7 +48,7 @@ import nbformat
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-HUB_ENV = Path(os.environ.get("LELIB_HUB_ENV", ROOT / ".hub-venv"))
+HUB_ENV = Path(os.environ.get("LELIB_HUB_ENV", "/opt/lelib-hub/venv"))      # make hub-env
 HUBCTL = ROOT / "deploy" / "hub" / "hubctl.py"
 CHROMIUM = os.environ.get("LELIB_CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -345,7 +345,7 @@ def _type_into_cell(page, grade_id, text):
     page.wait_for_timeout(150)
     page.keyboard.press("Control+a")
     page.keyboard.insert_text(text)
-    page.keyboard.press("Shift+Enter" if kind == "markdown" else "Escape")
+    page.keyboard.press("Control+Enter" if kind == "markdown" else "Escape")
 
 
 def _solutions():
@@ -358,11 +358,30 @@ def _solutions():
     return out
 
 
-def _terminal(person, command, done, timeout=600):
-    """Type ``command`` into a terminal of the page's JupyterLab; wait until ``done()``."""
+def _open_terminal(person, home):
+    """A terminal in the page's JupyterLab (the launcher's Terminal card), ready for input:
+    what is typed before its shell is up is lost, so type a harmless probe until it lands."""
     p = person.page
-    term = p.locator(".jp-Terminal").last
-    term.click()
+    p.locator(".jp-LauncherCard", has_text="Terminal").first.click()
+    p.wait_for_selector(".jp-Terminal .xterm-helper-textarea", state="attached", timeout=60_000)
+    probe = home / ".lelib-terminal-ready"
+    end = time.monotonic() + 120
+    while not probe.exists():
+        assert time.monotonic() < end, "the terminal never took input"
+        p.locator(".jp-Terminal .xterm-helper-textarea").last.focus()
+        p.keyboard.type("touch ~/.lelib-terminal-ready\n")
+        for _ in range(10):
+            if probe.exists():
+                break
+            time.sleep(0.5)
+    probe.unlink()
+    p.keyboard.type("clear\n")
+
+
+def _terminal(person, command, done, timeout=600):
+    """Type ``command`` into the open terminal of the page's JupyterLab; wait until ``done()``."""
+    p = person.page
+    p.locator(".jp-Terminal .xterm-helper-textarea").last.focus()
     p.keyboard.type(command + "\n")
     end = time.monotonic() + timeout
     while time.monotonic() < end and not done():
@@ -466,9 +485,7 @@ def test_a_course_on_the_hub_in_the_browser(hub, browser):
 
     fg.goto(f"{hub.url}/services/lelib/lab")
     fg.wait_for_selector(".jp-Launcher", timeout=120_000)
-    fg.locator(".jp-LauncherCard", has_text="Terminal").first.click()
-    fg.wait_for_selector(".jp-Terminal .xterm", timeout=60_000)
-    fg.wait_for_timeout(2000)                              # the shell's prompt
+    _open_terminal(instructor, Path(pwd.getpwnam(hub.grader).pw_dir))
     graded = hub.course / f"grades-{A}.csv"
     _terminal(instructor, f"lelib grade {A}",
               lambda: graded.exists() and not _pids_running("lelib grade", hub.grader))

@@ -33,7 +33,8 @@ def _state(tmp_path, **extra):
                {"id": "robotics", "grader": "grader-robotics", "home": "/home/grader-robotics",
                 "root": "/home/grader-robotics/robotics", "port": 9102}]
     s = {"ip": "127.0.0.1", "port": 8123, "hub_port": 8124, "proxy_api_port": 8125,
-         "exchange": "/srv/nbgrader/exchange", "env": "/opt/lelib-env", "courses": courses,
+         "exchange": "/srv/nbgrader/exchange", "env": "/opt/lelib-env", "etc": "/opt/lelib-env/etc/lelib-hub",
+         "courses": courses,
          "expose_app": False, "lti13": False, "mem_limit_mb": None}
     s.update(extra)
     (state / "hub.json").write_text(json.dumps(s))
@@ -52,7 +53,7 @@ def test_two_courses_on_one_hub(tmp_path, monkeypatch):
     assert c.Authenticator.allow_existing_users is True and c.Authenticator.allow_all is False
     assert c.Spawner.cmd == ["/opt/lelib-env/bin/jupyterhub-singleuser"]
     assert c.Spawner.environment["LELIB_EXCHANGE"] == "/srv/nbgrader/exchange"
-    assert c.Spawner.environment["JUPYTER_CONFIG_PATH"] == str(HUB / "etc" / "student")
+    assert c.Spawner.environment["JUPYTER_CONFIG_PATH"] == "/opt/lelib-env/etc/lelib-hub/student"
     assert c.JupyterHub.db_url.endswith(str(tmp_path / "state" / "jupyterhub.sqlite"))
     services = {s["name"]: s for s in c.JupyterHub.services}
     assert sorted(services) == ["lelib", "lelib-hubctl", "robotics"]
@@ -60,7 +61,7 @@ def test_two_courses_on_one_hub(tmp_path, monkeypatch):
         s = services[cid]
         assert s["url"] == f"http://127.0.0.1:{port}" and s["user"] == f"grader-{cid}"
         assert s["api_token"] == f"service-{cid}.token-secret" and s["oauth_no_confirm"] is True
-        assert s["environment"]["JUPYTER_CONFIG_PATH"] == str(HUB / "etc" / "grader")
+        assert s["environment"]["JUPYTER_CONFIG_PATH"] == "/opt/lelib-env/etc/lelib-hub/grader"
         assert s["environment"]["LELIB_EXCHANGE"] == "/srv/nbgrader/exchange"   # one exchange
         assert c.JupyterHub.load_groups[f"formgrade-{cid}"] == {"users": [f"grader-{cid}"]}
         assert c.JupyterHub.load_groups[f"nbgrader-{cid}"] == {"users": []}

@@ -7,8 +7,9 @@
     hubctl.py add-student NAME [--course ID] [--password PW]
     hubctl.py add-instructor NAME [--course ID] [--password PW]
 
-Run as root (PAM login and servers running as each user need it), with the project's
-environment (``.venv/bin/python``): that environment is what every server runs. ``start``
+Run as root (PAM login and servers running as each user need it), with the hub's environment
+(``make hub-env``: ``/opt/lelib-hub/venv/bin/python``): that environment is what every server
+runs, and it must be reachable by every account. ``start``
 creates what is missing — the state directory, the exchange (mode 0777), each course's grader
 account ``grader-<course>`` with a copy of the course directory in its home — keeps what exists
 (users, groups, tokens, the gradebook), starts JupyterHub in the background and waits until it
@@ -209,8 +210,14 @@ def start(args):
         _write_secret(state / f"service-{cid}.token")
         courses.append(_setup_course(cid, src, f"{args.grader_prefix}{cid}", env_prefix))
 
+    # the servers read their Jupyter configuration from the environment (which every account can
+    # reach), not from this repository (which they may not): a fresh copy at every start
+    etc = Path(env_prefix) / "etc" / "lelib-hub"
+    shutil.rmtree(etc, ignore_errors=True)
+    shutil.copytree(HERE / "etc", etc, ignore=shutil.ignore_patterns("__pycache__"))
+    _run(["chmod", "-R", "a+rX", str(etc)])
     settings = {"ip": args.ip, "port": args.port, "hub_port": _free_port(), "proxy_api_port": _free_port(),
-                "exchange": str(exchange), "env": env_prefix, "courses": courses,
+                "exchange": str(exchange), "env": env_prefix, "etc": str(etc), "courses": courses,
                 "expose_app": bool(args.expose_app), "lti13": bool(args.lti13),
                 "mem_limit_mb": args.mem_limit_mb}
     (state / "hub.json").write_text(json.dumps(settings, indent=2) + "\n")

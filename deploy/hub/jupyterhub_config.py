@@ -29,6 +29,7 @@ if not _settings_file.exists():
                      f"'python {HERE / 'hubctl.py'} start' (make hub), which writes it")
 S = json.loads(_settings_file.read_text())
 BIN = Path(S["env"]) / "bin"
+ETC = Path(S.get("etc") or HERE / "etc")               # a copy of etc/ that every account can read
 
 
 def _secret(name):
@@ -71,7 +72,7 @@ c.Spawner.http_timeout = 180
 c.Spawner.environment = {
     "PATH": _path,
     "LELIB_EXCHANGE": S["exchange"],
-    "JUPYTER_CONFIG_PATH": str(HERE / "etc" / "student"),
+    "JUPYTER_CONFIG_PATH": str(ETC / "student"),
 }
 if S.get("expose_app"):                                # tests drive JupyterLab's model
     c.Spawner.args = ["--LabApp.expose_app_in_browser=True"]
@@ -117,7 +118,7 @@ for course in S["courses"]:
             "HOME": home,
             "PATH": _path,
             "LELIB_EXCHANGE": S["exchange"],
-            "JUPYTER_CONFIG_PATH": str(HERE / "etc" / "grader"),
+            "JUPYTER_CONFIG_PATH": str(ETC / "grader"),
             "JUPYTERHUB_DEFAULT_URL": "/lab",
         },
     })
