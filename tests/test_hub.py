@@ -378,21 +378,27 @@ def _open_terminal(person, home):
     p.keyboard.type("clear\n")
 
 
-def _terminal(person, command, done, timeout=600):
-    """Type ``command`` into the open terminal of the page's JupyterLab; wait until ``done()``."""
+def _terminal(person, home, command, timeout=900):
+    """Type ``command`` into the open terminal of the page's JupyterLab and wait for it to end.
+
+    The terminal draws on a canvas (no text in the page to read back), so the command line
+    also leaves its exit status and output in the account's home for the test to check.
+    """
     p = person.page
+    status, out = home / ".lelib-status", home / ".lelib-output"
+    for f in (status, out):
+        f.unlink(missing_ok=True)
     p.locator(".jp-Terminal .xterm-helper-textarea").last.focus()
-    p.keyboard.type(command + "\n")
+    p.keyboard.type(f"{command} 2>&1 | tee ~/.lelib-output; echo ${{PIPESTATUS[0]}} > ~/.lelib-status\n")
     end = time.monotonic() + timeout
-    while time.monotonic() < end and not done():
+    while time.monotonic() < end and not status.exists():
         time.sleep(1)
-    assert done(), f"{command!r} did not finish within {timeout} s"
+    assert status.exists(), f"{command!r} did not finish within {timeout} s"
     p.wait_for_timeout(1500)                                # the last lines drawn
+    text = out.read_text(errors="replace")
+    assert status.read_text().strip() == "0", f"{command!r} failed:\n{text[-3000:]}"
+    return text
 
-
-def _terminal_text(page):
-    return page.evaluate("""() => Array.from(document.querySelectorAll('.jp-Terminal .xterm-rows > div'))
-                                 .map(e => e.textContent).join('\\n')""")
 
 
 # =======================================================================================
@@ -486,13 +492,11 @@ def test_a_course_on_the_hub_in_the_browser(hub, browser):
     fg.goto(f"{hub.url}/services/lelib/lab")
     fg.wait_for_selector(".jp-Launcher", timeout=120_000)
     _open_terminal(instructor, Path(pwd.getpwnam(hub.grader).pw_dir))
-    graded = hub.course / f"grades-{A}.csv"
-    _terminal(instructor, f"lelib grade {A}",
-              lambda: graded.exists() and not _pids_running("lelib grade", hub.grader))
+    grader_home = Path(pwd.getpwnam(hub.grader).pw_dir)
+    shown = _terminal(instructor, grader_home, f"lelib grade {A}")
     instructor.shot("lelib-grade")
-    shown = _terminal_text(fg)
-    if shown:                                              # xterm's DOM renderer: check the screen
-        assert "2 graded, 0 skipped, 0 failed" in shown, shown
+    assert "2 graded, 0 skipped, 0 failed" in shown, shown
+    assert re.search(rf"{hub.names['alice']}\s+15 / 17", shown) and re.search(rf"{hub.names['bob']}\s+12 / 17", shown)
 
     # the written answer, graded by hand in the formgrader (names revealed per row)
     for who in ("alice", "bob"):
@@ -508,10 +512,10 @@ def test_a_course_on_the_hub_in_the_browser(hub, browser):
         fg.wait_for_timeout(1500)
         instructor.shot(f"manual-grade-{who}")
 
-    released = [hub.exchange / "lelib" / "feedback"]
-    _terminal(instructor, f"lelib release-feedback {A}",
-              lambda: released[0].is_dir() and len(list(released[0].glob("*.html"))) >= 2)
+    shown = _terminal(instructor, grader_home, f"lelib release-feedback {A}")
     instructor.shot("release-feedback")
+    assert "2 released, 0 to hand out, 0 withheld" in shown, shown
+    assert len(list((hub.exchange / "lelib" / "feedback").glob("*.html"))) == 2
 
     # ---------------------------------------------------------------- 4. feedback
     for s in (alice, bob):
@@ -548,16 +552,6 @@ def test_a_course_on_the_hub_in_the_browser(hub, browser):
     for p in (instructor, alice, bob):
         p.ctx.close()
 
-
-def _pids_running(pattern, user):
-    uid = pwd.getpwnam(user).pw_uid
-    for pid in _pids_of({uid}):
-        try:
-            if pattern in Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace"):
-                return True
-        except OSError:
-            pass
-    return False
 
 
 # =======================================================================================

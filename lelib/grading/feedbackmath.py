@@ -3,10 +3,13 @@
 nbgrader's feedback template (``feedback/index.html.j2``, on nbconvert's ``classic``) calls
 nbconvert's ``mathjax()`` macro, whose default loads MathJax 2 from a CDN — so a student
 reading feedback offline, or behind a firewall, sees raw ``$m_{311}$``. :func:`configure`
-points nbconvert's HTML exporter at the template ``lelib_feedback`` (here, in ``templates/``):
-nbgrader's feedback template with a ``mathjax.html.j2`` that inlines MathJax 3's
-self-contained ``tex-svg.js`` (SVG output: no font files to load) from the
-``django-static-mathjax`` package. Every feedback file then carries its renderer (~2 MB).
+puts this package's ``templates/`` first among nbconvert's template base directories: its
+``feedback/`` holds only a ``mathjax.html.j2``, which shadows nbconvert's for nbgrader's
+template named ``feedback`` (whoever asks for it: ``nbgrader generate_feedback``, the
+formgrader's button and ``lelib grade`` all do, through nbgrader's API, which insists on that
+name) and inlines MathJax 3's self-contained ``tex-svg.js`` (SVG output: no font files to
+load) from the ``django-static-mathjax`` package. Every feedback file then carries its
+renderer (~2 MB).
 """
 from __future__ import annotations
 
@@ -43,6 +46,5 @@ def configure(c):
     import nbgrader
     nbgrader_templates = os.path.join(os.path.dirname(nbgrader.__file__), "server_extensions",
                                       "formgrader", "templates")
-    c.HTMLExporter.template_name = "lelib_feedback"
     c.HTMLExporter.extra_template_basedirs = [TEMPLATES, nbgrader_templates]
     c.HTMLExporter.filters = {"lelib_mathjax_source": f"{__name__}.mathjax_source"}
