@@ -504,14 +504,23 @@ def test_a_course_on_the_hub_in_the_browser(hub, browser):
         row = fg.locator("tr", has_text=hub.names[who]).first
         row.wait_for()
         row.locator("a", has_text="Submission #").first.click()
-        box = fg.locator(f"input#explain_m211")
+        box = fg.locator("input#explain_m211")
         box.wait_for()
+        fg.wait_for_load_state("networkidle")               # the grades loaded (else they overwrite)
+        fg.wait_for_function("() => document.querySelector('input#explain_m211').placeholder !== ''",
+                             timeout=60_000)
         assert WRITTEN[who][:40] in fg.inner_text("body")
         box.fill(str(MANUAL[who]))
         box.press("Tab")
-        fg.wait_for_timeout(1500)
+        end = time.monotonic() + 60
+        while _manual_score(hub, who) != MANUAL[who]:
+            assert time.monotonic() < end, f"the formgrader did not save {who}'s manual grade"
+            time.sleep(0.5)
         instructor.shot(f"manual-grade-{who}")
 
+    fg.goto(f"{hub.url}/services/lelib/lab")               # back to the terminal (still running)
+    fg.wait_for_selector(".jp-Terminal .xterm-helper-textarea", state="attached", timeout=120_000)
+    fg.wait_for_timeout(3000)
     shown = _terminal(instructor, grader_home, f"lelib release-feedback {A}")
     instructor.shot("release-feedback")
     assert "2 released, 0 to hand out, 0 withheld" in shown, shown
@@ -552,6 +561,12 @@ def test_a_course_on_the_hub_in_the_browser(hub, browser):
     for p in (instructor, alice, bob):
         p.ctx.close()
 
+
+
+def _manual_score(hub, who):
+    from nbgrader.api import Gradebook
+    with Gradebook(f"sqlite:///{hub.course / 'gradebook.db'}") as gb:
+        return gb.find_grade("explain_m211", A, A, hub.names[who]).manual_score
 
 
 # =======================================================================================

@@ -200,6 +200,9 @@ def start(args):
         _write_secret(state / name)
     exchange = Path(args.exchange)
     _check_exchange(exchange)
+    if args.lti13 and not (state / "lti13.json").exists():
+        raise HubError(f"--lti13: {state / 'lti13.json'} is missing: write the LMS's registration there "
+                       "(deploy/hub/README.md, 'LTI 1.3')")
 
     courses = []
     for spec in args.course or [f"lelib={ROOT / 'assignments'}"]:
@@ -240,6 +243,13 @@ def start(args):
             raise HubError(f"the hub did not answer within {args.timeout:g} s; its log: "
                            f"{state / 'jupyterhub.log'}: " + _last_line(state / "jupyterhub.log"))
         time.sleep(0.5)
+    if args.lti13:          # groups come from the LMS; the grader accounts still need theirs
+        api = Api(state)
+        for c in courses:
+            api("POST", f"/users/{c['grader']}", ok=(409,))
+            for g in (f"formgrade-{c['id']}", f"nbgrader-{c['id']}"):
+                api("POST", f"/groups/{g}", ok=(409,))
+            api("POST", f"/groups/formgrade-{c['id']}/users", {"users": [c["grader"]]})
     me = f"{sys.executable} {Path(__file__).resolve()}"
     print(f"""lelib course hub running (pid {proc.pid}) at {url}/
   state {state} · exchange {exchange} · log {state / 'jupyterhub.log'}
