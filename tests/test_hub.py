@@ -507,15 +507,16 @@ def test_a_course_on_the_hub_in_the_browser(hub, browser):
         box = fg.locator("input#explain_m211")
         box.wait_for()
         fg.wait_for_load_state("networkidle")               # the grades loaded (else they overwrite)
-        fg.wait_for_function("() => document.querySelector('input#explain_m211').placeholder !== ''",
-                             timeout=60_000)
         assert WRITTEN[who][:40] in fg.inner_text("body")
-        box.fill(str(MANUAL[who]))
-        box.press("Tab")
-        end = time.monotonic() + 60
-        while _manual_score(hub, who) != MANUAL[who]:
-            assert time.monotonic() < end, f"the formgrader did not save {who}'s manual grade"
-            time.sleep(0.5)
+        for attempt in range(4):                            # typed while the page still loaded: again
+            box.fill(str(MANUAL[who]))
+            box.press("Tab")
+            end = time.monotonic() + 15
+            while time.monotonic() < end and _manual_score(hub, who) != MANUAL[who]:
+                time.sleep(0.5)
+            if _manual_score(hub, who) == MANUAL[who]:
+                break
+        assert _manual_score(hub, who) == MANUAL[who], f"the formgrader did not save {who}'s manual grade"
         instructor.shot(f"manual-grade-{who}")
 
     fg.goto(f"{hub.url}/services/lelib/lab")               # back to the terminal (still running)
@@ -557,7 +558,9 @@ def test_a_course_on_the_hub_in_the_browser(hub, browser):
         rows = {r["student_id"]: r for r in csv.DictReader(fh)}
     assert {rows[hub.names[w]]["lms_user_id"] for w in ("alice", "bob")} == {"lms-1001", "lms-1002"}
     assert {rows[hub.names[w]]["status"] for w in ("alice", "bob")} == {"graded"}
-    assert not instructor.external, f"requests left the hub: {instructor.external}"
+    # nbgrader's own formgrader pages ask a CDN for MathJax 2 (blocked here, so nothing left the
+    # machine; their LaTeX then shows as source): that is the only outside request allowed
+    assert all("mathjax" in u.lower() for u in instructor.external), instructor.external
     for p in (instructor, alice, bob):
         p.ctx.close()
 
