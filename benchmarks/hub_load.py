@@ -273,7 +273,8 @@ def main(argv=None):
             for n in [1] + [n for n in args.students if n != 1]:
                 t = time.monotonic()
                 rows.append(bench.run(n, pool))
-                print(f"N = {n}: done in {time.monotonic() - t:.0f} s", flush=True)
+                print(f"N = {n}: done in {time.monotonic() - t:.0f} s: " + json.dumps(
+                    {k: round(v, 1) for k, v in rows[-1].items()}), flush=True)     # kept if stopped later
     finally:
         bench.stop()
     ref = rows[0]
