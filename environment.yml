@@ -24,7 +24,7 @@ dependencies:
   - ipympl>=0.9
   - pinocchio>=3.0
   # hub (deploy/hub)
-  - jupyterhub>=5.0
+  - jupyterhub>=6.0
   - jupyterhub-ltiauthenticator>=1.6
   # test
   - pytest>=7.4

@@ -114,6 +114,8 @@ for course in S["courses"]:
         "cwd": home,
         "api_token": _secret(f"service-{cid}.token"),
         "oauth_no_confirm": True,
+        "timeout": 180,                                # the hub waits this long for it (default 30 s:
+                                                       # too short on a loaded 2-core machine)
         "environment": {
             "HOME": home,
             "PATH": _path,
