@@ -314,6 +314,14 @@ def test_progress_and_the_failed_submission_are_reported(pipeline):
     assert "9 submission(s), 9 to autograde with 2 worker(s)" in out
     assert re.search(r"\[\s*\d/9\] ref\s+15 / 17", out)
     assert re.search(r"invalid\s+FAILED: the notebook is not a valid \.ipynb file", out)
+    # its whole log is kept, and the line names it and the log's telling line (not nbgrader's
+    # "Please see the above traceback", with the traceback nowhere)
+    log = os.path.join(pipeline["course"], "grading-logs", A, "invalid.log")
+    assert re.search(rf"invalid\s+FAILED: .*\(log: {re.escape(log)}: \S.*(JSON|Notebook)", out), out
+    assert "JSON" in open(log).read()                          # the real error is in it
+    assert "see the above traceback" not in out
+    totals = {r["student_id"]: r for r in pipeline["first"]["totals"] if r["assignment"] == A}
+    assert totals["invalid"]["status"] == "failed" and totals["ref"]["status"] == "graded"
     assert "8 graded, 0 skipped, 1 failed" in out
 
 

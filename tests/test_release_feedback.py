@@ -10,7 +10,9 @@ directory with no ``--course-dir`` (the guide's ``cd assignments`` block).
   ``hand``'s is (no traceback), and ``ex`` fetches feedback carrying the manual grade;
 * the feedback renders its LaTeX in a browser with no network (MathJax inlined);
 * the exports: one file per assignment and a cumulative one, with status and lms_user_id;
-* a missing exchange is one line and exit code 2.
+* a missing exchange is one line and exit code 2;
+* a student with the guide's ``~/.jupyter/nbgrader_config.py`` only fetches and submits, and a
+  resubmission after a collect arrives with ``nbgrader collect --update`` (not without).
 """
 import csv
 import os
@@ -150,3 +152,42 @@ def test_a_missing_exchange_is_one_clear_line(course, tmp_path):
     assert r.returncode == 2
     assert r.stderr.strip().count("\n") == 0
     assert f"the nbgrader exchange {tmp_path / 'no-exchange'} does not exist: create it" in r.stderr
+
+
+def _guide_student_config(exchange):
+    """The instructor guide's ~/.jupyter/nbgrader_config.py for students, its path replaced."""
+    text = (ROOT / "assignments" / "README.md").read_text(encoding="utf-8")
+    block = re.search(r"Each\s+student's\s+`~/.jupyter/nbgrader_config.py`:\s*```python\n(.*?)```", text, re.S)
+    assert block, "the guide lost its students' nbgrader_config.py snippet"
+    code = "\n".join(ln.strip() for ln in block.group(1).splitlines())
+    assert '"/data/exchange"' in code
+    return code.replace('"/data/exchange"', repr(str(exchange)))
+
+
+def test_the_guides_student_config_and_collect_update(course):
+    """A student configured with the guide's snippet only (no LELIB_EXCHANGE, no --course)
+    fetches and submits; a resubmission after a collect arrives with ``collect --update`` only."""
+    import pwd
+    import time
+    me = pwd.getpwuid(os.getuid()).pw_name                # nbgrader submits as the OS account
+    home = course["tmp"] / "homes" / "late"
+    (home / ".jupyter").mkdir(parents=True)
+    (home / ".jupyter" / "nbgrader_config.py").write_text(_guide_student_config(course["exchange"]))
+    env = {k: v for k, v in course["env"].items()
+           if not k.startswith(("JUPYTER_", "LELIB_", "IPYTHON"))}
+    env.update(HOME=str(home))
+    nbg = [os.path.join(os.path.dirname(sys.executable), "nbgrader")]
+    _run(nbg + ["fetch_assignment", A], env, home)
+    assert (home / A / f"{A}.ipynb").is_file()
+    _run(nbg + ["submit", A], env, home)
+
+    c, ienv = course["course"], course["env"]
+    stamp = c / "submitted" / me / A / "timestamp.txt"
+    _run(nbg + ["collect", A], ienv, c)
+    first = stamp.read_text()
+    time.sleep(1.1)                                       # a later timestamp
+    _run(nbg + ["submit", A], env, home)                   # the student submits again
+    _run(nbg + ["collect", A], ienv, c)
+    assert stamp.read_text() == first                      # a plain collect keeps the first one
+    _run(nbg + ["collect", "--update", A], ienv, c)
+    assert stamp.read_text() != first                      # --update brings the resubmission
