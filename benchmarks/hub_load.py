@@ -203,22 +203,27 @@ class Bench:
         idle = [_memory(uid) for uid in uids]
 
         def work(u):
+            """One student's round; a failed Validate is counted (with nbgrader's reason), not
+            fatal: the student submits anyway, as a person would."""
             base, tok = f"{self.url}/user/{u}", tokens[u]
             t = time.monotonic()
             _request(f"{base}/assignments/fetch", "POST", {"course_id": "lelib", "assignment_id": A}, tok)
             _request(f"{base}/api/contents/{NB}", "PUT", {"type": "notebook", "format": "json",
                                                           "content": self.answered}, tok)
             res = _request(f"{base}/assignments/validate", "POST", {"path": NB}, tok, timeout=1200)
-            ok = bool(res and res.get("success"))
+            why = "" if res and res.get("success") else _validate_reason(res)
             peak = _memory(pwd.getpwnam(u).pw_uid)
             sub = _request(f"{base}/assignments/submit", "POST", {"course_id": "lelib", "assignment_id": A}, tok)
-            return ok and bool(sub and sub.get("success")), time.monotonic() - t, peak
+            if not (sub and sub.get("success")):
+                raise RuntimeError(f"{u}: submit failed: {str(sub)[:500]}")
+            return why, time.monotonic() - t, peak
 
         t1 = time.monotonic()
         results = list(pool.map(work, names))
         t_submit = time.monotonic() - t1
-        if not all(ok for ok, _, _ in results):
-            raise RuntimeError(f"{sum(not ok for ok, _, _ in results)} of {n} submissions failed")
+        failed_validate = [why for why, _, _ in results if why]
+        for why in sorted(set(failed_validate)):
+            print(f"  N = {n}: Validate failed for {failed_validate.count(why)} student(s): {why}", flush=True)
         busy = [peak for _, _, peak in results]
 
         self.as_grader("nbgrader", "collect", "--update", A)
@@ -243,8 +248,19 @@ class Bench:
                 "idle_rss_mb": mean([m[0] for m in idle]), "idle_pss_mb": mean([m[1] for m in idle]),
                 "busy_rss_mb": mean([m[0] for m in busy]), "busy_pss_mb": mean([m[1] for m in busy]),
                 "submit_s": t_submit, "submissions_per_min": 60 * n / t_submit,
+                "validate_failed": len(failed_validate),
                 "median_student_s": sorted(r[1] for r in results)[n // 2],
                 "grade_s": t_grade, "graded_per_min": 60 * n / t_grade}
+
+
+def _validate_reason(res):
+    """The telling part of nbgrader's failed Validate answer (a time-out, a kernel death ...)."""
+    text = json.dumps(res)[:20000] if res else "no answer"
+    for pat in (r"Timeout[^\\\"]*", r"(Dead)?Kernel\w*Error[^\\\"]*", r"\w+Error: [^\\\"]{0,160}"):
+        m = re.search(pat, text)
+        if m:
+            return m.group(0)[:200]
+    return text[:200]
 
 
 def _exists(name):
@@ -282,11 +298,12 @@ def main(argv=None):
           f"{os.sysconf('SC_PAGE_SIZE') * os.sysconf('SC_PHYS_PAGES') / 2**30:.0f} GB, "
           f"load average {load0[0]:.1f} at start, {os.getloadavg()[0]:.1f} at end")
     head = (f"{'N':>4} {'all ready s':>11} {'idle MB/st':>10} {'busy MB/st':>10} {'subm/min':>9} "
-            f"{'student s':>9} {'graded/min':>10}  ratios to N=1: ready, per-student time")
+            f"{'student s':>9} {'graded/min':>10} {'val. fail':>9}  ratios to N=1: ready, per-student time")
     print(head)
     for r in rows:
         print(f"{r['students']:>4} {r['all_ready_s']:>11.1f} {r['idle_pss_mb']:>10.0f} {r['busy_pss_mb']:>10.0f} "
-              f"{r['submissions_per_min']:>9.1f} {r['median_student_s']:>9.1f} {r['graded_per_min']:>10.1f}  "
+              f"{r['submissions_per_min']:>9.1f} {r['median_student_s']:>9.1f} {r['graded_per_min']:>10.1f} "
+              f"{r['validate_failed']:>9}  "
               f"{r['all_ready_s'] / ref['all_ready_s']:.1f}x, {r['median_student_s'] / ref['median_student_s']:.1f}x")
     print("MB/st = PSS of a student's processes (server + kernels), mean; busy = right after Validate ran.")
     if args.json:
