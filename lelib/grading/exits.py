@@ -4,7 +4,7 @@ In an IPython kernel ``raise SystemExit`` / ``sys.exit()`` already end only the 
 in it), but ``exit()`` and ``quit()`` ask the *kernel* to stop once the cell is done — so the
 kernel dies a moment later, while some later cell runs: which cell gets the "kernel died"
 error, and which answers are lost, depends on timing. In a grading kernel
-(:class:`lelib.grading.kernelmanager.GradingKernelManager` runs :func:`install` at start-up)
+(:mod:`lelib.grading.kernel` runs :func:`install` at start-up, cold or warm)
 ``exit`` and ``quit`` raise ``SystemExit`` instead, like ``sys.exit()``: the cell that calls
 them errs, the kernel lives, the next cells grade as usual.
 """

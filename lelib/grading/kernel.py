@@ -109,6 +109,13 @@ def _environment():
     logging.getLogger("IPKernelApp").addFilter(lambda r: "without encryption" not in r.getMessage())
 
 
+def _ipykernel_argv(argv):
+    """ipykernel's arguments, with ``exit()``'s one outcome installed at start-up
+    (:mod:`.exits`) — here, where every grading kernel starts, cold or forked warm."""
+    from .exits import EXEC_LINE
+    return list(argv) + [f"--IPKernelApp.exec_lines={[EXEC_LINE]!r}"]
+
+
 def main(argv=None):
     """Apply the limits, then run ipykernel with ``argv``."""
     argv = sys.argv[1:] if argv is None else argv
@@ -120,7 +127,7 @@ def main(argv=None):
     apply_limits()
     _die_with_parent()
     from ipykernel import kernelapp
-    kernelapp.launch_new_instance(argv=argv)
+    kernelapp.launch_new_instance(argv=_ipykernel_argv(argv))
 
 
 # =======================================================================================
@@ -180,7 +187,7 @@ def _child(conn_fds, request, zygote, stdio=None):
             _die_with_parent(zygote)
         sys.argv = ["lelib-grading-kernel"] + list(request["argv"])
         from ipykernel import kernelapp
-        kernelapp.launch_new_instance(argv=list(request["argv"]))
+        kernelapp.launch_new_instance(argv=_ipykernel_argv(request["argv"]))
     except BaseException:
         try:
             os.write(2, f"lelib grading kernel: could not start:\n{traceback.format_exc()}".encode())
