@@ -11,9 +11,11 @@ the web pages a person uses (Debian's Chromium driven by Playwright):
 2. each student logs in, fetches ps3 in the Assignments tab, types the answers into the
    notebook (alice all right, bob with three planted errors), saves, validates (the dialog says
    success / names what is wrong, never "CheckResult"), and submits;
-3. the instructor collects in the formgrader, grades with ``lelib grade`` typed into a terminal
-   of the course's JupyterLab, grades the written answer in the formgrader, and releases the
-   feedback with ``lelib release-feedback`` typed into that terminal;
+3. the instructor collects in the formgrader; ``lelib grade`` typed into a terminal of the
+   course's JupyterLab refuses (the grading sandbox needs root; one line naming
+   ``--no-sandbox`` and its cost), so root grades with ``hubctl.py grade`` (sandboxed, files
+   handed back to the grader account); the instructor grades the written answer in the
+   formgrader and releases the feedback with ``lelib release-feedback`` typed into the terminal;
 4. each student fetches the feedback in the Assignments tab and reads the score in it (its
    LaTeX rendered with no request leaving the hub);
 5. the gradebook holds exactly 17 (alice) and 13 (bob) of 17, the export carries the roster's
@@ -378,7 +380,7 @@ def _open_terminal(person, home):
     p.keyboard.type("clear\n")
 
 
-def _terminal(person, home, command, timeout=900):
+def _terminal(person, home, command, timeout=900, expect=0):
     """Type ``command`` into the open terminal of the page's JupyterLab and wait for it to end.
 
     The terminal draws on a canvas (no text in the page to read back), so the command line
@@ -396,7 +398,8 @@ def _terminal(person, home, command, timeout=900):
     assert status.exists(), f"{command!r} did not finish within {timeout} s"
     p.wait_for_timeout(1500)                                # the last lines drawn
     text = out.read_text(errors="replace")
-    assert status.read_text().strip() == "0", f"{command!r} failed:\n{text[-3000:]}"
+    assert status.read_text().strip() == str(expect), f"{command!r} exited {status.read_text().strip()}, " \
+        f"not {expect}:\n{text[-3000:]}"
     return text
 
 
@@ -493,10 +496,19 @@ def test_a_course_on_the_hub_in_the_browser(hub, browser):
     fg.wait_for_selector(".jp-Launcher", timeout=120_000)
     _open_terminal(instructor, Path(pwd.getpwnam(hub.grader).pw_dir))
     grader_home = Path(pwd.getpwnam(hub.grader).pw_dir)
-    shown = _terminal(instructor, grader_home, f"lelib grade {A}")
-    instructor.shot("lelib-grade")
-    assert "2 graded, 0 skipped, 0 failed" in shown, shown
-    assert re.search(rf"{hub.names['alice']}\s+15 / 17", shown) and re.search(rf"{hub.names['bob']}\s+12 / 17", shown)
+    # the grading sandbox gives every kernel a uid of its own, which needs root: in the grader
+    # account's terminal lelib grade refuses (one line saying why and what --no-sandbox costs)
+    shown = _terminal(instructor, grader_home, f"lelib grade {A}", expect=2)
+    instructor.shot("lelib-grade-needs-root")
+    assert "needs root" in shown and "--no-sandbox" in shown and "nothing was graded" in shown, shown
+    assert "Traceback" not in shown and not (hub.course / "autograded").exists()
+    # the machine's root grades, sandboxed, in the grader's course directory (hubctl.py grade)
+    graded = hub.hubctl("grade", A, timeout=1200).stdout
+    (hub.shots / "lelib-grade.txt").write_text(graded)
+    assert "2 graded, 0 skipped, 0 failed" in graded, graded
+    assert re.search(rf"{hub.names['alice']}\s+15 / 17", graded) and re.search(rf"{hub.names['bob']}\s+12 / 17", graded)
+    grader_uid = pwd.getpwnam(hub.grader).pw_uid             # handed back: the formgrader writes them
+    assert {p.stat().st_uid for p in [hub.course / "gradebook.db", *hub.course.rglob("*")]} == {grader_uid}
 
     # the written answer, graded by hand in the formgrader (names revealed per row)
     for who in ("alice", "bob"):

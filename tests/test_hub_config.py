@@ -63,6 +63,8 @@ def test_two_courses_on_one_hub(tmp_path, monkeypatch):
         assert s["api_token"] == f"service-{cid}.token-secret" and s["oauth_no_confirm"] is True
         assert s["environment"]["JUPYTER_CONFIG_PATH"] == "/opt/lelib-env/etc/lelib-hub/grader"
         assert s["environment"]["LELIB_EXCHANGE"] == "/srv/nbgrader/exchange"   # one exchange
+        assert s["environment"]["LELIB_SANDBOX"] == "1"     # the formgrader's Autograde: sandbox or refuse
+        assert s["timeout"] == 180                           # the hub waits for it on a loaded machine
         assert c.JupyterHub.load_groups[f"formgrade-{cid}"] == {"users": [f"grader-{cid}"]}
         assert c.JupyterHub.load_groups[f"nbgrader-{cid}"] == {"users": []}
     roles = {r["name"]: r for r in c.JupyterHub.load_roles}
@@ -146,3 +148,35 @@ def test_hubctl_errors_are_one_line(tmp_path):
         r = subprocess.run([sys.executable, str(HUB / "hubctl.py"), "start", "--state", str(tmp_path)],
                            capture_output=True, text=True)
         assert r.returncode == 2 and "must be started as root" in r.stderr
+
+
+def test_hubctl_grade_runs_lelib_grade_as_root_and_hands_the_files_back(tmp_path, monkeypatch):
+    """``hubctl.py grade`` (the sandboxed route on the hub): lelib grade in the grader's course
+    directory with lelib grade's options after ``--``, then the grader's home chowned back."""
+    import pwd
+    hubctl = _hubctl()
+    me = pwd.getpwuid(os.getuid())
+    state = _state(tmp_path, courses=[{"id": "lelib", "grader": me.pw_name, "home": str(tmp_path / "home"),
+                                       "root": str(tmp_path / "home" / "lelib"), "port": 9101}])
+    calls = []
+
+    class Done:
+        returncode = 0
+
+    monkeypatch.setattr(hubctl.os, "geteuid", lambda: 0)
+    monkeypatch.setattr(hubctl.subprocess, "run", lambda cmd, **kw: calls.append((cmd, kw)) or Done())
+    assert hubctl.main(["grade", "ps3-coefficients", "--state", str(state), "--", "--student", "ada", "--force"]) == 0
+    (grade, kw), (chown, _) = calls
+    assert grade == ["/opt/lelib-env/bin/lelib", "grade", "ps3-coefficients", "--course-dir",
+                     str(tmp_path / "home" / "lelib"), "--student", "ada", "--force"]
+    assert kw["cwd"] == str(tmp_path / "home" / "lelib") and kw["env"]["HOME"] == str(tmp_path / "home")
+    assert kw["env"]["LELIB_EXCHANGE"] == "/srv/nbgrader/exchange"
+    assert chown == ["chown", "-R", "--no-dereference", f"{me.pw_uid}:{me.pw_gid}", str(tmp_path / "home")]
+    calls.clear()
+    assert hubctl.main(["grade", "ps3", "--state", str(state), "--", "--course-dir", "/tmp"]) == 2
+    assert hubctl.main(["grade", "ps3", "--course", "nope", "--state", str(state)]) == 2
+    assert calls == []                                       # nothing ran
+    monkeypatch.setattr(hubctl.os, "geteuid", lambda: 1000)
+    assert hubctl.main(["grade", "ps3", "--state", str(state)]) == 2
+    with pytest.raises(SystemExit):
+        hubctl.main(["status", "--state", str(state), "--", "--force"])   # -- is grade's only

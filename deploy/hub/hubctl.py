@@ -6,6 +6,7 @@
     hubctl.py status [--state ...]
     hubctl.py add-student NAME [--course ID] [--password PW]
     hubctl.py add-instructor NAME [--course ID] [--password PW]
+    hubctl.py grade ASSIGNMENT [--course ID] [-- LELIB_GRADE_OPTIONS ...]
 
 Run as root (PAM login and servers running as each user need it), with the hub's environment
 (``make hub-env``: ``/opt/lelib-hub/venv/bin/python``): that environment is what every server
@@ -375,6 +376,38 @@ def add_instructor(args):
     return 0
 
 
+# =======================================================================================
+# grading with the sandbox
+# =======================================================================================
+def grade(args):
+    """``lelib grade`` of one course's assignment as root, in the grader account's course
+    directory, then everything in the grader's home given back to the grader account.
+
+    The grading sandbox runs every kernel under an unprivileged uid of its own, which needs
+    root: in a terminal of the course's JupyterLab (the grader account) ``lelib grade`` refuses
+    to run without ``--no-sandbox``. This is the sandboxed route on the hub, for whoever is
+    root on the machine. Root runs the course's ``nbgrader_config.py`` here: the grader
+    account is trusted as its instructors are.
+    """
+    if os.geteuid() != 0:
+        raise HubError("run it as root (sudo): the grading sandbox needs root")
+    s = _settings(Path(args.state))
+    course = _course(s, args.course or s["courses"][0]["id"])
+    acct = pwd.getpwnam(course["grader"])
+    rest = list(args.options)
+    if any(a == "--course-dir" or a.startswith("--course-dir=") for a in rest):
+        raise HubError("--course-dir: the course's directory is the grader account's; pass --course ID")
+    env = {"HOME": course["home"], "PATH": f"{s['env']}/bin:/usr/bin:/bin", "LELIB_EXCHANGE": s["exchange"],
+           "PYTHONWARNINGS": "ignore", "LANG": "C.UTF-8", "JUPYTER_CONFIG_DIR": f"{course['home']}/.jupyter"}
+    cmd = [str(Path(s["env"]) / "bin" / "lelib"), "grade", args.assignment, "--course-dir", course["root"], *rest]
+    try:
+        code = subprocess.run(cmd, cwd=course["root"], env=env).returncode
+    finally:     # gradebook, autograded/, feedback/, exports, logs: the grader's (the formgrader writes them)
+        subprocess.run(["chown", "-R", "--no-dereference", f"{acct.pw_uid}:{acct.pw_gid}", course["home"]],
+                       check=False)
+    return code
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="hubctl.py", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -400,9 +433,19 @@ def main(argv=None):
             for opt in ("--first-name", "--last-name", "--email", "--lms-user-id"):
                 a.add_argument(opt, default=None)
         a.set_defaults(func=func)
+    g = sub.add_parser("grade", help="lelib grade, sandboxed (as root), in a course's directory")
+    g.add_argument("assignment")
+    g.add_argument("--course", default=None)
+    g.epilog = "lelib grade's own options go after --, e.g. hubctl.py grade ps3 -- --student ada --force"
+    g.set_defaults(func=grade)
     for sp in sub.choices.values():
         sp.add_argument("--state", default=os.environ.get("LELIB_HUB_STATE", DEFAULT_STATE))
-    args = p.parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    extra = argv[argv.index("--") + 1:] if "--" in argv else []
+    args = p.parse_args(argv[:len(argv) - len(extra) - (1 if "--" in argv else 0)])
+    if extra and args.cmd != "grade":
+        p.error("options after -- are lelib grade's (hubctl.py grade)")
+    args.options = extra
     try:
         return args.func(args)
     except HubError as e:

@@ -122,6 +122,10 @@ for course in S["courses"]:
             "LELIB_EXCHANGE": S["exchange"],
             "JUPYTER_CONFIG_PATH": str(ETC / "grader"),
             "JUPYTERHUB_DEFAULT_URL": "/lab",
+            # grading kernels must be sandboxed (the sandbox needs root, this account is not):
+            # the formgrader's Autograde refuses rather than run submissions with the grader's
+            # rights; `hubctl.py grade` (root) grades sandboxed (README.md, "Grading and the sandbox")
+            "LELIB_SANDBOX": "1",
         },
     })
 c.JupyterHub.load_groups = groups
