@@ -16,7 +16,8 @@ for each class size N (and N = 1 first, the reference measured in the same run):
    Assignments API), save a notebook with the answers (contents API), **execute** it (the
    Validate API: nbgrader runs it in a kernel of the student's server), and submit — the
    **submissions per minute** of the class;
-5. collects as the grader and runs ``lelib grade`` on the class — **grading throughput**;
+5. collects as the grader and grades the class as the hub's instructors do (``hubctl.py grade``:
+   ``lelib grade`` as root, every kernel sandboxed) — **grading throughput**;
 
 then stops every server and deletes the accounts. Prints one row per N with the ratios to
 N = 1, and writes JSON (``--json``). Bounded: every request has a time-out, every loop a
@@ -229,7 +230,9 @@ class Bench:
         self.as_grader("nbgrader", "collect", "--update", A)
         t2 = time.monotonic()
         only = [x for u in names for x in ("--student", u)]
-        out = self.as_grader("lelib", "grade", A, *only, "--force", "--no-feedback").stdout
+        # as the hub's instructors grade (deploy/hub/README.md): root, each kernel sandboxed
+        out = _sh([str(HUB_ENV / "bin" / "python"), str(HUBCTL), "grade", A, "--state", str(self.state), "--",
+                   *only, "--force", "--no-feedback"], timeout=3600).stdout
         t_grade = time.monotonic() - t2
         graded = int(re.search(r"(\d+) graded", out).group(1))
         if graded != n:
