@@ -259,7 +259,9 @@ def start(args):
 Add people (each gets a system account if missing; --password sets its password):
   {me} add-instructor NAME --password PW
   {me} add-student NAME --password PW        (repeat per student; --course ID for another course)
-Then log in at {url}/hub/login. Stop the hub with: {"make hub-stop" if str(state) == DEFAULT_STATE else f"{me} stop --state {state}"}""")
+Then log in at {url}/hub/login. Grade a collected assignment (as root, each submission sandboxed):
+  {me} grade ASSIGNMENT{"" if str(state) == DEFAULT_STATE else f" --state {state}"}
+Stop the hub with: {"make hub-stop" if str(state) == DEFAULT_STATE else f"{me} stop --state {state}"}""")
     return 0
 
 
