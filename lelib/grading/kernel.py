@@ -39,6 +39,8 @@ import sys
 import threading
 import time
 
+from .exits import EXEC_LINE        # imported here: a warm zygote's children have it loaded
+
 
 def _env_int(name, default):
     try:
@@ -112,7 +114,6 @@ def _environment():
 def _ipykernel_argv(argv):
     """ipykernel's arguments, with ``exit()``'s one outcome installed at start-up
     (:mod:`.exits`) — here, where every grading kernel starts, cold or forked warm."""
-    from .exits import EXEC_LINE
     return list(argv) + [f"--IPKernelApp.exec_lines={[EXEC_LINE]!r}"]
 
 
