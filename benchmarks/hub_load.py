@@ -231,12 +231,16 @@ class Bench:
         t2 = time.monotonic()
         only = [x for u in names for x in ("--student", u)]
         # as the hub's instructors grade (deploy/hub/README.md): root, each kernel sandboxed
-        out = _sh([str(HUB_ENV / "bin" / "python"), str(HUBCTL), "grade", A, "--state", str(self.state), "--",
-                   *only, "--force", "--no-feedback"], timeout=3600).stdout
-        t_grade = time.monotonic() - t2
-        graded = int(re.search(r"(\d+) graded", out).group(1))
-        if graded != n:
-            raise RuntimeError(f"lelib grade graded {graded} of {n}:\n{out[-2000:]}")
+        try:          # the other figures are kept when grading fails (its error is printed)
+            out = _sh([str(HUB_ENV / "bin" / "python"), str(HUBCTL), "grade", A, "--state", str(self.state), "--",
+                       *only, "--force", "--no-feedback"], timeout=3600).stdout
+            t_grade = time.monotonic() - t2
+            graded = int(re.search(r"(\d+) graded", out).group(1))
+            if graded != n:
+                raise RuntimeError(f"lelib grade graded {graded} of {n}:\n{out[-2000:]}")
+        except (RuntimeError, AttributeError, subprocess.TimeoutExpired) as e:
+            print(f"  N = {n}: grading failed: {str(e)[-1500:]}", flush=True)
+            t_grade = None
 
         for u in names:                                   # free the machine for the next size
             try:
@@ -253,7 +257,7 @@ class Bench:
                 "submit_s": t_submit, "submissions_per_min": 60 * n / t_submit,
                 "validate_failed": len(failed_validate),
                 "median_student_s": sorted(r[1] for r in results)[n // 2],
-                "grade_s": t_grade, "graded_per_min": 60 * n / t_grade}
+                "grade_s": t_grade, "graded_per_min": None if t_grade is None else 60 * n / t_grade}
 
 
 def _validate_reason(res):
@@ -293,7 +297,7 @@ def main(argv=None):
                 t = time.monotonic()
                 rows.append(bench.run(n, pool))
                 print(f"N = {n}: done in {time.monotonic() - t:.0f} s: " + json.dumps(
-                    {k: round(v, 1) for k, v in rows[-1].items()}), flush=True)     # kept if stopped later
+                    {k: v if v is None else round(v, 1) for k, v in rows[-1].items()}), flush=True)     # kept if stopped later
     finally:
         bench.stop()
     ref = rows[0]
@@ -305,7 +309,8 @@ def main(argv=None):
     print(head)
     for r in rows:
         print(f"{r['students']:>4} {r['all_ready_s']:>11.1f} {r['idle_pss_mb']:>10.0f} {r['busy_pss_mb']:>10.0f} "
-              f"{r['submissions_per_min']:>9.1f} {r['median_student_s']:>9.1f} {r['graded_per_min']:>10.1f} "
+              f"{r['submissions_per_min']:>9.1f} {r['median_student_s']:>9.1f} "
+              f"{'failed' if r['graded_per_min'] is None else format(r['graded_per_min'], '.1f'):>10} "
               f"{r['validate_failed']:>9}  "
               f"{r['all_ready_s'] / ref['all_ready_s']:.1f}x, {r['median_student_s'] / ref['median_student_s']:.1f}x")
     print("MB/st = PSS of a student's processes (server + kernels), mean; busy = right after Validate ran.")
