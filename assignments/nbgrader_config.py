@@ -13,6 +13,7 @@ from nbgrader.preprocessors import (AssignLatePenalties, CheckCellMetadata, Clea
 
 from lelib.grading.preprocessors import (DeduplicateCells, RestoreCells, RestoreMetadata, SafeExecute,
                                          VerifyAnswers)
+from lelib.grading import feedbackmath
 
 # nbgrader 0.9.6 with SQLAlchemy 2 warns on every query; keep the logs readable
 try:
@@ -27,8 +28,9 @@ c = get_config()  # noqa: F821 - provided by traitlets when this file is loaded
 c.CourseDirectory.course_id = "lelib"
 c.CourseDirectory.root = os.path.dirname(os.path.abspath(__file__))
 
-# the filesystem exchange: one shared, world-writable directory per machine / hub
-c.Exchange.root = os.environ.get("LELIB_EXCHANGE", "/usr/local/share/nbgrader/exchange")
+# the filesystem exchange: one shared, world-writable directory per machine / hub; the
+# default is nbgrader's own, so that students' nbgrader finds it with no configuration
+c.Exchange.root = os.environ.get("LELIB_EXCHANGE", "/srv/nbgrader/exchange")
 
 # executing submissions
 c.Execute.timeout = int(os.environ.get("LELIB_CELL_TIMEOUT", "30"))   # seconds per cell
@@ -54,5 +56,6 @@ c.Autograde.sanitize_preprocessors = [ClearOutput, DeduplicateCells, RestoreMeta
                                       RestoreCells, CheckCellMetadata]
 c.OverwriteCells.add_missing_cells = True
 
-# feedback never shows hidden tests
+# feedback never shows hidden tests, and renders its LaTeX offline (MathJax inlined, no CDN)
 c.GenerateFeedback.preprocessors = [GetGrades, CSSHTMLHeaderPreprocessor, ClearHiddenTests]
+feedbackmath.configure(c)
