@@ -2,7 +2,7 @@
 
     python benchmarks/analysis.py [--repeat 5] [--resolution 200] [--skip-reproduce] [--json]
 
-Targets (issue 3): a 200 × 200 surface of any paper-3dof coefficient in under 0.5 s;
+Targets: a 200 × 200 surface of any paper-3dof coefficient in under 0.5 s;
 ``lelib reproduce`` (the paper's arm and the UR5) in under 30 s each on a 2-core machine.  The surface is timed two ways on
 the same grid: :func:`lelib.analysis.extrema.surface` (the trace of D-insertion products,
 batched over all 40 000 configurations) and, as the reference measured in the same run,

@@ -3,7 +3,7 @@
     python benchmarks/explorers.py [--repeat 5] [--json]                      # in the kernel
     python benchmarks/explorers.py --browser [--before REF] [--drags 12] [--json FILE]
 
-Target (issue 11, item 9): from slider release to the new picture in the browser ≤ 100 ms
+Target: from slider release to the new picture in the browser ≤ 100 ms
 median for every explorer.
 
 ``--browser`` measures what a student waits for: a real JupyterLab (tests/labserver.py) and

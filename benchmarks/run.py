@@ -50,7 +50,7 @@ MODES = {
                  22, 25, 28, 30), gR=9, tR=41, sym=True, gc=True, steps=500),
 }
 TARGETS = {  # name: (limit, unit, description)
-    # issue 6
+    # the batched and symbolic paths
     "direct_vs_pinocchio": (5.0, "×", "direct M+S+K+Q_G, N=10⁴, vs Pinocchio"),
     "compiled_vs_pinocchio": (1.0, "×", "compiled M+S+K+Q_G, N=10⁴, vs Pinocchio"),
     "interactive_us": (150.0, "µs", "direct M, S, K, Q_G at one configuration"),
@@ -59,7 +59,7 @@ TARGETS = {  # name: (limit, unit, description)
     "paper_coefficients_s": (2.0, "s", "all paper-3dof coefficients, simplified (incl. import)"),
     "puma_symbolic_cse_s": (20.0, "s", "PUMA 560 symbolic M, S, K unsimplified + CSE"),
     "puma_compile_s": (20.0, "s", "compile PUMA 560 (M, S, K, Q_G, Q_D, per-link parts)"),
-    # issue 16
+    # the calls users write, one configuration, inverse and forward dynamics
     "four_calls_vs_pinocchio": (2.0, "×", "direct M, S, K, Q_G as 4 calls, N=10⁴, vs Pinocchio"),
     "direct_qd_vs_rnea": (2.5, "×", "direct Q_D, N=10⁴, vs Pinocchio rnea"),
     "compiled_qd_vs_rnea": (0.7, "×", "compiled Q_D, N=10⁴, vs Pinocchio rnea"),

@@ -1,4 +1,4 @@
-"""The nbgrader course: source notebooks well formed, solutions fresh and right (issue 5)."""
+"""The nbgrader course: source notebooks well formed, solutions fresh and right."""
 import glob
 import os
 import re

@@ -1,4 +1,4 @@
-"""Bad input gives a ValueError/TypeError whose message names the field (issue 2, item 8).
+"""Bad input gives a ValueError/TypeError whose message names the field.
 
 Never a deep numpy traceback, never a silent wrong number.
 """

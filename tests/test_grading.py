@@ -1,5 +1,5 @@
 """Grading parts on their own: the answer wire format, the grading kernel's limits, and
-SafeExecute surviving runaway cells (issue 5).  The whole nbgrader pipeline is in
+SafeExecute surviving runaway cells.  The whole nbgrader pipeline is in
 test_grading_pipeline.py."""
 import io
 import json

@@ -1,4 +1,4 @@
-"""The whole course pipeline with real nbgrader (issue 5).
+"""The whole course pipeline with real nbgrader.
 
 generate → release → fetch (each student in a temporary home) → submit → collect →
 autograde (``lelib grade``) → feedback → release and fetch feedback → export, on a

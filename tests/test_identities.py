@@ -1,5 +1,5 @@
 """Physical identities the dynamics must satisfy, on random chains and on the paper's arm,
-and the forward dynamics / RK4 simulation (issue 2, items 4 and 8).
+and the forward dynamics / RK4 simulation.
 
 * M symmetric positive definite;
 * Ṁ − 2C skew-symmetric (Ṁ from finite differences along q̇, or by sympy.diff);

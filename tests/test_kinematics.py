@@ -1,6 +1,6 @@
 """Kinematics: A_(i-1),i, A_0,k (5) and the D-insertion derivatives against independent
 references — textbook DH matrices, ``sympy.diff`` of lelib's A (diff only here, never in
-the method) and finite differences of the numeric A (issue 2, item 8)."""
+the method) and finite differences of the numeric A."""
 from __future__ import annotations
 
 from itertools import combinations_with_replacement

@@ -1,4 +1,4 @@
-"""PUMA 560 against published reference values and against Pinocchio (issue 2, item 8).
+"""PUMA 560 against published reference values and against Pinocchio.
 
 Source of every number below: SymPyBotics, repository ``cdsousa/SymPyBotics``, file
 ``sympybotics/tests/test_results.py`` (tests ``test_puma_dh_num_geo_kin_dyn`` and
