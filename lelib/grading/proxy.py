@@ -13,6 +13,19 @@ import socket
 import sys
 
 
+def forward_signals(pid):
+    """Relay SIGINT, SIGTERM, SIGQUIT and SIGHUP sent to this process to ``pid`` (the kernel);
+    the sandbox's supervisor and intermediate process use it too."""
+    def forward(signum, frame):
+        try:
+            os.kill(pid, signum)
+        except OSError:          # the kernel is already gone: nothing to relay to
+            pass
+
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGQUIT, signal.SIGHUP):
+        signal.signal(sig, forward)
+
+
 def main():
     path = os.environ["LELIB_KERNEL_ZYGOTE"]
     s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
@@ -23,14 +36,7 @@ def main():
     f = s.makefile("rb")
     pid = json.loads(f.readline())["pid"]
 
-    def forward(signum, frame):
-        try:
-            os.kill(pid, signum)
-        except OSError:
-            pass
-
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGQUIT, signal.SIGHUP):
-        signal.signal(sig, forward)
+    forward_signals(pid)
     while True:
         try:
             line = f.readline()

@@ -78,6 +78,11 @@ import time
 import traceback
 from dataclasses import asdict, dataclass
 
+try:
+    from .proxy import forward_signals
+except ImportError:         # run as the launcher script (python -S sandbox.py): its folder is on sys.path
+    from proxy import forward_signals
+
 __all__ = ["Limits", "Sandbox", "SandboxUnavailable", "unavailable_reason", "require", "start",
            "enter", "launch_kernel", "submission_files", "readonly_paths", "kernel_env", "INSTALL_HINT",
            "LAUNCHER"]
@@ -676,14 +681,7 @@ def _limit(limits):
 
 def _forward_and_wait(child):
     """The intermediate process: relay signals to the kernel, exit with its status."""
-    def forward(signum, frame):
-        try:
-            os.kill(child, signum)
-        except OSError:
-            pass
-
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGQUIT, signal.SIGHUP):
-        signal.signal(sig, forward)
+    forward_signals(child)
     while True:
         try:
             _, status = os.waitpid(child, 0)
@@ -810,14 +808,7 @@ def launch_kernel(connection_file, argv, *, zygote=None, limits=None, hide=(), e
 def _supervise(pid, box, sockets, out_r, limits, log, zygote_file, cap=1 << 20):
     """Forward signals to the kernel, relay its output (up to ``cap`` bytes), make its
     sockets reachable, end the sandbox when it exits or its wall time is up."""
-    def forward(signum, frame):
-        try:
-            os.kill(pid, signum)
-        except OSError:
-            pass
-
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGQUIT, signal.SIGHUP):
-        signal.signal(sig, forward)
+    forward_signals(pid)
     written = 0
     watch = [out_r] + ([zygote_file] if zygote_file else [])
     while True:
