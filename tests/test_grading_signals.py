@@ -15,6 +15,8 @@ import pytest
 
 from lelib.grading import sandbox as sb
 
+import procs
+
 pytestmark = pytest.mark.slow
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -76,21 +78,6 @@ def _cmdline(pid):
         return "(gone)"
 
 
-def _sandbox_uids():
-    """{pid: host uid} of the sandboxed processes on the machine."""
-    out = {}
-    for p in os.listdir("/proc"):
-        if p.isdigit():
-            try:
-                with open(f"/proc/{p}/status") as fh:
-                    uid = next(int(ln.split()[1]) for ln in fh if ln.startswith("Uid:"))
-            except (OSError, StopIteration):
-                continue
-            if uid >= sb.UID_BASE:
-                out[int(p)] = uid
-    return out
-
-
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT], ids=lambda s: s.name)
 def test_a_signal_stops_the_run_and_leaves_nothing(generated, tmp_path, sig):
     course = str(tmp_path / "course")
@@ -108,7 +95,7 @@ def test_a_signal_stops_the_run_and_leaves_nothing(generated, tmp_path, sig):
 
     def mine():
         ours.update(sb.UID_BASE + p for p in _pids_mentioning(tmp))
-        return {p for p, uid in _sandbox_uids().items() if uid in ours}
+        return {p for p, uid in procs.sandbox_uids().items() if uid in ours}
     # wait until the submissions' kernels run (sandboxed processes of this run exist)
     deadline = time.monotonic() + 120
     while not mine() and time.monotonic() < deadline and proc.poll() is None:

@@ -25,6 +25,8 @@ import pytest
 
 from lelib.grading import sandbox as sb
 
+import procs
+
 pytestmark = pytest.mark.slow
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -238,20 +240,6 @@ def _text(path):
     return html.unescape(re.sub(r"<[^>]+>", "", t))
 
 
-def _sandbox_processes():
-    out = []
-    for p in os.listdir("/proc"):
-        if p.isdigit():
-            try:
-                with open(f"/proc/{p}/status") as fh:
-                    uid = next(int(ln.split()[1]) for ln in fh if ln.startswith("Uid:"))
-            except (OSError, StopIteration):
-                continue
-            if uid >= sb.UID_BASE:
-                out.append(p)
-    return out
-
-
 @pytest.fixture(scope="module")
 def batch(tmp_path_factory):
     reason = sb.unavailable_reason()
@@ -337,7 +325,7 @@ def batch(tmp_path_factory):
                 for p in glob.glob(os.path.join(course, "feedback", s, A, "*.html"))}
     return dict(course=course, tmp=tmp, run=r, seconds=seconds, before=before, after=after, scores=scores,
                 feedback=feedback, knocked=knocked, grade_tmp=grade_tmp, src=src, sols=sols,
-                processes=_sandbox_processes())
+                processes=sorted(procs.sandbox_uids()))
 
 
 def test_the_batch_completes(batch):
