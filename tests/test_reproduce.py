@@ -80,13 +80,18 @@ def test_report_agrees_with_an_independent_recomputation(run):
     assert r["joint_ranges"]["q2"][0] >= DEFAULTS["surface"]["q2"][0]
 
 
-def test_params_file_and_bad_input(tmp_path, capsys):
+def _one_line_error(capsys):
+    """Run the CLI on argv, assert exit code 2 and one line on stderr, return the line."""
     def err(argv):
         rc = main(argv)
         e = capsys.readouterr().err.strip()
         assert rc == 2 and len(e.splitlines()) == 1, e
         return e
+    return err
 
+
+def test_params_file_and_bad_input(tmp_path, capsys):
+    err = _one_line_error(capsys)
     out = str(tmp_path / "o")
     assert "does not exist" in err(["reproduce", "--out", out, "--params", str(tmp_path / "nope.json")])
     bad = tmp_path / "bad.json"
@@ -266,12 +271,7 @@ def test_ur5_from_its_urdf_file_is_the_same_study(tmp_path):
 
 
 def test_ur5_params_and_bad_input(tmp_path, capsys):
-    def err(argv):
-        rc = main(argv)
-        e = capsys.readouterr().err.strip()
-        assert rc == 2 and len(e.splitlines()) == 1, e
-        return e
-
+    err = _one_line_error(capsys)
     out = str(tmp_path / "o")
     assert "neither a study (paper-3dof, ur5) nor an existing model file" in err(
         ["reproduce", "--model", "kuka", "--out", out])
