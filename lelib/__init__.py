@@ -9,7 +9,8 @@ The top level is the method, in the order of the paper: :mod:`~lelib.transforms`
 data).  Sub-packages: :mod:`lelib.analysis` (trajectories, ablation, extrema, simulation),
 :mod:`lelib.viz` (figures, arm views), :mod:`lelib.compiled` (generated code),
 :mod:`lelib.teach` (widgets, exercises, the checker, the course's progress record:
-``lelib.progress()``), :mod:`lelib.grading` (nbgrader).
+``lelib.progress()``, per-student variants of the arm and :func:`lelib.practice` drills),
+:mod:`lelib.grading` (nbgrader).
 """
 from . import _moved
 from .transforms import rot, rotx, roty, rotz, trans, transl, generator, inverse
@@ -43,12 +44,17 @@ __all__ = [
     "coefficients", "kinetic_energy", "potential_energy", "tidy", "dynamics_terms", "DynamicsTerms",
     "load_model", "builtin_models", "pairs", "paper", "forward_dynamics", "simulate", "Simulation",
     "line_trajectory", "joint_trajectory", "coefficient_history", "ablate", "paper_ablations",
-    "influence", "find_extrema", "progress",
+    "influence", "find_extrema", "progress", "practice",
 ]
 
 _moved.install()
 
 
 def __getattr__(name):
+    if name == "practice":
+        # self-study drills (lelib.teach.practice): imported on first use, so that
+        # ``import lelib`` does not load the checker and matplotlib
+        from .teach.practice import practice
+        return practice
     # lelib.plots, lelib.extrema … — modules that moved into sub-packages (see lelib._moved)
     return _moved.moved_attribute(name)
