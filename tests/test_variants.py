@@ -524,3 +524,70 @@ def test_docstring_examples():
     import lelib.teach.variants as mod
     res = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
     assert res.attempted > 0 and res.failed == 0
+
+
+# ---------------------------------------------------------------------------------------
+# the released table: each kernel finds its own arm without the secret
+# ---------------------------------------------------------------------------------------
+def test_the_released_table_gives_each_student_their_arm(tmp_path):
+    plan = V.CourseVariants("ME-451", SECRET, {"ps3-coefficients": True})
+    table = V.build_table(plan, "ps3-coefficients", STUDENTS)
+    path = table.write(tmp_path)
+    assert path.name == "lelib-variants.json"
+    text = path.read_text()
+    # no student id, no seed, no secret in the file; one arm per student
+    for s in STUDENTS:
+        assert s not in text
+    assert SECRET not in text and '"seed"' not in text
+    assert len(json.loads(text)["arms"]) == len(STUDENTS)
+    for s in STUDENTS:
+        mine = V.my_variant("ps3-coefficients", table=path, student=s)
+        want = plan.variant("ps3-coefficients", s)
+        assert (mine.structure, mine.bodies, mine.values) == (want.structure, want.bodies, want.values)
+        assert mine.arm_id == want.arm_id
+    # a student enrolled after the release is told so, not given a wrong arm
+    with pytest.raises(V.VariantNotFound, match="no arm for student 'zoe'.*re-release"):
+        V.my_variant("ps3-coefficients", table=path, student="zoe")
+    with pytest.raises(ValueError, match="is the table of 'ps3-coefficients', not 'ps1-transforms'"):
+        V.my_variant("ps1-transforms", table=path, student="alice")
+
+
+def test_a_table_with_variants_off_gives_the_paper_arm(tmp_path):
+    plan = V.CourseVariants("ME-451", SECRET, {"ps3-coefficients": False})
+    path = V.build_table(plan, "ps3-coefficients", STUDENTS).write(tmp_path)
+    assert json.loads(path.read_text())["arms"] == {}
+    assert V.my_variant("ps3-coefficients", table=path, student="anyone") == Variant.paper()
+
+
+def test_the_kernel_finds_its_table_and_its_student(tmp_path, monkeypatch):
+    plan = V.CourseVariants("ME-451", SECRET, {"ps3-coefficients": True})
+    V.build_table(plan, "ps3-coefficients", STUDENTS).write(tmp_path)
+    nb_dir = tmp_path / "sub"
+    nb_dir.mkdir()
+    monkeypatch.chdir(nb_dir)
+    assert V.released.find_table() == tmp_path / "lelib-variants.json"
+    for var in ("LELIB_STUDENT", "JUPYTERHUB_USER"):
+        monkeypatch.delenv(var, raising=False)
+    monkeypatch.setenv("JUPYTERHUB_USER", "carol")
+    assert V.student_id() == "carol"
+    assert V.my_variant("ps3-coefficients").arm_id == plan.variant("ps3-coefficients", "carol").arm_id
+    monkeypatch.setenv("LELIB_STUDENT", "dave")               # the grader's (or an explicit) id wins
+    assert V.student_id() == "dave"
+    # in a submission's directory (the grader's kernels), the directory names the student
+    assert V.student_id({}, cwd=tmp_path / "submitted" / "erin" / "ps3-coefficients") == "erin"
+    assert V.student_id({"JUPYTERHUB_USER": "x"}, cwd=tmp_path / "autograded" / "bob" / "ps3") == "bob"
+    import getpass
+    assert V.student_id({}, cwd=tmp_path) == (getpass.getuser() if getpass.getuser() != "jovyan" else None)
+
+
+def test_a_missing_or_broken_table_is_named(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(V.VariantNotFound, match="lelib-variants.json is not next to this notebook"):
+        V.my_variant("ps3-coefficients")
+    bad = tmp_path / "lelib-variants.json"
+    bad.write_text("{not json")
+    with pytest.raises(ValueError, match="not a readable variants table"):
+        V.my_variant("ps3-coefficients", table=bad, student="alice")
+    bad.write_text(json.dumps({"schema": 1, "course": "x"}))
+    with pytest.raises(ValueError, match="the field 'assignment' is missing"):
+        V.my_variant("ps3-coefficients", table=bad, student="alice")

@@ -8,7 +8,9 @@
   the problem text, the figure), :func:`draw`, :func:`student_variant`,
   :class:`CourseVariants`;
 * :mod:`~lelib.teach.variants.text`, :mod:`~lelib.teach.variants.figure` — what the student
-  sees.
+  sees;
+* :mod:`~lelib.teach.variants.released` — the table of a release's arms, and the student's
+  kernel finding its own (:func:`my_variant`) without the secret.
 
 >>> v = draw(7, "paper")
 >>> v.structure, v.n
@@ -19,7 +21,10 @@ True
 from .arms import PAPER_BODIES, STRUCTURES, structure
 from .draw import DIFFICULTIES, FAMILIES, Family, canonical_encoding, family, student_seed
 from .variant import CourseVariants, Variant, describe_item, draw, student_variant
+from .released import (TABLE_NAME, VariantNotFound, VariantTable, build_table, my_variant,
+                       student_id, table_key)
 
 __all__ = ["Variant", "draw", "student_variant", "student_seed", "canonical_encoding",
            "CourseVariants", "Family", "FAMILIES", "DIFFICULTIES", "STRUCTURES", "PAPER_BODIES",
-           "structure", "family", "describe_item"]
+           "structure", "family", "describe_item", "TABLE_NAME", "VariantNotFound", "VariantTable",
+           "build_table", "my_variant", "student_id", "table_key"]
