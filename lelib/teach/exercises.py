@@ -346,7 +346,18 @@ EXERCISES = _Lazy()
 
 
 def get(name) -> Exercise:
-    """The exercise called ``name`` (coefficient names of the 3-DOF example included)."""
+    """The exercise called ``name`` (coefficient names of the 3-DOF example included).
+
+    In a student's kernel whose released notebook registered its arm
+    (:func:`lelib.teach.variants.my_arm`), an item of that assignment is the item of the
+    student's own arm, and in an assessed assignment it reveals no reference
+    (:func:`lelib.teach.variants.session.gate`).
+    """
+    from .variants.session import gate
+    return gate(_lookup(name))
+
+
+def _lookup(name) -> Exercise:
     if not isinstance(name, str):
         raise TypeError(f"exercise name: expected a string such as 'm311', got {type(name).__name__}")
     reg = _registry()
@@ -375,9 +386,10 @@ def names(assignment=None):
 
 @lru_cache(maxsize=None)
 def _reference(name):
-    return get(name).build()
+    return _lookup(name).build()
 
 
 def reference(name):
-    """The reference answer of exercise ``name``."""
-    return _reference(name)
+    """The reference answer of exercise ``name`` (refused, with the reason, for a graded item
+    of an assessed assignment in a student's kernel)."""
+    return get(name).reference

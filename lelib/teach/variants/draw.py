@@ -126,11 +126,13 @@ FAMILIES = {
     "three-dof": Family("three-dof", ("rpr", "rrp", "rrr"), 2,
                         description="every 3-DOF structure (R–P–R, R–R–P, R–R–R)"),
     "any": Family("any", tuple(STRUCTURES), 2, description="every structure of the family"),
-    # problem sets 1–3 ask for the same names (A01 …, H1 …, m111 …) of every 3-DOF arm
+    # problem sets 1 and 3 ask for the same names (A01 …, m111 …) of every 3-DOF arm
     "ps1-transforms": Family("ps1-transforms", ("rpr", "rrp", "rrr"), 2,
                              description="transforms of a 3-DOF arm"),
-    "ps2-pseudo-inertia": Family("ps2-pseudo-inertia", ("rpr", "rrp", "rrr"), 2,
-                                 description="pseudo-inertias of a 3-DOF arm's bodies"),
+    # problem set 2 names the paper's bodies (H_tube, H_bar, H_point): their values vary
+    "ps2-pseudo-inertia": Family("ps2-pseudo-inertia", ("rpr",), 2,
+                                 bodies=(("rpr", (("tube",), ("bar-centred",), ("point",))),),
+                                 description="the paper's bodies with other values"),
     "ps3-coefficients": Family("ps3-coefficients", ("rpr", "rrp", "rrr"), 3,
                                description="every coefficient of a 3-DOF arm"),
 }

@@ -58,6 +58,7 @@ class VariantTable:
     enabled: bool
     family: str | None = None
     arms: dict = field(default_factory=dict)           # key -> Variant.to_dict() without seed
+    assessed: bool = True                              # the kernel gives no reference away
 
     def lookup(self, student) -> Variant:
         """The arm of ``student``; :class:`VariantNotFound` when the table has none."""
@@ -75,7 +76,7 @@ class VariantTable:
     def to_json(self) -> str:
         return json.dumps({"schema": TABLE_SCHEMA, "course": self.course,
                            "assignment": self.assignment, "variants": self.enabled,
-                           "family": self.family, "arms": self.arms},
+                           "family": self.family, "assessed": self.assessed, "arms": self.arms},
                           sort_keys=True, indent=1)
 
     def write(self, directory) -> Path:
@@ -99,7 +100,8 @@ class VariantTable:
                 raise ValueError(f"{path}: the field {k!r} is missing")
         if not isinstance(d["arms"], dict):
             raise ValueError(f"{path}: 'arms' must be an object")
-        return cls(d["course"], d["assignment"], bool(d["variants"]), d.get("family"), d["arms"])
+        return cls(d["course"], d["assignment"], bool(d["variants"]), d.get("family"), d["arms"],
+                   bool(d.get("assessed", True)))
 
 
 def build_table(plan, assignment, students) -> VariantTable:
@@ -112,7 +114,8 @@ def build_table(plan, assignment, students) -> VariantTable:
             d = plan.variant(assignment, s).to_dict()
             d.pop("seed", None)                 # the seed is the secret's output: keep it home
             arms[table_key(plan.course, assignment, s)] = d
-    return VariantTable(plan.course, assignment, enabled, plan.family_of(assignment), arms)
+    return VariantTable(plan.course, assignment, enabled, plan.family_of(assignment), arms,
+                        plan.assessed(assignment))
 
 
 def student_id(environ=None, cwd=None):

@@ -240,6 +240,7 @@ class Variant:
 _TRANSFORM = re.compile(r"A(\d)(\d)")
 _GENERATOR = re.compile(r"D(\d)")
 _PSEUDO = re.compile(r"H(\d)")
+_IZZ = re.compile(r"Izz(\d)")
 _DERIV = re.compile(r"d(2?)A0(\d)_q(\d)(?:q(\d))?")
 
 
@@ -256,6 +257,9 @@ def describe_item(variant, name) -> str:
         return f"the special matrix $D_{{{name[1]}}}$ of joint {name[1]}"
     if _PSEUDO.fullmatch(name):
         return f"the pseudo-inertia $H_{{{name[1]}}}$ of link {name[1]} in its own frame"
+    if _IZZ.fullmatch(name):
+        return (f"link {name[3]}'s moment of inertia about the $z_{{{name[3]}}}$ axis of its frame, "
+                f"from $H_{{{name[3]}}}$")
     m = _DERIV.fullmatch(name)
     if m:
         k, i, j = m.group(2), m.group(3), m.group(4)
@@ -307,6 +311,10 @@ def _reference(variant, name):
     m = _PSEUDO.fullmatch(name)
     if m:
         return model.links[index(m.group(1), "link") - 1].body.H
+    m = _IZZ.fullmatch(name)
+    if m:          # I_zz = ∫(x² + y²) dm = H[1,1] + H[2,2] (section 1)
+        H = model.links[index(m.group(1), "link") - 1].body.H
+        return H[0, 0] + H[1, 1]
     m = _DERIV.fullmatch(name)
     if m:
         k = index(m.group(2), "link")
@@ -320,7 +328,7 @@ def _reference(variant, name):
         parse_name(name, n)
     except ValueError as e:
         raise ValueError(f"item {name!r}: not an item of this arm — use a coefficient (m111, "
-                         f"s221, k312, m11, QG{n} …), A01 … A0{n}, D1 … D{n}, H1 … H{n}, "
+                         f"s221, k312, m11, QG{n} …), A01 … A0{n}, D1 … D{n}, H1 … H{n}, Izz1, "
                          f"dA0{n}_q1 or d2A0{n}_q1q{n} ({e})") from None
     return coefficient(model, name)
 
@@ -366,8 +374,11 @@ class CourseVariants:
     course: str
     secret: object
     assignments: tuple = ()
+    #: assignments for self-study: their kernels may reveal references (every other is assessed)
+    self_study: tuple = ()
 
     def __post_init__(self):
+        object.__setattr__(self, "self_study", tuple(sorted(self.self_study)))
         items = self.assignments.items() if isinstance(self.assignments, dict) else self.assignments
         plan = []
         for a, spec in sorted(items):
@@ -387,6 +398,10 @@ class CourseVariants:
 
     def enabled(self, assignment) -> bool:
         return self.family_of(assignment) is not None
+
+    def assessed(self, assignment) -> bool:
+        """True unless ``assignment`` is listed as self-study."""
+        return assignment not in self.self_study
 
     def variant(self, assignment, student) -> Variant:
         """The variant of ``student`` in ``assignment`` (the paper's arm when off)."""
