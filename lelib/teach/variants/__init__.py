@@ -10,7 +10,9 @@
 * :mod:`~lelib.teach.variants.text`, :mod:`~lelib.teach.variants.figure` — what the student
   sees;
 * :mod:`~lelib.teach.variants.released` — the table of a release's arms, and the student's
-  kernel finding its own (:func:`my_variant`) without the secret.
+  kernel finding its own (:func:`my_variant`) without the secret;
+* :mod:`~lelib.teach.variants.session` — the released notebook's setup (:func:`my_arm`): the
+  self-checks on the student's own arm, and assessed assignments that reveal nothing.
 
 >>> v = draw(7, "paper")
 >>> v.structure, v.n
@@ -23,8 +25,10 @@ from .draw import DIFFICULTIES, FAMILIES, Family, canonical_encoding, family, st
 from .variant import CourseVariants, Variant, describe_item, draw, student_variant
 from .released import (TABLE_NAME, VariantNotFound, VariantTable, build_table, my_variant,
                        student_id, table_key)
+from .session import AssessedError, StudentArm, exercise_for, my_arm
 
 __all__ = ["Variant", "draw", "student_variant", "student_seed", "canonical_encoding",
            "CourseVariants", "Family", "FAMILIES", "DIFFICULTIES", "STRUCTURES", "PAPER_BODIES",
            "structure", "family", "describe_item", "TABLE_NAME", "VariantNotFound", "VariantTable",
-           "build_table", "my_variant", "student_id", "table_key"]
+           "build_table", "my_variant", "student_id", "table_key", "my_arm", "StudentArm",
+           "AssessedError", "exercise_for"]
