@@ -59,3 +59,15 @@ c.OverwriteCells.add_missing_cells = True
 # feedback never shows hidden tests, and renders its LaTeX offline (MathJax inlined, no CDN)
 c.GenerateFeedback.preprocessors = [GetGrades, CSSHTMLHeaderPreprocessor, ClearHiddenTests]
 feedbackmath.configure(c)
+
+# every student their own arm (lelib.teach.variants; README.md, "Every student their own arm"):
+# the assignments with variants, the course secret (a file outside this directory, mode 600,
+# made by `lelib variants --new-secret`), and the self-study assignments whose kernels may
+# reveal references (every other is assessed). LELIB_VARIANTS=off switches every variant off.
+c.LelibVariants.assignments = ({} if os.environ.get("LELIB_VARIANTS") == "off" else
+                               {"ps1-transforms": True, "ps2-pseudo-inertia": True,
+                                "ps3-coefficients": True, "ps4-drive-forces": False,
+                                "ps5-extrema": False})
+c.LelibVariants.secret_file = os.environ.get("LELIB_COURSE_SECRET_FILE",
+                                             "~/.config/lelib/course-secret")
+c.LelibVariants.self_study = []

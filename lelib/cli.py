@@ -277,8 +277,8 @@ def build_parser():
 
     # modules that contribute subcommands: each has register(subparsers) -> None
     from . import reproduce
-    from .grading import feedback, grader, solutions
-    for module in (reproduce, grader, feedback, solutions):
+    from .grading import feedback, grader, solutions, variantplan
+    for module in (reproduce, grader, feedback, solutions, variantplan):
         module.register(sub)
     return p
 

@@ -219,18 +219,23 @@ class StudentArm:
         return f"StudentArm({self.session.assignment!r}, {self.variant!r})"
 
 
-def my_arm(assignment, *, table=None, student=None, show=True) -> StudentArm:
+def my_arm(assignment, *, table=None, student=None, variant=None, show=True) -> StudentArm:
     """Find, register and show the arm of the student running this kernel in ``assignment``.
 
     The arm comes from ``lelib-variants.json`` next to the notebook (written by the release).
     Without that file — the instructor's source, the self-study worked solutions — it is the
     paper's arm, and the assignment is not assessed.  An arm that cannot be found (a student
     enrolled after the release) is said in one line, and the self-checks say it again, instead
-    of checking against another arm.
+    of checking against another arm.  ``variant`` (a :class:`Variant` or its
+    :meth:`~Variant.to_dict`) gives the arm explicitly — a student's worked solution does.
     """
     path = table if table is not None else find_table()
     who = student
-    if path is None:
+    if variant is not None:
+        v = variant if isinstance(variant, Variant) else Variant.from_dict(variant)
+        s = use(assignment, v, assessed=False, student=student)
+        arm = StudentArm(s, f"The worked solution of {student}'s arm." if student else "")
+    elif path is None:
         s = use(assignment, Variant.paper(), assessed=False)
         arm = StudentArm(s, f"No {TABLE_NAME} here: this is the paper's arm (the instructor's "
                             "source or the worked solution).")

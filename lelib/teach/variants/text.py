@@ -3,7 +3,19 @@
 values, what is asked, and in which symbols."""
 from __future__ import annotations
 
-__all__ = ["problem_text", "motion_tex", "transform_tex", "symbol_tex"]
+__all__ = ["problem_text", "motion_tex", "transform_tex", "symbol_tex", "answer_code"]
+
+
+def answer_code(expr) -> str:
+    """Python source that rebuilds ``expr`` exactly in a notebook that imported sympy's names:
+    like ``sstr``, but a bare fraction is ``Rational(1, 4)`` (``1/4`` would be a float)."""
+    from sympy.printing.str import StrPrinter
+
+    class _Exact(StrPrinter):
+        def _print_Rational(self, e):
+            return f"Rational({e.p}, {e.q})"
+
+    return _Exact().doprint(expr)
 
 
 def symbol_tex(name) -> str:
