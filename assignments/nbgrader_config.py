@@ -71,3 +71,8 @@ c.LelibVariants.assignments = ({} if os.environ.get("LELIB_VARIANTS") == "off" e
 c.LelibVariants.secret_file = os.environ.get("LELIB_COURSE_SECRET_FILE",
                                              "~/.config/lelib/course-secret")
 c.LelibVariants.self_study = []
+# generate_assignment writes the release's table of arms (release/<a>/lelib-variants.json)
+from nbgrader.converters import GenerateAssignment  # noqa: E402
+from lelib.grading.preprocessors import WriteVariantTable  # noqa: E402
+c.GenerateAssignment.preprocessors = (
+    GenerateAssignment.class_traits()["preprocessors"].default() + [WriteVariantTable])

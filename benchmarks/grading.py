@@ -47,6 +47,7 @@ def _env(home):
                JUPYTER_DATA_DIR=f"{home}/.local/share/jupyter", JUPYTER_RUNTIME_DIR=f"{home}/.runtime",
                IPYTHONDIR=f"{home}/.ipython", PYTHONWARNINGS="ignore",
                LELIB_EXCHANGE=f"{home}/exchange",
+               LELIB_VARIANTS="off",                 # the class answers for the paper's arm
                PATH=os.path.dirname(sys.executable) + os.pathsep + os.environ.get("PATH", ""))
     env.pop("LELIB_GRADING", None)
     return env

@@ -17,6 +17,10 @@ from lelib.model import Link, Model
 from lelib.peers import model_spec as spec_from_model
 from lelib.peers import pinocchio_from_spec as pinocchio_model
 
+# The course's nbgrader_config.py gives ps1–ps3 per-student variants, which need the course
+# secret; the tests of the paper's arm run with variants off (the variant tests switch them on).
+os.environ.setdefault("LELIB_VARIANTS", "off")
+
 
 
 def pytest_configure(config):

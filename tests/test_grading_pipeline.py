@@ -210,6 +210,7 @@ def pipeline(tmp_path_factory):
     env.update(HOME=home, JUPYTER_CONFIG_DIR=f"{home}/.jupyter", JUPYTER_DATA_DIR=f"{home}/.local/share/jupyter",
                JUPYTER_RUNTIME_DIR=f"{home}/.runtime", IPYTHONDIR=f"{home}/.ipython", LELIB_EXCHANGE=exchange,
                LELIB_CELL_TIMEOUT="6", LELIB_KERNEL_MEMORY_MB="2048", PYTHONWARNINGS="ignore",
+               LELIB_VARIANTS="off",                 # everyone the paper's arm (its answers below)
                PATH=os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", ""))
     nbg = [os.path.join(os.path.dirname(sys.executable), "nbgrader")]
     lelib = [sys.executable, "-m", "lelib"]

@@ -132,3 +132,27 @@ def test_a_students_worked_solution_is_their_own_arm(course):
     paper = nbformat.read(ROOT / "solutions" / "ps4-drive-forces.ipynb", as_version=4)
     assert [c.source for c in ps4.cells[1:] if "my_arm" not in c.source] == \
         [c.source for c in paper.cells[1:] if "my_arm" not in c.source]
+
+
+@pytest.mark.slow
+def test_generate_assignment_writes_the_release_table(course):
+    nbgrader = os.path.join(os.path.dirname(sys.executable), "nbgrader")
+    r = subprocess.run([nbgrader, "generate_assignment", "ps3-coefficients"], cwd=course,
+                       capture_output=True, text=True, timeout=600, env=os.environ)
+    assert r.returncode == 0, r.stderr[-2000:]
+    release = course / "release" / "ps3-coefficients"
+    assert (release / "ps3-coefficients.ipynb").is_file()
+    table = release / "lelib-variants.json"
+    plan = variantplan.load_plan(course)
+    for s in CLASS:
+        assert my_variant("ps3-coefficients", table=table, student=s).arm_id == \
+            plan.variant("ps3-coefficients", s).arm_id
+    # the released notebook shows each student their arm: its setup calls my_arm
+    nb = nbformat.read(release / "ps3-coefficients.ipynb", as_version=4)
+    assert 'arm = my_arm("ps3-coefficients")' in nb.cells[1].source
+    # an assignment with variants off gets its table too (everyone the paper's arm, assessed)
+    r = subprocess.run([nbgrader, "generate_assignment", "ps4-drive-forces"], cwd=course,
+                       capture_output=True, text=True, timeout=600, env=os.environ)
+    assert r.returncode == 0, r.stderr[-2000:]
+    t = json.loads((course / "release" / "ps4-drive-forces" / "lelib-variants.json").read_text())
+    assert t["variants"] is False and t["assessed"] is True and t["arms"] == {}
