@@ -40,8 +40,12 @@ def _own(v):
 def test_copied_answers_are_flagged_with_the_classmate(arms):
     answers = {s: _own(v) for s, v in arms.items()}
     answers["bob"] = _own(arms["alice"])                 # bob hands in alice's answers
-    flags = I.copied_answers(answers, arms)
+    flags = I.copied_answers(I.class_facts(answers, arms))
     assert [(f.student, f.kind, f.others) for f in flags] == [("bob", "another-arm", ("alice",))]
+    # the facts travel as JSON (the grader keeps them in the autograded notebook)
+    import json
+    facts = I.class_facts(answers, arms)
+    assert I.copied_answers(json.loads(json.dumps(facts))) == flags
     f = flags[0]
     assert set(f.where.split(", ")) == {n for n in ITEMS
                                         if sp.simplify(arms["alice"].reference(n) - arms["bob"].reference(n)) != 0}
@@ -53,10 +57,10 @@ def test_a_single_constant_coincidence_is_not_a_flag(arms):
     # carol's m222 (= m2) written as dave's m2: a small constant anyone may hit by chance
     other = next(t for t in CLASS if arms[t].reference("m222") != arms["carol"].reference("m222"))
     answers["carol"]["m222"] = arms[other].reference("m222")
-    assert I.copied_answers(answers, arms) == []
+    assert I.copied_answers(I.class_facts(answers, arms)) == []
     # a q-dependent answer of a classmate is one
     answers["carol"]["m311"] = arms[other].reference("m311")
-    flags = [f for f in I.copied_answers(answers, arms) if f.student == "carol"]
+    flags = [f for f in I.copied_answers(I.class_facts(answers, arms)) if f.student == "carol"]
     assert len(flags) == 1 and other in flags[0].others and "m311" in flags[0].where
 
 
@@ -64,11 +68,11 @@ def test_the_papers_published_answers_are_flagged(arms):
     paper = Variant.paper()
     answers = {s: _own(v) for s, v in arms.items()}
     answers["erin"] = {n: paper.reference(n) for n in ITEMS}    # the worked solution, verbatim
-    flags = [f for f in I.copied_answers(answers, arms) if f.student == "erin"]
+    flags = [f for f in I.copied_answers(I.class_facts(answers, arms)) if f.student == "erin"]
     assert [f.kind for f in flags] == ["paper-arm"] and set(flags[0].where.split(", ")) == set(ITEMS)
     # wrong or own answers are not flagged at all
     answers["erin"] = {n: 7 * arms["erin"].reference(n) + 1 for n in ITEMS}
-    assert [f for f in I.copied_answers(answers, arms) if f.student == "erin"] == []
+    assert [f for f in I.copied_answers(I.class_facts(answers, arms)) if f.student == "erin"] == []
 
 
 def test_normalised_sources_ignore_layout_names_and_term_order():

@@ -41,7 +41,8 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["Flag", "IntegrityReport", "fingerprint", "copied_answers", "normalised_source",
+__all__ = ["Flag", "IntegrityReport", "fingerprint", "answer_facts", "class_facts",
+           "copied_answers", "normalised_source",
            "identical_sources", "suspicious_calls", "answer_cell_flags", "metadata_edits",
            "KINDS", "DYNAMICS_NAMES"]
 
@@ -144,69 +145,81 @@ def _same(a, b):
     return all(math.isclose(x, y, rel_tol=1e-8, abs_tol=1e-10) for x, y in zip(a[1], b[1]))
 
 
-def copied_answers(answers, variants, *, paper=None):
-    """``another-arm`` and ``paper-arm`` flags.
-
-    Parameters
-    ----------
-    answers : ``{student: {item: value}}`` — the answers handed to the grader (decoded)
-    variants : ``{student: Variant}`` — each student's arm
-    paper : the paper's :class:`~lelib.teach.variants.Variant` (default
-        ``Variant.paper()``) for ``paper-arm`` flags
-    """
+def answer_facts(item, value, variant, *, reference=None, paper=None):
+    """What the class comparison needs of one answer, as JSON-able data — computed where the
+    arm's reference is at hand (the grader's check): ``{"answer": fingerprint or None,
+    "reference": fingerprint or None, "q": the answer depends on q, "paper": the answer is the
+    paper's arm's, in its symbols, while this arm has numbers}``."""
     from ..teach.variants import Variant
-    paper = paper or Variant.paper()
+    if reference is None:
+        try:
+            reference = variant.reference(item)
+        except (ValueError, TypeError):
+            reference = None
+    fp = fingerprint(value, variant.symbols)
+    facts = {"answer": _plain(fp), "reference": _plain(fingerprint(reference, variant.symbols))
+             if reference is not None else None, "q": _depends_on_q(value), "paper": False}
+    if fp is None and not variant.is_paper:
+        paper = paper or Variant.paper()
+        pfp = fingerprint(value, paper.symbols)
+        try:
+            pref = fingerprint(paper.reference(item), paper.symbols)
+        except (ValueError, TypeError):
+            pref = None
+        facts["paper"] = pfp is not None and pref is not None and _same(pfp, pref)
+    return facts
+
+
+def _plain(fp):
+    return None if fp is None else [list(fp[0]), list(fp[1])]
+
+
+def _fp(x):
+    return None if x is None else (tuple(x[0]), tuple(x[1]))
+
+
+def class_facts(answers, variants):
+    """``{student: {"arm": arm id, "items": {item: answer_facts}}}`` from decoded answers
+    ``{student: {item: value}}`` and arms ``{student: Variant}`` (tests, small classes; the
+    grader records the same per submission as it checks)."""
+    return {s: {"arm": variants[s].arm_id,
+                "items": {i: answer_facts(i, v, variants[s]) for i, v in items.items()}}
+            for s, items in answers.items() if s in variants}
+
+
+def copied_answers(facts):
+    """``another-arm`` and ``paper-arm`` flags from :func:`class_facts`-shaped data."""
     flags = []
-    refs = {}                                     # (student, item) -> fingerprint of reference
-
-    def ref_print(student, item):
-        key = (student, item)
-        if key not in refs:
-            v = variants[student]
-            try:
-                refs[key] = fingerprint(v.reference(item), v.symbols)
-            except (ValueError, TypeError):
-                refs[key] = None
-        return refs[key]
-
-    students = sorted(answers)
+    students = sorted(facts)
     for s in students:
-        if s not in variants:
-            continue
-        mine = variants[s]
+        mine = facts[s]
         matched = {}                               # other student -> [(item, depends on q)]
         paper_items = []
-        for item, value in sorted(answers[s].items()):
-            own = ref_print(s, item)
-            fp = fingerprint(value, mine.symbols)
-            if fp is not None and own is not None and _same(fp, own):
-                continue                           # right for the student's own arm
-            if fp is not None:
-                for t in students:
-                    if t == s or t not in variants or variants[t].arm_id == mine.arm_id:
-                        continue
-                    other = ref_print(t, item)
-                    if other is not None and not _same(other, own) and _same(fp, other):
-                        matched.setdefault(t, []).append((item, _depends_on_q(value)))
-            elif not mine.is_paper:
-                pfp = fingerprint(value, paper.symbols)
-                try:
-                    pref = fingerprint(paper.reference(item), paper.symbols)
-                except (ValueError, TypeError):
-                    pref = None
-                if pfp is not None and pref is not None and _same(pfp, pref):
-                    paper_items.append(item)
+        for item, f in sorted(mine["items"].items()):
+            own, fp = _fp(f.get("reference")), _fp(f.get("answer"))
+            if f.get("paper"):
+                paper_items.append(item)
+                continue
+            if fp is None or (own is not None and _same(fp, own)):
+                continue                           # unreadable, or right for the student's own arm
+            for t in students:
+                theirs = facts[t]
+                if t == s or theirs["arm"] == mine["arm"] or item not in theirs["items"]:
+                    continue
+                other = _fp(theirs["items"][item].get("reference"))
+                if other is not None and not _same(other, own) and _same(fp, other):
+                    matched.setdefault(t, []).append((item, bool(f.get("q"))))
         for t, items in sorted(matched.items()):
             if any(dep for _, dep in items) or len(items) >= 2:
                 names = ", ".join(i for i, _ in items)
                 flags.append(Flag(s, "another-arm", names,
                                   f"{len(items)} answer(s) ({names}) are right for {t}'s arm "
-                                  f"({variants[t].arm_id}), not for {s}'s ({mine.arm_id})", (t,)))
+                                  f"({facts[t]['arm']}), not for {s}'s ({mine['arm']})", (t,)))
         if paper_items:
             names = ", ".join(paper_items)
             flags.append(Flag(s, "paper-arm", names,
                               f"{len(paper_items)} answer(s) ({names}) are the paper's arm's, in its "
-                              f"symbols, while {s}'s arm ({mine.arm_id}) has its own numbers"))
+                              f"symbols, while {s}'s arm ({mine['arm']}) has its own numbers"))
     return flags
 
 
