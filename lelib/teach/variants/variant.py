@@ -167,10 +167,11 @@ class Variant:
 
     @property
     def ranges(self) -> dict:
-        """Probe ranges of the checker: revolute q angles, prismatic q lengths, the rest positive."""
-        r = {s: "positive" for s in self.symbols}
+        """Probe ranges of the checker: revolute q angles, prismatic q joint coordinates (either
+        sign), masses masses, the rest positive."""
+        r = {s: "mass" if s.startswith("m") else "positive" for s in self.symbols}
         for i, kind in enumerate(self.model.kinds):
-            r[f"q{i + 1}"] = "angle" if kind == "revolute" else "length"
+            r[f"q{i + 1}"] = "angle" if kind == "revolute" else "coordinate"
         return r
 
     def reference(self, name):
