@@ -22,10 +22,10 @@ from fractions import Fraction
 
 import numpy as np
 
-from .arms import PAPER_BODIES, STRUCTURES, parameter_kind, structure
+from .arms import STRUCTURES, parameter_kind, structure
 
 __all__ = ["Family", "FAMILIES", "DIFFICULTIES", "VALUE_POOLS", "family", "canonical_encoding",
-           "student_seed", "Draws"]
+           "student_seed", "Draws", "draw_description"]
 
 ENCODING_TAG = b"lelib-variant-v1"
 
@@ -241,5 +241,3 @@ def draw_description(seed, fam: Family):
         values[name] = d.choice(pool)
     return key, bodies, values
 
-
-PAPER = ("rpr", PAPER_BODIES)

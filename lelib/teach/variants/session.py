@@ -229,6 +229,25 @@ def my_arm(assignment, *, table=None, student=None, variant=None, show=True) -> 
     of checking against another arm.  ``variant`` (a :class:`Variant` or its
     :meth:`~Variant.to_dict`) gives the arm explicitly — a student's worked solution does.
     """
+    if os.environ.get("LELIB_GRADING") == "1":
+        # in a grading kernel the verdicts are computed outside: an unreadable (edited) table
+        # must not stop the notebook
+        try:
+            return _my_arm(assignment, table, student, variant)
+        except Exception as e:                      # noqa: BLE001 - reported, never fatal here
+            print(f"(your arm could not be shown: {e})")
+            return StudentArm(use(assignment, None, note=str(e)))
+    arm = _my_arm(assignment, table, student, variant)
+    if show:
+        try:
+            get_ipython  # noqa: F821 - defined in IPython
+        except NameError:
+            return arm
+        arm.show()
+    return arm
+
+
+def _my_arm(assignment, table, student, variant):
     path = table if table is not None else find_table()
     who = student
     if variant is not None:
@@ -258,10 +277,4 @@ def my_arm(assignment, *, table=None, student=None, variant=None, show=True) -> 
         except VariantNotFound as e:
             s = use(assignment, None, assessed=t.assessed, student=who, note=str(e))
             arm = StudentArm(s)
-    if show and os.environ.get("LELIB_GRADING") != "1":
-        try:
-            get_ipython  # noqa: F821 - defined in IPython
-        except NameError:
-            return arm
-        arm.show()
     return arm

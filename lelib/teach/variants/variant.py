@@ -20,9 +20,10 @@ from functools import lru_cache
 import sympy as sp
 
 from .arms import PAPER_BODIES, parameter_kind, structure
-from .draw import FAMILIES, Family, draw_description, family, student_seed
+from .draw import FAMILIES, draw_description, family, student_seed
 
-__all__ = ["Variant", "draw", "student_variant", "CourseVariants", "describe_item", "SCHEMA"]
+__all__ = ["Variant", "draw", "student_variant", "CourseVariants", "describe_item", "value_text",
+           "SCHEMA"]
 
 #: version of :meth:`Variant.to_dict`'s layout
 SCHEMA = 1
@@ -427,5 +428,3 @@ def value_text(variant, name, *, tex=True) -> str:
     num = str(f.numerator) if f.denominator == 1 else f"\\tfrac{{{f.numerator}}}{{{f.denominator}}}"
     return f"${sym} = {num}$ {unit}"
 
-
-__all__ += ["value_text", "Family"]
