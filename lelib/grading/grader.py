@@ -6,7 +6,11 @@
 For every submission in ``submitted/<student>/<assignment>/`` this runs **nbgrader's own
 autograde** (:meth:`nbgrader.apps.NbGraderAPI.autograde`, with the course's
 ``nbgrader_config.py`` — :mod:`lelib.grading.preprocessors` included), then nbgrader's
-``generate_feedback`` and its CSV export, and prints progress line by line.
+``generate_feedback`` and its CSV export, and prints progress line by line.  With per-student
+variants each answer is checked against the arm of the submission's student (from the course
+secret, :mod:`lelib.grading.variantgrading`), and every run writes the assignment's integrity
+report next to the grades (``integrity-<assignment>.csv`` and ``.html``,
+:mod:`lelib.grading.integrity`): flags for a person to look at, never a score.
 
 How it stays fast and safe:
 
@@ -58,6 +62,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 
+from ..teach.variants.released import TABLE_NAME
 from .coursedir import check_disk, find_course_dir
 from .failures import keep_log
 
@@ -111,6 +116,7 @@ class GradeReport:
     assignment: str
     results: dict = field(default_factory=dict)
     exports: list = field(default_factory=list)
+    integrity: list = field(default_factory=list)     # the integrity report's CSV and HTML
     seconds: float = 0.0
 
     @property
@@ -560,6 +566,13 @@ def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, fo
         if missing:
             raise ValueError(f"--student: no submission of {assignment} by {', '.join(missing)}")
         found = [s for s in found if s in set(students)]
+    # per-student variants: the secret is read and the release's table checked before any
+    # kernel starts (a release without the table, or another secret, stops the run here)
+    from .variantgrading import check_release_table
+    from .variantplan import load_plan
+    plan = load_plan(course_dir, config=cfg)
+    check_release_table(course_dir, assignment, plan, found)
+    release_table = os.path.join(course_dir, cd.release_directory, assignment, TABLE_NAME)
     report = GradeReport(assignment)
     todo = []
     for s in found:
@@ -583,6 +596,9 @@ def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, fo
         root = os.path.join(run_dir, f"job-{i}", "course")
         sub = os.path.join(root, cd.submitted_directory, s, assignment)
         shutil.copytree(os.path.join(submitted_root, s, assignment), sub, symlinks=False)
+        if plan.enabled(assignment) and os.path.isfile(release_table):
+            # the kernel shows the student's arm from the release's table, not the one handed in
+            shutil.copyfile(release_table, os.path.join(sub, TABLE_NAME))
         if os.path.isdir(source_dir):        # non-notebook files that autograde restores
             shutil.copytree(source_dir, os.path.join(root, cd.source_directory, assignment),
                             ignore=shutil.ignore_patterns("*.ipynb", ".ipynb_checkpoints"))
@@ -633,6 +649,7 @@ def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, fo
     if export:
         report.exports = _export(main_url, assignment, course_dir)
         print("exported: " + ", ".join(report.exports), file=out, flush=True)
+    report.integrity = _integrity(assignment, course_dir, out)
     report.seconds = time.monotonic() - t_start
     _summary(out, report)
     return report
@@ -661,6 +678,18 @@ def _export(main_url, assignment, course_dir):
     from .export import export_grades
     with Gradebook(main_url) as gb:
         return export_grades(gb, course_dir, assignment)
+
+
+def _integrity(assignment, course_dir, out):
+    """The integrity report of every autograded submission of ``assignment``, next to the
+    grades (``integrity-<assignment>.csv`` and ``.html``); flags only, no score changed."""
+    from .variantgrading import integrity_report
+    rep = integrity_report(course_dir, assignment)
+    paths = [str(p) for p in rep.write(course_dir)]
+    flagged = len(rep.by_student())
+    print(f"integrity: {len(rep.flags)} flag(s) for {flagged} of {len(rep.students)} student(s) to look "
+          f"at (no score changed): " + ", ".join(paths), file=out, flush=True)
+    return paths
 
 
 def _fmt(x):

@@ -5,8 +5,14 @@ A cell that ignores the interrupt after its time limit, or kills the kernel (a c
 is restarted and the cells before it are re-run silently, so every other cell is still graded.
 Without it nbgrader drops the whole submission.  Output is capped per cell while it streams in
 (an output flood cannot exhaust the grader).
+
+The kernel learns whose submission it runs (``LELIB_STUDENT``, nbgrader's student id) and
+nothing else of the course: the setup cell shows that student's arm from the release's table
+(:func:`lelib.teach.variants.my_arm`); the verdicts never depend on it.
 """
 from __future__ import annotations
+
+import os
 
 import nbformat
 from jupyter_core.utils import ensure_async, run_sync
@@ -30,6 +36,14 @@ class SafeExecute(Execute):
     def __init__(self, *args, **kwargs):
         kwargs.setdefault("kernel_manager_class", GradingKernelManager)
         super().__init__(*args, **kwargs)
+
+    async def async_start_new_kernel(self, **kwargs):
+        student = ((self.resources or {}).get("nbgrader") or {}).get("student")
+        if student and "env" not in kwargs:             # restarts reuse the same launch arguments
+            kwargs["env"] = dict(os.environ, LELIB_STUDENT=str(student))
+        return await super().async_start_new_kernel(**kwargs)
+
+    start_new_kernel = run_sync(async_start_new_kernel)
 
     # -- per notebook / per cell state ----------------------------------------------------
     def preprocess(self, nb, resources=None, km=None):

@@ -11,6 +11,12 @@ verdict — no kernel traceback, hidden test line or reference reaches the feedb
 A test cell whose source hands no answer to the grader has no verdict that can be computed
 outside the kernel: it scores 0, says so in its output, and is logged with the marker
 :data:`UNVERIFIABLE` (``lelib grade`` reports it) — nothing is ever scored from the kernel.
+
+With per-student variants (the course's ``LelibVariants`` plan, :mod:`lelib.grading.variantplan`)
+each answer is checked against the arm of the submission's student, recomputed here from the
+course secret (:func:`lelib.grading.variantgrading.submission_variant`) — never the table the
+student's kernel read — and the facts the integrity report compares are kept in the test
+cell's metadata (``cell.metadata["lelib"]["integrity"]``; not shown in feedback).
 """
 from __future__ import annotations
 
@@ -25,6 +31,8 @@ from ...teach import checker
 from ...teach.checker.timelimit import Timeout, time_limit
 from .. import answers
 from ..instructor import cells_of
+from ..variantgrading import FACTS_KEY, facts_of, grading_exercise, submission_variant
+from ..variantplan import load_plan
 from .outputs import error_output
 
 __all__ = ["VerifyAnswers", "submitted_names", "UNVERIFIABLE"]
@@ -49,8 +57,9 @@ class VerifyAnswers(NbGraderPreprocessor):
     enabled = Bool(True).tag(config=True)
     time_limit = Float(30.0, help="seconds to check one answer").tag(config=True)
 
-    # verdicts are pure functions of (name, serialized answer): a class mostly repeats a few
+    # verdicts are pure functions of (arm, name, serialized answer): a class mostly repeats a few
     _verdicts = {}
+    _plans = {}
 
     def preprocess(self, nb, resources):
         notebook_id = resources["nbgrader"]["notebook"]
@@ -63,7 +72,18 @@ class VerifyAnswers(NbGraderPreprocessor):
             self.log.warning("%s/%s: cells missing from the submission: %s", resources["nbgrader"]["student"],
                              notebook_id, ", ".join(self._missing))
         resources["nbgrader"]["lelib_missing_cells"] = self._missing
+        # the arm of the submission's student (None: variants off, the registry's exercises)
+        self._assignment = resources["nbgrader"]["assignment"]
+        self._variant = submission_variant(self._plan(), self._assignment, resources["nbgrader"]["student"])
         return super().preprocess(nb, resources)
+
+    def _plan(self):
+        # the course's plan from the configuration this preprocessor runs with (the secret is
+        # read only when some assignment has variants); one per process and secret file
+        key = json.dumps(dict(self.config.get("LelibVariants", {})), sort_keys=True, default=str)
+        if key not in self._plans:
+            self._plans[key] = load_plan(None, config=self.config)
+        return self._plans[key]
 
     def preprocess_cell(self, cell, resources, index):
         # a test cell is one the instructor made (the submission's metadata is not asked)
@@ -82,10 +102,15 @@ class VerifyAnswers(NbGraderPreprocessor):
                          if o.output_type == "stream" and o.get("name") == "stdout")
         found = answers.find_answers(stdout)
         errors = [o for o in cell.outputs if o.output_type == "error"]
-        good, bad = [], []
+        good, bad, facts = [], [], {}
         for name in names:
             ok, text = self._verdict(name, found.get(name), errors)
             (good if ok else bad).append(text)
+            f = self._facts(name, found.get(name))
+            if f is not None:
+                facts[name] = f
+        if self._variant is not None:
+            cell.metadata.setdefault("lelib", {})[FACTS_KEY] = {"arm": self._variant.arm_id, "items": facts}
         outs = []
         if good:
             outs.append(nbformat.v4.new_output("stream", name="stdout", text="\n".join(good) + "\n"))
@@ -106,7 +131,8 @@ class VerifyAnswers(NbGraderPreprocessor):
                     return False, f"{name}: no answer — {why} (run its answer cell; did it raise an error?)"
                 return False, f"{name}: no answer — the test stopped with {why}"
             return False, f"{name}: no answer was received (the test cell did not run as written)."
-        key = (name, json.dumps(payload, sort_keys=True))
+        arm = None if self._variant is None else self._variant.arm_id
+        key = (arm, name, json.dumps(payload, sort_keys=True))
         if key in self._verdicts:
             return self._verdicts[key]
         ok, text, final = self._check(name, payload)
@@ -121,7 +147,8 @@ class VerifyAnswers(NbGraderPreprocessor):
             return False, f"{name}: the answer could not be read ({str(e).removeprefix('answer: ')}).", True
         try:
             with time_limit(self.time_limit):
-                res = checker.check(name, value)
+                ex = grading_exercise(name, self._assignment, self._variant)
+                res = checker.check(name, value) if ex is None else ex.check(value)
         except Timeout:
             return (False, f"{name}: the answer could not be checked within {self.time_limit:g} s "
                            "(too complicated).", False)
@@ -129,3 +156,15 @@ class VerifyAnswers(NbGraderPreprocessor):
             self.log.warning("checking %s failed: %s: %s", name, type(e).__name__, e)
             return False, f"{name}: the answer could not be checked ({type(e).__name__}).", False
         return res.ok, res.message, True
+
+    def _facts(self, name, payload):
+        """The integrity report's facts of one answer (None: no variant, or unreadable)."""
+        if self._variant is None or payload is None:
+            return None
+        try:
+            value = answers.decode(payload)
+            with time_limit(self.time_limit):
+                return facts_of(name, value, self._assignment, self._variant)
+        except Exception as e:                    # noqa: BLE001 - a flag is never worth a score
+            self.log.warning("integrity facts of %s: %s: %s", name, type(e).__name__, e)
+            return None
