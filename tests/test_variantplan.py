@@ -156,3 +156,25 @@ def test_generate_assignment_writes_the_release_table(course):
     assert r.returncode == 0, r.stderr[-2000:]
     t = json.loads((course / "release" / "ps4-drive-forces" / "lelib-variants.json").read_text())
     assert t["variants"] is False and t["assessed"] is True and t["arms"] == {}
+
+
+def test_lelib_grade_refuses_a_release_without_the_table_or_with_another(course, tmp_path):
+    from nbgrader.api import Gradebook
+    a = "ps3-coefficients"
+    with Gradebook(f"sqlite:///{course / 'gradebook.db'}") as gb:
+        gb.add_assignment(a)
+    (course / "submitted" / "alice" / a).mkdir(parents=True)
+    # the release handed out no table: its students saw no arm of their own
+    (course / "release" / a).mkdir(parents=True)
+    r = _lelib("grade", a, "--course-dir", str(course), "--workers", "1")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "lelib-variants.json is missing" in r.stderr and "generate_assignment" in r.stderr
+    # a table made under another secret gives alice another arm than the grader will check
+    other = CourseVariants("lelib", "another secret of the course 0123", {a: True})
+    assert other.variant(a, "alice").arm_id != variantplan.load_plan(course).variant(a, "alice").arm_id
+    from lelib.teach.variants import build_table
+    build_table(other, a, CLASS).write(course / "release" / a)
+    r = _lelib("grade", a, "--course-dir", str(course), "--workers", "1")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "gives alice another arm than the course secret" in r.stderr
+    assert not (course / "autograded").exists()          # nothing was graded
