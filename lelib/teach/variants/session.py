@@ -205,11 +205,11 @@ class StudentArm:
     def _repr_markdown_(self):
         return self.text()
 
-    def show(self):
-        """Display the text and the figure."""
+    def show(self, figure=True):
+        """Display the text and (unless ``figure`` is False) the figure."""
         from IPython.display import Markdown, display
         display(Markdown(self.text()))
-        fig = self.figure()
+        fig = self.figure() if figure else None
         if fig is not None:
             import matplotlib.pyplot as plt
             display(fig)
@@ -231,12 +231,15 @@ def my_arm(assignment, *, table=None, student=None, variant=None, show=True) -> 
     """
     if os.environ.get("LELIB_GRADING") == "1":
         # in a grading kernel the verdicts are computed outside: an unreadable (edited) table
-        # must not stop the notebook
+        # must not stop the notebook; the feedback shows the arm's text (no figure: cheaper)
         try:
-            return _my_arm(assignment, table, student, variant)
+            arm = _my_arm(assignment, table, student, variant)
         except Exception as e:                      # noqa: BLE001 - reported, never fatal here
             print(f"(your arm could not be shown: {e})")
             return StudentArm(use(assignment, None, note=str(e)))
+        if show:
+            arm.show(figure=False)
+        return arm
     arm = _my_arm(assignment, table, student, variant)
     if show:
         try:
