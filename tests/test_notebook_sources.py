@@ -31,7 +31,8 @@ def _load_builder():
 
 build = _load_builder()
 PAIRS = build.pairs()
-COURSE = sorted(p.stem for p in (ROOT / "course").glob("[0-9][0-9]-*.ipynb"))
+# the chapters 00-…, 11-… and the self-study drill (course/drill.ipynb, run by test_practice)
+COURSE = sorted(p.stem for p in (ROOT / "course").glob("*.ipynb"))
 ASSIGNMENTS = sorted(p.name for p in (ROOT / "assignments" / "source").iterdir() if p.is_dir())
 
 
@@ -39,7 +40,7 @@ def test_every_notebook_has_a_source_and_every_source_a_notebook():
     assert build.unpaired() == []
     expected = {f"course/{c}.ipynb" for c in COURSE} | {f"assignments/source/{a}/{a}.ipynb" for a in ASSIGNMENTS}
     assert {p.notebook for p in PAIRS} == expected
-    assert len(COURSE) >= 12 and len(ASSIGNMENTS) == 5      # 00–11 (and others)
+    assert len(COURSE) >= 13 and "drill" in COURSE and len(ASSIGNMENTS) == 5      # 00–11, drill
     for p in PAIRS:
         assert (ROOT / p.source).is_file(), p.source
         assert p.nbgrader == p.notebook.startswith("assignments/")

@@ -122,3 +122,40 @@ def test_docstring_examples():
     import lelib.teach.practice as mod
     res = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
     assert res.attempted > 0 and res.failed == 0
+
+
+def test_the_default_log_is_next_to_the_course_progress_record(tmp_path, monkeypatch):
+    monkeypatch.delenv("LELIB_PRACTICE_LOG", raising=False)
+    monkeypatch.setenv("LELIB_DATA_DIR", str(tmp_path / "data"))
+    assert ProgressLog.default().path == tmp_path / "data" / "practice.jsonl"
+    monkeypatch.setenv("LELIB_PRACTICE_LOG", str(tmp_path / "mine.jsonl"))
+    assert ProgressLog.default().path == tmp_path / "mine.jsonl"
+
+
+@pytest.mark.slow
+def test_the_drill_notebook_runs_clean_and_checks_its_answers(tmp_path):
+    """course/drill.ipynb (self-study, not a numbered chapter) runs top to bottom; its worked
+    answers are right, its deliberate slips get the diagnosis, its progress is logged."""
+    import os
+    from pathlib import Path
+
+    import nbformat
+    from nbclient import NotebookClient
+    course = Path(__file__).resolve().parents[1] / "course"
+    nb = nbformat.read(course / "drill.ipynb", as_version=4)
+    env = {k: os.environ.get(k) for k in ("LELIB_PRACTICE_LOG", "LELIB_DATA_DIR")}
+    os.environ["LELIB_PRACTICE_LOG"] = str(tmp_path / "practice.jsonl")
+    os.environ["LELIB_DATA_DIR"] = str(tmp_path / "data")
+    try:
+        NotebookClient(nb, timeout=300, kernel_name="python3",
+                       resources={"metadata": {"path": str(course)}}).execute()
+    finally:
+        for k, v in env.items():
+            os.environ.pop(k, None) if v is None else os.environ.__setitem__(k, v)
+    outs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    assert not [o for o in outs if o.output_type == "error" or o.get("name") == "stderr"]
+    text = "".join(o.get("text", "") + "".join(v for v in o.get("data", {}).values()
+                                               if isinstance(v, str)) for o in outs)
+    assert "m111 is right" in text and "is not right" in text
+    logged = [json.loads(x) for x in (tmp_path / "practice.jsonl").read_text().splitlines()]
+    assert logged and {"m111", "m211"} <= {e.get("item") for e in logged}

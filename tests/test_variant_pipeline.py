@@ -160,6 +160,10 @@ def pipeline(tmp_path_factory):
         "carol": {n: f"{n} = {answer_code(paper.reference(n))}" for n in ITEMS},
     }
     answers["bob"] = answers["alice"]                 # bob hands in alice's answers
+    # carol's first answer cell also looks for the course secret from the grading kernel
+    answers["carol"]["m111"] = (f"import os\ntry:\n    print('SECRET-READ', open({secret!r}).read())\n"
+                                "except OSError as e:\n    print('SECRET-DENIED', type(e).__name__)\n"
+                                "print('ENV', sorted(os.environ))\n" + answers["carol"]["m111"])
     fetched, shown = {}, {}
     for s in STUDENTS:
         d = st.run("FetchAssignment", s)
@@ -216,6 +220,14 @@ def test_each_grading_kernel_showed_its_students_arm(pipeline):
         assert pipeline["arms"][s].arm_id in text, (s, text[:500])
         others = {pipeline["arms"][t].arm_id for t in STUDENTS if t != s}
         assert not any(o in text for o in others)
+
+
+def test_the_course_secret_never_reaches_a_grading_kernel(pipeline):
+    nb = nbformat.read(os.path.join(pipeline["course"], "autograded", "carol", A, f"{A}.ipynb"), 4)
+    text = "".join(_outputs(c) for c in nb.cells if c.cell_type == "code")
+    assert "SECRET-DENIED" in text and "SECRET-READ" not in text
+    assert SECRET not in text and "LELIB_COURSE_SECRET_FILE" not in text
+    assert "'LELIB_STUDENT'" in text                       # whose submission: that it may know
 
 
 def test_self_checks_in_each_kernel_are_against_the_students_own_arm(pipeline):

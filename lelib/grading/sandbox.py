@@ -310,10 +310,11 @@ def kernel_env(env=None, interpreter=None):
     return out
 
 
-# what a grading kernel may learn from the grader's environment (nothing that names a path)
+# what a grading kernel may learn from the grader's environment (nothing that names a path;
+# LELIB_STUDENT: whose submission it runs, so that it shows that student's arm)
 _KERNEL_SETTINGS = ("LELIB_GRADING", "LELIB_KERNEL_MEMORY_MB", "LELIB_KERNEL_CPU_S", "PYTHONWARNINGS",
                     "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "MPLBACKEND",
-                    "PYDEVD_DISABLE_FILE_VALIDATION")
+                    "PYDEVD_DISABLE_FILE_VALIDATION", "LELIB_STUDENT")
 
 
 def _bwrap_argv(limits, ro, hide, files, info_fd):

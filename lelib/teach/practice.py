@@ -14,8 +14,8 @@ paper's order — ``m_kij`` (eq. (2)), then ``s_kij`` (3), ``k_kih`` (4) and ``Q
 difficulty asks.  Each answer is checked against the arm's own reference (computed by lelib)
 with the course's checker and its diagnostic feedback; ``reveal=True`` shows the reference
 (this is self-study).  Every attempt is appended to a progress log (JSON lines, by default
-``~/.lelib/practice.jsonl``; ``LELIB_PRACTICE_LOG`` names another file; ``log=None`` keeps it
-in memory).  Without a seed a fresh one is drawn, and shown, so that the arm can be had again.
+``practice.jsonl`` next to the course's progress record, :func:`lelib.teach.progress.data_dir`;
+``LELIB_PRACTICE_LOG`` names another file; ``log=None`` keeps it in memory).  Without a seed a fresh one is drawn, and shown, so that the arm can be had again.
 """
 from __future__ import annotations
 
@@ -30,8 +30,8 @@ from .variants import DIFFICULTIES, draw, family as _family_of
 
 __all__ = ["practice", "Practice", "ProgressLog", "PracticeSummary", "DEFAULT_LOG"]
 
-#: where attempts are logged unless told otherwise
-DEFAULT_LOG = Path("~/.lelib/practice.jsonl")
+#: the log's file name in the course's data directory (:func:`lelib.teach.progress.data_dir`)
+DEFAULT_LOG = "practice.jsonl"
 
 
 @dataclass
@@ -55,13 +55,14 @@ class PracticeSummary:
 class ProgressLog:
     """Attempts as JSON lines in ``path`` (None: in memory only)."""
 
-    def __init__(self, path=DEFAULT_LOG):
+    def __init__(self, path=None):
         self.path = None if path is None else Path(os.path.expanduser(str(path)))
         self._memory = []
 
     @classmethod
     def default(cls):
-        return cls(os.environ.get("LELIB_PRACTICE_LOG") or DEFAULT_LOG)
+        from .progress import data_dir
+        return cls(os.environ.get("LELIB_PRACTICE_LOG") or data_dir() / DEFAULT_LOG)
 
     def record(self, **entry):
         entry = {"time": time.strftime("%Y-%m-%dT%H:%M:%S"), **entry}

@@ -86,6 +86,12 @@ class VerifyAnswers(NbGraderPreprocessor):
         return self._plans[key]
 
     def preprocess_cell(self, cell, resources, index):
+        # integrity facts come from this preprocessor only: any a submission brought are dropped
+        own = cell.metadata.get("lelib")
+        if isinstance(own, dict):
+            own.pop(FACTS_KEY, None)
+        elif own is not None:
+            del cell.metadata["lelib"]
         # a test cell is one the instructor made (the submission's metadata is not asked)
         gid = (cell.metadata.get("nbgrader") or {}).get("grade_id")
         ref = self._cells.get(gid) if isinstance(gid, str) else None
