@@ -39,8 +39,9 @@ class SafeExecute(Execute):
 
     async def async_start_new_kernel(self, **kwargs):
         student = ((self.resources or {}).get("nbgrader") or {}).get("student")
-        if student and "env" not in kwargs:             # restarts reuse the same launch arguments
-            kwargs["env"] = dict(os.environ, LELIB_STUDENT=str(student))
+        if student:                                     # restarts reuse the same launch arguments
+            # on top of the environment nbconvert may already pass (JPY_SESSION_NAME)
+            kwargs["env"] = dict(kwargs.get("env") or os.environ, LELIB_STUDENT=str(student))
         return await super().async_start_new_kernel(**kwargs)
 
     start_new_kernel = run_sync(async_start_new_kernel)
