@@ -316,7 +316,8 @@ def batch(tmp_path_factory):
     except BlockingIOError:
         pass
     listener.close()
-    produced = {"gradebook.db", "autograded", "feedback", "grades.csv", "grades-cells.csv", "gradebook-backups"}
+    produced = {"gradebook.db", "autograded", "feedback", "grades.csv", "grades-cells.csv", "gradebook-backups",
+                f"integrity-{A}.csv", f"integrity-{A}.html"}
     after = {"course": _tree(course, skip=tuple(produced)), "python": _python_files()}
     from nbgrader.api import Gradebook
     with Gradebook(f"sqlite:///{course}/gradebook.db") as gb:
