@@ -223,6 +223,7 @@ def test_each_grading_kernel_showed_its_students_arm(pipeline):
 
 
 def test_the_course_secret_never_reaches_a_grading_kernel(pipeline):
+    assert "each in its own sandbox" in pipeline["graded"].stdout
     nb = nbformat.read(os.path.join(pipeline["course"], "autograded", "carol", A, f"{A}.ipynb"), 4)
     text = "".join(_outputs(c) for c in nb.cells if c.cell_type == "code")
     assert "SECRET-DENIED" in text and "SECRET-READ" not in text
