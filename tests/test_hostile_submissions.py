@@ -317,7 +317,7 @@ def batch(tmp_path_factory):
         pass
     listener.close()
     produced = {"gradebook.db", "autograded", "feedback", "grades.csv", "grades-cells.csv", "gradebook-backups",
-                f"integrity-{A}.csv", f"integrity-{A}.html"}
+                f"grades-{A}.csv", f"integrity-{A}.csv", f"integrity-{A}.html"}
     after = {"course": _tree(course, skip=tuple(produced)), "python": _python_files()}
     from nbgrader.api import Gradebook
     with Gradebook(f"sqlite:///{course}/gradebook.db") as gb:
