@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 PORT   ?= 8888
 
-.PHONY: lab instructor-lab test install install-test notebooks reproduce bench solutions clean hub hub-stop hub-env
+.PHONY: lab instructor-lab test install install-test notebooks reproduce bench solutions messages clean hub hub-stop hub-env
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -24,16 +24,21 @@ install-test: $(VENV)/.installed-test
 
 ALLOW_ROOT := $(if $(filter 0,$(shell id -u)),--allow-root)
 SELFSTUDY  := $(CURDIR)/etc/self-study
+# `make lab LANG=ru` (or LANG=ru_RU.UTF-8 in the environment): the Russian edition (course/ru/), the
+# lab's menus in Russian (etc/lab-ru/README.md) and lelib's messages in Russian.
+RU         := $(filter ru%,$(LANG))
+LAB_START  := course/$(if $(RU),ru/)00-start-here.ipynb
+LAB_ARGS   := $(if $(RU),--LabApp.app_settings_dir=$(CURDIR)/etc/lab-ru)
 
 # Self-study: the repository is the lab's root (course/, solutions/, docs/method.md), and
 # etc/self-study comes first on the Jupyter config path for this launch only: no nbgrader UI
 # (menu, Validate, Create Assignment), no news pop-up, no update check.
 lab: install
-	JUPYTER_CONFIG_PATH=$(SELFSTUDY)$(if $(JUPYTER_CONFIG_PATH),:$(JUPYTER_CONFIG_PATH)) $(abspath $(BIN))/jupyter lab --ServerApp.root_dir=$(CURDIR) --LabApp.default_url=/lab/tree/course/00-start-here.ipynb --port=$(PORT) $(ALLOW_ROOT)
+	$(if $(RU),LELIB_LANG=ru) JUPYTER_CONFIG_PATH=$(SELFSTUDY)$(if $(JUPYTER_CONFIG_PATH),:$(JUPYTER_CONFIG_PATH)) $(abspath $(BIN))/jupyter lab --ServerApp.root_dir=$(CURDIR) --LabApp.default_url=/lab/tree/$(LAB_START) --port=$(PORT) $(LAB_ARGS) $(ALLOW_ROOT)
 
 # The instructor's lab: nbgrader's UI on the course directory assignments/.
 instructor-lab: install
-	cd assignments && $(abspath $(BIN))/jupyter lab --port=$(PORT) $(ALLOW_ROOT)
+	cd assignments && $(abspath $(BIN))/jupyter lab --port=$(PORT) $(LAB_ARGS) $(ALLOW_ROOT)
 
 test: install-test hub-env
 	$(BIN)/python -m pytest
@@ -89,6 +94,14 @@ hub: hub-env
 
 hub-stop:
 	$(HUB_ENV)/bin/python deploy/hub/hubctl.py stop
+
+# The message catalogs (lelib/locale/<lang>/LC_MESSAGES/lelib.po, .mo): every _("...") of lelib
+# extracted, the .po updated (new messages untranslated: tests/test_i18n.py names them), the .mo compiled.
+messages: install-test
+	mkdir -p build
+	$(BIN)/pybabel extract --no-location --sort-output --project=lelib -o build/lelib.pot lelib
+	$(BIN)/pybabel update -i build/lelib.pot -d lelib/locale -D lelib --width=100 --ignore-obsolete -N
+	$(BIN)/pybabel compile -d lelib/locale -D lelib --statistics
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache

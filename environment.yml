@@ -32,5 +32,7 @@ dependencies:
   - hypothesis>=6.90
   - playwright>=1.40
   - tomli>=2.0
+  - babel>=2.12
   - pip:
       - django-static-mathjax>=3.2.2     # MathJax 3 for offline feedback (course)
+      - jupyterlab-language-pack-ru-RU>=4.0    # course: JupyterLab in Russian (PyPI only)

@@ -24,6 +24,7 @@ import warnings
 import numpy as np
 
 from .expressions import parse_number
+from .i18n import N_, _
 from .notation import coefficient_name, pairs, parse_name
 
 __all__ = ["main", "UsageError"]
@@ -44,7 +45,7 @@ class _Parser(argparse.ArgumentParser):
         for opt in _VECTOR_OPTIONS:
             if message == f"argument {opt}: expected at least one argument":
                 message += f"; {_VECTOR_HINT.format(opt=opt)}"
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2, _("{prog}: error: {message}").format(prog=self.prog, message=message) + "\n")
 
 
 def _is_option(token):
@@ -81,17 +82,17 @@ def _model(spec, sets=(), tip=None):
         warnings.simplefilter("always")
         m = load_model(spec, tip=tip)
     for w in caught:
-        print(f"lelib: warning: {w.message}", file=sys.stderr)
+        print(_("lelib: warning: {message}").format(message=w.message), file=sys.stderr)
     if sets:
         vals = {}
         for s in sets:
             if "=" not in s:
-                raise UsageError(f"--set {s!r}: expected NAME=VALUE, e.g. --set m3=2.5")
+                raise UsageError(_("--set {value}: expected NAME=VALUE, e.g. --set m3=2.5").format(value=repr(s)))
             k, v = s.split("=", 1)
             try:
                 vals[k.strip()] = parse_number(v, where=f"--set {k.strip()}")   # exact, never eval
             except ValueError as e:
-                raise UsageError(f"{e} (--set NAME=VALUE with a number, e.g. --set m3=2.5)") from None
+                raise UsageError(_("{error} (--set NAME=VALUE with a number, e.g. --set m3=2.5)").format(error=e)) from None
         m = m.subs(vals)
     return m
 
@@ -126,11 +127,11 @@ def cmd_coefficients(args):
         return 0
     # the same (cached) per-link matrices that coefficients() listed
     zp = from_matrices(m.kinds, dynamics.M_links(m), dynamics.S_links(m), dynamics.K_links(m))
-    print(f"# {m.name}: every non-zero coefficient (1-based: m_kij, s_kij, k_kih per link; "
-          "totals; gravity)")
+    print("# " + _("{model}: every non-zero coefficient (1-based: m_kij, s_kij, k_kih per link; "
+                   "totals; gravity)").format(model=m.name))
     pr = ", ".join(f"h={h}:({l},{t})" for h, (l, t) in enumerate(pairs(m.n), 1))
     if pr:
-        print(f"# K columns: {pr}")
+        print("# " + _("K columns: {pairs}").format(pairs=pr))
     print(f"# zero patterns: {NONZERO} non-zero, {ZERO} zero.  An entry vanishes by section 2 (an index "
           "above k),\n#   by an identity of every arm (s_kii = 0, k_ki(l,i) = 0 for l < i), by a "
           "prismatic joint j\n#   (s_kij = 0, k_ki(j,t) = 0) or by this arm's geometry and masses "
@@ -182,7 +183,7 @@ def cmd_evaluate(args):
         try:
             m = m.numeric()
         except ValueError as e:
-            raise UsageError(f"{e} (use --set NAME=VALUE)") from None
+            raise UsageError(_("{error} (use --set NAME=VALUE)").format(error=e)) from None
     q = _floats(args.q, "--q", m.n)
     qd = _floats(args.qd, "--qd", m.n)
     qdd = _floats(args.qdd, "--qdd", m.n)
@@ -194,7 +195,8 @@ def cmd_evaluate(args):
         print(json.dumps({k: np.asarray(v).tolist() for k, v in out.items()}, indent=2))
         return 0
     np.set_printoptions(precision=6, suppress=True, linewidth=120)
-    print(f"# {m.name} at q = {q.tolist()}, qd = {qd.tolist()}, qdd = {qdd.tolist()}")
+    print("# " + _("{model} at q = {q}, qd = {qd}, qdd = {qdd}").format(model=m.name, q=q.tolist(), qd=qd.tolist(),
+                                                                       qdd=qdd.tolist()))
     for k, v in out.items():
         print(f"{k} =\n{np.asarray(v)}")
     return 0
@@ -203,18 +205,18 @@ def cmd_evaluate(args):
 def cmd_export(args):
     from .urdf import to_urdf
     if not args.urdf:
-        raise UsageError("choose a format: --urdf")
+        raise UsageError(_("choose a format: --urdf"))
     m = _model(args.model, args.set, args.tip)
     if not m.is_numeric:
         try:
             m = m.numeric()
         except ValueError as e:
-            raise UsageError(f"{e} (use --set NAME=VALUE)") from None
+            raise UsageError(_("{error} (use --set NAME=VALUE)").format(error=e)) from None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         text = to_urdf(m)
     for w in caught:
-        print(f"lelib export: warning: {w.message}", file=sys.stderr)
+        print(_("lelib export: warning: {message}").format(message=w.message), file=sys.stderr)
     if args.output:
         with open(args.output, "w", encoding="utf-8") as fh:
             fh.write(text)
@@ -232,47 +234,47 @@ def cmd_models(args):
     return 0
 
 
-_TIP_HELP = "a URDF model's last link (default: the end of its longest chain)"
+_TIP_HELP = N_("a URDF model's last link (default: the end of its longest chain)")
 
 
 def build_parser():
-    p = _Parser(prog="lelib", description="Lagrange–Euler analysis of inertial forces (Krakhmalev, 2012)")
+    p = _Parser(prog="lelib", description=_("Lagrange–Euler analysis of inertial forces (Krakhmalev, 2012)"))
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    c = sub.add_parser("coefficients", help="every non-zero coefficient of a model, in the paper's notation")
-    c.add_argument("model", help="built-in model name, model file or URDF file")
-    c.add_argument("--json", action="store_true", help="one JSON object: name -> sympy string")
+    c = sub.add_parser("coefficients", help=_("every non-zero coefficient of a model, in the paper's notation"))
+    c.add_argument("model", help=_("built-in model name, model file or URDF file"))
+    c.add_argument("--json", action="store_true", help=_("one JSON object: name -> sympy string"))
     c.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="give a parameter a value (repeatable)")
-    c.add_argument("--tip", metavar="LINK", help=_TIP_HELP)
+                   help=_("give a parameter a value (repeatable)"))
+    c.add_argument("--tip", metavar="LINK", help=_(_TIP_HELP))
     c.set_defaults(func=cmd_coefficients)
 
-    e = sub.add_parser("evaluate", help="M, S, K, C, QG, QD, QM, QS, QK at one configuration",
+    e = sub.add_parser("evaluate", help=_("M, S, K, C, QG, QD, QM, QS, QK at one configuration"),
                        description="Evaluate the terms of eq. (1) and the kinetostatic split (7) at "
                                    "one configuration.  Give each vector as n numbers separated by "
                                    "spaces or commas; a list may begin with a minus sign: "
                                    "--q -0.5,0.2,0.1 or --q -0.5 0.2 0.1.")
-    e.add_argument("model", help="built-in model name, model file or URDF file")
+    e.add_argument("model", help=_("built-in model name, model file or URDF file"))
     e.add_argument("--q", nargs="+", required=True, metavar="Q",
-                   help="joint values q_1 … q_n (rad for revolute, m for prismatic joints)")
-    e.add_argument("--qd", nargs="+", metavar="QD", help="joint velocities (default 0)")
-    e.add_argument("--qdd", nargs="+", metavar="QDD", help="joint accelerations (default 0)")
+                   help=_("joint values q_1 … q_n (rad for revolute, m for prismatic joints)"))
+    e.add_argument("--qd", nargs="+", metavar="QD", help=_("joint velocities (default 0)"))
+    e.add_argument("--qdd", nargs="+", metavar="QDD", help=_("joint accelerations (default 0)"))
     e.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="give a parameter a value (repeatable; the others take their defaults)")
-    e.add_argument("--json", action="store_true", help="one JSON object: name -> nested lists")
-    e.add_argument("--tip", metavar="LINK", help=_TIP_HELP)
+                   help=_("give a parameter a value (repeatable; the others take their defaults)"))
+    e.add_argument("--json", action="store_true", help=_("one JSON object: name -> nested lists"))
+    e.add_argument("--tip", metavar="LINK", help=_(_TIP_HELP))
     e.set_defaults(func=cmd_evaluate)
 
-    x = sub.add_parser("export", help="write a numeric model as URDF")
-    x.add_argument("model", help="built-in model name, model file or URDF file")
-    x.add_argument("--urdf", action="store_true", help="write URDF (the format to export)")
-    x.add_argument("-o", "--output", metavar="FILE", help="write to FILE (default: stdout)")
+    x = sub.add_parser("export", help=_("write a numeric model as URDF"))
+    x.add_argument("model", help=_("built-in model name, model file or URDF file"))
+    x.add_argument("--urdf", action="store_true", help=_("write URDF (the format to export)"))
+    x.add_argument("-o", "--output", metavar="FILE", help=_("write to FILE (default: stdout)"))
     x.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="give a parameter a value (repeatable; the others take their defaults)")
-    x.add_argument("--tip", metavar="LINK", help=_TIP_HELP)
+                   help=_("give a parameter a value (repeatable; the others take their defaults)"))
+    x.add_argument("--tip", metavar="LINK", help=_(_TIP_HELP))
     x.set_defaults(func=cmd_export)
 
-    ml = sub.add_parser("models", help="list the built-in models")
+    ml = sub.add_parser("models", help=_("list the built-in models"))
     ml.set_defaults(func=cmd_models)
 
     # modules that contribute subcommands: each has register(subparsers) -> None
@@ -297,7 +299,7 @@ def main(argv=None):
         msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         if isinstance(e, KeyError):
             msg = msg.strip("'\"")
-        print(f"lelib {args.command}: error: {msg}", file=sys.stderr)
+        print(_("lelib {command}: error: {message}").format(command=args.command, message=msg), file=sys.stderr)
         return 2
 
 

@@ -29,6 +29,8 @@ from __future__ import annotations
 
 import math
 
+from .i18n import N_
+
 __all__ = ["SYMBOLS", "PARAMETERS", "LINE_START", "LINE_END", "DURATION", "PROFILE",
            "ACCEL_FRACTION", "SAMPLES", "BRANCH", "SURFACE_BOX", "SURFACE_Q1", "SURFACE_RESOLUTION",
            "SURFACE_COEFFICIENTS", "ABLATIONS", "FIGURES", "NEWTON_START", "EXPLORER_RANGES"]
@@ -68,21 +70,21 @@ ABLATIONS = {
 #: Figs. 4–15: what each shows
 FIGURES = {
     4: dict(kind="coefficients", names=["m11", "m211", "m311"],
-            title="Fig. 4. Inertia coefficients m11 = m111 + m211 + m311, m211, m311"),
+            title=N_("Fig. 4. Inertia coefficients m11 = m111 + m211 + m311, m211, m311")),
     5: dict(kind="coefficients", names=["s21", "s221", "s321"],
-            title="Fig. 5. Centrifugal coefficient s21 = s221 + s321 and its parts"),
+            title=N_("Fig. 5. Centrifugal coefficient s21 = s221 + s321 and its parts")),
     6: dict(kind="coefficients", names=["s23", "s31"],
-            title="Fig. 6. Centrifugal coefficients s23 = s323, s31 = s331"),
+            title=N_("Fig. 6. Centrifugal coefficients s23 = s323, s31 = s331")),
     7: dict(kind="coefficients", names=["k11", "k211", "k311"],
-            title="Fig. 7. Coriolis coefficient k11 = k211 + k311 and its parts"),
-    8: dict(kind="coefficients", names=["k12"], title="Fig. 8. Coriolis coefficient k12 = k312"),
-    9: dict(kind="drive", drive=1, title="Fig. 9. Drive force Q_D1 on the acceleration phase: full (D1) and ablations"),
-    10: dict(kind="drive", drive=2, title="Fig. 10. Drive force Q_D2 on the acceleration phase: full (D2) and ablations"),
-    11: dict(kind="drive", drive=3, title="Fig. 11. Drive force Q_D3 on the acceleration phase: full (D3) and ablations"),
-    12: dict(kind="surface", name="m311", title="Fig. 12. Inertia coefficient m311(q2, q3)"),
-    13: dict(kind="surface", name="m11", title="Fig. 13. Inertia coefficient m11(q2, q3) = m111 + m211 + m311"),
-    14: dict(kind="surface", name="s31", title="Fig. 14. Centrifugal coefficient s31(q2, q3) = s331"),
-    15: dict(kind="surface", name="k12", title="Fig. 15. Coriolis coefficient k12(q2, q3) = k312"),
+            title=N_("Fig. 7. Coriolis coefficient k11 = k211 + k311 and its parts")),
+    8: dict(kind="coefficients", names=["k12"], title=N_("Fig. 8. Coriolis coefficient k12 = k312")),
+    9: dict(kind="drive", drive=1, title=N_("Fig. 9. Drive force Q_D1 on the acceleration phase: full (D1) and ablations")),
+    10: dict(kind="drive", drive=2, title=N_("Fig. 10. Drive force Q_D2 on the acceleration phase: full (D2) and ablations")),
+    11: dict(kind="drive", drive=3, title=N_("Fig. 11. Drive force Q_D3 on the acceleration phase: full (D3) and ablations")),
+    12: dict(kind="surface", name="m311", title=N_("Fig. 12. Inertia coefficient m311(q2, q3)")),
+    13: dict(kind="surface", name="m11", title=N_("Fig. 13. Inertia coefficient m11(q2, q3) = m111 + m211 + m311")),
+    14: dict(kind="surface", name="s31", title=N_("Fig. 14. Centrifugal coefficient s31(q2, q3) = s331")),
+    15: dict(kind="surface", name="k12", title=N_("Fig. 15. Coriolis coefficient k12(q2, q3) = k312")),
 }
 
 #: where the Newton step of the extremum exercise starts, (q2, q3) with q1 = 0

@@ -45,6 +45,7 @@ import numpy as np
 import sympy as sp
 
 from .. import dynamics, paper
+from ..i18n import N_, _, unit as unit_text
 from ..paper import ABLATIONS
 from ..analysis.ablation import EFFECT_NAMES, force_unit, influence, paper_ablations, pick
 from ..models import load_model
@@ -110,7 +111,7 @@ def _choice(field, value, options):
 
 
 def _q_label(model, i):
-    return f"q{i + 1} [{'rad' if model.kinds[i] == 'revolute' else 'm'}]"
+    return f"q{i + 1} [{unit_text('rad' if model.kinds[i] == 'revolute' else 'm')}]"
 
 
 def _slider(desc, lo, hi, value, step=None):
@@ -374,9 +375,9 @@ class PoseExplorer(_Explorer):
         if unknown:
             raise ValueError(f"readout: unknown {sorted(unknown)}; use 'A', 'M', 'S', 'K', 'QG'")
         self.link = w.Dropdown(options=[(f"A_0,{k}", k) for k in range(1, mn.n + 1)], value=mn.n,
-                               description="frame")
-        self.velocities = w.Checkbox(value=velocities, description="∂p/∂q_i arrows")
-        self.triads = w.Checkbox(value=triads, description="frame axes")
+                               description=_("frame"))
+        self.velocities = w.Checkbox(value=velocities, description=_("∂p/∂q_i arrows"))
+        self.triads = w.Checkbox(value=triads, description=_("frame axes"))
         self.table = w.HTML()
         self._setup(self.sliders + [self.link, self.velocities, self.triads], figsize)
         controls = [w.HTML("<b>Joint variables</b>")] + self.sliders + [self.triads, self.velocities]
@@ -409,7 +410,7 @@ class PoseExplorer(_Explorer):
         if self.plane is None:
             ax = self.fig.add_axes((0.0, 0.03, 0.92, 0.92), projection="3d")
             frame_view(ax, lo, hi, zoom=1.05)
-            ax.set_xlabel("x₀ [m]"); ax.set_ylabel("y₀ [m]"); ax.set_zlabel("z₀ [m]")
+            ax.set_xlabel(_("x₀ [m]")); ax.set_ylabel(_("y₀ [m]")); ax.set_zlabel(_("z₀ [m]"))
         else:
             ax = self.fig.add_axes((0.13, 0.1, 0.84, 0.8))
             i, j = self.plane
@@ -429,7 +430,7 @@ class PoseExplorer(_Explorer):
         self.arrows = [self.live.animate(mk()) for _ in range(mn.n)]
         self.arrow_labels = [self.labels.add(f"∂p/∂q{i + 1}", "k") for i in range(mn.n)]
         handles = self.arm.handles + [Line2D([], [], color="k", lw=1.5,
-                                             label="∂p/∂qᵢ: velocity of p per unit q̇ᵢ")]
+                                             label=_("∂p/∂qᵢ: velocity of p per unit q̇ᵢ"))]
         ax.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.8)
         ax.set_title(mn.name, fontsize=10)
 
@@ -507,6 +508,8 @@ _BODY_KINDS = {
     "bar": ("box", [("m", 4.0), ("l", 0.6), ("a", 0.06), ("x", 0.0)], False),
     "sphere": ("sphere", [("m", 1.0), ("R", 0.1)], False),
 }
+#: the body kinds as a legend names them (translated where they are said)
+_BODY_NAMES = (N_("point"), N_("rod"), N_("tube"), N_("cylinder"), N_("bar"), N_("sphere"))
 
 
 def _body(kind, vals, origin, sym=False):
@@ -555,11 +558,11 @@ class BodyExplorer(_Explorer):
     def __init__(self, kind="tube", *, figsize=(5.2, 4.6)):
         w = _widgets()
         self.kind = w.Dropdown(options=list(_BODY_KINDS), value=_choice("kind", kind, _BODY_KINDS),
-                               description="body")
+                               description=_("body"))
         self.origin = w.Dropdown(options=["center", "start", "end"], value="start",
-                                 description="frame at")
+                                 description=_("frame at"))
         self.sliders = {}
-        for kd, (_, ps, _) in _BODY_KINDS.items():
+        for kd, (_kd, ps, _fn) in _BODY_KINDS.items():
             for p, v in ps:
                 if p not in self.sliders:
                     lo, hi = (0.1, 20.0) if p == "m" else ((-0.5, 0.5) if p == "x" else (0.01, 1.0))
@@ -608,25 +611,25 @@ class BodyExplorer(_Explorer):
             self.shape = Poly3DCollection(np.zeros((1, 4, 3)), facecolor="tab:blue", edgecolor="none",
                                           alpha=0.3)
             ax.add_collection3d(self.shape)
-            handles.append(Patch(color="tab:blue", alpha=0.4, label=f"{kind} (true shape)"))
+            handles.append(Patch(color="tab:blue", alpha=0.4, label=_("{kind} (true shape)").format(kind=_(kind))))
         elif kind == "rod":
             self.rod = ax.plot([0, 0], [0, 0], [0, 0], color="tab:blue", lw=3)[0]
-            handles.append(Line2D([], [], color="tab:blue", lw=3, label="rod (true shape)"))
+            handles.append(Line2D([], [], color="tab:blue", lw=3, label=_("rod (true shape)")))
         self.ebox = Poly3DCollection(np.zeros((6, 4, 3)), facecolor="tab:orange", edgecolor="tab:orange",
                                      alpha=0.25, linewidths=0.8)
         ax.add_collection3d(self.ebox)
-        handles.append(Patch(color="tab:orange", alpha=0.4, label="equivalent box (same H)"))
+        handles.append(Patch(color="tab:orange", alpha=0.4, label=_("equivalent box (same H)")))
         self.com = ax.plot([0], [0], [0], "o", color="k", ms=5)[0]
-        handles.append(Line2D([], [], ls="", marker="o", color="k", label="centre of mass"))
+        handles.append(Line2D([], [], ls="", marker="o", color="k", label=_("centre of mass")))
         self.frame = [ax.plot([0, 0], [0, 0], [0, 0], color=c, lw=1.5)[0] for c in "rgb"]
-        handles.append(Line2D([], [], color="r", label="link frame x, y, z (r, g, b)"))
+        handles.append(Line2D([], [], color="r", label=_("link frame x, y, z (r, g, b)")))
         self.live.animate(*[a for a in (self.shape, self.rod, self.ebox, self.com, *self.frame) if a is not None])
         ax.set_box_aspect((1, 1, 1), zoom=1.1)
-        ax.set_xlabel("x [m]"); ax.set_ylabel("y [m]"); ax.set_zlabel("z [m]")
+        ax.set_xlabel(_("x [m]")); ax.set_ylabel(_("y [m]")); ax.set_zlabel(_("z [m]"))
         for a in (ax.xaxis, ax.yaxis, ax.zaxis):
             a.set_major_locator(_locator())
         ax.legend(handles=handles, loc="upper left", fontsize=7)
-        ax.set_title(f"{kind} and its equivalent box", fontsize=10)
+        ax.set_title(_("{kind} and its equivalent box").format(kind=_(kind)), fontsize=10)
         self._half = None
 
     def _show(self):
@@ -678,7 +681,7 @@ class _CoefficientBase(_Explorer):
             parse_name(nm, mn.n)
         if name not in names:
             raise ValueError(f"name: {name!r} is not among the offered coefficients {names}")
-        self.name = w.Dropdown(options=names, value=name, description="coefficient")
+        self.name = w.Dropdown(options=names, value=name, description=_("coefficient"))
         self.expr = w.HTMLMath()
         self.readout = w.HTML()
         self._expressions = {}
@@ -728,7 +731,7 @@ class CoefficientExplorer(_CoefficientBase):
         mn = self._init_model(model, name, params, ranges, names)
         opts = [f"q{i + 1}" for i in range(mn.n)]
         self.variable = w.Dropdown(options=opts, value=_choice("variable", variable, opts),
-                                   description="against")
+                                   description=_("against"))
         self.sliders = self._sliders_for(mn)
         self.samples = samples
         self._setup([self.name, self.variable] + self.sliders + list(self.param_sliders.values()), figsize)
@@ -772,18 +775,19 @@ class CoefficientExplorer(_CoefficientBase):
         ax = self.fig.add_axes((0.14, 0.13, 0.82, 0.78))
         self.ax = ax
         self.line = ax.plot([], [], color="k", lw=2, label=name)[0]
-        self.part_lines = {p: ax.plot([], [], lw=1.2, ls="--", label=f"{p} (link {parse_name(p, mn.n).link})")[0]
+        self.part_lines = {p: ax.plot([], [], lw=1.2, ls="--", label=_("{name} (link {link})").format(name=p, link=parse_name(p, mn.n).link))[0]
                            for p in (self._parts() if len(self._parts()) > 1 else [])}
-        self.here = ax.plot([], [], "o", color="tab:red", label=f"{name} at the sliders' pose")[0]
+        self.here = ax.plot([], [], "o", color="tab:red", label=_("{name} at the sliders' pose").format(name=name))[0]
         self.live.animate(self.line, self.here, *self.part_lines.values())
         ax.set_xlim(*self.ranges[iv])
         ax.set_xlabel(_q_label(mn, iv))
-        ax.set_ylabel(f"{name} [{unit}]")
+        ax.set_ylabel(f"{name} [{unit_text(unit)}]")
         ax.axhline(0, color="0.7", lw=0.8)
         ax.locator_params(axis="y", nbins=5)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
-        ax.set_title(f"{name} against {self.variable.value}, other joints at the slider values", fontsize=10)
+        ax.set_title(_("{name} against {variable}, other joints at the slider values").format(
+            name=name, variable=self.variable.value), fontsize=10)
 
     def _show(self):
         d = self.data
@@ -821,9 +825,9 @@ class SurfaceExplorer(_CoefficientBase):
         w = _widgets()
         mn = self._init_model(model, name, params, ranges, names)
         opts = [f"q{i + 1}" for i in range(mn.n)]
-        self.x = w.Dropdown(options=opts, value=_choice("x", x, opts), description="x axis")
-        self.y = w.Dropdown(options=opts, value=_choice("y", y, opts), description="y axis")
-        self.critical = w.Checkbox(value=critical, description="critical points")
+        self.x = w.Dropdown(options=opts, value=_choice("x", x, opts), description=_("x axis"))
+        self.y = w.Dropdown(options=opts, value=_choice("y", y, opts), description=_("y axis"))
+        self.critical = w.Checkbox(value=critical, description=_("critical points"))
         self.sliders = self._sliders_for(mn)
         self.resolution = resolution
         self._numeric_cache = OrderedDict()
@@ -901,15 +905,15 @@ class SurfaceExplorer(_CoefficientBase):
             handles.append(Line2D([], [], ls="", **st, label=kind))
         self.big = ax.plot([], [], [], "o", ms=8, mfc="none", mec="tab:red", zorder=5)[0]
         self.small = ax.plot([], [], [], "o", ms=8, mfc="none", mec="tab:blue", zorder=5)[0]
-        handles += [Line2D([], [], ls="", marker="o", mfc="none", mec="tab:red", label="largest on the box"),
-                    Line2D([], [], ls="", marker="o", mfc="none", mec="tab:blue", label="smallest on the box")]
+        handles += [Line2D([], [], ls="", marker="o", mfc="none", mec="tab:red", label=_("largest on the box")),
+                    Line2D([], [], ls="", marker="o", mfc="none", mec="tab:blue", label=_("smallest on the box"))]
         self.live.animate(self.surf, self.big, self.small, *[a for m in self.marks.values() for a in m])
         unit = lambda j: "m" if mn.kinds[j] == "prismatic" else "rad"
         ax.set_xlim(*self.ranges[ix]); ax.set_ylim(*self.ranges[iy])
-        ax.set_xlabel(f"q{ix + 1} [{unit(ix)}]")
-        ax.set_ylabel(f"q{iy + 1} [{unit(iy)}]")
+        ax.set_xlabel(f"q{ix + 1} [{unit_text(unit(ix))}]")
+        ax.set_ylabel(f"q{iy + 1} [{unit_text(unit(iy))}]")
         name = self.name.value
-        ax.set_zlabel(f"{tex_name(name)} [{coefficient_unit(name, mn.kinds)}]")
+        ax.set_zlabel(f"{tex_name(name)} [{unit_text(coefficient_unit(name, mn.kinds))}]")
         for a in (ax.xaxis, ax.yaxis, ax.zaxis):
             a.set_major_locator(_locator())
         ax.legend(handles=handles, loc="upper left", fontsize=7)
@@ -1037,7 +1041,7 @@ class _MotionBase(_Explorer):
         if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not 0 < duration < np.inf:
             raise ValueError(f"duration: expected a positive number of seconds, got {duration!r}")
         self.duration = _slider("duration T [s]", 0.3, 6.0, duration)
-        self.profile = w.Dropdown(options=_PROFILES, value=profile, description="time law",
+        self.profile = w.Dropdown(options=_PROFILES, value=profile, description=_("time law"),
                                   layout=w.Layout(width="max-content"))
         self.accel_fraction = _slider("acceleration fraction", 0.1, 0.9, accel_fraction)
         self.numeric = self.model if self.model.is_numeric else self.model.numeric()
@@ -1092,7 +1096,7 @@ class _MotionBase(_Explorer):
         if plane is None:
             ax = self.fig.add_subplot(spec, projection="3d")
             frame_view(ax, lo, hi, zoom=1.1)
-            ax.set_xlabel("x₀ [m]"); ax.set_ylabel("y₀ [m]"); ax.set_zlabel("z₀ [m]")
+            ax.set_xlabel(_("x₀ [m]")); ax.set_ylabel(_("y₀ [m]")); ax.set_zlabel(_("z₀ [m]"))
             axes = (ax.xaxis, ax.yaxis, ax.zaxis)
         else:
             ax = self.fig.add_subplot(spec)
@@ -1189,26 +1193,27 @@ class TrajectoryExplorer(_MotionBase):
         self.path = self.live.animate(plot(color="tab:red", lw=2.5))
         self.path_start = self.live.animate(plot("s", color="tab:red", ms=6))
         ax3.legend(handles=self.arms[-1].handles, loc="upper left", fontsize=7, framealpha=0.8)
-        ax3.set_title("Fig. 2: the point on a straight line (start ■, arm at 5 instants)", fontsize=9)
+        ax3.set_title(_("Fig. 2: the point on a straight line (start ■, arm at 5 instants)"), fontsize=9)
         unit_q = lambda i: "rad" if mn.kinds[i] == "revolute" else "m"
         self.axq = self.fig.add_subplot(gs[0, 1])
         self.qlines, self.qtwin = _joint_axes_pair(self.axq, mn, "q", unit_q)
-        self.axq.set_ylabel("joint angles [rad]")
+        self.axq.set_ylabel(_("joint angles [rad]"))
         if self.qtwin is not None:
-            self.qtwin.set_ylabel("slide [m]")
-        self.axq.set_title("Fig. 3: the joint motions q(t)", fontsize=9)
+            self.qtwin.set_ylabel(_("slide [m]"))
+        self.axq.set_title(_("Fig. 3: the joint motions q(t)"), fontsize=9)
         self.axf = self.fig.add_subplot(gs[1, 1], sharex=self.axq)
         self.flines, self.ftwin = _joint_axes_pair(self.axf, mn, "Q_D", lambda i: force_unit(mn, i + 1))
-        self.axf.set_ylabel("drive torques [N·m]")
+        self.axf.set_ylabel(_("drive torques [N·m]"))
         if self.ftwin is not None:
-            self.ftwin.set_ylabel("drive forces [N]")
-        self.axf.set_xlabel("time t [s]")
-        self.axf.set_title("drive forces Q_D(t) by inverse dynamics", fontsize=9)
+            self.ftwin.set_ylabel(_("drive forces [N]"))
+        self.axf.set_xlabel(_("time t [s]"))
+        self.axf.set_title(_("drive forces Q_D(t) by inverse dynamics"), fontsize=9)
         self.phase_lines = [a.axvline(0, color="0.6", lw=0.8, ls=":") for a in (self.axq, self.axf)]
         # one legend for both panels, outside them (it is not redrawn when their axes change)
         from matplotlib.lines import Line2D
         self.fig.legend(handles=[Line2D([], [], color=f"C{i}", lw=1.8, ls="-" if k == "revolute" else "--",
-                                        label=f"joint {i + 1} ({'rad, N·m' if k == 'revolute' else 'm, N: right axis'})")
+                                        label=_("joint {i} ({units})").format(i=i + 1, units=_("rad, N·m") if k == "revolute"
+                                                                           else _("m, N: right axis")))
                                  for i, k in enumerate(mn.kinds)],
                         loc="upper right", ncol=mn.n, fontsize=7, frameon=False, bbox_to_anchor=(0.99, 1.0))
         self.live.animate(*self.qlines, *self.flines, *self.phase_lines)
@@ -1277,10 +1282,10 @@ class AblationExplorer(_MotionBase):
                  start=None, end=None, samples=121, figsize=(10.0, 6.2)):
         w = _widgets()
         controls = self._init_motion(model, params, duration, start, end, samples)
-        self.phase = w.Dropdown(options=[("acceleration phase (paper)", "acceleration"),
-                                         ("whole motion", "all")], value="acceleration", description="part")
-        self.measure = w.Dropdown(options=[("peak", "peak"), ("RMS", "rms")], value="peak",
-                                  description="share by")
+        self.phase = w.Dropdown(options=[(_("acceleration phase (paper)"), "acceleration"),
+                                         (_("whole motion"), "all")], value="acceleration", description=_("part"))
+        self.measure = w.Dropdown(options=[(_("peak"), "peak"), ("RMS", "rms")], value="peak",
+                                  description=_("share by"))
         self.table = w.HTML()
         self._setup(controls + [self.phase, self.measure], figsize)
         self.widget = w.VBox([
@@ -1335,17 +1340,17 @@ class AblationExplorer(_MotionBase):
                 ln = ax.plot([], [], ls, color=col, lw=lw, label=lab)[0]
                 lines.append((key, ln))
             ax.axhline(0, color="0.7", lw=0.6)
-            ax.set_xlabel("time t [s]", fontsize=8)
-            ax.set_ylabel(f"$Q_{{D{i + 1}}}$ [{force_unit(mn, i + 1)}]", fontsize=8)
+            ax.set_xlabel(_("time t [s]"), fontsize=8)
+            ax.set_ylabel(f"$Q_{{D{i + 1}}}$ [{unit_text(force_unit(mn, i + 1))}]", fontsize=8)
             ax.tick_params(labelsize=7)
             ax.locator_params(nbins=4)
             ax.grid(alpha=0.3)
             if self._paper_arm:
                 zeros = [f"{'*' * (k + 1)}: {', '.join(v['zero'])} = 0" for k, v in
                          enumerate(v for v in ABLATIONS.values() if v["drive"] == i + 1)]
-                ax.set_title(f"drive {i + 1}   " + "   ".join(zeros), fontsize=7)
+                ax.set_title(_("drive {i}").format(i=i + 1) + "   " + "   ".join(zeros), fontsize=7)
             else:
-                ax.set_title(f"drive {i + 1}", fontsize=9)
+                ax.set_title(_("drive {i}").format(i=i + 1), fontsize=9)
             self.drive_axes.append(ax)
             self.curves.append(lines)
             self.live.animate(*[ln for _, ln in lines])
@@ -1359,7 +1364,7 @@ class AblationExplorer(_MotionBase):
                         bbox_to_anchor=(0.5, 0.955))
         ax = self.fig.add_subplot(gs[1, :])
         self.bar_ax = ax
-        ylab = [f"drive {i + 1}" for i in range(n)]
+        ylab = [_("drive {i}").format(i=i + 1) for i in range(n)]
         self.bars, self.bar_texts = {}, {}
         for c, col in zip(self.EFFECTS, _EFFECT_COLORS.values()):
             bc = ax.barh(ylab, np.zeros(n), left=np.zeros(n), color=col, label=EFFECT_NAMES[c])
@@ -1398,10 +1403,12 @@ class AblationExplorer(_MotionBase):
                 txt.set_position((left[y] + v[y] / 2, y))
                 txt.set_text(f"{v[y]:.0f}%" if v[y] >= 6 else "")
             left += v
-        part = "acceleration phase" if "acceleration" in seg.phases and len(seg.phases) == 1 else "whole motion"
-        self.title.set_text(f"Influence of the inertial forces on the drives — {part}, "
-                            f"T = {self.duration.value:.3g} s")
-        label = f"share of each effect in the drive's {d['measure']} [%] (sum of |parts| = 100 %)"
+        part = _("acceleration phase") if "acceleration" in seg.phases and len(seg.phases) == 1 \
+            else _("whole motion")
+        self.title.set_text(_("Influence of the inertial forces on the drives — {part}, T = {duration} s").format(
+            part=part, duration=f"{self.duration.value:.3g}"))
+        label = _("share of each effect in the drive's {measure} [%] (sum of |parts| = 100 %)").format(
+            measure=_(d['measure']))
         if label != self.bar_ax.get_xlabel():
             self.bar_ax.set_xlabel(label)
             redraw.append(self.bar_ax)
@@ -1483,14 +1490,14 @@ class DesignExplorer(_MotionBase):
         self.drive_axes, self.alt_lines = [], []
         for i in range(n):
             ax = self.fig.add_subplot(gs[0, i])
-            ax.plot(b["traj"].t, b["QD"][:, i], color="0.5", ls="--", lw=1.5, label="baseline")
+            ax.plot(b["traj"].t, b["QD"][:, i], color="0.5", ls="--", lw=1.5, label=_("baseline"))
             self.alt_lines.append(self.live.animate(ax.plot([], [], color=f"C{i}", lw=2,
-                                                            label="alternative")[0]))
-            ax.set_xlabel("time t [s]", fontsize=8)
-            ax.set_ylabel(f"Q_D{i + 1} [{force_unit(mn, i + 1)}]", fontsize=8)
+                                                            label=_("alternative"))[0]))
+            ax.set_xlabel(_("time t [s]"), fontsize=8)
+            ax.set_ylabel(f"Q_D{i + 1} [{unit_text(force_unit(mn, i + 1))}]", fontsize=8)
             ax.tick_params(labelsize=7)
             ax.locator_params(nbins=4)
-            ax.set_title(f"drive {i + 1}", fontsize=9)
+            ax.set_title(_("drive {i}").format(i=i + 1), fontsize=9)
             ax.grid(alpha=0.3)
             self.drive_axes.append(ax)
         self.fig.legend(handles=self.drive_axes[0].lines[:1] + self.alt_lines[:1], loc="upper right",
@@ -1505,11 +1512,11 @@ class DesignExplorer(_MotionBase):
                                    for xx in x]
             self.live.animate(*self.bars[key], *self.bar_texts[key])
         ax.axhline(0, color="k", lw=0.8)
-        ax.set_xticks(x, [f"drive {i + 1}" for i in range(n)])
-        ax.set_ylabel("alternative vs baseline [%]")
+        ax.set_xticks(x, [_("drive {i}").format(i=i + 1) for i in range(n)])
+        ax.set_ylabel(_("alternative vs baseline [%]"))
         ax.legend(fontsize=8, ncol=3, loc="upper left")
         ax.grid(axis="y", alpha=0.3)
-        self.fig.suptitle("Alternative against baseline: drive forces along the motion", fontsize=10)
+        self.fig.suptitle(_("Alternative against baseline: drive forces along the motion"), fontsize=10)
 
     def _show(self):
         d = self.data

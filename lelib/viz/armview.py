@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..i18n import _
 from ..kinematics import as_q, frames
 
 __all__ = ["arm_geometry", "equivalent_box", "equivalent_boxes", "draw_arm", "view_box", "view_limits",
@@ -258,7 +259,7 @@ class LabelLayer:
         P = np.atleast_2d(P)
         if P.shape[1] == 3:
             from mpl_toolkits.mplot3d import proj3d
-            x, y, _ = proj3d.proj_transform(P[:, 0], P[:, 1], P[:, 2], self.ax.M)
+            x, y, _z = proj3d.proj_transform(P[:, 0], P[:, 1], P[:, 2], self.ax.M)
             P = np.column_stack([x, y])
         return self.ax.transData.transform(P)
 
@@ -277,7 +278,7 @@ class LabelLayer:
             t.set_ha("left" if u[0] >= -0.3 else "right")
             t.set_va("bottom" if u[1] >= -0.3 else "top")
             pos = a + 6.0 * u
-            for _ in range(12):
+            for _k in range(12):
                 t.set_position(pos)
                 bb = t.get_window_extent(renderer)
                 hit = next((b for b in placed if bb.x0 < b.x1 + pad and b.x0 < bb.x1 + pad
@@ -324,21 +325,21 @@ class ArmArtists:
         line = (lambda **k: ax.plot(nan3[:, 0], nan3[:, 1], nan3[:, 2], **k)[0]) if self.is3d else \
             (lambda **k: ax.plot(nan3[:, 0], nan3[:, 1], **k)[0])
         self.skeleton = line(**kw)
-        self.handles = [Line2D([], [], **kw, label="chain (joints and frame origins)")]
+        self.handles = [Line2D([], [], **kw, label=_("chain (joints and frame origins)"))]
         self.bodies, self.joint_axes, self.triads = [], [], []
         self.labels = labels if labels is not None else (LabelLayer(ax) if label_joints else None)
         self.joint_labels = []
         boxes = equivalent_boxes(model)
         for k in range(n):
             col = color or _COLORS[k % len(_COLORS)]
-            name = model.links[k].name or f"link {k + 1}"
+            name = model.links[k].name or _("link {k}").format(k=k + 1)
             eb = boxes[k]
             if eb is None:
                 self.bodies.append(None)
             elif np.ptp(eb[1], axis=0).max() < 1e-9:            # a point mass
                 self.bodies.append(line(ls="", marker="o", ms=9, color=col))
                 self.handles.append(Line2D([], [], ls="", marker="o", ms=8, color=col,
-                                           label=f"{k + 1}: {name} (point mass)"))
+                                           label=_("{k}: {name} (point mass)").format(k=k + 1, name=name)))
             else:
                 if self.is3d:
                     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
@@ -360,7 +361,7 @@ class ArmArtists:
                 self.joint_labels.append(self.labels.add(f"q{k + 1} ({'R' if rev else 'P'})", col))
         if triads:                      # one line per colour, the frames' axes NaN-separated
             self.triads = [line(color=c, lw=1) for c in ("r", "g", "b")]
-            self.handles.append(Line2D([], [], color="r", lw=1, label="frame axes x, y, z (r, g, b)"))
+            self.handles.append(Line2D([], [], color="r", lw=1, label=_("frame axes x, y, z (r, g, b)")))
         self.geometry = None
 
     @property
@@ -445,7 +446,7 @@ def draw_arm(ax, model, q, *, triads=False, label_joints=True, alpha=0.35, color
     g = arm.update(q)
     if plane is None:
         frame_view(ax, lo, hi)
-        ax.set_xlabel("x₀ [m]"); ax.set_ylabel("y₀ [m]"); ax.set_zlabel("z₀ [m]")
+        ax.set_xlabel(_("x₀ [m]")); ax.set_ylabel(_("y₀ [m]")); ax.set_zlabel(_("z₀ [m]"))
     else:
         frame_view(ax, lo[list(plane)], hi[list(plane)])
         ax.set_xlabel(f"{'xyz'[plane[0]]}₀ [m]"); ax.set_ylabel(f"{'xyz'[plane[1]]}₀ [m]")

@@ -33,10 +33,11 @@ import re
 import numpy as np
 
 from ..analysis.ablation import ablate_many, coefficient_history, force_unit
+from ..i18n import N_, _, unit as unit_text
 from ..paper import ABLATIONS, FIGURES
 from ..notation import coefficient_unit
 
-__all__ = ["KIND_STYLE", "tex_name", "coefficient_figure", "drive_figure", "surface_figure",
+__all__ = ["KIND_STYLE", "KIND_LABEL", "tex_name", "coefficient_figure", "drive_figure", "surface_figure",
            "spec_figure", "paper_figure", "save_figure", "new_figure"]
 
 #: marker style of a critical point by its class (:func:`lelib.analysis.extrema.classify`)
@@ -44,6 +45,9 @@ KIND_STYLE = {"minimum": dict(marker="v", color="tab:blue"),
                "maximum": dict(marker="^", color="tab:red"),
                "saddle": dict(marker="X", color="black"),
                "degenerate": dict(marker=".", color="0.4")}
+#: what a legend calls a critical point of each class
+KIND_LABEL = {"minimum": N_("minimum"), "maximum": N_("maximum"), "saddle": N_("saddle"),
+              "degenerate": N_("degenerate")}
 
 
 def new_figure(*, figsize=(7.0, 4.2), rows=1, projection=None, sharex=True):
@@ -109,12 +113,12 @@ def coefficient_figure(model, traj, names, *, title=None, ax=None):
                 continue
             a.plot(traj.t, hist[nm], styles[k % 4], lw=1.8, label=tex_name(nm))
             k += 1
-        a.set_ylabel(f"coefficient [{u}]")
+        a.set_ylabel(_("coefficient [{unit}]").format(unit=unit_text(u)))
         a.grid(True, alpha=0.3)
         a.legend(loc="best")
-    axes[-1].set_xlabel("time t [s]")
+    axes[-1].set_xlabel(_("time t [s]"))
     _mark_phases(axes, traj)
-    fig.suptitle(title or f"{', '.join(names)} along the motion — {model.name}")
+    fig.suptitle(title or _("{names} along the motion — {model}").format(names=", ".join(names), model=model.name))
     return fig
 
 
@@ -132,7 +136,7 @@ def _mark_phases(axes, traj):
             continue
         for k, ax in enumerate(dict.fromkeys(axes)):
             if b < traj.t[-1]:
-                ax.axvline(b, color="0.6", lw=0.8, ls=":", label="end of acceleration" if k == 0 else None)
+                ax.axvline(b, color="0.6", lw=0.8, ls=":", label=_("end of acceleration") if k == 0 else None)
                 ax.legend(loc="best")
 
 
@@ -167,14 +171,15 @@ def drive_figure(model, traj, drive, *, ablations=None, loads=None, title=None, 
     fig, axes = _axes_list(ax, 1)
     a = axes[0]
     a.plot(traj.t, full, "-", color="black", lw=2.0, label=f"$D_{drive}$ = $Q_{{D{drive}}}$")
-    for k, ((lab, _), y) in enumerate(zip(specs, curves)):
+    for k, ((lab, _zero), y) in enumerate(zip(specs, curves)):
         a.plot(traj.t, y, ["--", "-."][k % 2], lw=1.6, label=lab)
     a.axhline(0, color="0.7", lw=0.6)
-    a.set_xlabel("time t [s]")
-    a.set_ylabel(f"drive force $Q_{{D{drive}}}$ [{force_unit(model, drive)}]")
+    a.set_xlabel(_("time t [s]"))
+    a.set_ylabel(_("drive force {Q} [{unit}]").format(Q=f"$Q_{{D{drive}}}$",
+                                                      unit=unit_text(force_unit(model, drive))))
     a.grid(True, alpha=0.3)
     a.legend(loc="best")
-    fig.suptitle(title or f"Drive {drive}: full force and ablations — {model.name}")
+    fig.suptitle(title or _("Drive {drive}: full force and ablations — {model}").format(drive=drive, model=model.name))
     return fig
 
 
@@ -203,20 +208,20 @@ def surface_figure(model, name, box, *, joints=(2, 3), q_fixed=None, resolution=
     ax.set_zlim(floor, float(Z.max()))
     j1, j2 = joints
     unit = lambda j: "m" if model.kinds[j - 1] == "prismatic" else "rad"
-    ax.set_xlabel(f"$q_{j1}$ [{unit(j1)}]")
-    ax.set_ylabel(f"$q_{j2}$ [{unit(j2)}]")
-    ax.set_zlabel(f"{tex_name(name)} [{_unit(model, name)}]")
+    ax.set_xlabel(f"$q_{j1}$ [{unit_text(unit(j1))}]")
+    ax.set_ylabel(f"$q_{j2}$ [{unit_text(unit(j2))}]")
+    ax.set_zlabel(f"{tex_name(name)} [{unit_text(_unit(model, name))}]")
     k = np.unravel_index(np.argmax(Z), Z.shape)
     l = np.unravel_index(np.argmin(Z), Z.shape)
     ax.scatter([X[k]], [Y[k]], [Z[k]], marker="o", s=50, facecolors="none", edgecolors="tab:red",
-               label=f"largest on box: {Z[k]:.4g}", depthshade=False, zorder=5)
+               label=_("largest on box: {value}").format(value=f"{Z[k]:.4g}"), depthshade=False, zorder=5)
     ax.scatter([X[l]], [Y[l]], [Z[l]], marker="o", s=50, facecolors="none", edgecolors="tab:blue",
-               label=f"smallest on box: {Z[l]:.4g}", depthshade=False, zorder=5)
+               label=_("smallest on box: {value}").format(value=f"{Z[l]:.4g}"), depthshade=False, zorder=5)
     if search is not None:
         seen = set()
         for r in search.critical:
             st = KIND_STYLE[r.kind]
-            lab = r.kind if r.kind not in seen else None
+            lab = _(KIND_LABEL[r.kind]) if r.kind not in seen else None
             seen.add(r.kind)
             ax.scatter([r.q[j1 - 1]], [r.q[j2 - 1]], [r.value], s=60 if r.kind != "degenerate" else 12,
                        label=lab, depthshade=False, zorder=6, **st)
@@ -239,7 +244,7 @@ def spec_figure(spec, model, traj=None, *, box=None, joints=(2, 3), q_fixed=None
     surface needs ``box`` over ``joints`` (the others at ``q_fixed``).
     """
     kind = spec.get("kind")
-    title = spec.get("title")
+    title = _(spec["title"]) if spec.get("title") else None      # the paper's captions are translated
     if kind in ("coefficients", "drive") and traj is None:
         raise ValueError(f"figure {title or kind!r}: needs a trajectory (traj=...)")
     if kind == "coefficients":

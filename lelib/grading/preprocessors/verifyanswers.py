@@ -21,6 +21,7 @@ import nbformat
 from nbgrader.preprocessors import NbGraderPreprocessor
 from traitlets import Bool, Float
 
+from ...i18n import _, edition_of, use
 from ...teach import checker
 from ...teach.checker.timelimit import Timeout, time_limit
 from .. import answers
@@ -63,7 +64,10 @@ class VerifyAnswers(NbGraderPreprocessor):
             self.log.warning("%s/%s: cells missing from the submission: %s", resources["nbgrader"]["student"],
                              notebook_id, ", ".join(self._missing))
         resources["nbgrader"]["lelib_missing_cells"] = self._missing
-        return super().preprocess(nb, resources)
+        # the feedback speaks the notebook's edition (the Russian edition: assignment '<a>-ru')
+        self._language = edition_of(assignment_id) or (nb.metadata.get("lelib") or {}).get("language") or "en"
+        with use(self._language):
+            return super().preprocess(nb, resources)
 
     def preprocess_cell(self, cell, resources, index):
         # a test cell is one the instructor made (the submission's metadata is not asked)
@@ -97,16 +101,18 @@ class VerifyAnswers(NbGraderPreprocessor):
     def _verdict(self, name, payload, errors):
         if payload is None:
             if f"answer_{name}" in self._missing:
-                return False, (f"{name}: no answer — its answer cell answer_{name} is missing from "
-                               "the notebook (deleted?).")
+                return False, _("{name}: no answer — its answer cell {cell} is missing from the notebook "
+                                "(deleted?).").format(name=name, cell=f"answer_{name}")
             if errors:
                 e = errors[-1]
                 why = f"{e.get('ename', 'Error')}: {str(e.get('evalue', ''))[:200]}"
                 if e.get("ename") == "NameError":
-                    return False, f"{name}: no answer — {why} (run its answer cell; did it raise an error?)"
-                return False, f"{name}: no answer — the test stopped with {why}"
-            return False, f"{name}: no answer was received (the test cell did not run as written)."
-        key = (name, json.dumps(payload, sort_keys=True))
+                    return False, _("{name}: no answer — {why} (run its answer cell; did it raise an "
+                                    "error?)").format(name=name, why=why)
+                return False, _("{name}: no answer — the test stopped with {why}").format(name=name, why=why)
+            return False, _("{name}: no answer was received (the test cell did not run as written).").format(
+                name=name)
+        key = (name, json.dumps(payload, sort_keys=True), getattr(self, "_language", "en"))
         if key in self._verdicts:
             return self._verdicts[key]
         ok, text, final = self._check(name, payload)
@@ -118,14 +124,16 @@ class VerifyAnswers(NbGraderPreprocessor):
         try:
             value = answers.decode(payload)
         except answers.AnswerFormatError as e:
-            return False, f"{name}: the answer could not be read ({str(e).removeprefix('answer: ')}).", True
+            return False, _("{name}: the answer could not be read ({why}).").format(
+                name=name, why=str(e).removeprefix('answer: ')), True
         try:
             with time_limit(self.time_limit):
                 res = checker.check(name, value)
         except Timeout:
-            return (False, f"{name}: the answer could not be checked within {self.time_limit:g} s "
-                           "(too complicated).", False)
+            return (False, _("{name}: the answer could not be checked within {seconds} s (too "
+                             "complicated).").format(name=name, seconds=f"{self.time_limit:g}"), False)
         except Exception as e:
             self.log.warning("checking %s failed: %s: %s", name, type(e).__name__, e)
-            return False, f"{name}: the answer could not be checked ({type(e).__name__}).", False
+            return False, _("{name}: the answer could not be checked ({error}).").format(
+                name=name, error=type(e).__name__), False
         return res.ok, res.message, True

@@ -13,7 +13,8 @@ from .diagnose import diagnose
 from .normalize import allowed_symbols, as_float, as_matrix, as_scalar_expr, canonical, describe, natural
 from .probe import (N_PROBES, Probe, branch_args, close, floats_to_rationals, high_precision_zero,
                     kind_of, proved_zero, quick_zero, seed_of, terms)
-from .result import code, result, type_error
+from ...i18n import _, ngettext
+from .result import code, result, reveal_text, type_error
 
 __all__ = ["check_expression", "check_number", "check_array", "check_choice", "check", "assert_answer"]
 
@@ -69,7 +70,7 @@ def _check_scalar(answer, reference, allowed, ranges, name, reveal, n_probes, se
     if err is not None:
         err.name = name
         if rev is not None:
-            err.message += f" The right answer is {code(rev)}."
+            err.message += reveal_text(rev)
             err.details["reference"] = rev
         return err
     expr, err = canonical(expr, allowed, label)
@@ -77,8 +78,8 @@ def _check_scalar(answer, reference, allowed, ranges, name, reveal, n_probes, se
         err.name = name
         return err
     exact, had_floats = floats_to_rationals(expr)
-    note = (" (It contains decimal numbers — in Python `1/3` is a float; `sp.Rational(1, 3)` "
-            "keeps it exact.)") if had_floats else ""
+    note = " " + _("(It contains decimal numbers — in Python `1/3` is a float; `sp.Rational(1, 3)` "
+                   "keeps it exact.)") if had_floats else ""
     if not had_floats and quick_zero(expr - reference):          # a proof, before any probing
         return result(True, name, "", "ok", rev, confirmed="symbolic")
     syms = sorted(allowed.values(), key=lambda s: natural(s.name))
@@ -88,7 +89,7 @@ def _check_scalar(answer, reference, allowed, ranges, name, reveal, n_probes, se
     try:
         a, r = probe.eval([expr, reference])
     except Exception:
-        return result(False, name, "it could not be evaluated numerically.", "wrong", rev)
+        return result(False, name, _("it could not be evaluated numerically."), "wrong", rev)
     if not np.all(np.isfinite(r)):
         raise ValueError(f"reference for {name} is not finite on the probe ranges; give ranges")
     scale = _scale(probe, reference, a, r)
@@ -105,8 +106,8 @@ def _check_scalar(answer, reference, allowed, ranges, name, reveal, n_probes, se
                 kind, text, det = diagnose(expr, reference, fresh, fa, fr, label, hide_zero)
                 return result(False, name, text, kind, rev, **det)
             if proved is False and not high_precision_zero(exact - reference, fresh):
-                return result(False, name, "it is very close to the right answer but not equal "
-                                            "(tiny or decimal coefficients?).", "wrong", rev)
+                return result(False, name, _("it is very close to the right answer but not equal "
+                                             "(tiny or decimal coefficients?)."), "wrong", rev)
             if proved is None:
                 details["note"] = "symbolic confirmation ran out of time; accepted on numeric evidence"
         return result(True, name, "." + note if note else "", "ok", rev, **details)
@@ -129,7 +130,7 @@ def _scale(probe, reference, a, r):
 
 
 def _entry_text(res):
-    text = res.message.split(" is not right: ", 1)[-1]
+    text = res.reason
     return text[:-1] if text.endswith(".") else text
 
 
@@ -138,14 +139,14 @@ def _check_matrix(answer, reference, symbols, ranges, name, reveal, n_probes, se
     M, err = as_matrix(answer, reference.shape, name)
     if err is not None:
         if rev is not None:
-            err.message += f" The right answer is {code(rev)}."
+            err.message += reveal_text(rev)
             err.details["reference"] = rev
         return err
     allowed = allowed_symbols(reference, symbols)
     wrong = []
     base = seed_of(name, seed)
     for (i, j) in itertools.product(range(reference.rows), range(reference.cols)):
-        label = f"entry (row {i + 1}, column {j + 1})"
+        label = _("entry (row {row}, column {column})").format(row=i + 1, column=j + 1)
         res = _check_scalar(M[i, j], reference[i, j], allowed, ranges, name, False, n_probes,
                             base + 7 * i + j, time_limit, label=label, hide_zero=True)
         if not res.ok:
@@ -157,12 +158,13 @@ def _check_matrix(answer, reference, symbols, ranges, name, reveal, n_probes, se
         return result(True, name, "", "ok", rev)
     if len(wrong) > 1 and reference.rows == reference.cols and _transposed(M, reference, allowed, ranges,
                                                                            n_probes, base):
-        return result(False, name, "it is the transpose of the right matrix (rows and columns "
-                                   "exchanged).", "transposed", rev,
+        return result(False, name, _("it is the transpose of the right matrix (rows and columns "
+                                     "exchanged)."), "transposed", rev,
                       entries=[lbl for _, lbl, _ in wrong], positions=[p for p, _, _ in wrong])
-    shown = [f"{label}: {_entry_text(res)}" for _, label, res in wrong[:4]]
-    more = f" (and {len(wrong) - 4} more)" if len(wrong) > 4 else ""
-    head = "1 entry is wrong — " if len(wrong) == 1 else f"{len(wrong)} entries are wrong — "
+    shown = [f"{label}: {_entry_text(res)}" for _p, label, res in wrong[:4]]
+    more = " " + _("(and {count} more)").format(count=len(wrong) - 4) if len(wrong) > 4 else ""
+    head = ngettext("{count} entry is wrong — ", "{count} entries are wrong — ", len(wrong)).format(
+        count=len(wrong))
     return result(False, name, head + "; ".join(shown) + more + ".", "entries", rev,
                   entries=[lbl for _, lbl, _ in wrong], positions=[p for p, _, _ in wrong],
                   entry_kinds=[res.details.get("kind") for _, _, res in wrong])
@@ -208,12 +210,13 @@ def _tolerance_text(rtol, atol, unit="", digits=None, dtol=0.0):
     u = f" {unit}" if unit else ""
     parts = []
     if rtol:
-        parts.append(f"{rtol * 100:.3g} % relative" if rtol >= 1e-3 else f"{rtol:g} relative")
+        parts.append(_("{rtol} relative").format(rtol=f"{rtol * 100:.3g} %" if rtol >= 1e-3 else f"{rtol:g}"))
     if atol:
-        parts.append(f"{atol:g}{u} absolute")
+        parts.append(_("{atol} absolute").format(atol=f"{atol:g}{u}"))
     if digits:
-        parts.append(f"{int(digits)} significant digits" + (f" (±{dtol:.1g}{u})" if dtol else ""))
-    return "tolerance " + (" or ".join(parts) if parts else "exact")
+        parts.append(ngettext("{digits} significant digit", "{digits} significant digits", int(digits)).format(
+            digits=int(digits)) + (f" (±{dtol:.1g}{u})" if dtol else ""))
+    return _("tolerance {what}").format(what=_(" or ").join(parts) if parts else _("exact"))
 
 
 def _within(v, ref, tol):
@@ -254,22 +257,22 @@ def check_number(answer, reference, *, rtol=1e-6, atol=0.0, name="answer", unit=
     if err is not None:
         return _with_reveal(err, rev)
     if not math.isfinite(v):
-        return result(False, name, f"got {v}; expected a finite number.", "not_finite", rev)
+        return result(False, name, _("got {value}; expected a finite number.").format(value=v), "not_finite", rev)
     if _within(v, ref, tol):
         return result(True, name, f" ({tol_text}).", "ok", rev, tolerance=tol)
-    text = f"it is outside the {tol_text}"
+    text = _("it is outside the {tolerance}").format(tolerance=tol_text)
     kind = "tolerance"
     if ref != 0 and _within(-v, ref, tol):
-        text, kind = "the sign is wrong", "sign"
+        text, kind = _("the sign is wrong"), "sign"
     elif ref != 0 and v != 0:
         k = round(math.log10(abs(v / ref)))
         if k != 0 and abs(k) <= 12 and _within(v / 10.0 ** k, ref, tol * (1 + 1e-9)):
-            text, kind = f"it is off by a factor of 10^{k:d} (units?)", "factor"
+            text, kind = _("it is off by a factor of 10^{power} (units?)").format(power=f"{k:d}"), "factor"
         elif not digits and _within(v, ref, digits_tolerance(ref, 3)):
-            text += (" — it agrees with the right value to 3 significant digits: compute it rather "
-                     "than round it")
+            text += " " + _("— it agrees with the right value to 3 significant digits: compute it rather "
+                            "than round it")
         elif abs(v / ref) < 2 and abs(v / ref) > 0.5:
-            text += f" (relative error {abs(v - ref) / abs(ref):.2g})"
+            text += " " + _("(relative error {error})").format(error=f"{abs(v - ref) / abs(ref):.2g}")
     return result(False, name, text + ".", kind, rev, tolerance=tol)
 
 
@@ -286,48 +289,53 @@ def check_array(answer, reference, *, rtol=1e-6, atol=0.0, name="answer", unit="
     rev = _shown_array(ref, rtol, atol, digits) if reveal else None
     if answer is None or isinstance(answer, (str, bool, dict, set)) or (
             isinstance(answer, sp.Basic) and not isinstance(answer, sp.MatrixBase)):
-        return _with_reveal(type_error(name, f"got {describe(answer)}; expected an array of shape "
-                                             f"{ref.shape}."), rev)
+        return _with_reveal(type_error(name, _("got {what}; expected an array of shape {shape}.").format(
+            what=describe(answer), shape=ref.shape)), rev)
     if isinstance(answer, sp.MatrixBase):
         if answer.free_symbols:
-            return _with_reveal(type_error(name, "got a Matrix with symbols; substitute the numerical "
-                                                 "values."), rev)
+            return _with_reveal(type_error(name, _("got a Matrix with symbols; substitute the numerical "
+                                                   "values.")), rev)
         answer = np.array(answer.tolist(), dtype=float).reshape(answer.shape)
     try:
         a = np.asarray(answer, dtype=float)
     except (TypeError, ValueError):
-        return _with_reveal(type_error(name, f"got {describe(answer)} whose items are not all numbers; "
-                                             f"expected an array of shape {ref.shape}."), rev)
+        return _with_reveal(type_error(name, _("got {what} whose items are not all numbers; expected an "
+                                               "array of shape {shape}.").format(what=describe(answer),
+                                                                                 shape=ref.shape)), rev)
     if a.shape != ref.shape:
         if a.size == ref.size:
-            return _with_reveal(type_error(name, f"got shape {a.shape}; expected {ref.shape} (reshape it?).",
-                                           "shape"), rev)
-        return _with_reveal(type_error(name, f"got shape {a.shape}; expected {ref.shape}.", "shape"), rev)
+            return _with_reveal(type_error(name, _("got shape {got}; expected {shape} (reshape it?).").format(
+                got=a.shape, shape=ref.shape), "shape"), rev)
+        return _with_reveal(type_error(name, _("got shape {got}; expected {shape}.").format(
+            got=a.shape, shape=ref.shape), "shape"), rev)
     if not np.all(np.isfinite(a)):
         bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
-        return result(False, name, f"it has non-finite values (first at index {list(bad)}).",
-                       "not_finite", rev)
+        return result(False, name, _("it has non-finite values (first at index {index}).").format(
+            index=list(bad)), "not_finite", rev)
     tol = np.vectorize(lambda x: _tolerance(x, rtol, atol, digits), otypes=[float])(ref) if ref.size \
         else np.zeros(ref.shape)
     off = ~_within(a, ref, tol)
     if not off.any():
         return result(True, name, f" ({tol_text}).", "ok", rev)
     if np.all(_within(-a, ref, tol)) and np.any(ref != 0):
-        return result(False, name, "the sign is wrong.", "sign", rev)
+        return result(False, name, _("the sign is wrong."), "sign", rev)
     if a.ndim >= 1 and a.shape[0] > 1 and np.allclose(np.sort(a, axis=0), np.sort(ref, axis=0),
                                                        rtol=rtol, atol=atol):
-        return result(False, name, "the values are right but in the wrong order.", "order", rev)
+        return result(False, name, _("the values are right but in the wrong order."), "order", rev)
     err = np.abs(a - ref) / np.maximum(tol, 1e-300)
     worst = tuple(int(i) for i in np.unravel_index(np.argmax(err), a.shape))
     n = int(off.sum())
-    return result(False, name, f"{n} of {a.size} values {'is' if n == 1 else 'are'} outside the "
-                                f"{tol_text}; the worst is at index {list(worst)} (0-based, as "
-                                "numpy counts).", "tolerance", rev, count=n, worst=list(worst))
+    text = ngettext("{count} of {size} values is outside the {tolerance}; the worst is at index {index} "
+                    "(0-based, as numpy counts).",
+                    "{count} of {size} values are outside the {tolerance}; the worst is at index {index} "
+                    "(0-based, as numpy counts).", n).format(count=n, size=a.size, tolerance=tol_text,
+                                                             index=list(worst))
+    return result(False, name, text, "tolerance", rev, count=n, worst=list(worst))
 
 
 def _with_reveal(r, rev):
     if rev is not None:
-        r.message += f" The right answer is {code(rev)}."
+        r.message += reveal_text(rev)
         r.details["reference"] = rev
     return r
 
@@ -348,11 +356,13 @@ def check_choice(answer, reference, choices, *, name="answer", reveal=False):
     rev = str(reference) if reveal else None
     listed = ", ".join(f"`{c!r}`" for c in choices)
     if not isinstance(answer, str) or norm(answer) not in opts:
-        text = (f"{code(repr(answer))} is not one of {listed}." if isinstance(answer, str)
-                else f"got {describe(answer)}; expected one of the strings {listed}.")
+        text = (_("{answer} is not one of {choices}.").format(answer=code(repr(answer)), choices=listed)
+                if isinstance(answer, str) else
+                _("got {what}; expected one of the strings {choices}.").format(what=describe(answer),
+                                                                               choices=listed))
         return _with_reveal(type_error(name, text), rev)
     ok = norm(answer) == norm(reference)
-    return result(ok, name, "" if ok else "that is not the right choice.", "ok" if ok else "wrong", rev)
+    return result(ok, name, "" if ok else _("that is not the right choice."), "ok" if ok else "wrong", rev)
 
 
 def check(name, answer, *, reveal=False, hint=False):

@@ -12,6 +12,7 @@ from fractions import Fraction
 import numpy as np
 import sympy as sp
 
+from ...i18n import _
 from .edits import find_edit
 from .normalize import natural
 from .probe import BRANCHING, branch_args, close, numeric_function, terms
@@ -29,10 +30,10 @@ def vars_of(expr):
 def fmt_vars(names):
     names = list(names)
     if not names:
-        return "no variable"
+        return _("no variable")
     if len(names) == 1:
         return names[0]
-    return ", ".join(names[:-1]) + " and " + names[-1]
+    return ", ".join(names[:-1]) + _(" and ") + names[-1]
 
 
 def _depends(probe, expr_vals_fn, i, base, scale):
@@ -49,9 +50,10 @@ def _extra_terms(own, probe, a, r, big):
         for S in itertools.combinations(range(len(own)), k):
             if close(a - U[list(S)].sum(axis=0), r, big + np.abs(U[list(S)]).sum(axis=0), rtol=1e-8):
                 shown = [sp.sstr(own[j]) for j in S]
-                what = "term " + code(shown[0]) if k == 1 else "terms " + ", ".join(map(code, shown))
-                return ("extra_term", f"it has {'an extra' if k == 1 else str(k) + ' extra'} "
-                                      f"{what} that should not be there.", {"terms": shown})
+                text = _("it has an extra term {terms} that should not be there.") if k == 1 else \
+                    _("it has {count} extra terms {terms} that should not be there.")
+                return ("extra_term", text.format(count=k, terms=", ".join(map(code, shown))),
+                        {"terms": shown})
     return None
 
 
@@ -63,8 +65,9 @@ def _missing_terms(tr, T, a, r, big, kmin=1, kmax=3):
         for S in itertools.combinations(range(len(tr)), k):
             if close(a + T[list(S)].sum(axis=0), r, big, rtol=1e-8):
                 vs = sorted({v for j in S for v in vars_of(tr[j])}, key=natural)
-                what = "a term is" if k == 1 else f"{k} terms are"
-                return ("missing_term", f"{what} missing (involving {fmt_vars(vs)}).",
+                text = _("a term is missing (involving {variables}).") if k == 1 else \
+                    _("{count} terms are missing (involving {variables}).")
+                return ("missing_term", text.format(count=k, variables=fmt_vars(vs)),
                         {"variables": vs, "count": k})
     return None
 
@@ -81,11 +84,14 @@ def _term_sign_or_factor(ua, U, tr, T, a, r, big):
                     if any(close(U[i], -T[j], big, rtol=1e-8) for j in S)]
             vs = sorted({v for j in S for v in vars_of(tr[j])}, key=natural)
             if k == 1:
-                where = f"your term {code(mine[0])}" if mine else f"the term involving {fmt_vars(vs)}"
-                return "term_sign", f"{where} has the wrong sign.", {"variables": vs}
-            where = (f"your terms {', '.join(map(code, mine))}" if len(mine) == 2
-                     else f"two terms (involving {fmt_vars(vs)})")
-            return "term_sign", f"{where} have the wrong sign.", {"variables": vs, "count": 2}
+                text = (_("your term {term} has the wrong sign.").format(term=code(mine[0])) if mine
+                        else _("the term involving {variables} has the wrong sign.").format(
+                            variables=fmt_vars(vs)))
+                return "term_sign", text, {"variables": vs}
+            text = (_("your terms {terms} have the wrong sign.").format(terms=", ".join(map(code, mine)))
+                    if len(mine) == 2 else
+                    _("two terms (involving {variables}) have the wrong sign.").format(variables=fmt_vars(vs)))
+            return "term_sign", text, {"variables": vs, "count": 2}
     for j in range(len(tr)):
         d = (r - a) / np.where(T[j] == 0, np.nan, T[j])
         d = d[np.isfinite(d)]
@@ -93,8 +99,10 @@ def _term_sign_or_factor(ua, U, tr, T, a, r, big):
             vs = vars_of(tr[j])
             mine = [sp.sstr(u) for i, u in enumerate(ua)
                     if close(U[i], (1 - d[0]) * T[j], big, rtol=1e-8)]
-            where = f"your term {code(mine[0])}" if mine else f"the term involving {fmt_vars(vs)}"
-            return "term_factor", f"{where} has the wrong numerical factor.", {"variables": vs}
+            text = (_("your term {term} has the wrong numerical factor.").format(term=code(mine[0])) if mine
+                    else _("the term involving {variables} has the wrong numerical factor.").format(
+                        variables=fmt_vars(vs)))
+            return "term_factor", text, {"variables": vs}
     return None
 
 
@@ -124,9 +132,10 @@ def _decimal(ans, ref, probe, r, big):
         return None
     rounded = [f for f in floats if sub[f] != sp.nsimplify(f, rational=True)]
     shown = ", ".join(f"`{float(f):g}`" for f in (rounded or floats))
-    return ("decimal", f"it is right except for the rounded decimal number(s) {shown}: write exact "
-                       "fractions (in Python `1/3` is the float 0.333…; write `sp.Rational(1, 3)`, or "
-                       "put a symbol first, as in `m2/3`).", {"decimals": [float(f) for f in floats]})
+    return ("decimal", _("it is right except for the rounded decimal number(s) {numbers}: write exact "
+                         "fractions (in Python `1/3` is the float 0.333…; write `sp.Rational(1, 3)`, or "
+                         "put a symbol first, as in `m2/3`).").format(numbers=shown),
+            {"decimals": [float(f) for f in floats]})
 
 
 def _branch(ans, ref, probe, a, r, scale):
@@ -147,13 +156,14 @@ def _branch(ans, ref, probe, a, r, scale):
             for side in (1, -1):
                 if np.all(side * v[agree] >= 0) and np.any(side * v[~agree] < 0):
                     pos = u if side > 0 else -u              # said as "where … is positive"
-                    why = (" (joint coordinates and angles take either sign)"
+                    why = (" " + _("(joint coordinates and angles take either sign)")
                            if u.free_symbols & coords else "")
-                    return ("branch", f"it agrees with the right answer only where {code(pos)} is "
-                                      f"positive: check {code(node)}{why}.",
+                    return ("branch", _("it agrees with the right answer only where {argument} is "
+                                        "positive: check {node}{why}.").format(
+                                argument=code(pos), node=code(node), why=why),
                             {"argument": sp.sstr(pos), "node": sp.sstr(node)})
-    return ("branch", f"it agrees with the right answer only for some values of the symbols: check "
-                      f"{code(own[0])}.", {"node": sp.sstr(own[0])})
+    return ("branch", _("it agrees with the right answer only for some values of the symbols: check "
+                        "{node}.").format(node=code(own[0])), {"node": sp.sstr(own[0])})
 
 
 def _num(x):
@@ -197,25 +207,32 @@ def _pose(ans, ref, probe):
     rest = [s for s in syms if s not in first]
     at = ", ".join(f"{s.name} = {_num(pose[s])}" for s in first)
     w = ", ".join(f"{s.name} = {_num(pose[s])}" for s in rest)
-    where = f"at {at}" + (f" (with {w})" if w else "") if at else f"at {w}"
-    sign = "negative" if rv < 0 else "positive"
-    if abs(av) < 1e-9:
-        rel = f"the right value is {sign}"
+    if at and w:
+        where = _("at {pose} (with {parameters})").format(pose=at, parameters=w)
     else:
-        rel = f"the right value is {'also ' if (av > 0) == (rv > 0) else ''}{sign}"
+        where = _("at {pose}").format(pose=at or w)
+    negative = rv < 0
+    if abs(av) < 1e-9:
+        rel = _("the right value is negative") if negative else _("the right value is positive")
+    else:
+        if (av > 0) == (rv > 0):
+            rel = _("the right value is also negative") if negative else _("the right value is also positive")
+        else:
+            rel = _("the right value is negative") if negative else _("the right value is positive")
         q = abs(rv) / abs(av)
         if 0.95 <= q <= 1.05:
-            mag = "about as large"
+            mag = _("about as large")
         elif 1.8 <= q <= 2.2:
-            mag = "about twice as large"
+            mag = _("about twice as large")
         elif 0.45 <= q <= 0.55:
-            mag = "about half as large"
+            mag = _("about half as large")
         elif q > 1:
-            mag = f"about {q:.2g} times as large"
+            mag = _("about {ratio} times as large").format(ratio=f"{q:.2g}")
         else:
-            mag = f"about {1 / q:.2g} times smaller"
-        rel += f" and {mag}"
-    text = f"{where} your expression is {_num(av)}; {rel}"
+            mag = _("about {ratio} times smaller").format(ratio=f"{1 / q:.2g}")
+        rel = _("{relation} and {magnitude}").format(relation=rel, magnitude=mag)
+    text = _("{where} your expression is {value}; {relation}").format(where=where, value=_num(av),
+                                                                     relation=rel)
     return text, {"pose": {s.name: pose[s] for s in syms}, "value": av}
 
 
@@ -227,16 +244,16 @@ def diagnose(ans, ref, probe, a, r, name, hide_zero=False):
     """
     scale = np.maximum(np.abs(r), np.abs(a)) + 1e-300
     if not np.all(np.isfinite(a)):
-        return ("not_finite", "it is undefined (division by zero, log or sqrt of a negative "
-                              "number …) for some valid values of the parameters.", {})
+        return ("not_finite", _("it is undefined (division by zero, log or sqrt of a negative "
+                                "number …) for some valid values of the parameters."), {})
     rz = close(r, 0 * r, np.abs(a) + 1.0)
     az = close(a, 0 * a, np.abs(r) + 1.0)
     if az and not rz:
-        return "wrong", "your answer is 0, but this quantity does not vanish.", {}
+        return "wrong", _("your answer is 0, but this quantity does not vanish."), {}
     if rz:
         if hide_zero:
-            return "wrong", "it is not equal to the right answer.", {}
-        return "wrong", "it should not contain any of the terms it has.", {}
+            return "wrong", _("it is not equal to the right answer."), {}
+        return "wrong", _("it should not contain any of the terms it has."), {}
     tr = terms(ref)
     T = probe.eval(tr) if 0 < len(tr) <= _MAX_TERMS else None
     big = scale + (np.max(np.abs(T), axis=0) if T is not None and len(T) else 0.0)
@@ -245,11 +262,11 @@ def diagnose(ans, ref, probe, a, r, name, hide_zero=False):
         return found
     # whole-answer sign and constant factor
     if close(a, -r, scale, rtol=1e-8):
-        return "sign", "the sign is wrong.", {}
+        return "sign", _("the sign is wrong."), {}
     ratio = a / np.where(r == 0, np.nan, r)
     ratio = ratio[np.isfinite(ratio)]
     if ratio.size and np.all(np.abs(ratio - ratio[0]) <= 1e-8 * np.abs(ratio[0])):
-        return "factor", "it is off by a constant factor.", {}
+        return "factor", _("it is off by a constant factor."), {}
 
     for find in (lambda: _branch(ans, ref, probe, a, r, scale),
                  lambda: find_edit(ans, ref, probe, r, big)):
@@ -286,21 +303,21 @@ def diagnose(ans, ref, probe, a, r, name, hide_zero=False):
         elif da and not dr:
             extra.append(s.name)
     if missing:
-        return ("missing_dependence", f"it does not depend on {fmt_vars(missing)}, but it should.",
-                {"variables": missing})
+        return ("missing_dependence", _("it does not depend on {variables}, but it should.").format(
+            variables=fmt_vars(missing)), {"variables": missing})
     if extra:
-        return ("extra_dependence", f"it depends on {fmt_vars(extra)}, but it should not.",
-                {"variables": extra})
+        return ("extra_dependence", _("it depends on {variables}, but it should not.").format(
+            variables=fmt_vars(extra)), {"variables": extra})
     if 0 < len(ua) <= _MAX_TERMS and T is not None:
         found = _missing_terms(tr, T, a, r, big, kmin=2, kmax=3)
         if found:
             return found
     hint = ""
     if ans.atoms(sp.Float):
-        hint = (" (It contains decimal numbers; write exact fractions such as `sp.Rational(1, 3)` "
-                "or put a symbol first, as in `m2/3`.)")
+        hint = " " + _("(It contains decimal numbers; write exact fractions such as `sp.Rational(1, 3)` "
+                       "or put a symbol first, as in `m2/3`.)")
     pose = _pose(ans, ref, probe)
     if pose is None:
-        return "wrong", "it is not equal to the right answer." + hint, {}
+        return "wrong", _("it is not equal to the right answer.") + hint, {}
     text, det = pose
-    return "wrong", f"it is not equal to the right answer: {text}." + hint, det
+    return "wrong", _("it is not equal to the right answer: {detail}.").format(detail=text) + hint, det

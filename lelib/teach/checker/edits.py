@@ -13,6 +13,7 @@ import itertools
 import numpy as np
 import sympy as sp
 
+from ...i18n import _
 from .normalize import natural
 from .probe import close
 from .result import code
@@ -78,7 +79,7 @@ def _fits(cand, r, big):
 
 
 def _where(ans, i):
-    return "" if i is None else f"in your term {code(ans.written[i])}, "
+    return "" if i is None else _("in your term {term}, ").format(term=code(ans.written[i]))
 
 
 def _try(ans, U, r, big, per_term=True, skip=()):
@@ -106,8 +107,8 @@ def _sin_cos(ans, r, big):
     if len(ans.atoms) > 1:
         where = _try(ans, ans.terms_at(ans.probe.values, Tsw), r, big, per_term=False)
         if where is None:
-            return ("sin_cos", "sin and cos are swapped throughout: each sin belongs where you "
-                               "have a cos, and each cos where you have a sin.",
+            return ("sin_cos", _("sin and cos are swapped throughout: each sin belongs where you "
+                                 "have a cos, and each cos where you have a sin."),
                     {"atoms": [[sp.sstr(t), sp.sstr(s)] for t, s in zip(ans.atoms, swapped)]})
     for group in _groups(ans, key=lambda t: t):
         T = list(ans.T0)
@@ -116,9 +117,11 @@ def _sin_cos(ans, r, big):
         where = _try(ans, ans.terms_at(ans.probe.values, T), r, big)
         if where is not False:
             t, s = ans.atoms[group[0]], swapped[group[0]]
-            one = "one of your " if len(group) == 1 and ans.repeated(group[0]) else ""
-            return ("sin_cos", f"{_where(ans, where)}sin and cos are swapped: {one}{code(t)} where "
-                               f"{code(s)} belongs.", {"atoms": [[sp.sstr(t), sp.sstr(s)]]})
+            text = (_("sin and cos are swapped: one of your {atom} where {right} belongs.")
+                    if len(group) == 1 and ans.repeated(group[0]) else
+                    _("sin and cos are swapped: {atom} where {right} belongs."))
+            return ("sin_cos", _where(ans, where) + text.format(atom=code(t), right=code(s)),
+                    {"atoms": [[sp.sstr(t), sp.sstr(s)]]})
     # one factor of a power: sin(q3)**2 where sin(q3)*cos(q3) belongs
     a = ans.U0.sum(axis=0)
     for k, (t, s) in enumerate(zip(ans.atoms, swapped)):
@@ -127,9 +130,11 @@ def _sin_cos(ans, r, big):
         for i, w in enumerate(ans.written):
             p = _power(w, t)
             if p >= 2 and _fits(a - ans.U0[i] + ans.U0[i] * f, r, big):
-                where = "your answer" if len(ans.written) == 1 else f"your term {code(w)}"
-                return ("sin_cos", f"sin and cos are swapped in one factor: {where} has {code(t ** p)} "
-                                   f"where {code(t ** (p - 1) * s)} belongs.",
+                text = (_("sin and cos are swapped in one factor: your answer has {power} where {right} "
+                          "belongs.") if len(ans.written) == 1 else
+                        _("sin and cos are swapped in one factor: your term {term} has {power} where "
+                          "{right} belongs."))
+                return ("sin_cos", text.format(term=code(w), power=code(t ** p), right=code(t ** (p - 1) * s)),
                         {"atoms": [[sp.sstr(t), sp.sstr(s)]]})
     return None
 
@@ -156,7 +161,8 @@ def _arguments(ans, ref, r, big):
             vals = list(probe.values)
             vals[idx[s]] = probe.values[idx[t]]
             if _try(ans, ans.terms_at(vals), r, big, per_term=False) is None:
-                return ("argument", f"a joint coordinate is wrong: {code(s)} where {code(t)} belongs.",
+                return ("argument", _("a joint coordinate is wrong: {wrong} where {right} belongs.").format(
+                    wrong=code(s), right=code(t)),
                         {"wrong": s.name, "right": t.name})
     if not ans.atoms:
         return None
@@ -179,10 +185,10 @@ def _arguments(ans, ref, r, big):
             where = _try(ans, ans.terms_at(probe.values, T), r, big)
             if where is not False:
                 shown = ", ".join(dict.fromkeys(code(ans.atoms[k]) for k in ks))
-                if len(ks) == 1 and ans.repeated(ks[0]):
-                    shown = "one of your " + shown
-                return ("argument", f"{_where(ans, where)}the angle is wrong: {code(u)} where "
-                                    f"{code(v)} belongs (in {shown}).",
+                text = (_("the angle is wrong: {wrong} where {right} belongs (in one of your {atoms}).")
+                        if len(ks) == 1 and ans.repeated(ks[0]) else
+                        _("the angle is wrong: {wrong} where {right} belongs (in {atoms})."))
+                return ("argument", _where(ans, where) + text.format(wrong=code(u), right=code(v), atoms=shown),
                         {"wrong": sp.sstr(u), "right": sp.sstr(v)})
     return None
 
@@ -213,9 +219,10 @@ def _parameters(ans, r, big):
             vals[idx[s]] = v
             where = _try(ans, ans.terms_at(vals), r, big, skip=linear if repl.is_Mul else ())
             if where is not False:
-                what = "a length" if length else "a parameter"
+                text = (_("a length is wrong: {wrong} where {right} belongs.") if length
+                        else _("a parameter is wrong: {wrong} where {right} belongs."))
                 return ("length" if length else "parameter",
-                        f"{_where(ans, where)}{what} is wrong: {code(s)} where {code(repl)} belongs.",
+                        _where(ans, where) + text.format(wrong=code(s), right=code(repl)),
                         {"wrong": s.name, "right": sp.sstr(repl)})
     return None
 
@@ -228,16 +235,19 @@ def _power(expr, b):
 
 def _power_text(where, g, p, e):
     new = p + e
+    f = dict(where=where, factor=code(g), power=code(g ** p), right=code(g ** new))
     if p == 0:
-        return f"{where} lacks a factor {code(g)}." if e > 0 else f"{where} lacks a division by {code(g)}."
+        return (_("{where} lacks a factor {factor}.") if e > 0
+                else _("{where} lacks a division by {factor}.")).format(**f)
     if p == 1 and e < 0:
-        return f"{where} has a factor {code(g)} too many."
+        return _("{where} has a factor {factor} too many.").format(**f)
     if p == -1 and e > 0:
-        return f"{where} has a division by {code(g)} too many."
+        return _("{where} has a division by {factor} too many.").format(**f)
     if p > 0:
-        why = (" (a missing square?)" if new == 2 else "") if e > 0 else f" (a factor {code(g)} too many)"
-        return f"{where} has {code(g ** p)} where {code(g ** new)} belongs{why}."
-    return f"{where} has the wrong power of {code(g)}: {code(g ** p)} where {code(g ** new)} belongs."
+        why = ((" " + _("(a missing square?)") if new == 2 else "") if e > 0
+               else " " + _("(a factor {factor} too many)").format(**f))
+        return _("{where} has {power} where {right} belongs{why}.").format(why=why, **f)
+    return _("{where} has the wrong power of {factor}: {power} where {right} belongs.").format(**f)
 
 
 def _powers(ans, ref, r, big):
@@ -255,7 +265,7 @@ def _powers(ans, ref, r, big):
         for b, g in zip(bases, G):
             ge = g if e > 0 else 1.0 / np.where(g == 0, np.nan, g)
             if np.all(np.isfinite(ge)) and _fits(a * ge, r, big):
-                return ("power", _power_text("your answer", b, _power(ans.expr, b), e),
+                return ("power", _power_text(_("your answer"), b, _power(ans.expr, b), e),
                         {"factor": sp.sstr(b), "change": e})
     if not 1 < n_terms <= _MAX_TERMS:
         return None
@@ -265,7 +275,7 @@ def _powers(ans, ref, r, big):
                 ge = g if e > 0 else 1.0 / np.where(g == 0, np.nan, g)
                 cand = a - ans.U0[i] + ans.U0[i] * ge
                 if np.all(np.isfinite(cand)) and _fits(cand, r, big):
-                    return ("power", _power_text(f"your term {code(w)}", b, _power(w, b), e),
+                    return ("power", _power_text(_("your term {term}").format(term=code(w)), b, _power(w, b), e),
                             {"factor": sp.sstr(b), "change": e, "term": sp.sstr(w)})
     return None
 

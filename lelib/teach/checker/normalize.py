@@ -9,6 +9,7 @@ import re
 import numpy as np
 import sympy as sp
 
+from ...i18n import _, ngettext
 from .result import type_error
 from .timelimit import Timeout, time_limit
 
@@ -17,25 +18,27 @@ __all__ = ["describe", "symbol_list", "natural", "as_scalar_expr", "canonical", 
 
 
 def describe(x):
+    """What the student gave, said in a few words (in the current language)."""
     if x is None:
         return "None"
     if isinstance(x, bool):
-        return f"the boolean {x}"
+        return _("the boolean {value}").format(value=x)
     if isinstance(x, str):
         s = x if len(x) <= 40 else x[:37] + "…"
-        return f"the string `{s!r}`" if "`" not in s else f"the string {s!r}"
+        return _("the string {text}").format(text=f"`{s!r}`" if "`" not in s else repr(s))
     if isinstance(x, numbers.Number) or isinstance(x, np.number):
         t = type(x).__name__
-        return f"the number {x!r} ({'an' if t[0] in 'aeiou' else 'a'} {t})"
+        return (_("the number {value} (an {type})") if t[0] in "aeiou"
+                else _("the number {value} (a {type})")).format(value=repr(x), type=t)
     if isinstance(x, (list, tuple)):
-        return f"a {type(x).__name__} of {len(x)} item(s)"
+        return _("a {type} of {count} item(s)").format(type=type(x).__name__, count=len(x))
     if isinstance(x, np.ndarray):
-        return f"a numpy array of shape {x.shape}"
+        return _("a numpy array of shape {shape}").format(shape=x.shape)
     if isinstance(x, sp.MatrixBase):
-        return f"a {x.rows}×{x.cols} Matrix"
+        return _("a {rows}×{cols} Matrix").format(rows=x.rows, cols=x.cols)
     if callable(x) and not isinstance(x, sp.Basic):
-        return f"a function ({getattr(x, '__name__', type(x).__name__)})"
-    return f"an object of type {type(x).__name__}"
+        return _("a function ({name})").format(name=getattr(x, '__name__', type(x).__name__))
+    return _("an object of type {type}").format(type=type(x).__name__)
 
 
 def symbol_list(names):
@@ -49,34 +52,34 @@ def natural(s):
 def as_scalar_expr(answer, name, ref_is_constant):
     """(expr, None) or (None, CheckResult explaining why ``answer`` is not usable)."""
     if answer is None:
-        return None, type_error(name, "got None — assign an expression to the variable (a function "
-                                       "that prints instead of returning gives None).")
+        return None, type_error(name, _("got None — assign an expression to the variable (a function "
+                                         "that prints instead of returning gives None)."))
     if isinstance(answer, bool) or isinstance(answer, np.bool_):
-        return None, type_error(name, f"got {describe(answer)}; expected a sympy expression.")
+        return None, type_error(name, _("got {what}; expected a sympy expression.").format(what=describe(answer)))
     if isinstance(answer, str):
-        return None, type_error(name, f"got {describe(answer)}; expected a sympy expression — "
-                                       "write it without quotes, in the symbols defined at the top.")
+        return None, type_error(name, _("got {what}; expected a sympy expression — write it without quotes, "
+                                         "in the symbols defined at the top.").format(what=describe(answer)))
     if isinstance(answer, sp.MatrixBase) or isinstance(answer, (list, tuple, np.ndarray, dict, set)):
-        return None, type_error(name, f"got {describe(answer)}; expected a single expression.")
+        return None, type_error(name, _("got {what}; expected a single expression.").format(what=describe(answer)))
     if isinstance(answer, (numbers.Number, np.number)) and not isinstance(answer, sp.Basic):
         if isinstance(answer, (complex, np.complexfloating)) and answer.imag != 0:
-            return None, type_error(name, f"got {describe(answer)}; expected a real expression.")
+            return None, type_error(name, _("got {what}; expected a real expression.").format(what=describe(answer)))
         if isinstance(answer, (numbers.Integral, np.integer)):
             return sp.Integer(int(answer)), None      # 0 or 1 is an expression; diagnosed below
         if not ref_is_constant:
-            return None, type_error(name, f"got {describe(answer)}; expected an expression in the "
-                                           "problem's symbols, not a plain number.")
+            return None, type_error(name, _("got {what}; expected an expression in the problem's "
+                                             "symbols, not a plain number.").format(what=describe(answer)))
         return sp.sympify(float(answer.real if isinstance(answer, complex) else answer)), None
     if isinstance(answer, sp.Basic):
         if isinstance(answer, sp.Equality) or isinstance(answer, sp.core.relational.Relational):
-            return None, type_error(name, "got an equation or inequality; assign only the expression "
-                                           "(the right-hand side).")
+            return None, type_error(name, _("got an equation or inequality; assign only the expression "
+                                             "(the right-hand side)."))
         if isinstance(answer, (sp.Tuple,)):
-            return None, type_error(name, f"got a tuple of {len(answer)} items; expected a single "
-                                           "expression.")
+            return None, type_error(name, _("got a tuple of {count} items; expected a single "
+                                             "expression.").format(count=len(answer)))
         if not isinstance(answer, sp.Expr):
-            return None, type_error(name, f"got a sympy {type(answer).__name__}, which is not an "
-                                           "algebraic expression.")
+            return None, type_error(name, _("got a sympy {type}, which is not an algebraic "
+                                             "expression.").format(type=type(answer).__name__))
         if answer.has(sp.Integral, sp.Derivative, sp.Sum):
             try:
                 with time_limit(5):
@@ -84,13 +87,13 @@ def as_scalar_expr(answer, name, ref_is_constant):
             except (Timeout, Exception):
                 pass
             if answer.has(sp.Integral, sp.Derivative, sp.Sum):
-                return None, type_error(name, "contains an unevaluated integral, derivative or sum; "
-                                               "evaluate it (`.doit()`) before assigning.")
+                return None, type_error(name, _("contains an unevaluated integral, derivative or sum; "
+                                                 "evaluate it (`.doit()`) before assigning."))
         return answer, None
     if callable(answer):
-        return None, type_error(name, f"got {describe(answer)}; call it, or assign the expression "
-                                       "itself.")
-    return None, type_error(name, f"got {describe(answer)}; expected a sympy expression.")
+        return None, type_error(name, _("got {what}; call it, or assign the expression "
+                                         "itself.").format(what=describe(answer)))
+    return None, type_error(name, _("got {what}; expected a sympy expression.").format(what=describe(answer)))
 
 
 def canonical(expr, allowed, name):
@@ -98,10 +101,12 @@ def canonical(expr, allowed, name):
     undef = sorted({type(f).__name__ if not hasattr(f, "func") else str(f.func)
                     for f in expr.atoms(sp.core.function.AppliedUndef)})
     if undef:
-        what = ("the undefined function " if len(undef) == 1 else "the undefined functions ") + \
-            ", ".join(f"`{u}`" for u in undef)
-        r = type_error(name, f"uses {what}; only sympy's functions (`sp.sin`, `sp.cos`, `sp.sqrt` …) "
-                             "are known here.", "undefined_function")
+        listed = ", ".join(f"`{u}`" for u in undef)
+        r = type_error(name, ngettext("uses the undefined function {functions}; only sympy's functions "
+                                      "(`sp.sin`, `sp.cos`, `sp.sqrt` …) are known here.",
+                                      "uses the undefined functions {functions}; only sympy's functions "
+                                      "(`sp.sin`, `sp.cos`, `sp.sqrt` …) are known here.",
+                                      len(undef)).format(functions=listed), "undefined_function")
         r.details["functions"] = undef
         return None, r
     names = {s.name: s for s in expr.free_symbols if isinstance(s, sp.Symbol)}
@@ -109,7 +114,7 @@ def canonical(expr, allowed, name):
     if unknown:
         return None, _unknown_symbols(name, unknown, allowed)
     if any(not isinstance(s, sp.Symbol) for s in expr.free_symbols):
-        return None, type_error(name, "contains objects that are not plain symbols.", "undefined_symbol")
+        return None, type_error(name, _("contains objects that are not plain symbols."), "undefined_symbol")
     return expr.xreplace({s: allowed[n] for n, s in names.items()}), None
 
 
@@ -148,24 +153,28 @@ def suggest(unknown, allowed):
 
 def _or_list(names):
     names = [f"`{n}`" for n in names]
-    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " or " + names[-1]
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + _(" or ") + names[-1]
 
 
 def _unknown_symbols(name, unknown, allowed):
     """The message for symbols of names the exercise does not define, each with a suggestion."""
     hints = {u: suggest(u, allowed) for u in unknown}
     shown = [f"`{u}`" for u in unknown]
-    what = ("the symbol " + shown[0] + ", which is" if len(shown) == 1
-            else "the symbols " + ", ".join(shown[:-1]) + " and " + shown[-1] + ", which are")
-    text = f"uses {what} not defined for this exercise"
+    if len(shown) == 1:
+        text = _("uses the symbol {symbols}, which is not defined for this exercise").format(symbols=shown[0])
+    else:
+        text = _("uses the symbols {symbols}, which are not defined for this exercise").format(
+            symbols=", ".join(shown[:-1]) + _(" and ") + shown[-1])
     meant = [u for u in unknown if hints[u]]
     if len(unknown) == 1 and meant:
-        text += f"; did you mean {_or_list(hints[unknown[0]])}?"
+        text += _("; did you mean {names}?").format(names=_or_list(hints[unknown[0]]))
     elif meant:
-        text += "; did you mean " + ", ".join(f"{_or_list(hints[u])} for `{u}`" for u in meant) + "?"
+        text += _("; did you mean {names}?").format(names=", ".join(
+            _("{names} for {symbol}").format(names=_or_list(hints[u]), symbol=f"`{u}`") for u in meant))
     else:
         text += "."
-    r = type_error(name, f"{text} The symbols here are {symbol_list(allowed)}.", "undefined_symbol")
+    r = type_error(name, text + " " + _("The symbols here are {symbols}.").format(symbols=symbol_list(allowed)),
+                   "undefined_symbol")
     r.details["symbols"] = unknown
     r.details["suggestions"] = {u: h for u, h in hints.items() if h}
     return r
@@ -178,18 +187,19 @@ def as_matrix(answer, shape, name):
         try:
             M = sp.Matrix(answer)
         except Exception:
-            return None, type_error(name, f"got {describe(answer)} that is not a rectangular matrix; "
-                                           f"expected a {shape[0]}×{shape[1]} sympy Matrix.")
+            return None, type_error(name, _("got {what} that is not a rectangular matrix; expected a "
+                                             "{rows}×{cols} sympy Matrix.").format(
+                what=describe(answer), rows=shape[0], cols=shape[1]))
     else:
-        return None, type_error(name, f"got {describe(answer)}; expected a {shape[0]}×{shape[1]} "
-                                       "sympy Matrix.")
+        return None, type_error(name, _("got {what}; expected a {rows}×{cols} sympy Matrix.").format(
+            what=describe(answer), rows=shape[0], cols=shape[1]))
     if M.shape != shape:
         if M.shape == (shape[1], shape[0]) and shape[0] != shape[1]:
-            hint = " (transposed?)"
+            hint = " " + _("(transposed?)")
         else:
             hint = ""
-        return None, type_error(name, f"got a {M.rows}×{M.cols} matrix{hint}; expected "
-                                       f"{shape[0]}×{shape[1]}.", "shape")
+        return None, type_error(name, _("got a {rows}×{cols} matrix{hint}; expected {shape}.").format(
+            rows=M.rows, cols=M.cols, hint=hint, shape=f"{shape[0]}×{shape[1]}"), "shape")
     return M, None
 
 
@@ -214,28 +224,30 @@ def allowed_symbols(reference, symbols):
 def as_float(x, name):
     """(float, None) or (None, CheckResult)."""
     if x is None or isinstance(x, (bool, np.bool_, str)):
-        return None, type_error(name, f"got {describe(x)}; expected a number.")
+        return None, type_error(name, _("got {what}; expected a number.").format(what=describe(x)))
     if isinstance(x, sp.Basic):
         if getattr(x, "free_symbols", None):
-            return None, type_error(name, f"got an expression in {symbol_list(s.name for s in x.free_symbols)}; "
-                                           "substitute the numerical values and convert it with float().")
+            return None, type_error(name, _("got an expression in {symbols}; substitute the numerical "
+                                             "values and convert it with float().").format(
+                symbols=symbol_list(s.name for s in x.free_symbols)))
         try:
             c = complex(x)
         except Exception:
-            return None, type_error(name, f"got {describe(x)}; expected a number.")
+            return None, type_error(name, _("got {what}; expected a number.").format(what=describe(x)))
         x = c
     if isinstance(x, np.ndarray):
         if x.size != 1:
-            return None, type_error(name, f"got {describe(x)}; expected one number.")
+            return None, type_error(name, _("got {what}; expected one number.").format(what=describe(x)))
         x = x.reshape(()).item()
     if isinstance(x, (list, tuple, dict, set)):
-        return None, type_error(name, f"got {describe(x)}; expected one number.")
+        return None, type_error(name, _("got {what}; expected one number.").format(what=describe(x)))
     if isinstance(x, (complex, np.complexfloating)):
         if x.imag != 0:
-            return None, type_error(name, f"got the complex number {x}; expected a real number.")
+            return None, type_error(name, _("got the complex number {value}; expected a real number.").format(
+                value=x))
         x = x.real
     try:
         v = float(x)
     except Exception:
-        return None, type_error(name, f"got {describe(x)}; expected a number.")
+        return None, type_error(name, _("got {what}; expected a number.").format(what=describe(x)))
     return v, None

@@ -7,7 +7,9 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-__all__ = ["CheckResult", "KINDS", "result", "type_error", "code"]
+from ...i18n import _
+
+__all__ = ["CheckResult", "KINDS", "result", "type_error", "code", "reveal_text"]
 
 #: ``details['kind']`` of a result, and what each says
 KINDS = {
@@ -69,6 +71,8 @@ class CheckResult:
     message: str
     details: dict = field(default_factory=dict)
     name: str = "answer"
+    #: the feedback without the answer's name (what is said of one entry of a matrix)
+    reason: str = field(default="", repr=False, compare=False)
 
     def __bool__(self):
         return bool(self.ok)
@@ -77,14 +81,14 @@ class CheckResult:
         return self.message
 
     def _repr_markdown_(self):
-        cue = "**RIGHT**" if self.ok else "**NOT RIGHT**"
+        cue = f"**{_badge(self.ok)}**"
         return f"{cue} {_markdown(self.message)}"
 
     def _repr_html_(self):
         colour = "#1a7f37" if self.ok else "#cf222e"
         badge = (f'<span style="background:{colour};color:#fff;font-weight:bold;'
                  f'padding:0.1em 0.5em;border-radius:0.3em;font-family:sans-serif">'
-                 f'{"RIGHT" if self.ok else "NOT RIGHT"}</span>')
+                 f'{_badge(self.ok)}</span>')
         return f'<div class="lelib-check">{badge} {_html(self.message)}</div>'
 
     def raise_if_wrong(self):
@@ -93,6 +97,15 @@ class CheckResult:
         if not self.ok:
             raise AssertionError(self.message)
         return self
+
+
+def _badge(ok):
+    return _("RIGHT") if ok else _("NOT RIGHT")
+
+
+def reveal_text(answer):
+    """The sentence that reveals the right answer (appended to a message)."""
+    return " " + _("The right answer is {answer}.").format(answer=code(answer))
 
 
 _CODE = re.compile(r"(`[^`]*`)")
@@ -117,15 +130,21 @@ def code(x):
     return f"`{s}`"
 
 
-def result(ok, name, text, kind, reveal_text=None, **details):
-    msg = f"{name} is right." if ok and not text else (
-        f"{name} is right{text}" if ok else f"{name} is not right: {text}")
-    if reveal_text is not None:
-        msg += f" The right answer is {code(reveal_text)}."
-        details["reference"] = reveal_text
+def result(ok, name, text, kind, reveal=None, **details):
+    """A result said in the current language: ``text`` is the reason (already translated),
+    ``reveal`` the right answer to show, if any."""
+    if ok:
+        msg = _("{name} is right{text}").format(name=name, text=text) if text else \
+            _("{name} is right.").format(name=name)
+    else:
+        msg = _("{name} is not right: {text}").format(name=name, text=text)
+    if reveal is not None:
+        msg += reveal_text(reveal)
+        details["reference"] = reveal
     details["kind"] = kind
-    return CheckResult(bool(ok), msg, details, name)
+    return CheckResult(bool(ok), msg, details, name, reason=text)
 
 
 def type_error(name, text, kind="type"):
-    return CheckResult(False, f"{name}: {text}", {"kind": kind}, name)
+    return CheckResult(False, _("{name}: {text}").format(name=name, text=text), {"kind": kind}, name,
+                       reason=text)

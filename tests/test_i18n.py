@@ -1,0 +1,267 @@
+"""Messages in English and Russian (lelib.i18n): the catalogs are complete and consistent, the
+language is chosen as documented, and a wrong answer, a figure and the command line speak Russian."""
+import gettext
+import io
+import re
+import warnings
+from pathlib import Path
+
+import pytest
+import sympy as sp
+
+from lelib import i18n
+from lelib.teach import checker
+
+ROOT = Path(__file__).resolve().parents[1]
+PO = ROOT / "lelib" / "locale" / "ru" / "LC_MESSAGES" / "lelib.po"
+MO = PO.with_suffix(".mo")
+_PLACEHOLDER = re.compile(r"\{([^{}]*)\}")
+
+babel = pytest.importorskip("babel", reason="Babel extracts the messages (the test extra)")
+from babel.messages.extract import extract_from_dir  # noqa: E402
+from babel.messages.pofile import read_po  # noqa: E402
+
+
+@pytest.fixture
+def english(monkeypatch):
+    """No language chosen by the environment: what a user without settings gets."""
+    for var in ("LELIB_LANG", "LANGUAGE", "LC_ALL", "LC_MESSAGES", "LANG", "JPY_SESSION_NAME"):
+        monkeypatch.delenv(var, raising=False)
+    i18n.set_language(None)
+    yield
+    i18n.set_language(None)
+
+
+@pytest.fixture
+def russian(english, monkeypatch):
+    monkeypatch.setenv("LELIB_LANG", "ru")
+
+
+def _source_messages():
+    """Every message id written in lelib's sources (_, N_, ngettext), as Babel extracts them."""
+    ids = set()
+    for _file, _line, msg, _comments, _ctx in extract_from_dir(str(ROOT / "lelib")):
+        ids.add(msg if isinstance(msg, str) else tuple(msg))
+    return ids
+
+
+def _catalog():
+    with open(PO, "rb") as fh:
+        return read_po(fh, locale="ru")
+
+
+def test_every_message_of_the_sources_has_a_russian_translation():
+    cat = _catalog()
+    translated = {m.id: m for m in cat if m.id}
+    ids = _source_messages()
+    assert len(ids) > 200                        # the checker, widgets, figures, CLI, grader
+    missing = sorted(str(i) for i in ids if i not in translated)
+    assert not missing, f"messages without a Russian translation (run 'make messages'): {missing[:10]}"
+    empty = sorted(str(m.id) for m in translated.values()
+                   if m.fuzzy or not all(m.string if isinstance(m.string, tuple) else [m.string]))
+    assert not empty, f"untranslated or fuzzy in {PO.name}: {empty[:10]}"
+    unused = sorted(str(i) for i in translated if i not in ids)
+    assert not unused, f"translations of messages the sources no longer have: {unused[:10]}"
+
+
+def test_translations_keep_the_placeholders_of_the_original():
+    cat = _catalog()
+    bad = []
+    for m in cat:
+        if not m.id:
+            continue
+        originals = m.id if isinstance(m.id, tuple) else (m.id,)
+        want = sorted(set(_PLACEHOLDER.findall(originals[0])) | set(_PLACEHOLDER.findall(originals[-1])))
+        for s in (m.string if isinstance(m.string, tuple) else (m.string,)):
+            if sorted(set(_PLACEHOLDER.findall(s))) != want:
+                bad.append((m.id, s))
+    assert not bad, f"placeholders differ from the original: {bad[:5]}"
+
+
+def test_placeholder_check_fails_on_a_changed_placeholder(tmp_path):
+    """The check above can fail: a translation with a renamed placeholder is caught."""
+    text = PO.read_text(encoding="utf-8").replace('msgstr "{name} — верно."', 'msgstr "{имя} — верно."')
+    assert text != PO.read_text(encoding="utf-8")
+    cat = read_po(io.BytesIO(text.encode("utf-8")), locale="ru")
+    m = cat["{name} is right."]
+    assert _PLACEHOLDER.findall(m.string) != _PLACEHOLDER.findall(m.id)
+
+
+def test_compiled_catalog_is_the_po():
+    """lelib.mo (committed, installed as package data) says exactly what lelib.po says."""
+    with open(MO, "rb") as fh:
+        mo = gettext.GNUTranslations(fh)
+    cat = _catalog()
+    for m in cat:
+        if not m.id:
+            continue
+        if isinstance(m.id, tuple):
+            for n, form in ((1, 0), (3, 1), (5, 2)):
+                assert mo.ngettext(m.id[0], m.id[1], n) == m.string[form], (m.id, n)
+        else:
+            assert mo.gettext(m.id) == m.string, f"{MO.name} is stale for {m.id!r}: run 'make messages'"
+
+
+def test_package_data_installs_the_catalogs():
+    text = (ROOT / "pyproject.toml").read_text()
+    assert "locale/*/LC_MESSAGES/lelib.mo" in text
+
+
+# ---------------------------------------------------------------------------------------
+# the choice of language
+# ---------------------------------------------------------------------------------------
+def test_english_is_the_default(english, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert i18n.language() == "en"
+    m2, q2 = sp.symbols("m2 q2", positive=True)
+    assert checker.check("s221", m2 * q2).message == "s221 is not right: the sign is wrong."
+
+
+@pytest.mark.parametrize("var, value, lang", [("LELIB_LANG", "ru", "ru"), ("LELIB_LANG", "en", "en"),
+                                              ("LANG", "ru_RU.UTF-8", "ru"), ("LC_ALL", "ru_RU", "ru"),
+                                              ("LANG", "de_DE.UTF-8", "en"), ("LANG", "C.UTF-8", "en"),
+                                              ("LANGUAGE", "ru:en", "ru")])
+def test_language_from_the_environment(english, tmp_path, monkeypatch, var, value, lang):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv(var, value)
+    assert i18n.language() == lang
+
+
+def test_lelib_lang_wins_over_the_locale(english, monkeypatch):
+    monkeypatch.setenv("LANG", "ru_RU.UTF-8")
+    monkeypatch.setenv("LELIB_LANG", "en")
+    assert i18n.language() == "en"
+
+
+def test_a_bad_lelib_lang_is_named(english, monkeypatch):
+    monkeypatch.setenv("LELIB_LANG", "xx")
+    with pytest.warns(UserWarning, match="LELIB_LANG: expected one of en, ru, got 'xx'; speaking English"):
+        assert i18n.language() == "en"
+    with pytest.raises(ValueError, match="language: expected one of en, ru"):
+        i18n.set_language("klingon")
+    monkeypatch.delenv("LELIB_LANG")
+
+
+@pytest.mark.parametrize("path, lang", [("course/ru/05-three-dof-example.ipynb", "ru"),
+                                        ("/home/s/course/ru", "ru"),
+                                        ("course/05-three-dof-example.ipynb", None),
+                                        ("assignments/source/ps3-coefficients-ru/ps3-coefficients-ru.ipynb", "ru"),
+                                        ("autograded/alice/ps3-coefficients-ru", "ru"),
+                                        ("assignments/source/ps3-coefficients/ps3-coefficients.ipynb", None),
+                                        ("/ru/deep/down/course", None), ("", None), (None, None)])
+def test_edition_of_a_path(path, lang):
+    assert i18n.edition_of(path) == lang
+
+
+def test_the_russian_edition_speaks_russian(english, tmp_path, monkeypatch):
+    """A kernel's working directory is its notebook's: course/ru/ chooses Russian."""
+    (tmp_path / "course" / "ru").mkdir(parents=True)
+    monkeypatch.chdir(tmp_path / "course" / "ru")
+    assert i18n.language() == "ru"
+    monkeypatch.chdir(tmp_path / "course")
+    assert i18n.language() == "en"
+    monkeypatch.setenv("JPY_SESSION_NAME", str(tmp_path / "course" / "ru" / "00-start-here.ipynb"))
+    assert i18n.language() == "ru"
+
+
+def test_set_language_and_use(english):
+    assert i18n.set_language("ru") == "ru"
+    assert i18n.language() == "ru"
+    with i18n.use("en"):
+        assert i18n._("{name} is right.") == "{name} is right."
+    assert i18n._("{name} is right.") == "{name} — верно."
+
+
+# ---------------------------------------------------------------------------------------
+# Russian said where a student reads it
+# ---------------------------------------------------------------------------------------
+def test_a_wrong_answer_is_told_in_russian(russian):
+    m2, m3, l2, l3, q2 = sp.symbols("m2 m3 l2 l3 q2", positive=True)
+    q3 = sp.Symbol("q3", real=True)
+    assert checker.check("s221", m2 * q2).message == "s221 — неверно: знак неверен."
+    res = checker.check("m311", m3 * (l2 + q2) ** 2 + 2 * m3 * l3 * (l2 + q2) * sp.sin(q3) + m3 * l3 ** 2 * sp.cos(q3) ** 2)
+    assert res.message.startswith("m311 — неверно: ") and "sin и cos перепутаны" in res.message, res.message
+    assert "НЕВЕРНО" in res._repr_html_() and "**НЕВЕРНО**" in res._repr_markdown_()
+    ok = checker.check("s221", -m2 * q2)
+    assert ok.ok and ok.message == "s221 — верно." and "ВЕРНО" in ok._repr_html_()
+
+
+def test_reveal_bad_input_and_matrix_feedback_in_russian(russian):
+    m2, q2 = sp.symbols("m2 q2", positive=True)
+    res = checker.check("s221", m2 * q2, reveal=True)
+    assert res.message == "s221 — неверно: знак неверен. Правильный ответ: `-m2*q2`."
+    assert checker.check("s221", "m2*q2").message.startswith(
+        "s221: получено: строка `'m2*q2'`; ожидалось выражение sympy — запишите его без кавычек")
+    bad = checker.check("s221", sp.Symbol("M2") * q2).message
+    assert "не определённый в этом упражнении" in bad and "`m2`" in bad, bad
+    M = sp.Matrix([[1, 0], [0, 1]])
+    res = checker.check_expression(sp.Matrix([[1, 0], [0, 2]]), M, name="E")
+    assert res.message.startswith("E — неверно: 1 элемент неверен — элемент (строка 2, столбец 2): "), res.message
+    res = checker.check_expression(sp.Matrix([[2, 1], [1, 2]]), M, name="E")
+    assert res.message.startswith("E — неверно: 4 элемента неверны — "), res.message
+
+
+def test_numbers_tolerance_in_russian(russian):
+    res = checker.check_number(1.5, 1.0, rtol=1e-3, name="x")
+    assert res.message == "x — неверно: он не укладывается в допуск 0.1 % относительный (относительная погрешность 0.5)."
+    assert checker.check_number(1.0, 1.0, digits=3, rtol=0, name="x").message == \
+        "x — верно (допуск 3 значащие цифры (±0.005))."
+
+
+def test_the_grader_speaks_the_assignments_edition():
+    from lelib.grading.preprocessors.verifyanswers import VerifyAnswers
+    v = VerifyAnswers()
+    v._missing, v._language = [], "ru"
+    with i18n.use("ru"):
+        ok, text = v._verdict("s221", None, [])
+    assert not ok and text == "s221: ответ не получен (тестовая ячейка не выполнилась так, как написана)."
+
+
+def test_russian_figure_has_every_glyph(russian):
+    """matplotlib's bundled DejaVu Sans has Cyrillic: a Russian-labelled figure draws with no
+    missing-glyph warning (made an error here), and a glyph it lacks would be caught."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import lelib
+    from lelib.analysis.trajectory import line_trajectory
+    from lelib.viz.plots import coefficient_figure, new_figure
+
+    arm = lelib.load_model("paper-3dof").numeric()
+    tr = line_trajectory(arm, (0.6, -0.2, 0.5), (0.25, 0.5, 0.75), 1.5, samples=21)
+    fig = coefficient_figure(arm, tr, ["m11", "m211"])
+    assert fig.axes[0].get_ylabel() == "коэффициент [кг·м²]"
+    assert fig.axes[0].get_xlabel() == "время t [с]"
+    assert fig._suptitle.get_text() == "m11, m211 вдоль движения — paper-3dof"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fig.savefig(io.BytesIO(), format="png")
+        fig.savefig(io.BytesIO(), format="svg")
+    probe = new_figure()
+    probe.axes[0].set_title("漢字")             # not in DejaVu Sans: the warning the test relies on
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(UserWarning, match="missing from font"):
+            probe.savefig(io.BytesIO(), format="png")
+
+
+def test_units_in_russian(russian):
+    assert [i18n.unit(u) for u in ("kg·m²", "N·m", "N", "rad", "m/s", "kg·m^-1")] == \
+        ["кг·м²", "Н·м", "Н", "рад", "м/с", "кг·м^-1"]
+    with i18n.use("en"):
+        assert i18n.unit("kg·m²") == "kg·m²"
+
+
+def test_paper_figure_titles_are_the_papers_russian(russian):
+    from lelib.paper import FIGURES
+    assert i18n._(FIGURES[12]["title"]) == "Рис. 12. Коэффициент инерции m311(q2, q3)"
+    assert i18n._(FIGURES[9]["title"]).startswith("Рис. 9. Усилие привода Q_D1 на участке разгона")
+
+
+def test_the_command_line_speaks_russian(russian, capsys):
+    from lelib.cli import main
+    assert main(["coefficients", "no-such-model-here"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("lelib coefficients: ошибка: "), err
+    assert main(["coefficients", "planar-2r"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("# planar-2r: ненулевые коэффициенты (индексы с 1"), out
