@@ -7,9 +7,22 @@
 The sources are Jupytext MyST Markdown (``format_name: myst``), the only place a cell is
 written:
 
-    notebooks/course/<name>.md         ->  course/<name>.ipynb
-    notebooks/assignments/<a>.md       ->  assignments/source/<a>/<a>.ipynb   (nbgrader)
-    notebooks/assignments/<a>/<nb>.md  ->  assignments/source/<a>/<nb>.ipynb  (a further notebook)
+    notebooks/course/<name>.md         ->  course/<name>.ipynb,  course/ru/<name>.ipynb
+    notebooks/assignments/<a>.md       ->  assignments/source/<a>/<a>.ipynb   (nbgrader),
+                                           assignments/source/<a>-ru/<a>-ru.ipynb
+    notebooks/assignments/<a>/<nb>.md  ->  assignments/source/<a>/<nb>.ipynb  (a further notebook),
+                                           assignments/source/<a>-ru/<nb>.ipynb
+
+One source, two editions.  Every markdown cell is written in English and followed by its
+Russian translation, a markdown cell marked ``+++ {"lang": "ru"}``; the English edition
+leaves the Russian cells out, the Russian edition puts each in place of the English cell
+before it (keeping that cell's metadata, id and nbgrader marker).  Code cells are shared:
+both editions have the very same code cells, by construction.  A source with no Russian
+cell has no Russian edition (yet); a source with some must translate every markdown cell.
+The Russian edition is a notebook of the course (``course/ru/``) or an nbgrader assignment
+of its own (``<a>-ru``: the same cells, grade ids and points; graded like the English one),
+whose notebook metadata says ``lelib: {language: ru}``; lelib speaks Russian there
+(:mod:`lelib.i18n` reads the edition from the notebook's folder).
 
 A code cell is a ```` ```{code-cell} ipython3 ```` fence, with its metadata as YAML
 options (``:tags: [exercise]``); a markdown cell is plain Markdown, preceded by
@@ -57,12 +70,19 @@ CODE_ONLY = ("solution", "tests")
 SCHEMA_VERSION = 3
 
 
+#: the languages of the editions; English is the source language, the others are cells marked
+#: ``{"lang": <code>}``
+LANGUAGES = ("en", "ru")
+TRANSLATED = ("ru",)
+
+
 @dataclasses.dataclass(frozen=True)
 class Pair:
     """A text source and the notebook built from it (paths relative to the repository)."""
     source: str
     notebook: str
     nbgrader: bool          # an nbgrader assignment source (markers expanded, ids = grade_id)
+    lang: str = "en"        # the edition: English, or the translation it takes from the source
 
 
 def pairs(root=ROOT):
@@ -71,38 +91,71 @@ def pairs(root=ROOT):
     A side without its counterpart is still listed (see :func:`unpaired`)."""
     found = {}
 
-    def add(source, notebook, nbgrader):
-        found[notebook] = Pair(source, notebook, nbgrader)
+    def add(source, notebook, nbgrader, lang="en"):
+        found[notebook] = Pair(source, notebook, nbgrader, lang)
 
-    for kind, nbgrader in (("course", False), ("assignments", True)):
+    def add_editions(source, kind, a, stem):
+        """The English edition, and the translated ones that the source has."""
+        nbgrader = kind == "assignments"
+        add(source, _notebook_path(kind, a, stem, "en"), nbgrader)
+        for lang in languages_of(os.path.join(root, source)):
+            add(source, _notebook_path(kind, a, stem, lang), nbgrader, lang)
+
+    for kind in ("course", "assignments"):
         folder = os.path.join(root, "notebooks", kind)
         for name in sorted(os.listdir(folder)) if os.path.isdir(folder) else []:
             stem, ext = os.path.splitext(name)
             if ext == ".md":
-                add(f"notebooks/{kind}/{name}", _notebook_path(kind, stem), nbgrader)
-            elif nbgrader and os.path.isdir(os.path.join(folder, name)):
+                add_editions(f"notebooks/{kind}/{name}", kind, stem, stem)
+            elif kind == "assignments" and os.path.isdir(os.path.join(folder, name)):
                 # a further notebook of assignment <name>: notebooks/assignments/<name>/<nb>.md
                 for sub in sorted(os.listdir(os.path.join(folder, name))):
                     sub_stem, sub_ext = os.path.splitext(sub)
                     if sub_ext == ".md":
-                        add(f"notebooks/assignments/{name}/{sub}",
-                            f"assignments/source/{name}/{sub_stem}.ipynb", True)
-    for name in sorted(os.listdir(os.path.join(root, "course"))):
-        stem, ext = os.path.splitext(name)
-        if ext == ".ipynb":
-            add(f"notebooks/course/{stem}.md", f"course/{name}", False)
-    source_dir = os.path.join(root, "assignments", "source")
-    for a in sorted(os.listdir(source_dir)) if os.path.isdir(source_dir) else []:
-        for name in sorted(os.listdir(os.path.join(source_dir, a))):
+                        add_editions(f"notebooks/assignments/{name}/{sub}", kind, name, sub_stem)
+    for lang, folder in [("en", "course")] + [(lang, f"course/{lang}") for lang in TRANSLATED]:
+        path = os.path.join(root, folder)
+        for name in sorted(os.listdir(path)) if os.path.isdir(path) else []:
             stem, ext = os.path.splitext(name)
             if ext == ".ipynb":
+                add(f"notebooks/course/{stem}.md", f"{folder}/{name}", False, lang)
+    source_dir = os.path.join(root, "assignments", "source")
+    for folder in sorted(os.listdir(source_dir)) if os.path.isdir(source_dir) else []:
+        a, lang = _edition_folder(folder)
+        for name in sorted(os.listdir(os.path.join(source_dir, folder))):
+            stem, ext = os.path.splitext(name)
+            if ext == ".ipynb":
+                stem = a if stem == folder else stem
                 add(f"notebooks/assignments/{stem}.md" if stem == a else f"notebooks/assignments/{a}/{stem}.md",
-                    f"assignments/source/{a}/{name}", True)
+                    f"assignments/source/{folder}/{name}", True, lang)
     return sorted(found.values(), key=lambda p: p.notebook)
 
 
-def _notebook_path(kind, stem):
-    return f"course/{stem}.ipynb" if kind == "course" else f"assignments/source/{stem}/{stem}.ipynb"
+def _edition_folder(folder):
+    """(assignment, language) of an assignment folder: ``ps1-transforms-ru`` → (``ps1-transforms``, ``ru``)."""
+    for lang in TRANSLATED:
+        if folder.endswith(f"-{lang}"):
+            return folder[:-len(lang) - 1], lang
+    return folder, "en"
+
+
+def _notebook_path(kind, a, stem, lang="en"):
+    """Where the ``lang`` edition of a source is built."""
+    if kind == "course":
+        return f"course/{stem}.ipynb" if lang == "en" else f"course/{lang}/{stem}.ipynb"
+    folder = a if lang == "en" else f"{a}-{lang}"
+    name = folder if stem == a else stem
+    return f"assignments/source/{folder}/{name}.ipynb"
+
+
+def languages_of(path):
+    """The translated languages a source holds (cells marked ``{"lang": ...}``), in LANGUAGES order."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except OSError:
+        return []
+    return [lang for lang in TRANSLATED if f'"lang": "{lang}"' in text]
 
 
 def unpaired(root=ROOT):
@@ -114,6 +167,9 @@ def unpaired(root=ROOT):
         if not has_src:
             out.append(f"{p.notebook} has no text source {p.source}: write it "
                        f"(python notebooks/build.py --from-ipynb {p.notebook}) or delete the notebook")
+        elif p.lang != "en" and p.lang not in languages_of(os.path.join(root, p.source)):
+            out.append(f"{p.notebook}: its source {p.source} has no {p.lang} cells: translate the "
+                       "source or delete the notebook")
         elif not has_nb:
             out.append(f"{p.source} has no built notebook {p.notebook}: run 'make notebooks'")
     return out
@@ -186,8 +242,43 @@ def compact_marker(metadata, cell_type, where):
 # ---------------------------------------------------------------------------------------
 # text source -> notebook, notebook -> text source
 # ---------------------------------------------------------------------------------------
+def edition_cells(cells, lang, source):
+    """The cells of the ``lang`` edition of a source's cells (see the module's docstring).
+
+    English: every cell not marked ``lang``.  A translation: each markdown cell replaced by the
+    ``{"lang": lang}`` cell after it, which takes the English cell's metadata (and so its
+    nbgrader marker); code cells as they are.  Raises ValueError naming a markdown cell without
+    its translation, a translation without its English cell, or a code cell marked ``lang``."""
+    out = []
+    for i, cell in enumerate(cells):
+        where = f"{source}: cell {i + 1} ({cell.source[:40]!r})"
+        mark = cell.metadata.get("lang")
+        if mark is not None:
+            if mark not in TRANSLATED:
+                raise ValueError(f"{where}: lang {mark!r}: the translated languages are {', '.join(TRANSLATED)}")
+            if cell.cell_type != "markdown":
+                raise ValueError(f"{where}: a code cell is shared by every edition; remove its 'lang'")
+            prev = cells[i - 1] if i else None
+            if prev is None or prev.cell_type != "markdown" or "lang" in prev.metadata:
+                raise ValueError(f"{where}: a {mark} cell translates the English markdown cell right "
+                                 "before it, and there is none")
+            if set(cell.metadata) != {"lang"}:
+                raise ValueError(f"{where}: a translation takes its English cell's metadata; give it "
+                                 f"only {{\"lang\": \"{mark}\"}}")
+            continue
+        if lang != "en" and cell.cell_type == "markdown":
+            nxt = cells[i + 1] if i + 1 < len(cells) else None
+            if nxt is None or nxt.metadata.get("lang") != lang:
+                raise ValueError(f"{where}: no {lang} translation: write it in a markdown cell "
+                                 f"marked +++ {{\"lang\": \"{lang}\"}} right after this cell")
+            cell = nbformat.from_dict({**cell, "source": nxt.source})
+        out.append(cell)
+    return out
+
+
 def build(pair, root=ROOT):
-    """The notebook built from ``pair.source`` (an nbformat NotebookNode, validated)."""
+    """The notebook built from ``pair.source`` (an nbformat NotebookNode, validated): the
+    edition ``pair.lang``."""
     path = os.path.join(root, pair.source)
     with open(path, encoding="utf-8") as fh:
         text = fh.read()
@@ -199,7 +290,10 @@ def build(pair, root=ROOT):
     if "kernelspec" not in meta:
         raise ValueError(f"{pair.source}: no kernelspec in the front matter (kernelspec: name: python3 ...)")
     meta.setdefault("language_info", {"name": meta["kernelspec"].get("language", "python")})
+    if pair.lang != "en":
+        meta["lelib"] = {"language": pair.lang}
     nb.metadata = nbformat.from_dict(meta)
+    nb.cells = edition_cells(nb.cells, pair.lang, pair.source)
     ids = set()
     for i, cell in enumerate(nb.cells):
         where = f"{pair.source}: cell {i + 1} ({cell.source[:40]!r})"
@@ -228,7 +322,7 @@ def to_text(nb, nbgrader):
         cell.pop("id", None)
         if cell.cell_type == "code":
             cell.outputs, cell.execution_count = [], None
-        if nbgrader:
+        if nbgrader and "lang" not in cell.metadata:
             marker, meta = compact_marker(cell.metadata, cell.cell_type, f"cell {i + 1} ({cell.source[:40]!r})")
             cell.metadata = nbformat.from_dict({"nbgrader": marker, **meta})
     nb.metadata = nbformat.from_dict({"kernelspec": nb.metadata["kernelspec"],
@@ -259,7 +353,7 @@ def differences(built, committed):
 def stale(root=ROOT):
     """Messages for every built notebook that is missing or disagrees with its source."""
     out = unpaired(root)
-    for p in pairs(root):
+    for p in _buildable(root):
         src, dest = os.path.join(root, p.source), os.path.join(root, p.notebook)
         if not (os.path.exists(src) and os.path.exists(dest)):
             continue
@@ -270,10 +364,16 @@ def stale(root=ROOT):
     return out
 
 
+def _buildable(root):
+    """The pairs whose source holds their edition's language."""
+    return [p for p in pairs(root)
+            if p.lang == "en" or p.lang in languages_of(os.path.join(root, p.source))]
+
+
 def write_all(root=ROOT):
     """Build every notebook that has a source; returns the paths written."""
     written = []
-    for p in pairs(root):
+    for p in _buildable(root):
         if os.path.exists(os.path.join(root, p.source)):
             dest = os.path.join(root, p.notebook)
             os.makedirs(os.path.dirname(dest), exist_ok=True)
@@ -290,12 +390,60 @@ def write_source(notebook_path, root=ROOT):
     if pair is None:
         raise ValueError(f"{notebook_path}: not a course notebook (course/*.ipynb) or an assignment "
                          "source (assignments/source/<a>/<a>.ipynb)")
-    text = to_text(nbformat.read(os.path.join(root, rel), as_version=4), pair.nbgrader)
+    nb = nbformat.read(os.path.join(root, rel), as_version=4)
     dest = os.path.join(root, pair.source)
+    if os.path.exists(dest):
+        nb.cells = with_translations(nb.cells, pair, jupytext.read(dest, fmt=FORMAT).cells)
+    text = to_text(nb, pair.nbgrader)
     os.makedirs(os.path.dirname(dest), exist_ok=True)
     with open(dest, "w", encoding="utf-8") as fh:
         fh.write(text)
     return pair.source
+
+
+def _groups(cells):
+    """The source's cells as [English cell, {lang: translation}] groups."""
+    groups = []
+    for cell in cells:
+        lang = cell.metadata.get("lang")
+        if lang is not None and groups:
+            groups[-1][1][lang] = cell
+        else:
+            groups.append((cell, {}))
+    return groups
+
+
+def with_translations(edited, pair, source_cells):
+    """The cells of a source after its ``pair.lang`` edition was edited in JupyterLab: every
+    other edition's translations kept.  An English edition's markdown cell keeps the
+    translations of the cell at its place (the same number of cells) or of the cell with its
+    very text; a translated edition must keep the number of cells (add or remove cells in the
+    English edition) and its markdown becomes that language's translation."""
+    groups = _groups(source_cells)
+    out = []
+    if pair.lang == "en":
+        by_text = {g[0].source: g[1] for g in groups if g[0].cell_type == "markdown"}
+        for i, cell in enumerate(edited):
+            out.append(cell)
+            if cell.cell_type != "markdown":
+                continue
+            same_place = len(edited) == len(groups) and groups[i][0].cell_type == "markdown"
+            tr = groups[i][1] if same_place else by_text.get(cell.source, {})
+            out += [tr[lang] for lang in TRANSLATED if lang in tr]
+        return out
+    if len(edited) != len(groups):
+        raise ValueError(f"{pair.notebook}: has {len(edited)} cells, its source {len(groups)}: add or "
+                         "remove cells in the English edition (or the source), then translate them")
+    for cell, (english, tr) in zip(edited, groups):
+        if cell.cell_type != english.cell_type:
+            raise ValueError(f"{pair.notebook}: a cell's type changed; change it in the English edition")
+        if cell.cell_type == "code":
+            out.append(cell)                            # shared: the edit reaches every edition
+            continue
+        out.append(nbformat.from_dict({**english, "metadata": cell.metadata}))
+        tr = {**tr, pair.lang: nbformat.v4.new_markdown_cell(cell.source, metadata={"lang": pair.lang})}
+        out += [tr[lang] for lang in TRANSLATED if lang in tr]
+    return out
 
 
 def main(argv=None):

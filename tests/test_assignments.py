@@ -16,6 +16,8 @@ COURSE = os.path.join(ROOT, "assignments")
 SOLUTIONS = os.path.join(ROOT, "solutions")
 ASSIGNMENTS = ["ps1-transforms", "ps2-pseudo-inertia", "ps3-coefficients", "ps4-drive-forces",
                "ps5-extrema"]
+#: both editions of every assignment: the English one and the Russian one (<a>-ru), one source
+EDITIONS = sorted(ASSIGNMENTS + [f"{a}-ru" for a in ASSIGNMENTS])
 PS3 = "m111 m211 m311 m222 m322 m323 m333 s221 s321 s323 s331 k211 k311 k312 QG3".split()
 
 
@@ -25,10 +27,10 @@ def _source(a):
 
 def test_every_assignment_is_there():
     found = sorted(os.path.basename(d) for d in glob.glob(os.path.join(COURSE, "source", "*")))
-    assert found == ASSIGNMENTS
+    assert found == EDITIONS
 
 
-@pytest.mark.parametrize("a", ASSIGNMENTS)
+@pytest.mark.parametrize("a", EDITIONS)
 def test_source_notebook_metadata(a):
     from nbgrader.nbgraderformat import MetadataValidator
     nb = _source(a)
@@ -50,7 +52,7 @@ def test_source_notebook_metadata(a):
     assert len(ids) == len(set(ids))
 
 
-@pytest.mark.parametrize("a", ASSIGNMENTS)
+@pytest.mark.parametrize("a", EDITIONS)
 def test_answers_and_tests_pair_up_and_are_graded_outside_the_kernel(a):
     nb = _source(a)
     gids = [c.metadata["nbgrader"]["grade_id"] for c in nb.cells]
@@ -73,7 +75,7 @@ def test_answers_and_tests_pair_up_and_are_graded_outside_the_kernel(a):
         assert f"test_{name}" in gids
         assert gids.index(f"test_{name}") == gids.index(f"answer_{name}") + 1
         ex = exercises.get(name)                           # lelib knows the reference
-        assert ex.assignment == a
+        assert ex.assignment == a.removesuffix("-ru")
 
 
 def test_ps3_has_every_coefficient_as_its_own_item():
@@ -109,7 +111,7 @@ def test_solutions_check_fails_when_stale(tmp_path):
     assert r.returncode == 1 and "stale: ps1-transforms" in r.stderr
 
 
-@pytest.mark.parametrize("a", ASSIGNMENTS)
+@pytest.mark.parametrize("a", EDITIONS)
 def test_solutions_are_clean(a):
     text = open(os.path.join(SOLUTIONS, f"{a}.ipynb")).read()
     for banned in ("nbgrader", "HIDDEN TESTS", "BEGIN SOLUTION", "submit_answer", '"outputs": [\n    {'):
@@ -119,14 +121,17 @@ def test_solutions_are_clean(a):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("a", ASSIGNMENTS)
+@pytest.mark.parametrize("a", EDITIONS)
 def test_solutions_run_top_to_bottom_and_every_answer_is_right(a, monkeypatch):
     from nbclient import NotebookClient
     monkeypatch.delenv("LELIB_GRADING", raising=False)
+    russian = a.endswith("-ru")
+    monkeypatch.setenv("LELIB_LANG", "ru" if russian else "en")      # the kernel inherits it
     nb = nbformat.read(os.path.join(SOLUTIONS, f"{a}.ipynb"), 4)
     NotebookClient(nb, timeout=300, kernel_name="python3").execute()   # raises on any error
     printed = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
     names = [c.metadata["nbgrader"]["grade_id"][7:] for c in _source(a).cells
              if c.metadata["nbgrader"]["grade_id"].startswith("answer_")]
     for name in names:
-        assert re.search(rf"^{re.escape(name)} is right\b", printed, re.M), name
+        right = " — верно" if russian else " is right"
+        assert re.search(rf"^{re.escape(name)}{right}\b", printed, re.M), name

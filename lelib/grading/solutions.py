@@ -16,6 +16,8 @@ import os
 import re
 import sys
 
+from ..i18n import _, edition_of, use
+
 __all__ = ["solution_notebook", "generate", "register", "stale"]
 
 _BEGIN_HIDDEN, _END_HIDDEN = "BEGIN HIDDEN TESTS", "END HIDDEN TESTS"
@@ -51,10 +53,13 @@ def solution_notebook(source_nb, assignment):
             cell.outputs = []
             cell.execution_count = None
         cells.append(cell)
-    head = nbformat.v4.new_markdown_cell(
-        f"*Worked solutions of **{assignment}** — generated from "
-        f"`notebooks/assignments/{assignment}.md` (through `make notebooks`); "
-        "edit that source, not this file.*")
+    lang = edition_of(assignment)
+    source = assignment[:-len(lang) - 1] if lang else assignment     # one source, both editions
+    with use(lang or "en"):
+        head = nbformat.v4.new_markdown_cell(_(
+            "*Worked solutions of **{assignment}** — generated from `{source}` (through `make "
+            "notebooks`); edit that source, not this file.*").format(
+                assignment=assignment, source=f"notebooks/assignments/{source}.md"))
     head.id = "generated-note"
     nb.cells = [head] + cells
     nb.metadata.pop("celltoolbar", None)
