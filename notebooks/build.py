@@ -249,8 +249,7 @@ def edition_cells(cells, lang, source):
     ``{"lang": lang}`` cell after it, which takes the English cell's metadata (and so its
     nbgrader marker); code cells as they are.  Raises ValueError naming a markdown cell without
     its translation, a translation without its English cell, or a code cell marked ``lang``."""
-    out = []
-    for i, cell in enumerate(cells):
+    for i, cell in enumerate(cells):           # every translation first: where it is, what it holds
         where = f"{source}: cell {i + 1} ({cell.source[:40]!r})"
         mark = cell.metadata.get("lang")
         if mark is not None:
@@ -265,6 +264,10 @@ def edition_cells(cells, lang, source):
             if set(cell.metadata) != {"lang"}:
                 raise ValueError(f"{where}: a translation takes its English cell's metadata; give it "
                                  f"only {{\"lang\": \"{mark}\"}}")
+    out = []
+    for i, cell in enumerate(cells):
+        where = f"{source}: cell {i + 1} ({cell.source[:40]!r})"
+        if "lang" in cell.metadata:
             continue
         if lang != "en" and cell.cell_type == "markdown":
             nxt = cells[i + 1] if i + 1 < len(cells) else None

@@ -38,14 +38,18 @@ ASSIGNMENTS = sorted(p.name for p in (ROOT / "assignments" / "source").iterdir()
 def test_every_notebook_has_a_source_and_every_source_a_notebook():
     assert build.unpaired() == []
     expected = {f"course/{c}.ipynb" for c in COURSE} | {f"assignments/source/{a}/{a}.ipynb" for a in ASSIGNMENTS}
+    # and the Russian editions (tests/test_editions.py): course/ru/, assignments <a>-ru
+    expected |= {f"course/ru/{p.name}" for p in (ROOT / "course" / "ru").glob("*.ipynb")}
     assert {p.notebook for p in PAIRS} == expected
-    assert len(COURSE) >= 12 and len(ASSIGNMENTS) == 5      # 00–11 (and others)
+    english = [a for a in ASSIGNMENTS if not a.endswith("-ru")]
+    assert len(COURSE) >= 12 and len(english) == 5          # 00–11 (and others)
+    assert sorted(ASSIGNMENTS) == sorted(english + [f"{a}-ru" for a in english])
     for p in PAIRS:
         assert (ROOT / p.source).is_file(), p.source
         assert p.nbgrader == p.notebook.startswith("assignments/")
 
 
-@pytest.mark.parametrize("pair", PAIRS, ids=lambda p: p.source)
+@pytest.mark.parametrize("pair", PAIRS, ids=lambda p: p.notebook)
 def test_built_notebook_agrees_with_its_source(pair, tmp_path):
     out = tmp_path / "built.ipynb"
     out.write_text(build.render(build.build(pair)), encoding="utf-8")
@@ -59,7 +63,7 @@ def test_built_notebook_agrees_with_its_source(pair, tmp_path):
     assert [c.metadata for c in built.cells] == [c.metadata for c in committed.cells]
 
 
-@pytest.mark.parametrize("pair", [p for p in PAIRS if p.nbgrader], ids=lambda p: p.source)
+@pytest.mark.parametrize("pair", [p for p in PAIRS if p.nbgrader], ids=lambda p: p.notebook)
 def test_assignment_metadata_is_what_nbgraders_cell_types_give(pair):
     """The marker's expansion against nbgrader's own schema and its toolbar's rules:
     graded = manual|tests, solution = manual|solution, locked = readonly|tests|task."""
@@ -67,7 +71,8 @@ def test_assignment_metadata_is_what_nbgraders_cell_types_give(pair):
     import jupytext
     nb = build.build(pair)
     MetadataValidator().validate_nb(nb)
-    markers = [c.metadata["nbgrader"] for c in jupytext.read(ROOT / pair.source, fmt="md:myst").cells]
+    markers = [c.metadata["nbgrader"] for c in jupytext.read(ROOT / pair.source, fmt="md:myst").cells
+               if "lang" not in c.metadata]          # a translation takes its English cell's marker
     assert len(markers) == len(nb.cells)
     for cell, marker in zip(nb.cells, markers):
         m = cell.metadata["nbgrader"]
@@ -82,7 +87,7 @@ def test_assignment_metadata_is_what_nbgraders_cell_types_give(pair):
         assert cell.id == m["grade_id"]
 
 
-@pytest.mark.parametrize("pair", PAIRS, ids=lambda p: p.source)
+@pytest.mark.parametrize("pair", [p for p in PAIRS if p.lang == "en"], ids=lambda p: p.source)
 def test_a_notebook_edited_in_jupyterlab_goes_back_into_its_source(pair, tmp_path):
     """``--from-ipynb`` writes a source that builds the same notebook again."""
     committed = nbformat.read(str(ROOT / pair.notebook), as_version=4)
@@ -133,7 +138,10 @@ def test_the_check_fails_when_a_source_or_a_notebook_is_edited_or_missing(tmp_pa
     assert any("course/02-d-matrix.ipynb disagrees" in l and "cell 1: its cell type" in l for l in lines), r.stderr
     assert any("notebooks/course/11-new.md has no built notebook" in l for l in lines), r.stderr
     assert any("ps5-extrema.ipynb has no text source notebooks/assignments/ps5-extrema.md" in l for l in lines)
-    assert len(lines) == 5, r.stderr
+    # the points and the unpaired sources reach both editions (ps3, 11-new, ps5: two lines each)
+    assert any("ps3-coefficients-ru.ipynb disagrees" in l and "its metadata" in l for l in lines), r.stderr
+    assert any("course/ru/11-new.ipynb" in l for l in lines), r.stderr
+    assert len(lines) == 8, r.stderr
     # make notebooks puts the built side right again (the unpaired notebook stays reported)
     subprocess.run([sys.executable, str(root / "notebooks" / "build.py")], check=True, capture_output=True)
     r = _check(root)
@@ -194,8 +202,12 @@ def test_a_further_notebook_of_an_assignment_pairs_with_its_source(tmp_path):
     extra.parent.mkdir()
     extra.write_text((root / "notebooks" / "assignments" / "ps1-transforms.md").read_text(encoding="utf-8"),
                      encoding="utf-8")
-    assert build.unpaired(str(root)) == [
+    assert build.unpaired(str(root)) == [          # both editions (the source is translated)
+        "notebooks/assignments/ps1-transforms/bonus.md has no built notebook "
+        "assignments/source/ps1-transforms-ru/bonus.ipynb: run 'make notebooks'",
         "notebooks/assignments/ps1-transforms/bonus.md has no built notebook "
         "assignments/source/ps1-transforms/bonus.ipynb: run 'make notebooks'"]
-    assert "assignments/source/ps1-transforms/bonus.ipynb" in build.write_all(str(root))
+    written = build.write_all(str(root))
+    assert {"assignments/source/ps1-transforms/bonus.ipynb",
+            "assignments/source/ps1-transforms-ru/bonus.ipynb"} <= set(written)
     assert build.stale(str(root)) == []

@@ -29,6 +29,22 @@ import pytest
 
 COURSE = Path(__file__).resolve().parent.parent / "course"
 NOTEBOOKS = sorted(COURSE.glob("[0-9][0-9]-*.ipynb"))
+#: the Russian edition (course/ru/, built from the same sources: tests/test_editions.py)
+RU_NOTEBOOKS = sorted((COURSE / "ru").glob("[0-9][0-9]-*.ipynb"))
+EDITIONS = NOTEBOOKS + RU_NOTEBOOKS
+#: what the checker says of a right answer, and the words every notebook has, per edition
+RIGHT = {"en": "is right", "ru": "— верно"}
+WORDS = {"en": ("Learning objectives", "Run All Cells", "run it again"),
+         "ru": ("Цели", "Run All Cells", "выполните его ещё раз")}
+
+
+def _lang(path):
+    return "ru" if path.parent.name == "ru" else "en"
+
+
+def _key(path):
+    """'05-three-dof-example' or 'ru/05-three-dof-example': a notebook of either edition."""
+    return path.stem if _lang(path) == "en" else f"ru/{path.stem}"
 EXPECTED = ["00-start-here", "01-homogeneous-transforms", "02-d-matrix", "03-pseudo-inertia",
             "04-equation-of-motion-2r", "05-three-dof-example", "06-trajectory-inverse-dynamics",
             "07-ablation", "08-extremum-analysis", "09-design-and-trajectory", "10-beyond-the-paper",
@@ -95,8 +111,9 @@ def _execute(path: str, answers: bool = False) -> dict:
     nb = nbformat.read(path, as_version=4)
     if answers:
         nb = _with_natural(_with_answers(nb))
+    # the kernel starts in the notebook's folder, as in JupyterLab (course/ru/: lelib speaks Russian)
     client = NotebookClient(nb, timeout=240, kernel_name="python3", allow_errors=False,
-                            resources={"metadata": {"path": str(COURSE)}})
+                            resources={"metadata": {"path": str(Path(path).parent)}})
     failure = None
     try:
         client.execute()
@@ -115,10 +132,10 @@ def executed():
     answers filled in — two kernels at a time."""
     workers = min(2, os.cpu_count() or 1)
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        jobs = {(p.name, False): pool.submit(_execute, str(p)) for p in NOTEBOOKS}
-        for p in NOTEBOOKS:
+        jobs = {(_key(p), False): pool.submit(_execute, str(p)) for p in EDITIONS}
+        for p in EDITIONS:
             if _exercise_cells(nbformat.read(p, as_version=4)):
-                jobs[(p.name, True)] = pool.submit(_execute, str(p), True)
+                jobs[(_key(p), True)] = pool.submit(_execute, str(p), True)
         return {key: f.result() for key, f in jobs.items()}
 
 
@@ -129,7 +146,7 @@ def test_the_course_is_complete():
     assert names == sorted(names)
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", EDITIONS, ids=_key)
 def test_committed_without_outputs(path):
     nb = nbformat.read(path, as_version=4)
     nbformat.validate(nb)
@@ -140,17 +157,18 @@ def test_committed_without_outputs(path):
     assert nb.metadata.get("kernelspec", {}).get("name") == "python3"
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", EDITIONS, ids=_key)
 def test_notebook_has_the_course_parts(path):
     nb = nbformat.read(path, as_version=4)
     md = "\n".join(c.source for c in nb.cells if c.cell_type == "markdown")
     code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
-    assert "Learning objectives" in md, f"{path.name}: no learning objectives"
+    objectives, run_all, again = WORDS[_lang(path)]
+    assert objectives in md, f"{path.name}: no learning objectives"
     assert re.search(r"\$.+\$", md), f"{path.name}: no LaTeX in the theory"
     assert "lelib" in code
     assert "Explorer(" in code, f"{path.name}: no interactive explorer"
     # widgets are not saved with a notebook: a reopened one says to run it again
-    assert "Run All Cells" in md and "run it again" in md, f"{path.name}: no note to re-run for widgets"
+    assert run_all in md and again in md, f"{path.name}: no note to re-run for widgets"
     assert "import sympy as sp" in code and f'lelib.progress("{path.stem[:2]}")' in code or \
         path.stem.startswith("00"), f"{path.name}: no sympy import or no progress table at the top"
     exercises = _exercise_cells(nb)
@@ -187,16 +205,16 @@ def _assert_clean(name, res):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", EDITIONS, ids=_key)
 def test_notebook_runs_clean(executed, path):
-    res = executed[(path.name, False)]
-    _assert_clean(path.name, res)
+    res = executed[(_key(path), False)]
+    _assert_clean(_key(path), res)
     for i, cell in enumerate(res["cells"]):
         if "exercise" in cell["metadata"].get("tags", []):
             text = _outputs_text(cell)
             assert "None" in text or "not answered" in text.lower(), \
                 f"{path.name} cell {i}: the self-check of the unanswered exercise did not report"
-            assert "is right" not in text, f"{path.name} cell {i}: a placeholder None passed its check"
+            assert RIGHT[_lang(path)] not in text, f"{path.name} cell {i}: a placeholder None passed its check"
     for i, cell in enumerate(res["cells"]):
         if cell["cell_type"] == "code":    # a 1-based name like [m_1ij] renders whole, not as [m_{1ij]}
             assert not re.search(r"_\{\d*i[jh]\]\}", _outputs_text(cell, textual=True)), \
@@ -204,17 +222,17 @@ def test_notebook_runs_clean(executed, path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", EDITIONS, ids=_key)
 def test_worked_answers_pass_their_checks(executed, path):
     """The worked answers (the paper's printed expressions, written by hand) pass every check:
-    the exercise wiring, the checker and lelib agree."""
-    res = executed[(path.name, True)]
-    _assert_clean(path.name + " (answers filled in)", res)
+    the exercise wiring, the checker and lelib agree — in either edition, said in its language."""
+    res = executed[(_key(path), True)]
+    _assert_clean(_key(path) + " (answers filled in)", res)
     n = 0
     for i, cell in enumerate(res["cells"]):
         if "exercise" in cell["metadata"].get("tags", []):
             text = _outputs_text(cell)
-            assert "is right" in text, f"{path.name} cell {i}: the worked answer failed: {text[:500]}"
+            assert RIGHT[_lang(path)] in text, f"{_key(path)} cell {i}: the worked answer failed: {text[:500]}"
             n += 1
     assert n >= 1
 
@@ -226,7 +244,7 @@ def test_natural_answers_meet_no_symbol_trap(executed, path):
     sympy ``str``: ``m3*(l2 + l3*cos(q3) + q2)**2``) and the cell's other natural answers
     (``sp.diff(lelib.A(arm, 3), q3, 2)`` …) evaluate — no NameError — and are accepted: the cell's
     symbols are the model's own, with its assumptions."""
-    res = executed[(path.name, True)]
+    res = executed[(_key(path), True)]
     nb = nbformat.read(path, as_version=4)
     expected = sum(len(_natural_answers(c)[1]) for c in _exercise_cells(nb))
     lines = [line for cell in res["cells"] if cell["metadata"].get("lelib_natural")
@@ -239,7 +257,7 @@ def test_natural_answers_meet_no_symbol_trap(executed, path):
 # ---------------------------------------------------------------------------------------
 # every exercise is registered, in order, with hints; nothing is given away
 # ---------------------------------------------------------------------------------------
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", EDITIONS, ids=_key)
 def test_every_exercise_cell_names_its_registered_exercise_in_order(path):
     from lelib.teach import course
     nb = nbformat.read(path, as_version=4)
@@ -329,12 +347,12 @@ def _found(ex, forms, text):
     return _number_found(ex, text)
 
 
-def _course_texts(executed):
+def _course_texts(executed, notebooks=NOTEBOOKS):
     """(notebook stem, cell index, text) of every cell of the executed unanswered course, in
     order: its source and what a reader sees of its outputs."""
     out = []
-    for p in NOTEBOOKS:
-        for i, cell in enumerate(executed[(p.name, False)]["cells"]):
+    for p in notebooks:
+        for i, cell in enumerate(executed[(_key(p), False)]["cells"]):
             text = cell["source"]
             if cell["cell_type"] == "code":
                 text += "\n" + _outputs_text(cell, textual=True)
@@ -344,11 +362,13 @@ def _course_texts(executed):
 
 
 @pytest.mark.slow
-def test_nothing_is_given_away_before_it_is_asked(executed):
+@pytest.mark.parametrize("edition", ["en", "ru"])
+def test_nothing_is_given_away_before_it_is_asked(executed, edition):
     """No exercise's reference, in any printed form, is in a source or an output anywhere in the
-    course before that exercise's cell (earlier notebooks included)."""
+    course before that exercise's cell (earlier notebooks included) — in either edition (the
+    Russian one quotes the paper's descriptions, never its printed values)."""
     from lelib.teach import exercises
-    texts = _course_texts(executed)
+    texts = _course_texts(executed, NOTEBOOKS if edition == "en" else RU_NOTEBOOKS)
     problems = []
     for pos, (stem, i, _, is_ex, name) in enumerate(texts):
         if not is_ex:
