@@ -22,6 +22,10 @@ invalid    not JSON                                                 — (0)
 
 then a manual grade and re-runs: the manual grade and earlier scores survive a regrade, a
 broken resubmission, and a submission killed at its time limit (the batch goes on).
+
+The Russian edition of the assignment (``ps3-coefficients-ru``: the same cells, grade ids and
+points, built from the same source) goes through the same pipeline beside it, with six of the
+same submissions: every cell scores the same, and the feedback is in Russian.
 """
 import copy
 import csv
@@ -42,6 +46,8 @@ pytestmark = pytest.mark.slow
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 A = "ps3-coefficients"
+A_RU = f"{A}-ru"                      # the Russian edition: an nbgrader assignment of its own
+RU_STUDENTS = ["ref", "blank", "alt", "partial", "exception", "deleted"]
 ITEMS = "m111 m211 m311 m222 m322 m323 m333 s221 s321 s323 s331 k211 k311 k312 QG3".split()
 
 ALT = {
@@ -122,8 +128,8 @@ def _run(cmd, env, cwd, timeout=300):
     return r
 
 
-def _solutions(course):
-    nb = nbformat.read(os.path.join(course, "source", A, f"{A}.ipynb"), 4)
+def _solutions(course, a=A):
+    nb = nbformat.read(os.path.join(course, "source", a, f"{a}.ipynb"), 4)
     out = {}
     for c in nb.cells:
         gid = c.metadata["nbgrader"]["grade_id"]
@@ -155,7 +161,7 @@ class _Students:
     def __init__(self, exchange, homes):
         self.exchange, self.homes = exchange, homes
 
-    def app(self, kind, student):
+    def app(self, kind, student, a=A):
         from nbgrader.auth import Authenticator
         from nbgrader.coursedir import CourseDirectory
         from nbgrader.exchange import ExchangeFactory
@@ -169,13 +175,13 @@ class _Students:
         c.Exchange.cache = os.path.join(home, ".local", "share", "jupyter", "nbgrader_cache")
         c.Exchange.assignment_dir = home
         cd = CourseDirectory(config=c)
-        cd.assignment_id, cd.student_id = A, student
+        cd.assignment_id, cd.student_id = a, student
         factory = ExchangeFactory(config=c)
         return getattr(factory, kind)(coursedir=cd, authenticator=Authenticator(config=c), config=c)
 
-    def run(self, kind, student):
-        self.app(kind, student).start()
-        return os.path.join(self.homes, student, A)
+    def run(self, kind, student, a=A):
+        self.app(kind, student, a).start()
+        return os.path.join(self.homes, student, a)
 
 
 def _text(path):
@@ -200,7 +206,8 @@ def pipeline(tmp_path_factory):
     course = str(tmp / "course")
     os.makedirs(os.path.join(course, "source"))
     shutil.copy(os.path.join(ROOT, "assignments", "nbgrader_config.py"), course)
-    shutil.copytree(os.path.join(ROOT, "assignments", "source", A), os.path.join(course, "source", A))
+    for a in (A, A_RU):
+        shutil.copytree(os.path.join(ROOT, "assignments", "source", a), os.path.join(course, "source", a))
     exchange = str(tmp / "exchange")
     os.makedirs(exchange)
     os.chmod(exchange, 0o777)
@@ -214,9 +221,10 @@ def pipeline(tmp_path_factory):
     nbg = [os.path.join(os.path.dirname(sys.executable), "nbgrader")]
     lelib = [sys.executable, "-m", "lelib"]
 
-    # instructor: generate and release
-    _run(nbg + ["generate_assignment", A], env, course)
-    _run(nbg + ["release_assignment", A], env, course)
+    # instructor: generate and release (both editions)
+    for a in (A, A_RU):
+        _run(nbg + ["generate_assignment", a], env, course)
+        _run(nbg + ["release_assignment", a], env, course)
 
     # students: fetch into their own homes, work, submit
     st = _Students(exchange, str(tmp / "homes"))
@@ -249,6 +257,26 @@ def pipeline(tmp_path_factory):
              "cells": _rows(os.path.join(course, "grades-cells.csv")),
              "feedback": {s: _text(os.path.join(course, "feedback", s, A, f"{A}.html")) for s in EXPECTED}}
 
+    # the Russian edition: the same answers, submitted, collected and graded the same way
+    sols_ru = _solutions(course, A_RU)
+    assert sols_ru == sols                             # one source: the same solution cells
+    for s in RU_STUDENTS:
+        d = st.run("FetchAssignment", s, A_RU)
+        path = os.path.join(d, f"{A_RU}.ipynb")
+        if s != "blank":
+            nb = nbformat.read(path, 4)
+            extra = dict(delete=("answer_m322", "test_m322", "test_m333"), duplicate=("test_m111",)) \
+                if s == "deleted" else {}
+            nbformat.write(_student_version(nb, answers[s], sols_ru, **extra), path)
+        st.run("Submit", s, A_RU)
+    _run(nbg + ["collect", A_RU], env, course)
+    graded_ru = _run(lelib + ["grade", A_RU, "--course-dir", course, "--workers", "2", "--timeout", "180"],
+                     env, course, timeout=900)
+    russian = {"graded": graded_ru, "totals": _rows(os.path.join(course, "grades.csv")),
+               "cells": _rows(os.path.join(course, "grades-cells.csv")),
+               "feedback": {s: _text(os.path.join(course, "feedback", s, A_RU, f"{A_RU}.html"))
+                            for s in RU_STUDENTS}}
+
     # a manual grade, then a re-run: ref regraded, partial resubmits a broken notebook
     from nbgrader.api import Gradebook
     with Gradebook(f"sqlite:///{course}/gradebook.db") as gb:
@@ -276,7 +304,7 @@ def pipeline(tmp_path_factory):
                 leftovers.append(open(f"/proc/{pid}/cmdline").read().replace("\0", " "))
         except (OSError, ValueError):
             pass
-    return dict(course=course, tmp=tmp, graded=graded, answers=answers, rerun=rerun, killed=killed,
+    return dict(course=course, tmp=tmp, graded=graded, answers=answers, rerun=rerun, killed=killed, russian=russian,
                 leftovers=leftovers, fetched=fetched, first=first,
                 totals=_rows(os.path.join(course, "grades.csv")),
                 cells=_rows(os.path.join(course, "grades-cells.csv")), sols=sols)
@@ -389,3 +417,27 @@ def test_a_submission_over_the_time_limit_does_not_stop_the_batch(pipeline):
     assert pipeline["leftovers"] == []                             # no kernel outlived its worker
     totals = {r["student_id"]: r for r in pipeline["totals"] if r["assignment"] == A}
     assert float(totals["runaway"]["score"]) == 12                 # the earlier score stands
+
+
+def test_the_russian_edition_grades_the_same_and_speaks_russian(pipeline):
+    """The same answers in either edition earn the same score in every cell; the Russian
+    edition's feedback says the checker's verdicts in Russian (the paper's terms)."""
+    ru = pipeline["russian"]
+    assert "6 submission(s), 6 to autograde with 2 worker(s)" in ru["graded"].stdout
+    en_totals = {r["student_id"]: r for r in pipeline["first"]["totals"] if r["assignment"] == A}
+    ru_totals = {r["student_id"]: r for r in ru["totals"] if r["assignment"] == A_RU}
+    assert sorted(ru_totals) == sorted(RU_STUDENTS)
+    for s in RU_STUDENTS:
+        assert float(ru_totals[s]["score"]) == float(en_totals[s]["score"]) == 15 - len(EXPECTED[s]), s
+        assert float(ru_totals[s]["max_score"]) == 17
+    cells = lambda rows, a: {(r["student_id"], r["cell"]): float(r["score"]) for r in rows
+                             if r["assignment"] == a and r["student_id"] in RU_STUDENTS}
+    assert cells(ru["cells"], A_RU) == cells(pipeline["first"]["cells"], A)
+    fb = ru["feedback"]
+    assert "s221—неверно:знакневерен." in fb["partial"], fb["partial"][:2000]
+    assert "m211—неверно:нехватаетслагаемого(сa2иm2)." in fb["partial"]
+    assert "m211:нетответа" in fb["exception"] and "ValueError" in fb["exception"]
+    assert "k312:получено:строка" in fb["exception"]
+    assert "answer_m322нетвблокноте" in fb["deleted"]
+    assert "m111—верно." in fb["ref"] and "isright" not in fb["ref"]
+    assert "s221isnotright" in pipeline["first"]["feedback"]["partial"]      # the English one stays English

@@ -264,4 +264,17 @@ def test_the_command_line_speaks_russian(russian, capsys):
     assert err.startswith("lelib coefficients: ошибка: "), err
     assert main(["coefficients", "planar-2r"]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("# planar-2r: ненулевые коэффициенты (индексы с 1"), out
+    assert out.startswith("# planar-2r: все ненулевые коэффициенты (индексы с 1"), out
+
+
+def test_progress_and_hints_frame_in_russian(russian):
+    from lelib.teach import progress as pg
+    from lelib.teach import exercises
+    ex = exercises.get("ex0.1")
+    text = pg._hint_text(ex, 0)
+    assert text.startswith(f"Подсказка 1 из {len(ex.hints)}: "), text
+    report = pg.Report(rows=(), notebook="05", path="/x", recording=True,
+                       counts={"done": 1, "tried": 2, "open": 3})
+    assert str(report).splitlines()[0] == "Прогресс, блокнот 05: решено 1, начато 2, не начато 3"
+    assert "<th>попытки</th>" in report._repr_html_()               # one notebook: its exercises
+    assert "Выполните эту ячейку ещё раз" in report._repr_html_()

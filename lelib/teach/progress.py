@@ -31,12 +31,16 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..i18n import N_, _
+
 __all__ = ["progress", "Progress", "Report", "Status", "after_check", "data_dir", "record_path",
            "VERSION"]
 
 VERSION = 1
 _FILE = "progress.json"
 STATUSES = ("done", "tried", "open")
+#: the statuses as the view says them (translated where they are shown)
+_STATUS_WORDS = {"done": N_("done"), "tried": N_("tried"), "open": N_("open")}
 
 
 # =======================================================================================
@@ -204,11 +208,11 @@ def after_check(name, result, *, answered=True, hint=False, reveal=False):
 
 def _hint_text(ex, given):
     if given is None:
-        return "There is no hint for this exercise; `check(…, reveal=True)` shows the answer."
+        return _("There is no hint for this exercise; `check(…, reveal=True)` shows the answer.")
     n = len(ex.hints)
-    text = f"Hint {given + 1} of {n}: {ex.hints[given]}"
+    text = _("Hint {k} of {n}: {hint}").format(k=given + 1, n=n, hint=ex.hints[given])
     if given == n - 1:
-        text += " (That was the last hint; `check(…, reveal=True)` shows the answer.)"
+        text += " " + _("(That was the last hint; `check(…, reveal=True)` shows the answer.)")
     return text
 
 
@@ -247,24 +251,27 @@ class Report:
         if self.notebook is None:
             for nb in _notebooks(self.rows):
                 c = _count(r for r in self.rows if r.notebook == nb)
-                lines.append(f"{nb:32s} {c['done']:2d} done  {c['tried']:2d} tried  {c['open']:2d} open")
+                lines.append(f"{nb:32s} " + _("{done} done  {tried} tried  {open} open").format(
+                    done=f"{c['done']:2d}", tried=f"{c['tried']:2d}", open=f"{c['open']:2d}"))
         else:
             for r in self.rows:
-                extra = f"{r.attempts} attempt(s)" + (f", {r.hints} hint(s)" if r.hints else "")
-                extra += ", answer shown" if r.revealed else ""
-                lines.append(f"{r.label:6s} {r.name:12s} {r.status:5s}  {extra:28s} {r.description}")
+                extra = _("{n} attempt(s)").format(n=r.attempts) + (
+                    ", " + _("{n} hint(s)").format(n=r.hints) if r.hints else "")
+                extra += ", " + _("answer shown") if r.revealed else ""
+                lines.append(f"{r.label:6s} {r.name:12s} {_(_STATUS_WORDS[r.status]):5s}  {extra:28s} {r.description}")
         lines.append(self._footer())
         return "\n".join(lines)
 
     def _title(self):
         c = self.counts
-        what = f"notebook {self.notebook}" if self.notebook else "the course"
-        return f"Progress, {what}: {c['done']} done, {c['tried']} tried, {c['open']} open"
+        what = _("notebook {name}").format(name=self.notebook) if self.notebook else _("the course")
+        return _("Progress, {what}: {done} done, {tried} tried, {open} open").format(
+            what=what, done=c["done"], tried=c["tried"], open=c["open"])
 
     def _footer(self):
         if not self.recording:
-            return "(Self-checks are recorded only in a notebook, and never in a graded run.)"
-        return f"(Record: {self.path}. Run this cell again to refresh.)"
+            return _("(Self-checks are recorded only in a notebook, and never in a graded run.)")
+        return _("(Record: {path}. Run this cell again to refresh.)").format(path=self.path)
 
     def _repr_html_(self):
         esc = html.escape
@@ -272,19 +279,21 @@ class Report:
                  "open": "color:#57606a"}
         out = [f"<div class='lelib-progress'><p><b>{esc(self._title())}</b></p><table>"]
         if self.notebook is None:
-            out.append("<tr><th>notebook</th><th>done</th><th>tried</th><th>open</th></tr>")
+            out.append("<tr>" + "".join(f"<th>{esc(h)}</th>" for h in (
+                _("notebook"), _("done"), _("tried"), _("open"))) + "</tr>")
             for nb in _notebooks(self.rows):
                 c = _count(r for r in self.rows if r.notebook == nb)
                 out.append(f"<tr><td>{esc(nb)}</td><td>{c['done']}</td><td>{c['tried']}</td>"
                            f"<td>{c['open']}</td></tr>")
         else:
-            out.append("<tr><th>exercise</th><th>name</th><th>state</th><th>attempts</th>"
-                       "<th>hints</th><th></th></tr>")
+            out.append("<tr>" + "".join(f"<th>{esc(h)}</th>" for h in (
+                _("exercise"), _("name"), _("state"), _("attempts"), _("hints"), "")) + "</tr>")
             for r in self.rows:
-                note = "answer shown" if r.revealed else ""
+                note = _("answer shown") if r.revealed else ""
                 out.append(f"<tr><td>{esc(r.label)}</td><td><code>{esc(r.name)}</code></td>"
-                           f"<td style='{style[r.status]}'>{r.status}</td><td>{r.attempts}</td>"
-                           f"<td>{r.hints} of {r.hints_available}</td><td>{esc(note)}</td></tr>")
+                           f"<td style='{style[r.status]}'>{esc(_(_STATUS_WORDS[r.status]))}</td><td>{r.attempts}</td>"
+                           f"<td>{esc(_('{k} of {n}').format(k=r.hints, n=r.hints_available))}</td>"
+                           f"<td>{esc(note)}</td></tr>")
         out.append(f"</table><p><small>{esc(self._footer())}</small></p></div>")
         return "".join(out)
 
