@@ -40,7 +40,7 @@ KNOWN_GAPS = {
     "notebooks/course/08-extremum-analysis.md",
     "notebooks/course/09-design-and-trajectory.md",
     "notebooks/course/10-beyond-the-paper.md",
-    "notebooks/course/12-real-arm-ur5.md",
+    "notebooks/course/11-real-arm-ur5.md",
 }
 PAIRS = build.pairs()
 RU = [p for p in PAIRS if p.lang == "ru"]
