@@ -24,7 +24,7 @@ import warnings
 import numpy as np
 
 from .expressions import parse_number
-from .i18n import N_, _
+from .i18n import N_, gettext as _
 from .notation import coefficient_name, pairs, parse_name
 
 __all__ = ["main", "UsageError"]

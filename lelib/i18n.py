@@ -2,7 +2,8 @@
 
 Every message a student or an instructor reads — the checker's feedback, reveals, hints,
 widget labels, plot titles and axes, the command line's messages — is written in English in
-the source as ``_("...")`` (or ``ngettext(singular, plural, n)``) and looked up at the moment
+the source as ``_("...")`` (``from lelib.i18n import gettext as _``; or ``ngettext(singular,
+plural, n)``) and looked up at the moment
 it is said in the catalog of the current language: ``lelib/locale/<lang>/LC_MESSAGES/lelib.mo``,
 compiled from the ``.po`` beside it (GNU gettext through the standard library; Babel extracts
 and compiles: ``make messages``).  English needs no catalog: a message without a translation
@@ -35,13 +36,13 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import gettext
+import gettext as _gettext
 import os
 import re
 import warnings
 
 __all__ = ["LANGUAGES", "DOMAIN", "LOCALE_DIR", "language", "set_language", "use", "edition_of",
-           "translation", "_", "ngettext", "N_", "unit"]
+           "translation", "gettext", "ngettext", "N_", "unit"]
 
 #: the languages lelib speaks (English is the source language)
 LANGUAGES = ("en", "ru")
@@ -134,13 +135,19 @@ def _cwd():
 def translation(lang):
     """The gettext translations of ``lang`` (English: the messages themselves)."""
     if lang == "en":
-        return gettext.NullTranslations()
-    return gettext.translation(DOMAIN, LOCALE_DIR, languages=[lang])
+        return _gettext.NullTranslations()
+    return _gettext.translation(DOMAIN, LOCALE_DIR, languages=[lang])
 
 
-def _(message):
-    """``message`` in the current language (a message without a translation stays English)."""
+def gettext(message):
+    """``message`` in the current language (a message without a translation stays English).
+
+    Modules import it as ``_`` (``from lelib.i18n import gettext as _``): the name Babel and
+    gettext look for."""
     return translation(language()).gettext(message)
+
+
+_ = gettext
 
 
 def ngettext(singular, plural, n):

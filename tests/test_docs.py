@@ -39,6 +39,19 @@ def test_readme_ten_line_example_runs_and_prints_what_it_says():
     assert "m111 = " + printed[1] in code
 
 
+def _links(src, text):
+    """(folder the link is read from, target) of every Markdown link of a source: a course
+    source's English cells are read in course/, its Russian cells in course/ru/ (the editions)."""
+    if src.parent != ROOT / "notebooks" / "course":
+        return [(src.parent, t) for t in re.findall(r"\]\(([^)#\s]+)\)", text)]
+    import jupytext
+    out = []
+    for cell in jupytext.reads(text, fmt="md:myst").cells:
+        base = ROOT / "course" / cell.metadata["lang"] if "lang" in cell.metadata else ROOT / "course"
+        out += [(base, t) for t in re.findall(r"\]\(([^)#\s]+)\)", cell.source)]
+    return out
+
+
 def test_method_description_is_in_the_repository():
     """The method description the README and the notebooks link to is the project's own
     docs/method.md — every relative link of the README and of the course resolves inside the
@@ -51,10 +64,9 @@ def test_method_description_is_in_the_repository():
     for src in sources:
         text = src.read_text(encoding="utf-8")
         assert "shared/paper" not in text and "METHOD.md" not in text, f"{src.name} points outside the repository"
-        for target in re.findall(r"\]\(([^)#\s]+)\)", text):
+        for base, target in _links(src, text):
             if "://" in target:
                 continue
-            base = ROOT / "course" if src.parent == ROOT / "notebooks" / "course" else src.parent
             path = (base / target).resolve()
             assert path.exists(), f"{src.name}: the link {target} goes nowhere"
             assert ROOT in path.parents or path == ROOT, f"{src.name}: {target} is outside the repository"

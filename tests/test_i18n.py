@@ -168,8 +168,8 @@ def test_set_language_and_use(english):
     assert i18n.set_language("ru") == "ru"
     assert i18n.language() == "ru"
     with i18n.use("en"):
-        assert i18n._("{name} is right.") == "{name} is right."
-    assert i18n._("{name} is right.") == "{name} — верно."
+        assert i18n.gettext("{name} is right.") == "{name} is right."
+    assert i18n.gettext("{name} is right.") == "{name} — верно."
 
 
 # ---------------------------------------------------------------------------------------
@@ -253,8 +253,8 @@ def test_units_in_russian(russian):
 
 def test_paper_figure_titles_are_the_papers_russian(russian):
     from lelib.paper import FIGURES
-    assert i18n._(FIGURES[12]["title"]) == "Рис. 12. Коэффициент инерции m311(q2, q3)"
-    assert i18n._(FIGURES[9]["title"]).startswith("Рис. 9. Усилие привода Q_D1 на участке разгона")
+    assert i18n.gettext(FIGURES[12]["title"]) == "Рис. 12. Коэффициент инерции m311(q2, q3)"
+    assert i18n.gettext(FIGURES[9]["title"]).startswith("Рис. 9. Усилие привода Q_D1 на участке разгона")
 
 
 def test_the_command_line_speaks_russian(russian, capsys):

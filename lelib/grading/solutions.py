@@ -16,7 +16,7 @@ import os
 import re
 import sys
 
-from ..i18n import _, edition_of, use
+from ..i18n import gettext as _, edition_of, use
 
 __all__ = ["solution_notebook", "generate", "register", "stale"]
 

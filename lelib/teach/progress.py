@@ -31,7 +31,7 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..i18n import N_, _
+from ..i18n import N_, gettext as _
 
 __all__ = ["progress", "Progress", "Report", "Status", "after_check", "data_dir", "record_path",
            "VERSION"]

@@ -45,7 +45,7 @@ import numpy as np
 import sympy as sp
 
 from .. import dynamics, paper
-from ..i18n import N_, _, unit as unit_text
+from ..i18n import N_, gettext as _, unit as unit_text
 from ..paper import ABLATIONS
 from ..analysis.ablation import EFFECT_NAMES, force_unit, influence, paper_ablations, pick
 from ..models import load_model

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..i18n import _
+from ..i18n import gettext as _
 from ..kinematics import as_q, frames
 
 __all__ = ["arm_geometry", "equivalent_box", "equivalent_boxes", "draw_arm", "view_box", "view_limits",

@@ -33,7 +33,7 @@ import re
 import numpy as np
 
 from ..analysis.ablation import ablate_many, coefficient_history, force_unit
-from ..i18n import N_, _, unit as unit_text
+from ..i18n import N_, gettext as _, unit as unit_text
 from ..paper import ABLATIONS, FIGURES
 from ..notation import coefficient_unit
 

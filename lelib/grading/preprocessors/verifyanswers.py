@@ -21,7 +21,7 @@ import nbformat
 from nbgrader.preprocessors import NbGraderPreprocessor
 from traitlets import Bool, Float
 
-from ...i18n import _, edition_of, use
+from ...i18n import gettext as _, edition_of, use
 from ...teach import checker
 from ...teach.checker.timelimit import Timeout, time_limit
 from .. import answers

@@ -13,7 +13,7 @@ from .diagnose import diagnose
 from .normalize import allowed_symbols, as_float, as_matrix, as_scalar_expr, canonical, describe, natural
 from .probe import (N_PROBES, Probe, branch_args, close, floats_to_rationals, high_precision_zero,
                     kind_of, proved_zero, quick_zero, seed_of, terms)
-from ...i18n import _, ngettext
+from ...i18n import gettext as _, ngettext
 from .result import code, result, reveal_text, type_error
 
 __all__ = ["check_expression", "check_number", "check_array", "check_choice", "check", "assert_answer"]

@@ -12,7 +12,7 @@ from fractions import Fraction
 import numpy as np
 import sympy as sp
 
-from ...i18n import _
+from ...i18n import gettext as _
 from .edits import find_edit
 from .normalize import natural
 from .probe import BRANCHING, branch_args, close, numeric_function, terms

@@ -13,7 +13,7 @@ import itertools
 import numpy as np
 import sympy as sp
 
-from ...i18n import _
+from ...i18n import gettext as _
 from .normalize import natural
 from .probe import close
 from .result import code

@@ -9,7 +9,7 @@ import re
 import numpy as np
 import sympy as sp
 
-from ...i18n import _, ngettext
+from ...i18n import gettext as _, ngettext
 from .result import type_error
 from .timelimit import Timeout, time_limit
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from ...i18n import _
+from ...i18n import gettext as _
 
 __all__ = ["CheckResult", "KINDS", "result", "type_error", "code", "reveal_text"]
 
