@@ -21,6 +21,7 @@ import sys
 import time
 from pathlib import Path
 
+import nbformat
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -179,12 +180,13 @@ def test_3d_arm_view_turns_with_the_mouse(lab, tmp_path):
 ROOT = COURSE.parent
 
 
-def make_lab_launch():
+def make_lab_launch(*make_args):
     """``make lab``'s own launch, read from ``make -n lab``: (its environment assignments, the
     JupyterLab options after ``jupyter lab``). The test runs the same options, but with its own
-    port, token and a copy of the repository as the root (a traitlet takes one value only)."""
+    port, token and a copy of the repository as the root (a traitlet takes one value only).
+    ``make_args``: ``"LANG=ru"`` for the Russian lab."""
     import shlex
-    out = subprocess.run(["make", "-n", "-s", "lab", "PORT=1"], cwd=ROOT, capture_output=True,
+    out = subprocess.run(["make", "-n", "-s", "lab", "PORT=1", *make_args], cwd=ROOT, capture_output=True,
                          text=True, check=True, env={k: v for k, v in os.environ.items()
                                                      if not k.startswith("MAKE")}).stdout
     line = [l for l in out.splitlines() if " lab " in f"{l} " and "jupyter" in l][-1]
@@ -297,3 +299,65 @@ def test_make_lab_is_self_study_without_grading_ui_or_news(tmp_path):
     assert "@jupyterlab/apputils-extension:announcements" not in student["plugins"]
     assert student["news"] == {"disabled": True}, student["news"]
     assert "Jupyter news" not in student["text"], student["text"][-500:]
+
+
+# ---------------------------------------------------------------------------------------
+# the Russian edition in a Russian JupyterLab (make lab LANG=ru)
+# ---------------------------------------------------------------------------------------
+_SET_SOURCE_AND_RUN = """([index, source]) => {
+    const panel = window.jupyterapp.shell.currentWidget;
+    const nb = panel.content;
+    nb.model.cells.get(index).sharedModel.setSource(source);
+    nb.activeCellIndex = index;
+    return window.jupyterapp.commands.execute('notebook:run-cell');
+}"""
+
+
+def test_make_lab_in_russian_answers_an_exercise_in_russian(tmp_path):
+    """``make lab LANG=ru``: JupyterLab's menus in Russian (the official language pack, chosen by
+    the lab's settings overrides), the Russian edition of notebook 00 opened and run, and a wrong
+    answer to exercise 0.1 told in Russian by lelib's checker; a screenshot is kept."""
+    from playwright.sync_api import sync_playwright
+    if not Path(CHROMIUM).exists():
+        pytest.fail(f"Chromium not found at {CHROMIUM}: apt-get install chromium")
+    env, args = make_lab_launch("LANG=ru")
+    assert env.get("LELIB_LANG") == "ru", env
+    assert f"--LabApp.app_settings_dir={ROOT}/etc/lab-ru" in args, args
+    assert "--LabApp.default_url=/lab/tree/course/ru/00-start-here.ipynb" in args, args
+    args = [a for a in args if not a.startswith(("--ServerApp.root_dir=", "--port=", "--LabApp.default_url="))]
+    root = _serve_copy(tmp_path)
+    (tmp_path / "lab").mkdir()
+    server = _started(root, tmp_path / "lab", args=args, env=env)
+    try:
+        setting = server.api("/lab/api/settings/@jupyterlab/translation-extension:plugin")
+        assert setting["schema"]["properties"]["locale"]["default"] == "ru_RU", setting["schema"]["properties"]
+        assert "ru_RU" in server.api("/lab/api/translations/")["data"]
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+            try:
+                page = browser.new_page(viewport={"width": 1500, "height": 1000})
+                counts = run_notebook(page, server, "course/ru/00-start-here.ipynb", workspace="ru")
+                assert counts and all(c is not None for c in counts)
+                menus = page.eval_on_selector_all("#jp-MainMenu .lm-MenuBar-itemLabel",
+                                                  "els => els.map(e => e.textContent.trim())")
+                assert {"Файл", "Редактировать", "Просмотр", "Выполнить", "Ядро"} <= set(menus), menus
+                assert "File" not in menus, menus
+                assert "Словарь: английский ↔ русский" in page.inner_text(".jp-NotebookPanel")
+                nb = nbformat.read(root / "course" / "ru" / "00-start-here.ipynb", as_version=4)
+                index = next(i for i, c in enumerate(nb.cells) if c.metadata.get("lelib", {}).get("exercise") == "ex0.1")
+                source = nb.cells[index].source.replace("rho = None", "rho = l2 + q2 + l3*sp.sin(q3)")
+                page.evaluate(_SET_SOURCE_AND_RUN, [index, source])
+                verdict = page.locator(".lelib-check").filter(has_text="ex0.1 — неверно")
+                verdict.first.wait_for(state="visible", timeout=60_000)
+                text = verdict.first.inner_text()
+                assert "НЕВЕРНО" in text and "sin и cos перепутаны" in text, text
+                verdict.first.scroll_into_view_if_needed()
+                shot = tmp_path / "russian-lab.png"
+                page.screenshot(path=str(shot))
+                _no_errors(page)
+                _keep(tmp_path, shot)
+            finally:
+                browser.close()
+    finally:
+        left = server.stop()
+        assert not left, f"processes still running after teardown: {left}"

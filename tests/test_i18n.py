@@ -278,3 +278,11 @@ def test_progress_and_hints_frame_in_russian(russian):
     assert str(report).splitlines()[0] == "Прогресс, блокнот 05: решено 1, начато 2, не начато 3"
     assert "<th>попытки</th>" in report._repr_html_()               # one notebook: its exercises
     assert "Выполните эту ячейку ещё раз" in report._repr_html_()
+
+
+def test_progress_table_cells_in_russian(russian):
+    from lelib.teach import progress as pg
+    row = pg.Status(name="ex0.1", label="0.1", notebook="00-start-here", description="ρ", status="tried",
+                    attempts=2, hints=1, hints_available=2)
+    html = pg.Report(rows=(row,), notebook="00", path="/x", counts={"done": 0, "tried": 1, "open": 0})._repr_html_()
+    assert "<td>1 из 2</td>" in html and ">начато<" in html, html

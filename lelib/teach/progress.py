@@ -290,9 +290,10 @@ class Report:
                 _("exercise"), _("name"), _("state"), _("attempts"), _("hints"), "")) + "</tr>")
             for r in self.rows:
                 note = _("answer shown") if r.revealed else ""
+                hints = _("{k} of {n}").format(k=r.hints, n=r.hints_available)
                 out.append(f"<tr><td>{esc(r.label)}</td><td><code>{esc(r.name)}</code></td>"
                            f"<td style='{style[r.status]}'>{esc(_(_STATUS_WORDS[r.status]))}</td><td>{r.attempts}</td>"
-                           f"<td>{esc(_('{k} of {n}').format(k=r.hints, n=r.hints_available))}</td>"
+                           f"<td>{esc(hints)}</td>"
                            f"<td>{esc(note)}</td></tr>")
         out.append(f"</table><p><small>{esc(self._footer())}</small></p></div>")
         return "".join(out)
