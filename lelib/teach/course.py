@@ -22,6 +22,7 @@ from functools import lru_cache
 import sympy as sp
 
 from .. import paper
+from ..i18n import N_
 
 __all__ = ["NOTEBOOKS", "exercises", "exercises_of", "notebook_of", "reading_b_arm", "HAND_DIGITS"]
 
@@ -174,155 +175,155 @@ def _table():
     return [
         # 00 -----------------------------------------------------------------------------
         (nb[0], "0.1", "ex0.1", (
-            "Start on the vertical axis and walk outward along the arm: the bar's centre is "
-            "q2 out, and the wrist sits l2 beyond the centre.",
-            "From the wrist the mass is l3 away, tilted up by q3 from the horizontal: its "
-            "horizontal part is l3·cos(q3) — write `sp.cos(q3)`."),
+            N_("Start on the vertical axis and walk outward along the arm: the bar's centre is "
+            "q2 out, and the wrist sits l2 beyond the centre."),
+            N_("From the wrist the mass is l3 away, tilted up by q3 from the horizontal: its "
+            "horizontal part is l3·cos(q3) — write `sp.cos(q3)`.")),
          expr(_rho, "ρ, the horizontal distance of the point mass from the vertical axis")),
         # 01 -----------------------------------------------------------------------------
         (nb[1], "1.1", "ex1.1", (
-            "Standard DH with θ = q1, d = 0, a = l1, α = 0: A_0,1 = R_z(q1)·T_x(l1).",
-            "`rotz(q1) * trans(l1, 0, 0)`: the rotation block turns by q1, and the translation "
-            "column is the rotated vector (l1, 0, 0)."),
+            N_("Standard DH with θ = q1, d = 0, a = l1, α = 0: A_0,1 = R_z(q1)·T_x(l1)."),
+            N_("`rotz(q1) * trans(l1, 0, 0)`: the rotation block turns by q1, and the translation "
+            "column is the rotated vector (l1, 0, 0).")),
          expr(lambda: kin.A(r2, 1), "A_0,1 of the planar 2R arm", r2_r)),
         (nb[1], "1.2", "ex1.2", (
-            "Eq. (5): A_0,2 = A_0,1 A_1,2, and A_1,2 has the form of A_0,1 with q2 and l2.",
-            "Multiply in the order of the chain: `rotz(q1)*trans(l1, 0, 0)*rotz(q2)*trans(l2, 0, 0)`."),
+            N_("Eq. (5): A_0,2 = A_0,1 A_1,2, and A_1,2 has the form of A_0,1 with q2 and l2."),
+            N_("Multiply in the order of the chain: `rotz(q1)*trans(l1, 0, 0)*rotz(q2)*trans(l2, 0, 0)`.")),
          expr(lambda: kin.A(r2, 2), "A_0,2 of the planar 2R arm", r2_r)),
         (nb[1], "1.3", "ex1.3", (
-            "The tip is the origin of frame 2: the last column of A_0,2; y is its second row.",
-            "Each link adds its length times the sine of its angle from x0 — link 2's angle is "
-            "q1 + q2."),
+            N_("The tip is the origin of frame 2: the last column of A_0,2; y is its second row."),
+            N_("Each link adds its length times the sine of its angle from x0 — link 2's angle is "
+            "q1 + q2.")),
          expr(lambda: kin.A(r2, 2)[1, 3], "y0 coordinate of the tip of the 2R arm", r2_r)),
         # 02 -----------------------------------------------------------------------------
         (nb[2], "2.1", "D3", (
-            "The axis is u = (0, −1, 0) in frame 2; the upper-left block of D is [u]×, the "
-            "matrix with [u]× v = u × v.",
-            "[u]× = [[0, −uz, uy], [uz, 0, −ux], [−uy, ux, 0]]; the fourth row and column of a "
-            "revolute joint's D are zero."), None),
+            N_("The axis is u = (0, −1, 0) in frame 2; the upper-left block of D is [u]×, the "
+            "matrix with [u]× v = u × v."),
+            N_("[u]× = [[0, −uz, uy], [uz, 0, −ux], [−uy, ux, 0]]; the fourth row and column of a "
+            "revolute joint's D are zero.")), None),
         (nb[2], "2.2", "d2A03_q3q3", (
-            "Joint 3's motion is the last factor of A_2,3, so ∂²A_2,3/∂q3² = A_2,3·D3·D3; "
-            "nothing before it depends on q3.",
-            "Put A_0,2 in front: `lelib.A(arm, 2) * lelib.link_transform(arm, 3) * D3 * D3` — "
-            "your `D3` from 2.1, or `lelib.D(arm, 3)`."), None),
+            N_("Joint 3's motion is the last factor of A_2,3, so ∂²A_2,3/∂q3² = A_2,3·D3·D3; "
+            "nothing before it depends on q3."),
+            N_("Put A_0,2 in front: `lelib.A(arm, 2) * lelib.link_transform(arm, 3) * D3 * D3` — "
+            "your `D3` from 2.1, or `lelib.D(arm, 3)`.")), None),
         (nb[2], "2.3", "dA02_q3", (
-            "Does A_0,2 = A_0,1 A_1,2 contain q3 at all?",
-            "An index above k gives zero: the answer is the 4×4 zero matrix, `sp.zeros(4, 4)`."),
+            N_("Does A_0,2 = A_0,1 A_1,2 contain q3 at all?"),
+            N_("An index above k gives zero: the answer is the 4×4 zero matrix, `sp.zeros(4, 4)`.")),
          dict(description="∂A_0,2/∂q3")),          # the assignment's own description tells why
         # 03 -----------------------------------------------------------------------------
         (nb[3], "3.1", "H_point", (
-            "H = ∫ r rᵀ dm, and a point mass has all of its mass at one r.",
-            "r = (l3, 0, 0, 1)ᵀ, so H3 = m3·r·rᵀ — a column times a row: "
-            "`sp.Matrix([l3, 0, 0, 1]) * sp.Matrix([[l3, 0, 0, 1]])`."), None),
+            N_("H = ∫ r rᵀ dm, and a point mass has all of its mass at one r."),
+            N_("r = (l3, 0, 0, 1)ᵀ, so H3 = m3·r·rᵀ — a column times a row: "
+            "`sp.Matrix([l3, 0, 0, 1]) * sp.Matrix([[l3, 0, 0, 1]])`.")), None),
         (nb[3], "3.2", "Izz_tube", (
-            "I_zz = ∫(x² + y²) dm: which two diagonal entries of H1 are ∫x² dm and ∫y² dm?",
-            "Add `H1[0, 0]` and `H1[1, 1]` (shown above); every element of the wall is at distance "
-            "R1 from the axis."), None),
+            N_("I_zz = ∫(x² + y²) dm: which two diagonal entries of H1 are ∫x² dm and ∫y² dm?"),
+            N_("Add `H1[0, 0]` and `H1[1, 1]` (shown above); every element of the wall is at distance "
+            "R1 from the axis.")), None),
         (nb[3], "3.3", "H_box", (
-            "Integrate over 0 ≤ x ≤ a (not centred): ∫x² dm = m a²/3, and the first moment "
-            "m·x̄ = m a/2 goes in the last column and row.",
-            "x, y, z are independent and uniform, so the products factor: ∫xy dm = m·(a/2)·(b/2) "
-            "= m a b/4, likewise for xz and yz."), None),
+            N_("Integrate over 0 ≤ x ≤ a (not centred): ∫x² dm = m a²/3, and the first moment "
+            "m·x̄ = m a/2 goes in the last column and row."),
+            N_("x, y, z are independent and uniform, so the products factor: ∫xy dm = m·(a/2)·(b/2) "
+            "= m a b/4, likewise for xz and yz.")), None),
         (nb[3], "3.4", "ex3.4", (
-            "Parallel-axis theorem: the bar's own moment about a vertical axis through its "
-            "centre, plus m2 times the squared distance of that centre from axis 1.",
-            "Under reading (B) the bar is l2 long with section a2: its own moment is "
-            "m2(l2² + a2²)/12, and its centre is at q2 + l2/2."),
+            N_("Parallel-axis theorem: the bar's own moment about a vertical axis through its "
+            "centre, plus m2 times the squared distance of that centre from axis 1."),
+            N_("Under reading (B) the bar is l2 long with section a2: its own moment is "
+            "m2(l2² + a2²)/12, and its centre is at q2 + l2/2.")),
          expr(lambda: coefficient(reading_b_arm(), "m211"), "m211 under reading (B) of the bar",
               ranges_of(reading_b_arm()))),
         # 04 -----------------------------------------------------------------------------
         (nb[4], "4.1", "ex4.1", (
-            "m11 = Σ m |∂p/∂q1|²: turning q1 moves each point mass on a circle about the "
-            "shoulder.",
-            "Mass 1 is at distance l1 from the shoulder, mass 2 at |p2| = √(l1² + 2 l1 l2 cos q2 "
-            "+ l2²): m11 = m1 l1² + m2 |p2|²."),
+            N_("m11 = Σ m |∂p/∂q1|²: turning q1 moves each point mass on a circle about the "
+            "shoulder."),
+            N_("Mass 1 is at distance l1 from the shoulder, mass 2 at |p2| = √(l1² + 2 l1 l2 cos q2 "
+            "+ l2²): m11 = m1 l1² + m2 |p2|².")),
          expr(lambda: coefficient(pm(), "m11"), "m11 of the 2R arm with point masses", r2_r)),
         (nb[4], "4.2", "ex4.2", (
-            "m12 = m2 ∂p2/∂q1 · ∂p2/∂q2 — mass 1 does not move with q2.",
-            "∂p2/∂q2 is l2 times the unit vector perpendicular to link 2; ∂p2/∂q1 is "
-            "perpendicular to p2: the dot product is l2² + l1 l2 cos q2."),
+            N_("m12 = m2 ∂p2/∂q1 · ∂p2/∂q2 — mass 1 does not move with q2."),
+            N_("∂p2/∂q2 is l2 times the unit vector perpendicular to link 2; ∂p2/∂q1 is "
+            "perpendicular to p2: the dot product is l2² + l1 l2 cos q2.")),
          expr(lambda: coefficient(pm(), "m12"), "m12 of the 2R arm with point masses", r2_r)),
         (nb[4], "4.3", "ex4.3", (
-            "s12 = m2 ∂p2/∂q1 · ∂²p2/∂q2²; ∂²p2/∂q2² is the centripetal acceleration of mass 2 "
-            "turning about the elbow, per unit q̇2²: l2 long, pointing back along link 2.",
-            "Project −l2·(cos(q1+q2), sin(q1+q2)) on ∂p2/∂q1 = (−y2, x2): only the l1 part of "
-            "p2 contributes, with sin q2."),
+            N_("s12 = m2 ∂p2/∂q1 · ∂²p2/∂q2²; ∂²p2/∂q2² is the centripetal acceleration of mass 2 "
+            "turning about the elbow, per unit q̇2²: l2 long, pointing back along link 2."),
+            N_("Project −l2·(cos(q1+q2), sin(q1+q2)) on ∂p2/∂q1 = (−y2, x2): only the l1 part of "
+            "p2 contributes, with sin q2.")),
          expr(lambda: coefficient(pm(), "s12"), "s12 of the 2R arm with point masses", r2_r)),
         (nb[4], "4.4", "ex4.4", (
-            "k11 = m2 ∂p2/∂q1 · ∂²p2/∂q1∂q2 — for n = 2 the only pair h = 1 is (1, 2).",
-            "∂²p2/∂q1∂q2 is ∂/∂q1 of ∂p2/∂q2 = l2(−sin(q1+q2), cos(q1+q2)): the same vector as "
-            "in s12 — compare the two results."),
+            N_("k11 = m2 ∂p2/∂q1 · ∂²p2/∂q1∂q2 — for n = 2 the only pair h = 1 is (1, 2)."),
+            N_("∂²p2/∂q1∂q2 is ∂/∂q1 of ∂p2/∂q2 = l2(−sin(q1+q2), cos(q1+q2)): the same vector as "
+            "in s12 — compare the two results.")),
          expr(lambda: coefficient(pm(), "k11"), "k11 of the 2R arm with point masses", r2_r)),
         (nb[4], "4.5", "ex4.5", (
-            "Q_G,i = −∂V/∂q_i with V = g (m1 y1 + m2 y2), gravity −g along y0.",
-            "y1 = l1 sin q1 and y2 = l1 sin q1 + l2 sin(q1 + q2); differentiate by q1."),
+            N_("Q_G,i = −∂V/∂q_i with V = g (m1 y1 + m2 y2), gravity −g along y0."),
+            N_("y1 = l1 sin q1 and y2 = l1 sin q1 + l2 sin(q1 + q2); differentiate by q1.")),
          expr(lambda: coefficient(pm(), "QG1"), "Q_G1 of the 2R arm with point masses", r2_r)),
         # 05 — the paper's coefficients ------------------------------------------------------
         (nb[5], "m111", "m111", (
-            "Every element of a thin wall is at the same distance from axis 1.",
-            "The moment of inertia of a thin tube about its own axis is its mass times its "
-            "radius squared."), "coefficient"),
+            N_("Every element of a thin wall is at the same distance from axis 1."),
+            N_("The moment of inertia of a thin tube about its own axis is its mass times its "
+            "radius squared.")), "coefficient"),
         (nb[5], "m211", "m211", (
-            "Parallel-axis theorem: the bar's moment about a vertical axis through its centre, "
-            "plus m2 times the squared distance of the centre from axis 1.",
-            "About a vertical axis the bar spans 2·l2 along the slide and a2 across: its own "
-            "moment is m2((2 l2)² + a2²)/12, and its centre is q2 from axis 1."), "coefficient"),
+            N_("Parallel-axis theorem: the bar's moment about a vertical axis through its centre, "
+            "plus m2 times the squared distance of the centre from axis 1."),
+            N_("About a vertical axis the bar spans 2·l2 along the slide and a2 across: its own "
+            "moment is m2((2 l2)² + a2²)/12, and its centre is q2 from axis 1.")), "coefficient"),
         (nb[5], "m311", "m311", (
-            "A point mass at horizontal distance ρ from the vertical axis has the moment of "
-            "inertia m3 ρ² about it.",
-            "ρ = l2 + q2 + l3 cos q3 (exercise 0.1, or notebook 01)."), "coefficient"),
+            N_("A point mass at horizontal distance ρ from the vertical axis has the moment of "
+            "inertia m3 ρ² about it."),
+            N_("ρ = l2 + q2 + l3 cos q3 (exercise 0.1, or notebook 01).")), "coefficient"),
         (nb[5], "m222", "m222", (
-            "Hold q1 and q3 and move q2: which of link 2's mass moves, and how?",
-            "A body in pure translation resists q̈2 with its whole mass."), "coefficient"),
+            N_("Hold q1 and q3 and move q2: which of link 2's mass moves, and how?"),
+            N_("A body in pure translation resists q̈2 with its whole mass.")), "coefficient"),
         (nb[5], "m322", "m322", (
-            "The point mass rides on link 2: it translates with the slide, along the same "
-            "direction.",
-            "The same kind of term as m222, for link 3's mass."), "coefficient"),
+            N_("The point mass rides on link 2: it translates with the slide, along the same "
+            "direction."),
+            N_("The same kind of term as m222, for link 3's mass.")), "coefficient"),
         (nb[5], "m323", "m323", (
-            "m323 = m3 ∂p3/∂q2 · ∂p3/∂q3: the slide's direction dotted with the velocity of the "
-            "mass per unit q̇3.",
-            "∂p3/∂q2 is the horizontal unit vector along the arm; ∂p3/∂q3 is l3 long and "
-            "perpendicular to the wrist link, and its part along the arm is −l3 sin q3."),
+            N_("m323 = m3 ∂p3/∂q2 · ∂p3/∂q3: the slide's direction dotted with the velocity of the "
+            "mass per unit q̇3."),
+            N_("∂p3/∂q2 is the horizontal unit vector along the arm; ∂p3/∂q3 is l3 long and "
+            "perpendicular to the wrist link, and its part along the arm is −l3 sin q3.")),
          "coefficient"),
         (nb[5], "m333", "m333", (
-            "Turning q3 moves the mass on a circle of radius l3 about axis 3.",
-            "A point mass's moment of inertia about an axis is its mass times the squared "
-            "radius."), "coefficient"),
+            N_("Turning q3 moves the mass on a circle of radius l3 about axis 3."),
+            N_("A point mass's moment of inertia about an axis is its mass times the squared "
+            "radius.")), "coefficient"),
         (nb[5], "s221", "s221", (
-            "Link 2's centre turns about axis 1 at radius q2: the centrifugal force m2 q2 q̇1² "
-            "points outward, along +q2.",
-            "The sign convention of this notebook: an inertial force pushing along +q2 enters S "
-            "with a minus sign."), "coefficient"),
+            N_("Link 2's centre turns about axis 1 at radius q2: the centrifugal force m2 q2 q̇1² "
+            "points outward, along +q2."),
+            N_("The sign convention of this notebook: an inertial force pushing along +q2 enters S "
+            "with a minus sign.")), "coefficient"),
         (nb[5], "s321", "s321", (
-            "The point mass turns about axis 1 at radius ρ: the centrifugal force m3 ρ q̇1² is "
-            "horizontal, outward, along the slide.",
-            "Same reasoning as s221, with m3 and ρ = l2 + q2 + l3 cos q3."), "coefficient"),
+            N_("The point mass turns about axis 1 at radius ρ: the centrifugal force m3 ρ q̇1² is "
+            "horizontal, outward, along the slide."),
+            N_("Same reasoning as s221, with m3 and ρ = l2 + q2 + l3 cos q3.")), "coefficient"),
         (nb[5], "s323", "s323", (
-            "The mass turning about axis 3 feels m3 l3 q̇3², directed from the wrist to the mass.",
-            "Its part along the slide is the horizontal part of that direction, cos q3 — and the "
-            "sign convention makes an outward push negative."), "coefficient"),
+            N_("The mass turning about axis 3 feels m3 l3 q̇3², directed from the wrist to the mass."),
+            N_("Its part along the slide is the horizontal part of that direction, cos q3 — and the "
+            "sign convention makes an outward push negative.")), "coefficient"),
         (nb[5], "s331", "s331", (
-            "The centrifugal force m3 ρ q̇1² is horizontal; about the horizontal wrist axis its "
-            "lever is the mass's height above the wrist, l3 sin q3.",
-            "That outward force turns the mass down, towards q3 = 0: its generalized force on "
-            "q3 is −m3 ρ l3 sin q3 q̇1², and S carries it with the opposite sign."), "coefficient"),
+            N_("The centrifugal force m3 ρ q̇1² is horizontal; about the horizontal wrist axis its "
+            "lever is the mass's height above the wrist, l3 sin q3."),
+            N_("That outward force turns the mass down, towards q3 = 0: its generalized force on "
+            "q3 is −m3 ρ l3 sin q3 q̇1², and S carries it with the opposite sign.")), "coefficient"),
         (nb[5], "k211", "k211", (
-            "Coriolis force 2m ω × v_rel: the transport rotation q̇1 about the vertical, the "
-            "relative velocity q̇2 along the slide.",
-            "For link 2 that force is horizontal, across the arm, at lever q2 from axis 1; K "
-            "carries it per 2 q̇1 q̇2."), "coefficient"),
+            N_("Coriolis force 2m ω × v_rel: the transport rotation q̇1 about the vertical, the "
+            "relative velocity q̇2 along the slide."),
+            N_("For link 2 that force is horizontal, across the arm, at lever q2 from axis 1; K "
+            "carries it per 2 q̇1 q̇2.")), "coefficient"),
         (nb[5], "k311", "k311", (
-            "The point mass moves with link 2 (relative velocity q̇2 along the arm) while the "
-            "column turns.",
-            "The same as k211 for the mass m3, whose lever about axis 1 is ρ."), "coefficient"),
+            N_("The point mass moves with link 2 (relative velocity q̇2 along the arm) while the "
+            "column turns."),
+            N_("The same as k211 for the mass m3, whose lever about axis 1 is ρ.")), "coefficient"),
         (nb[5], "k312", "k312", (
-            "Only the horizontal, radial part of the relative velocity makes a moment about the "
-            "vertical axis: ∂ρ/∂q3·q̇3.",
-            "∂ρ/∂q3 = −l3 sin q3; otherwise it is k311 with the radial rate ∂ρ/∂q3 in place of "
-            "1."), "coefficient"),
+            N_("Only the horizontal, radial part of the relative velocity makes a moment about the "
+            "vertical axis: ∂ρ/∂q3·q̇3."),
+            N_("∂ρ/∂q3 = −l3 sin q3; otherwise it is k311 with the radial rate ∂ρ/∂q3 in place of "
+            "1.")), "coefficient"),
         (nb[5], "QG3", "QG3", (
-            "Only the point mass changes height with q3: V = m3 g (l1 + l3 sin q3).",
-            "Q_G,3 = −∂V/∂q3, and the derivative of sin q3 is cos q3."), "coefficient"),
+            N_("Only the point mass changes height with q3: V = m3 g (l1 + l3 sin q3)."),
+            N_("Q_G,3 = −∂V/∂q3, and the derivative of sin q3 is cos q3.")), "coefficient"),
         # 06 -----------------------------------------------------------------------------
         (nb[6], "6.1", "ex6.1", (
             "The speed of the point is ṡ times the length of the line, "

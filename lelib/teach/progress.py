@@ -210,7 +210,7 @@ def _hint_text(ex, given):
     if given is None:
         return _("There is no hint for this exercise; `check(…, reveal=True)` shows the answer.")
     n = len(ex.hints)
-    text = _("Hint {k} of {n}: {hint}").format(k=given + 1, n=n, hint=ex.hints[given])
+    text = _("Hint {k} of {n}: {hint}").format(k=given + 1, n=n, hint=_(ex.hints[given]))
     if given == n - 1:
         text += " " + _("(That was the last hint; `check(…, reveal=True)` shows the answer.)")
     return text
