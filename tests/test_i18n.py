@@ -286,3 +286,28 @@ def test_progress_table_cells_in_russian(russian):
                     attempts=2, hints=1, hints_available=2)
     html = pg.Report(rows=(row,), notebook="00", path="/x", counts={"done": 0, "tried": 1, "open": 0})._repr_html_()
     assert "<td>1 из 2</td>" in html and ">начато<" in html, html
+
+
+def test_the_grader_chooses_the_editions_language():
+    """VerifyAnswers speaks the assignment's edition: '<a>-ru' (or a notebook marked Russian)."""
+    import nbformat
+    from lelib.grading.preprocessors import verifyanswers as va
+
+    seen = {}
+
+    def fake_super(self, nb, resources):
+        seen[resources["nbgrader"]["assignment"]] = i18n.language()
+        return nb, resources
+
+    orig = va.NbGraderPreprocessor.preprocess
+    orig_cells = va.cells_of
+    try:
+        va.NbGraderPreprocessor.preprocess = fake_super
+        va.cells_of = lambda resources: {}
+        for a in ("ps3-coefficients", "ps3-coefficients-ru"):
+            res = {"nbgrader": {"notebook": a, "assignment": a, "student": "s"}}
+            va.VerifyAnswers().preprocess(nbformat.v4.new_notebook(), res)
+    finally:
+        va.NbGraderPreprocessor.preprocess = orig
+        va.cells_of = orig_cells
+    assert seen == {"ps3-coefficients": "en", "ps3-coefficients-ru": "ru"}

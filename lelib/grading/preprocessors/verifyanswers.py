@@ -65,7 +65,8 @@ class VerifyAnswers(NbGraderPreprocessor):
                              notebook_id, ", ".join(self._missing))
         resources["nbgrader"]["lelib_missing_cells"] = self._missing
         # the feedback speaks the notebook's edition (the Russian edition: assignment '<a>-ru')
-        self._language = edition_of(assignment_id) or (nb.metadata.get("lelib") or {}).get("language") or "en"
+        self._language = (edition_of(resources["nbgrader"].get("assignment"))
+                          or (nb.metadata.get("lelib") or {}).get("language") or "en")
         with use(self._language):
             return super().preprocess(nb, resources)
 
