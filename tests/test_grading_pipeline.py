@@ -426,7 +426,9 @@ def test_the_russian_edition_grades_the_same_and_speaks_russian(pipeline):
     assert "6 submission(s), 6 to autograde with 2 worker(s)" in ru["graded"].stdout
     en_totals = {r["student_id"]: r for r in pipeline["first"]["totals"] if r["assignment"] == A}
     ru_totals = {r["student_id"]: r for r in ru["totals"] if r["assignment"] == A_RU}
-    assert sorted(ru_totals) == sorted(RU_STUDENTS)
+    assert set(RU_STUDENTS) <= set(ru_totals)        # the gradebook's other students: no submission
+    assert all(float(r["score"]) == 0 and r["timestamp"] == "" for s, r in ru_totals.items()
+               if s not in RU_STUDENTS)
     for s in RU_STUDENTS:
         assert float(ru_totals[s]["score"]) == float(en_totals[s]["score"]) == 15 - len(EXPECTED[s]), s
         assert float(ru_totals[s]["max_score"]) == 17
