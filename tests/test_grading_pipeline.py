@@ -400,13 +400,14 @@ def test_rerun_keeps_manual_grades_and_earlier_scores(pipeline):
     totals = {r["student_id"]: r for r in pipeline["totals"] if r["assignment"] == A}
     assert float(totals["ref"]["score"]) == 16
     assert float(totals["partial"]["score"]) == 11                  # the earlier score stands
-    cells = {(r["student_id"], r["cell"]): r for r in pipeline["cells"]}
+    cells = {(r["student_id"], r["cell"]): r for r in pipeline["cells"] if r["assignment"] == A}
     assert cells[("ref", "explain_m211")]["manual_score"] == "2.0"
     m111 = cells[("ref", "test_m111")]                              # the re-run scored it again ...
     assert (m111["auto_score"], m111["manual_score"], float(m111["score"])) == ("1.0", "0.0", 0)  # ... the zero stands
     for s in set(EXPECTED) - {"ref", "partial"}:                    # untouched by the re-run
-        before = {r["cell"]: r["score"] for r in pipeline["first"]["cells"] if r["student_id"] == s}
-        after = {r["cell"]: r["score"] for r in pipeline["cells"] if r["student_id"] == s}
+        before = {r["cell"]: r["score"] for r in pipeline["first"]["cells"]
+                  if r["student_id"] == s and r["assignment"] == A}
+        after = {r["cell"]: r["score"] for r in pipeline["cells"] if r["student_id"] == s and r["assignment"] == A}
         assert before == after
 
 
