@@ -27,6 +27,7 @@ import nbformat
 from nbgrader.preprocessors import NbGraderPreprocessor
 from traitlets import Bool, Float
 
+from ...i18n import gettext as _, edition_of, use
 from ...teach import checker
 from ...teach.checker.timelimit import Timeout, time_limit
 from .. import answers
@@ -75,7 +76,11 @@ class VerifyAnswers(NbGraderPreprocessor):
         # the arm of the submission's student (None: variants off, the registry's exercises)
         self._assignment = resources["nbgrader"]["assignment"]
         self._variant = submission_variant(self._plan(), self._assignment, resources["nbgrader"]["student"])
-        return super().preprocess(nb, resources)
+        # the feedback speaks the notebook's edition (the Russian edition: assignment '<a>-ru')
+        self._language = (edition_of(resources["nbgrader"].get("assignment"))
+                          or (nb.metadata.get("lelib") or {}).get("language") or "en")
+        with use(self._language):
+            return super().preprocess(nb, resources)
 
     def _plan(self):
         # the course's plan from the configuration this preprocessor runs with (the secret is
@@ -128,17 +133,19 @@ class VerifyAnswers(NbGraderPreprocessor):
     def _verdict(self, name, payload, errors):
         if payload is None:
             if f"answer_{name}" in self._missing:
-                return False, (f"{name}: no answer — its answer cell answer_{name} is missing from "
-                               "the notebook (deleted?).")
+                return False, _("{name}: no answer — its answer cell {cell} is missing from the notebook "
+                                "(deleted?).").format(name=name, cell=f"answer_{name}")
             if errors:
                 e = errors[-1]
                 why = f"{e.get('ename', 'Error')}: {str(e.get('evalue', ''))[:200]}"
                 if e.get("ename") == "NameError":
-                    return False, f"{name}: no answer — {why} (run its answer cell; did it raise an error?)"
-                return False, f"{name}: no answer — the test stopped with {why}"
-            return False, f"{name}: no answer was received (the test cell did not run as written)."
+                    return False, _("{name}: no answer — {why} (run its answer cell; did it raise an "
+                                    "error?)").format(name=name, why=why)
+                return False, _("{name}: no answer — the test stopped with {why}").format(name=name, why=why)
+            return False, _("{name}: no answer was received (the test cell did not run as written).").format(
+                name=name)
         arm = None if self._variant is None else self._variant.arm_id
-        key = (arm, name, json.dumps(payload, sort_keys=True))
+        key = (arm, name, json.dumps(payload, sort_keys=True), getattr(self, "_language", "en"))
         if key in self._verdicts:
             return self._verdicts[key]
         ok, text, final = self._check(name, payload)
@@ -150,17 +157,19 @@ class VerifyAnswers(NbGraderPreprocessor):
         try:
             value = answers.decode(payload)
         except answers.AnswerFormatError as e:
-            return False, f"{name}: the answer could not be read ({str(e).removeprefix('answer: ')}).", True
+            return False, _("{name}: the answer could not be read ({why}).").format(
+                name=name, why=str(e).removeprefix('answer: ')), True
         try:
             with time_limit(self.time_limit):
                 ex = grading_exercise(name, self._assignment, self._variant)
                 res = checker.check(name, value) if ex is None else ex.check(value)
         except Timeout:
-            return (False, f"{name}: the answer could not be checked within {self.time_limit:g} s "
-                           "(too complicated).", False)
+            return (False, _("{name}: the answer could not be checked within {seconds} s (too "
+                             "complicated).").format(name=name, seconds=f"{self.time_limit:g}"), False)
         except Exception as e:
             self.log.warning("checking %s failed: %s: %s", name, type(e).__name__, e)
-            return False, f"{name}: the answer could not be checked ({type(e).__name__}).", False
+            return False, _("{name}: the answer could not be checked ({error}).").format(
+                name=name, error=type(e).__name__), False
         return res.ok, res.message, True
 
     def _facts(self, name, payload):
