@@ -18,7 +18,8 @@ code runs:
   minimal ``/dev``, and one writable tmpfs, ``/box``, capped in size (``disk_mb``):
   ``/box/work`` (a private copy of its submission directory without the notebooks — the
   one being graded holds the hidden tests by then —, the working directory),
-  ``/box/tmp`` (``/tmp`` points there), ``/box/home`` and ``/box/run`` (its connection
+  ``/box/tmp`` (``/tmp`` points there; when the Python environment itself lives under
+  ``/tmp``, ``/tmp`` is a capped tmpfs of its own holding that mount), ``/box/home`` and ``/box/run`` (its connection
   file and ZMQ sockets).  The course directory, the gradebook, the exchange, other
   students, ``$HOME`` and the grader's temporary directories are not in it; a path of
   ``hide`` that lies inside a mounted directory is covered by an empty tmpfs;
@@ -323,7 +324,12 @@ def _bwrap_argv(limits, ro, hide, files, info_fd):
     a = ["bwrap", "--unshare-pid", "--unshare-net", "--unshare-ipc", "--unshare-uts",
          "--unshare-cgroup-try", "--hostname", "sandbox", "--die-with-parent", "--new-session",
          "--cap-drop", "ALL", "--info-fd", str(info_fd)]
-    parents = sorted({d for p in ro for d in _ancestors(p)})
+    # an environment under /tmp (a clone in /tmp, a CI runner's work dir) is mounted inside the
+    # sandbox's own /tmp: a capped tmpfs of its own instead of the link to /box/tmp
+    tmp_holds_ro = any(p.startswith("/tmp/") for p in ro)
+    if tmp_holds_ro:
+        a += ["--perms", "1777", "--size", str(limits.disk_mb << 20), "--tmpfs", "/tmp"]
+    parents = sorted({d for p in ro for d in _ancestors(p)} - ({"/tmp"} if tmp_holds_ro else set()))
     for d in parents:               # bwrap would create them 0700: unreachable for the kernel
         a += ["--perms", "0755", "--dir", d]
     for p in ro:
@@ -341,7 +347,8 @@ def _bwrap_argv(limits, ro, hide, files, info_fd):
           "--perms", "0755", "--size", str(limits.disk_mb << 20), "--tmpfs", BOX]
     for d in (WORK, TMP, HOME, RUN):
         a += ["--perms", "0755", "--dir", d]
-    a += ["--symlink", TMP, "/tmp"]
+    if not tmp_holds_ro:
+        a += ["--symlink", TMP, "/tmp"]
     pass_fds = [info_fd]
     made = {BOX, WORK, TMP, HOME, RUN}
     for inside, content in sorted(files.items()):
