@@ -194,7 +194,9 @@ def test_kernel_sees_only_its_copy(kernel):
     assert "LELIB_TEST_GRADER_SECRET" not in v["env"] and "GRADER_TOKEN" not in v["env"]
     assert v["env"]["HOME"] == sb.HOME and v["env"]["TMPDIR"] == sb.TMP
     assert v["env"]["PATH"].split(":")[0] == os.path.dirname(PY)      # the kernel's own Python first
-    assert set(v["tmp"]) <= {"matplotlib", "jupyter"}            # its own /tmp
+    # its own /tmp: nothing of the host's, only the mount points of an environment under /tmp
+    env_under_tmp = {p.split("/")[2] for p in sb.readonly_paths() if p.startswith("/tmp/")}
+    assert set(v["tmp"]) <= {"matplotlib", "jupyter"} | env_under_tmp, v["tmp"]
     assert v["hostname"] == "sandbox"
 
 
