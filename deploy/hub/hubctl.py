@@ -173,7 +173,13 @@ def _setup_course(cid, source: Path, grader: str, env_prefix: str):
         "c = get_config()  # noqa: F821\n"
         f"c.CourseDirectory.root = {str(course)!r}\n"
         f"c.CourseDirectory.course_id = {cid!r}\n")
-    _run(["chown", "-R", f"{acct.pw_uid}:{acct.pw_gid}", str(course), str(jdir)])
+    # the course secret the per-student variants are drawn with (the course's nbgrader_config.py
+    # reads ~/.config/lelib/course-secret of the grader account): made once, never replaced
+    from lelib.grading.variantplan import new_secret
+    secret_dir = home / ".config" / "lelib"
+    if not (secret_dir / "course-secret").exists():
+        new_secret(secret_dir / "course-secret")
+    _run(["chown", "-R", f"{acct.pw_uid}:{acct.pw_gid}", str(course), str(jdir), str(home / ".config")])
     return {"id": cid, "grader": grader, "home": str(home), "root": str(course), "port": _free_port()}
 
 
