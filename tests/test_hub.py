@@ -134,9 +134,22 @@ class Hub:
         return _sh([str(HUB_ENV / "bin" / "python"), str(HUBCTL), *args, "--state", str(self.state)],
                    timeout=timeout)
 
+    def course_source(self):
+        """The repository's course with per-student variants off: this class answers for the
+        paper's arm (variants on the hub's pipeline: tests/test_variant_pipeline.py)."""
+        course = self.base / "course"
+        if not course.exists():
+            shutil.copytree(ROOT / "assignments" / "source", course / "source")
+            shutil.copy(ROOT / "assignments" / "nbgrader_config.py", course)
+            with open(course / "nbgrader_config.py", "a") as fh:
+                fh.write("\n# tests/test_hub.py: every student the paper's arm\n"
+                         "c.LelibVariants.assignments = {}\n")
+        return course
+
     def start(self):
         return self.hubctl("start", "--port", str(self.port), "--exchange", str(self.exchange),
-                           "--grader-prefix", self.grader[:-len("lelib")], "--expose-app")
+                           "--grader-prefix", self.grader[:-len("lelib")], "--expose-app",
+                           "--course", f"lelib={self.course_source()}")
 
     def create_accounts(self):
         for who, name in self.names.items():            # the test's own throw-away accounts
