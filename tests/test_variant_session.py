@@ -59,6 +59,18 @@ def test_a_students_self_checks_are_against_their_own_arm(tmp_path, monkeypatch)
         checker.assert_answer("m311", 2 * mine.reference("m311"))
 
 
+def test_a_hint_asked_on_a_students_own_arm_is_answered(tmp_path, monkeypatch):
+    # the course's hints are written for the paper's arm: on another arm there is none, said so
+    monkeypatch.setenv("LELIB_DATA_DIR", str(tmp_path / "data"))
+    _release(tmp_path, {A: True})
+    monkeypatch.chdir(tmp_path / A)
+    monkeypatch.setenv("LELIB_STUDENT", "alice")
+    session.my_arm(A, show=False)
+    res = checker.check("m311", sp.Integer(0), hint=True)
+    assert not res.ok and "There is no hint for this exercise" in res.message
+    assert res.details["hint"] == 0
+
+
 def test_an_assessed_assignment_reveals_nothing(tmp_path, monkeypatch):
     plan = _release(tmp_path, {A: True})
     monkeypatch.chdir(tmp_path / A)

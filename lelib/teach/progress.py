@@ -172,14 +172,15 @@ def _load():
 # =======================================================================================
 # what a check records
 # =======================================================================================
-def after_check(name, result, *, answered=True, hint=False, reveal=False):
+def after_check(name, result, *, answered=True, hint=False, reveal=False, exercise=None):
     """Record one self-check of exercise ``name`` and, with ``hint``, add its next hint to the
     feedback; returns ``result``.  Called by :func:`lelib.teach.checker.check`.
 
     An unanswered exercise (``answered=False``: the placeholder ``None``) is not an attempt.
+    ``exercise`` is the exercise the check ran (else looked up by ``name``).
     """
     from . import exercises
-    ex = exercises.get(name)
+    ex = exercise if exercise is not None else exercises.get(name)
     recording = _recording()
     given = None
     if hint and not result.ok:

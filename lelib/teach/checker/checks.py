@@ -381,7 +381,7 @@ def check(name, answer, *, reveal=False, hint=False):
         raise TypeError(f"name: expected an exercise name such as 'm311', got {type(name).__name__}")
     ex = exercises.get(name)
     return progress.after_check(name, ex.check(answer, reveal=reveal), answered=answer is not None,
-                                hint=hint, reveal=reveal)
+                                hint=hint, reveal=reveal, exercise=ex)
 
 
 def assert_answer(name, answer, *, reveal=False):

@@ -90,6 +90,7 @@ class VariantExercise:
     assignment: str
     variant: Variant
     item: str
+    hints = ()          # the course's hints are written for the paper's arm, not for this one
     assessed: bool = False
     kind: str = "expression"
 
@@ -150,6 +151,7 @@ class _UnknownArm:
     """The item of an assignment whose arm this kernel could not find: every check says so."""
 
     kind = "expression"
+    hints = ()
 
     def __init__(self, name, session):
         self.name, self.assignment, self._s = name, session.assignment, session
