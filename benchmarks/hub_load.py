@@ -50,6 +50,9 @@ HUBCTL = ROOT / "deploy" / "hub" / "hubctl.py"
 A = "ps3-coefficients"
 NB = f"lelib/{A}/{A}.ipynb"
 
+sys.path.insert(0, str(ROOT / "tests"))
+import procs  # noqa: E402 - the tests' /proc helpers (pids of the throw-away accounts)
+
 
 def _free_port():
     with socket.socket() as s:
@@ -72,23 +75,10 @@ def _request(url, method="GET", body=None, token=None, timeout=600):
     return json.loads(text) if text else None
 
 
-def _uid_pids(uid):
-    out = []
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                for line in (d / "status").read_text().splitlines():
-                    if line.startswith("Uid:") and int(line.split()[1]) == uid:
-                        out.append(int(d.name))
-            except OSError:
-                pass
-    return out
-
-
 def _memory(uid):
     """(RSS, PSS) in MB of every process of ``uid``."""
     rss = pss = 0
-    for pid in _uid_pids(uid):
+    for pid in procs.pids_of({uid}):
         try:
             for line in Path(f"/proc/{pid}/smaps_rollup").read_text().splitlines():
                 if line.startswith("Rss:"):
@@ -103,13 +93,13 @@ def _memory(uid):
 def _end_processes(uids):
     for sig in (signal.SIGTERM, signal.SIGKILL):
         for uid in uids:
-            for pid in _uid_pids(uid):
+            for pid in procs.pids_of({uid}):
                 try:
                     os.kill(pid, sig)
                 except ProcessLookupError:
                     pass
         end = time.monotonic() + 10
-        while time.monotonic() < end and any(_uid_pids(u) for u in uids):
+        while time.monotonic() < end and procs.pids_of(set(uids)):
             time.sleep(0.2)
 
 
@@ -248,7 +238,7 @@ class Bench:
             except urllib.error.HTTPError:
                 pass
         end = time.monotonic() + 300
-        while time.monotonic() < end and any(_uid_pids(uid) for uid in uids):
+        while time.monotonic() < end and procs.pids_of(set(uids)):
             time.sleep(1)
         mean = lambda xs: sum(xs) / len(xs)  # noqa: E731
         return {"students": n, "all_ready_s": t_ready, "median_ready_s": sorted(ready_at.values())[n // 2],

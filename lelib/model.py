@@ -28,7 +28,7 @@ import numpy as np
 import sympy as sp
 
 from .bodies import Body, massless, validate_pseudo_inertia_values
-from .transforms import generator, joint_motion, rotx, rotz, trans, unit_axis
+from .transforms import generator, inverse, joint_motion, rotx, rotz, trans, unit_axis
 
 __all__ = ["Joint", "Link", "Model", "joint_symbols"]
 
@@ -496,10 +496,7 @@ def _arrays(links, before, after, H, gravity):
     D[:, :3, 3] = (1 - r[:, 0]) * axes
     motion = np.stack([before, before @ Ts, before @ Tc, before @ Tq], axis=1)
     # the link's twist in its own frame, F⁻¹ D F (F = the part after the motion; rigid)
-    Finv = np.zeros((n, 4, 4))
-    Rt = np.swapaxes(after[:, :3, :3], -1, -2)
-    Finv[:, :3, :3], Finv[:, :3, 3] = Rt, -(Rt @ after[:, :3, 3:])[..., 0]
-    Finv[:, 3, 3] = 1.0
+    Finv = inverse(after)
     return _Arrays(before=before, after=after, H=H, axes=axes, revolute=revolute,
                    gravity=gravity, D=D, motion=motion,
                    link_terms=np.ascontiguousarray((motion @ after[:, None]).reshape(n, 4, 16)),

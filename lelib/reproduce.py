@@ -378,8 +378,8 @@ def reproduce(out="lelib-reproduce", params=None, *, model="paper-3dof", progres
     if "acceleration" in tr.phases:
         infl["acceleration_phase"] = influence(arm, tr.phase("acceleration"))
     abl = ablations(arm, shown, study.ablations)
-    shares = link_shares(arm, tr)
     ks = drive_forces(arm, tr)
+    shares = link_shares(arm, tr, ks=ks)
     pr.step("drive forces, influence, link shares, ablations")
 
     sf = P["surface"]

@@ -49,6 +49,8 @@ from pathlib import Path
 import nbformat
 import pytest
 
+import procs
+
 ROOT = Path(__file__).resolve().parent.parent
 HUB_ENV = Path(os.environ.get("LELIB_HUB_ENV", "/opt/lelib-hub/venv"))      # make hub-env
 HUBCTL = ROOT / "deploy" / "hub" / "hubctl.py"
@@ -86,32 +88,19 @@ def _free_port():
         return s.getsockname()[1]
 
 
-def _pids_of(uids):
-    out = []
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                for line in (d / "status").read_text().splitlines():
-                    if line.startswith("Uid:") and int(line.split()[1]) in uids:
-                        out.append(int(d.name))
-            except OSError:
-                pass
-    return out
-
-
 def _end_processes_of(uids):
     """End every process of the throw-away accounts (each by PID; they were started by our hub)."""
     for sig in (signal.SIGTERM, signal.SIGKILL):
-        pids = _pids_of(uids)
+        pids = procs.pids_of(uids)
         for pid in pids:
             try:
                 os.kill(pid, sig)
             except ProcessLookupError:
                 pass
         end = time.monotonic() + 10
-        while time.monotonic() < end and _pids_of(uids):
+        while time.monotonic() < end and procs.pids_of(uids):
             time.sleep(0.2)
-    return _pids_of(uids)
+    return procs.pids_of(uids)
 
 
 class Hub:
@@ -602,7 +591,7 @@ def _manual_score(hub, who):
 # =======================================================================================
 def _server_pid(hub, who):
     uid = pwd.getpwnam(hub.names[who]).pw_uid
-    for pid in _pids_of({uid}):
+    for pid in procs.pids_of({uid}):
         try:
             if b"jupyterhub-singleuser" in Path(f"/proc/{pid}/cmdline").read_bytes():
                 return pid
@@ -652,9 +641,9 @@ def test_a_restarted_hub_keeps_users_groups_and_the_exchange(hub):
     hub.hubctl("stop", timeout=120)
     people = {pwd.getpwnam(n).pw_uid for n in hub.names.values()}
     end = time.monotonic() + 30
-    while time.monotonic() < end and _pids_of(people):
+    while time.monotonic() < end and procs.pids_of(people):
         time.sleep(0.5)
-    assert _pids_of(people) == [], "the stopped hub left servers running"
+    assert procs.pids_of(people) == [], "the stopped hub left servers running"
     hub.hubctl("start", "--port", str(hub.port), "--exchange", str(hub.exchange),
                "--grader-prefix", hub.grader[:-len("lelib")], "--expose-app")
     users_after = {u["name"]: sorted(u["groups"]) for u in hub.api("GET", "/users")}

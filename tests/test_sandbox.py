@@ -24,6 +24,8 @@ from jupyter_client.manager import KernelManager
 from lelib.grading import kernel as gk
 from lelib.grading import sandbox as sb
 
+import procs
+
 PY = sys.executable
 SECRET = "course-secret-7f3a"
 
@@ -50,29 +52,11 @@ def _gone(uid, within=10.0):
     """Wait until no process of ``uid`` is left; return those still there."""
     deadline = time.monotonic() + within
     while True:
-        left = _uid_processes(uid)
+        left = procs.pids_of({uid})
         if not left or time.monotonic() > deadline:
             return [(p, open(f"/proc/{p}/stat").read().split(")")[1].split()[0]) for p in left
                     if os.path.exists(f"/proc/{p}")]
         time.sleep(0.1)
-
-
-def _uid_processes(uid):
-    """Host pids whose real uid is ``uid`` (the sandbox's kernel and its children)."""
-    out = []
-    for p in os.listdir("/proc"):
-        if not p.isdigit():
-            continue
-        try:
-            with open(f"/proc/{p}/status") as fh:
-                for line in fh:
-                    if line.startswith("Uid:"):
-                        if int(line.split()[1]) == uid:
-                            out.append(int(p))
-                        break
-        except OSError:
-            continue
-    return out
 
 
 # ---------------------------------------------------------------------------------------
@@ -309,7 +293,7 @@ def test_fork_bomb_is_stopped_and_others_unaffected(kernel, tmp_path):
         """, timeout=120)
     assert err is None, err
     assert "stopped after" in out and "errno 11" in out            # EAGAIN: RLIMIT_NPROC
-    bombed = _uid_processes(kernel.uid)
+    bombed = procs.pids_of({kernel.uid})
     assert 10 < len(bombed) <= sb.Limits().processes
     # the bomb took only its own sandbox's budget: another submission's sandbox forks
     # normally (the bombed kernel itself can start no thread until it is restarted)
@@ -421,7 +405,7 @@ def test_detached_child_ends_with_the_kernel(kernel):
         """)
     assert err is None and "detached" in out
     time.sleep(0.5)
-    before = _uid_processes(kernel.uid)
+    before = procs.pids_of({kernel.uid})
     assert len(before) >= 2                                        # the kernel and the daemon
     kernel.close()
     time.sleep(0.5)
@@ -458,7 +442,7 @@ def test_detached_child_cannot_write_after_the_sandbox_ends(tmp_path):
     os.close(fd)
     os.waitpid(pid, 0)                              # the kernel has ended; its daemon sleeps
     assert (outside / "started").exists()
-    daemon = _uid_processes(box.uid)
+    daemon = procs.pids_of({box.uid})
     assert len(daemon) == 1
     box.kill()                                      # what the launcher does when a kernel ends
     time.sleep(3)

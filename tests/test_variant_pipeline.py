@@ -32,6 +32,7 @@ import sympy as sp
 
 from lelib.teach.variants import CourseVariants, Variant, my_variant
 from lelib.teach.variants.text import answer_code
+from test_grading_pipeline import _Students
 
 pytestmark = pytest.mark.slow
 
@@ -68,33 +69,6 @@ def _fill(nb, answers):
         if gid.startswith("answer_") and gid[7:] in answers:
             c.source = answers[gid[7:]]
     return nb
-
-
-class _Students:
-    """Student-side exchange operations through nbgrader's exchange API, one home each."""
-
-    def __init__(self, exchange, homes):
-        self.exchange, self.homes = exchange, homes
-
-    def run(self, kind, student):
-        from nbgrader.auth import Authenticator
-        from nbgrader.coursedir import CourseDirectory
-        from nbgrader.exchange import ExchangeFactory
-        from traitlets.config import Config
-        home = os.path.join(self.homes, student)
-        os.makedirs(home, exist_ok=True)
-        c = Config()
-        c.CourseDirectory.course_id = "lelib"
-        c.CourseDirectory.root = home
-        c.Exchange.root = self.exchange
-        c.Exchange.cache = os.path.join(home, ".local", "share", "jupyter", "nbgrader_cache")
-        c.Exchange.assignment_dir = home
-        cd = CourseDirectory(config=c)
-        cd.assignment_id, cd.student_id = A, student
-        app = getattr(ExchangeFactory(config=c), kind)(coursedir=cd, authenticator=Authenticator(config=c),
-                                                       config=c)
-        app.start()
-        return os.path.join(home, A)
 
 
 def _execute_as(nb, student, cwd):

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._numeric import load_forces
+from .._numeric import chain, load_forces
 from .._validate import as_q, as_rate, check_loads
 from ..dynamics import dynamics_terms, kinetostatics
 from ..paper import ABLATIONS
@@ -178,9 +178,11 @@ def _terms(model, q, qd, qdd, loads, r=None):
            "QK": 2 * r.K_links * (qd[:, L] * qd[:, T])[:, None, None, :],
            "QG": r.QG_links}
     loads = check_loads(model, loads, batch=q.shape[0])
-    if loads and r.chain is None:
-        r = dynamics_terms(model, q)              # the chain, for the loads' lever arms
-    out["QF"] = load_forces(model.n, r.chain, loads) if loads else np.zeros_like(out["QG"])
+    if loads:                                     # the chain, for the loads' lever arms
+        ch = r.chain if r.chain is not None else chain(model, q)
+        out["QF"] = load_forces(model.n, ch, loads)
+    else:
+        out["QF"] = np.zeros_like(out["QG"])
     return out
 
 
@@ -358,7 +360,7 @@ def influence(model, traj, *, loads=None, terms=None):
 
 
 
-def link_shares(model, traj, *, loads=None):
+def link_shares(model, traj, *, loads=None, ks=None):
     """Which links load each drive along a trajectory — the per-link kinetostatic balance (7)
     (:attr:`lelib.Kinetostatics.links`): a list, one dict per drive.
 
@@ -371,6 +373,9 @@ def link_shares(model, traj, *, loads=None):
     * ``share_peak[k] = max_t |Q_D,i^k| / Σ_k' max_t |Q_D,i^k'|`` — the share of link k's own
       peak (None when drive i carries no force).
 
+    ``ks``: the decomposition :func:`drive_forces` already made of ``traj`` (with ``loads``),
+    so that it is not made twice.
+
     >>> import lelib
     >>> from lelib.analysis.trajectory import paper_trajectory
     >>> arm = lelib.load_model('paper-3dof').numeric()
@@ -381,7 +386,8 @@ def link_shares(model, traj, *, loads=None):
     q, qd, qdd = _qqdqdd(model, traj)
     if qd is None:
         raise ValueError("traj: link shares need q, q̇ and q̈ — pass a Trajectory or (q, qd, qdd)")
-    ks = kinetostatics(model, q, qd, qdd, loads)
+    if ks is None:
+        ks = kinetostatics(model, q, qd, qdd, loads)
     QD, L = np.atleast_2d(ks.QD), ks.links["QD"]
     L = L[None] if L.ndim == 2 else L                     # (N, links, n)
     t = getattr(traj, "t", None)

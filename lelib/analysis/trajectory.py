@@ -690,18 +690,18 @@ def _check_continuity(t, q, qd, qdd, P):
                          "or too few samples to follow the motion; use more samples or move the line")
 
 
-def paper_trajectory(model, *, phase=None, samples=paper.SAMPLES):
+def paper_trajectory(model, *, phase=None, samples=paper.SAMPLES, duration=paper.DURATION):
     """The paper's motion (section 4, Figs. 2–3) of a numeric paper-3dof arm: the point mass
     along :data:`lelib.paper.LINE_START` → :data:`~lelib.paper.LINE_END` in
-    :data:`~lelib.paper.DURATION` with the paper's time law and IK branch; ``phase``
-    (``'acceleration'``, ``'deceleration'``) selects one part.
+    :data:`~lelib.paper.DURATION` (or ``duration``) with the paper's time law and IK branch;
+    ``phase`` (``'acceleration'``, ``'deceleration'``) selects one part.
 
     >>> import lelib
     >>> tr = paper_trajectory(lelib.load_model('paper-3dof').numeric(), phase='acceleration')
     >>> float(tr.t[-1])
     0.75
     """
-    tr = line_trajectory(model, paper.LINE_START, paper.LINE_END, paper.DURATION,
+    tr = line_trajectory(model, paper.LINE_START, paper.LINE_END, duration,
                          profile=paper.PROFILE, accel_fraction=paper.ACCEL_FRACTION,
                          samples=samples, wrist=paper.BRANCH["wrist"], reach=paper.BRANCH["reach"])
     return tr if phase is None else tr.phase(phase)

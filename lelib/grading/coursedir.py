@@ -13,7 +13,7 @@ import errno
 import os
 import shutil
 
-__all__ = ["find_course_dir", "load_course_config", "check_disk", "check_exchange", "disk_full_message",
+__all__ = ["find_course_dir", "load_course_config", "load_config_files", "check_disk", "check_exchange", "disk_full_message",
            "DiskFull", "MIN_FREE_MB"]
 
 #: free space below which a grading run refuses to start (its copies and logs need room)
@@ -24,7 +24,9 @@ class DiskFull(OSError):
     """The disk a grading command writes to is (nearly) full: a clear message, no traceback."""
 
 
-def _load(dirs):
+def load_config_files(dirs):
+    """nbgrader's configuration from the ``nbgrader_config.py`` of each of ``dirs`` (lowest
+    priority first, as nbgrader merges them); an empty ``Config`` when none has one."""
     from traitlets.config import Config
     from traitlets.config.loader import PyFileConfigLoader
     cfg = Config()
@@ -38,7 +40,7 @@ def _configured_root():
     """``CourseDirectory.root`` from the Jupyter configuration path (not the current directory)."""
     from jupyter_core.paths import jupyter_config_path
     try:
-        cfg = _load(list(reversed(jupyter_config_path())))
+        cfg = load_config_files(list(reversed(jupyter_config_path())))
     except Exception:                                   # a broken file is nbgrader's to report
         return None
     return cfg.CourseDirectory.root if "root" in cfg.get("CourseDirectory", {}) else None
@@ -48,7 +50,7 @@ def load_course_config(course_dir):
     """The configuration nbgrader uses in ``course_dir``: the Jupyter configuration path's
     ``nbgrader_config.py`` files (e.g. a hub's exchange settings), then the course's own."""
     from jupyter_core.paths import jupyter_config_path
-    return _load(list(reversed(jupyter_config_path())) + [course_dir])
+    return load_config_files(list(reversed(jupyter_config_path())) + [course_dir])
 
 
 def find_course_dir(explicit=None):

@@ -85,8 +85,9 @@ def export_grades(gradebook, course_dir, assignment):
     per = os.path.join(course_dir, f"grades-{assignment}.csv")
     total = os.path.join(course_dir, "grades.csv")
     cells = os.path.join(course_dir, "grades-cells.csv")
-    _write(per, _rows(gradebook, course_dir, [assignment]))
-    _write(total, _rows(gradebook, course_dir))
+    rows = list(_rows(gradebook, course_dir))          # one gradebook query per submission
+    _write(per, [r for r in rows if r["assignment"] == assignment])
+    _write(total, rows)
     CellCsvExportPlugin(to=cells).export(gradebook)
     return [per, total, cells]
 

@@ -63,7 +63,7 @@ import time
 from dataclasses import dataclass, field
 
 from ..teach.variants.released import TABLE_NAME
-from .coursedir import check_disk, find_course_dir
+from .coursedir import check_disk, find_course_dir, load_config_files
 from .failures import keep_log
 
 __all__ = ["grade", "GradeReport", "StudentResult", "CellNotes", "Stopped", "register"]
@@ -76,7 +76,6 @@ __all__ = ["grade", "GradeReport", "StudentResult", "CellNotes", "Stopped", "reg
 _MODULE = __spec__.name if __spec__ is not None else __name__
 
 
-@dataclass
 @dataclass(frozen=True)
 class CellNotes:
     """Cells of one submission the grader did not take as submitted (grade ids)."""
@@ -127,15 +126,6 @@ class GradeReport:
 # =======================================================================================
 # configuration
 # =======================================================================================
-def _load_config(course_dir):
-    from traitlets.config import Config
-    from traitlets.config.loader import PyFileConfigLoader
-    path = os.path.join(course_dir, "nbgrader_config.py")
-    if not os.path.exists(path):
-        return Config(), None
-    return PyFileConfigLoader("nbgrader_config.py", path=course_dir).load_config(), path
-
-
 def _quiet():
     import warnings
     warnings.filterwarnings("ignore")                # SQLAlchemy SAWarning, jupyter deprecations
@@ -174,7 +164,7 @@ def worker_main():
     from nbgrader.coursedir import CourseDirectory
     from nbgrader.utils import temp_attrs
     course = sys.argv[1] if len(sys.argv) > 1 else os.getcwd()
-    cfg, _ = _load_config(course)
+    cfg = load_config_files([course])
     cfg.CourseDirectory.root = course
     api = NbGraderAPI(coursedir=CourseDirectory(config=cfg), config=cfg)
     api.log.setLevel(logging.WARNING)
@@ -533,7 +523,7 @@ def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, fo
            out, t_start):
     from nbgrader.api import Gradebook, MissingEntry
     from nbgrader.coursedir import CourseDirectory
-    cfg, _ = _load_config(course_dir)
+    cfg = load_config_files([course_dir])
     cfg.CourseDirectory.root = course_dir
     cd = CourseDirectory(config=cfg)
     main_url = cd.db_url

@@ -39,6 +39,7 @@ import io
 import math
 import re
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 __all__ = ["Flag", "IntegrityReport", "fingerprint", "answer_facts", "class_facts",
@@ -151,23 +152,26 @@ def answer_facts(item, value, variant, *, reference=None, paper=None):
     "reference": fingerprint or None, "q": the answer depends on q, "paper": the answer is the
     paper's arm's, in its symbols, while this arm has numbers}``."""
     from ..teach.variants import Variant
-    if reference is None:
-        try:
-            reference = variant.reference(item)
-        except (ValueError, TypeError):
-            reference = None
+    ref_fp = (_reference_fingerprint(variant, item) if reference is None
+              else fingerprint(reference, variant.symbols))
     fp = fingerprint(value, variant.symbols)
-    facts = {"answer": _plain(fp), "reference": _plain(fingerprint(reference, variant.symbols))
-             if reference is not None else None, "q": _depends_on_q(value), "paper": False}
+    facts = {"answer": _plain(fp), "reference": _plain(ref_fp), "q": _depends_on_q(value), "paper": False}
     if fp is None and not variant.is_paper:
         paper = paper or Variant.paper()
         pfp = fingerprint(value, paper.symbols)
-        try:
-            pref = fingerprint(paper.reference(item), paper.symbols)
-        except (ValueError, TypeError):
-            pref = None
+        pref = _reference_fingerprint(paper, item)
         facts["paper"] = pfp is not None and pref is not None and _same(pfp, pref)
     return facts
+
+
+@lru_cache(maxsize=1024)
+def _reference_fingerprint(variant, item):
+    """The fingerprint of ``item``'s reference on ``variant``'s arm (None without one): the same
+    for every submission of that arm, so computed once per grading process."""
+    try:
+        return fingerprint(variant.reference(item), variant.symbols)
+    except (ValueError, TypeError):
+        return None
 
 
 def _plain(fp):

@@ -27,20 +27,13 @@ import stat
 import sys
 
 from ..teach.variants import CourseVariants, build_table
+from .coursedir import load_config_files
 
 __all__ = ["load_plan", "read_secret", "new_secret", "class_list", "write_release_table",
            "register", "DEFAULT_SECRET_FILE"]
 
 #: where ``--new-secret`` puts the secret unless the plan names another file
 DEFAULT_SECRET_FILE = "~/.config/lelib/course-secret"
-
-
-def _config(course_dir):
-    from traitlets.config import Config
-    from traitlets.config.loader import PyFileConfigLoader
-    if not os.path.isfile(os.path.join(course_dir, "nbgrader_config.py")):
-        return Config()
-    return PyFileConfigLoader("nbgrader_config.py", path=course_dir).load_config()
 
 
 def _section(cfg):
@@ -85,7 +78,7 @@ def new_secret(path):
 def load_plan(course_dir, *, config=None):
     """The course's :class:`~lelib.teach.variants.CourseVariants` from its configuration; the
     secret is read (and must exist) only when some assignment has variants."""
-    cfg = _config(course_dir) if config is None else config
+    cfg = load_config_files([course_dir]) if config is None else config
     sec = _section(cfg)
     course = cfg.get("CourseDirectory", {}).get("course_id") or "lelib"
     assignments = dict(sec.get("assignments") or {})
@@ -101,7 +94,7 @@ _NO_SECRET = "no assignment of this course has variants"
 def class_list(course_dir, *, config=None):
     """The gradebook's student ids, sorted (nbgrader's ``db student list``)."""
     from nbgrader.api import Gradebook
-    cfg = _config(course_dir) if config is None else config
+    cfg = load_config_files([course_dir]) if config is None else config
     url = cfg.get("CourseDirectory", {}).get("db_url") or \
         f"sqlite:///{os.path.join(os.path.abspath(course_dir), 'gradebook.db')}"
     with Gradebook(url) as gb:
@@ -143,7 +136,7 @@ def _cmd(args):
     if not os.path.isfile(os.path.join(course_dir, "nbgrader_config.py")):
         raise ValueError(f"--course-dir: no nbgrader_config.py in {os.path.abspath(course_dir)}")
     if args.new_secret:
-        path = _section(_config(course_dir)).get("secret_file") or DEFAULT_SECRET_FILE
+        path = _section(load_config_files([course_dir])).get("secret_file") or DEFAULT_SECRET_FILE
         print(new_secret(path))
         return 0
     if not args.assignment:

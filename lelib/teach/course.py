@@ -78,12 +78,10 @@ def reading_b_arm():
     return Model(links, gravity=(0, 0, -g), name="paper-3dof (reading B)")
 
 
-def _trajectory(duration=paper.DURATION, phase=None, **params):
+def _trajectory(duration=paper.DURATION, phase=None):
     """The paper's line (notebooks 06, 07, 09) traversed in ``duration``, 301 samples."""
-    from ..analysis.trajectory import line_trajectory
-    tr = line_trajectory(_paper_numeric(**params), paper.LINE_START, paper.LINE_END, duration,
-                         samples=paper.SAMPLES)
-    return tr if phase is None else tr.phase(phase)
+    from ..analysis.trajectory import paper_trajectory
+    return paper_trajectory(_paper_numeric(), phase=phase, duration=duration)
 
 
 def _peak(drive, duration, phase=None):
@@ -124,7 +122,7 @@ def _coriolis_growth():
 
 def _q2_star_82():
     from ..analysis import extrema
-    arm = _paper_numeric(m2=4.0, m3=2.0, l2=0.3, l3=0.25)
+    arm = _paper_numeric()          # the paper's values: m2 = 4, m3 = 2, l2 = 0.3, l3 = 0.25
     return float(extrema.newton(arm, "m11", [0.0, 0.05, 3.0], joints=(2, 3)).x[0])
 
 

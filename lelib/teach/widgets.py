@@ -314,7 +314,6 @@ class _Explorer:
 def _fit(ax, lo, hi, axis="y", floor=0.0, pad=0.06):
     """Keep or renew an axis's limits for data in [lo, hi] (:func:`lelib.viz.live.nice_limits`);
     True when they changed."""
-    get = ax.get_ylim if axis == "y" else ax.get_xlim if axis == "x" else ax.get_zlim
     put = ax.set_ylim if axis == "y" else ax.set_xlim if axis == "x" else ax.set_zlim
     cur = getattr(ax, f"_lelib_{axis}lim", None)
     if hi - lo < floor:

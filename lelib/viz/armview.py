@@ -138,6 +138,20 @@ def _poses(model, ranges=None, q=None):
     return rg[:, 0] + np.concatenate([u, grid]) * (rg[:, 1] - rg[:, 0])
 
 
+def _geometry(model, ranges=None, q=None):
+    """:func:`arm_geometry` of :func:`_poses`; the workspace sample's (``q`` None) is kept in
+    ``model.cache`` per joint ranges — the view's box, limits and plane all read it."""
+    if q is not None or not isinstance(getattr(model, "cache", None), dict):
+        return arm_geometry(model, _poses(model, ranges, q))
+    key = tuple(map(tuple, np.array(joint_ranges(model, ranges), float)))
+    kept = model.cache.setdefault("workspace", {})
+    if key not in kept:
+        if len(kept) >= 8:                    # a few ranges per model (explorers' boxes)
+            kept.pop(next(iter(kept)))
+        kept[key] = arm_geometry(model, _poses(model, ranges))
+    return kept[key]
+
+
 def _points(g):
     pts = np.concatenate([g["skeleton"].reshape(-1, 3), g["boxes"].reshape(-1, 3)])
     return pts[np.isfinite(pts).all(axis=1)]
@@ -146,7 +160,7 @@ def _points(g):
 def view_box(model, ranges=None, *, q=None):
     """``(centre (3,), half-width)`` of a cube that holds every pose over the joint ``ranges``
     (sampled), or every configuration of ``q`` (N, n) when given (e.g. a trajectory's)."""
-    pts = _points(arm_geometry(model, _poses(model, ranges, q)))
+    pts = _points(_geometry(model, ranges, q))
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     return (lo + hi) / 2, 0.52 * float((hi - lo).max()) or 1.0
 
@@ -154,7 +168,7 @@ def view_box(model, ranges=None, *, q=None):
 def view_limits(model, ranges=None, *, q=None, pad=0.05):
     """``(lo (3,), hi (3,))``: the tight per-axis bounds of every pose over the joint ``ranges``
     (or of the configurations ``q``), with a margin of ``pad`` times the largest extent."""
-    pts = _points(arm_geometry(model, _poses(model, ranges, q)))
+    pts = _points(_geometry(model, ranges, q))
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     m = pad * max(float((hi - lo).max()), 1e-3)
     return lo - m, hi + m
@@ -171,7 +185,7 @@ def plane_of_motion(model, ranges=None):
     >>> plane_of_motion(load_model('planar-2r').numeric()), plane_of_motion(load_model('paper-3dof').numeric())
     ((0, 1), None)
     """
-    g = arm_geometry(model, _poses(model, ranges))
+    g = _geometry(model, ranges)
     pts = np.concatenate([g["skeleton"].reshape(-1, 3), g["coms"].reshape(-1, 3)])
     pts = pts[np.isfinite(pts).all(axis=1)]
     ext = max(float(np.ptp(pts, axis=0).max()), 1e-9)

@@ -216,8 +216,7 @@ class Variant:
                 if res.ok:
                     msg = head + " — with them put in, it is right."
                 else:
-                    text = res.message.split(" is not right: ", 1)[-1]
-                    msg = head + f". With them put in, it is still not right: {text}"
+                    msg = head + f". With them put in, it is still not right: {res.reason}"
                 details = {"kind": "parameters", "parameters": used,
                            "with_values": res.details.get("kind")}
                 return CheckResult(False, msg, details, name)
