@@ -439,7 +439,7 @@ def grade(assignment, course_dir=None, *, workers=None, timeout=600.0, students=
     ------
     SandboxUnavailable
         ``sandbox`` is on but bubblewrap is missing or cannot work here (the message says
-        how to install it)
+        what to fix: install bubblewrap, run as root)
     GradebookTampered
         the gradebook holds something nbgrader does not create (nothing is graded)
     """

@@ -49,7 +49,7 @@ class GradingKernelManager(AsyncKernelManager):
         super().__init__(**kwargs)
         mode = sandbox_mode()
         if mode == "required":
-            sandbox.require()                          # raises with how to install it
+            sandbox.require()                          # raises saying what to fix (install bwrap, run as root)
         elif mode == "off" and "LELIB_SANDBOX" not in os.environ and not _WARNED:
             _WARNED.append(True)
             self.log.warning("grading kernels run WITHOUT a sandbox: %s", sandbox.unavailable_reason())
