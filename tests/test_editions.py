@@ -38,10 +38,6 @@ KNOWN_GAPS = {
     "notebooks/course/06-trajectory-inverse-dynamics.md",
     "notebooks/course/07-ablation.md",
     "notebooks/course/08-extremum-analysis.md",
-    "notebooks/course/09-design-and-trajectory.md",
-    "notebooks/course/10-beyond-the-paper.md",
-    "notebooks/course/11-real-arm-ur5.md",
-    "notebooks/course/drill.md",
 }
 PAIRS = build.pairs()
 RU = [p for p in PAIRS if p.lang == "ru"]

@@ -132,17 +132,28 @@ def test_the_default_log_is_next_to_the_course_progress_record(tmp_path, monkeyp
     assert ProgressLog.default().path == tmp_path / "mine.jsonl"
 
 
+#: the drill's editions (notebooks/build.py): its folder, what the checker says there of a right
+#: answer, and of the answer in the parameters' symbols (Variant.check says that in English only:
+#: its message is not in the catalog yet)
+DRILL_EDITIONS = {"en": ("course", "m111 is right", "m333 is not right"),
+                  "ru": ("course/ru", "m111 — верно", None)}
+
+
 @pytest.mark.slow
-def test_the_drill_notebook_runs_clean_and_checks_its_answers(tmp_path):
-    """course/drill.ipynb (self-study, not a numbered chapter) runs top to bottom; its worked
-    answers are right, its deliberate slips get the diagnosis, its progress is logged."""
+@pytest.mark.parametrize("edition", sorted(DRILL_EDITIONS))
+def test_the_drill_notebook_runs_clean_and_checks_its_answers(tmp_path, edition):
+    """course/drill.ipynb and course/ru/drill.ipynb (self-study, not a numbered chapter) run top
+    to bottom in their folder, as in JupyterLab; the worked answer is right (said in the
+    edition's language), the deliberate slip gets the diagnosis, the progress is logged."""
     import os
     from pathlib import Path
 
     import nbformat
     from nbclient import NotebookClient
-    course = Path(__file__).resolve().parents[1] / "course"
+    folder, right, wrong = DRILL_EDITIONS[edition]
+    course = Path(__file__).resolve().parents[1] / folder
     nb = nbformat.read(course / "drill.ipynb", as_version=4)
+    assert nb.metadata.get("lelib", {}).get("language", "en") == edition
     env = {k: os.environ.get(k) for k in ("LELIB_PRACTICE_LOG", "LELIB_DATA_DIR")}
     os.environ["LELIB_PRACTICE_LOG"] = str(tmp_path / "practice.jsonl")
     os.environ["LELIB_DATA_DIR"] = str(tmp_path / "data")
@@ -156,6 +167,9 @@ def test_the_drill_notebook_runs_clean_and_checks_its_answers(tmp_path):
     assert not [o for o in outs if o.output_type == "error" or o.get("name") == "stderr"]
     text = "".join(o.get("text", "") + "".join(v for v in o.get("data", {}).values()
                                                if isinstance(v, str)) for o in outs)
-    assert "m111 is right" in text and "is not right" in text
+    assert right in text and (wrong is None or wrong in text), text[:3000]
     logged = [json.loads(x) for x in (tmp_path / "practice.jsonl").read_text().splitlines()]
     assert logged and {"m111", "m211"} <= {e.get("item") for e in logged}
+    answers = [(e["item"], e["ok"]) for e in logged if e.get("event") == "answer"]
+    assert ("m111", True) in answers and ("m333", False) in answers      # the worked answer, the slip
+    assert ("m333", True) not in answers
