@@ -35,9 +35,6 @@ SOURCES = sorted(p.relative_to(ROOT).as_posix() for p in (ROOT / "notebooks").gl
 #: sources without a Russian edition yet — said here, by name, so that the gap is visible and a
 #: translated source cannot stay on the list (the test below fails either way)
 KNOWN_GAPS = {
-    "notebooks/course/06-trajectory-inverse-dynamics.md",
-    "notebooks/course/07-ablation.md",
-    "notebooks/course/08-extremum-analysis.md",
     "notebooks/course/09-design-and-trajectory.md",
     "notebooks/course/10-beyond-the-paper.md",
     "notebooks/course/11-real-arm-ur5.md",
@@ -64,9 +61,9 @@ def test_every_source_is_translated_but_the_known_gaps():
     assert untranslated == KNOWN_GAPS, (
         f"untranslated, not listed as a gap: {sorted(untranslated - KNOWN_GAPS)}; "
         f"listed as a gap but translated (remove it from KNOWN_GAPS): {sorted(KNOWN_GAPS - untranslated)}")
-    # the course 00-05 and every assignment are translated
+    # the course 00-08 and every assignment are translated
     for s in SOURCES:
-        if s.startswith("notebooks/assignments/") or re.match(r"notebooks/course/0[0-5]-", s):
+        if s.startswith("notebooks/assignments/") or re.match(r"notebooks/course/0[0-8]-", s):
             assert s not in KNOWN_GAPS, s
 
 
