@@ -311,3 +311,75 @@ def test_the_grader_chooses_the_editions_language():
         va.NbGraderPreprocessor.preprocess = orig
         va.cells_of = orig_cells
     assert seen == {"ps3-coefficients": "en", "ps3-coefficients-ru": "ru"}
+
+
+# ---------------------------------------------------------------------------------------
+# the exercises' own words: hints and descriptions (lelib.teach.course, lelib.teach.exercises)
+# ---------------------------------------------------------------------------------------
+def test_every_hint_and_description_of_the_course_is_a_message():
+    """A hint or a description written as a plain string would stay English in the Russian
+    edition, unseen by the catalog test above: each one must be a message id of the catalog."""
+    from lelib.teach import course, exercises
+    ids = {m.id for m in _catalog() if m.id}
+    course_ex = course.exercises_of()
+    assert {e.notebook for e in course_ex} == set(course.NOTEBOOKS)
+    texts = [(e.name, t) for e in course_ex for t in (*e.hints, e.description)]
+    texts += [(n, exercises.get(n).description) for n in exercises.names()]
+    assert len(texts) > 120
+    unmarked = [(n, t) for n, t in texts if t not in ids]
+    assert not unmarked, f"hints or descriptions that are not messages (mark them N_()): {unmarked[:5]}"
+
+
+@pytest.fixture
+def no_record(tmp_path, monkeypatch):
+    """An empty progress record and no hints given yet in this session."""
+    from lelib.teach import progress as pg
+    monkeypatch.setenv("LELIB_DATA_DIR", str(tmp_path))
+    monkeypatch.setattr(pg, "_session_hints", {})
+    return pg
+
+
+def test_a_hint_of_notebook_06_in_russian_and_in_english(russian, no_record):
+    res = checker.check("ex6.1", 1.0, hint=True)
+    assert not res.ok and res.message.startswith("ex6.1 — неверно"), res.message
+    assert res.message.endswith("Подсказка 1 из 2: Скорость точки равна ṡ, умноженной на длину прямой, "
+                                "`np.linalg.norm(np.subtract(end, start))`."), res.message
+    res = checker.check("ex6.1", 1.0, hint=True)
+    assert "Подсказка 2 из 2: ṡ наибольшая при t = T/2, где ṡ_max = 2/T." in res.message, res.message
+    assert res.message.endswith("(Это была последняя подсказка; `check(…, reveal=True)` показывает ответ.)")
+    no_record._session_hints.clear()
+    with i18n.use("en"):
+        res = checker.check("ex6.1", 1.0, hint=True)
+    assert res.message.endswith("Hint 1 of 2: The speed of the point is ṡ times the length of the line, "
+                                "`np.linalg.norm(np.subtract(end, start))`."), res.message
+    assert not re.search("[а-яё]", res.message, re.I)
+
+
+def test_the_progress_rows_of_notebook_08_in_russian_and_in_english(russian, no_record):
+    import lelib
+    report = lelib.progress("08")
+    rows = str(report).splitlines()
+    assert rows[0] == "Прогресс, блокнот 08-extremum-analysis: решено 0, начато 0, не начато 3", rows[0]
+    row = next(r for r in rows if r.startswith("8.3 "))
+    assert "ex8.3" in row and "не начато" in row, row
+    assert row.endswith("род критической точки s31 при q2 = −l2 − l3, q3 = 0"), row
+    assert next(r for r in rows if r.startswith("8.2 ")).endswith(
+        "q2* в точке минимума m11 (m2 = 4, m3 = 2, l2 = 0.3, l3 = 0.25)")
+    html = report._repr_html_()
+    assert "<th>что найти</th>" in html and "<td>род критической точки s31 при q2 = −l2 − l3, q3 = 0</td>" in html
+    with i18n.use("en"):
+        rows = str(lelib.progress("08")).splitlines()
+        html = lelib.progress("08")._repr_html_()
+    row = next(r for r in rows if r.startswith("8.3 "))
+    assert row.endswith("kind of s31's critical point at q2 = −l2 − l3, q3 = 0") and " open " in row, row
+    assert "<th>what it asks</th>" in html and "<td>kind of s31&#x27;s critical point at q2 = −l2 − l3, q3 = 0</td>" in html
+    assert not re.search("[а-яё]", "\n".join(rows) + html, re.I)
+
+
+def test_a_coefficient_of_05_says_what_it_means_in_both_languages(russian, no_record):
+    import lelib
+    row = next(r for r in str(lelib.progress("05")).splitlines() if r.startswith("m111 "))
+    assert row.endswith("момент инерции тонкостенной трубы (звено 1) относительно оси 1"), row
+    with i18n.use("en"):
+        row = next(r for r in str(lelib.progress("05")).splitlines() if r.startswith("m111 "))
+    assert row.endswith("moment of inertia of the tube (link 1) about axis 1"), row

@@ -41,6 +41,7 @@ from functools import lru_cache
 import sympy as sp
 
 from .. import paper
+from ..i18n import N_
 
 __all__ = ["Exercise", "get", "names", "reference", "EXERCISES", "PAPER_SYMBOLS", "paper_motion",
            "ur5_motion", "NEWTON_START", "EFFECT_CHOICES", "CRITICAL_CHOICES", "ranges_of", "coefficient_exercise"]
@@ -57,7 +58,7 @@ class Exercise:
     kind: str                         # 'expression' | 'number' | 'array' | 'choice'
     build: object = field(repr=False)  # () -> reference
     assignment: str = ""
-    description: str = ""
+    description: str = ""             # a message (N_), translated where it is shown
     symbols: str = PAPER_SYMBOLS
     ranges: dict | None = None
     rtol: float = 1e-6
@@ -163,16 +164,19 @@ def _coefficient(name):
 def _transforms():
     from .. import kinematics as kin
     m = _paper()
-    out = {f"A{i - 1}{i}": (lambda i=i: kin.link_transform(m, i),
-                            f"A_{i - 1},{i}: link {i} in the frame of link {i - 1}") for i in (1, 2, 3)}
-    out["A03"] = (lambda: kin.A(m, 3), "A_0,3 = A_0,1 A_1,2 A_2,3, eq. (5)")
-    out.update({f"D{i}": (lambda i=i: kin.D(m, i), f"the special matrix D_{i} of joint {i}")
-                for i in (1, 2, 3)})
-    out["dA03_q1"] = (lambda: kin.dA(m, 3, [1]), "∂A_0,3/∂q1 by D-insertion")
-    out["dA03_q2"] = (lambda: kin.dA(m, 3, [2]), "∂A_0,3/∂q2 by D-insertion")
-    out["d2A03_q1q3"] = (lambda: kin.dA(m, 3, [1, 3]), "∂²A_0,3/∂q1∂q3 by D-insertion")
-    out["d2A03_q3q3"] = (lambda: kin.dA(m, 3, [3, 3]), "∂²A_0,3/∂q3²")
-    out["dA02_q3"] = (lambda: kin.dA(m, 2, [3]), "∂A_0,2/∂q3 (index above k)")
+    # one message per matrix (not one pattern): each description is a message of the catalog
+    links = (N_("A_0,1: link 1 in the frame of link 0"), N_("A_1,2: link 2 in the frame of link 1"),
+             N_("A_2,3: link 3 in the frame of link 2"))
+    special = (N_("the special matrix D_1 of joint 1"), N_("the special matrix D_2 of joint 2"),
+               N_("the special matrix D_3 of joint 3"))
+    out = {f"A{i - 1}{i}": (lambda i=i: kin.link_transform(m, i), links[i - 1]) for i in (1, 2, 3)}
+    out["A03"] = (lambda: kin.A(m, 3), N_("A_0,3 = A_0,1 A_1,2 A_2,3, eq. (5)"))
+    out.update({f"D{i}": (lambda i=i: kin.D(m, i), special[i - 1]) for i in (1, 2, 3)})
+    out["dA03_q1"] = (lambda: kin.dA(m, 3, [1]), N_("∂A_0,3/∂q1 by D-insertion"))
+    out["dA03_q2"] = (lambda: kin.dA(m, 3, [2]), N_("∂A_0,3/∂q2 by D-insertion"))
+    out["d2A03_q1q3"] = (lambda: kin.dA(m, 3, [1, 3]), N_("∂²A_0,3/∂q1∂q3 by D-insertion"))
+    out["d2A03_q3q3"] = (lambda: kin.dA(m, 3, [3, 3]), N_("∂²A_0,3/∂q3²"))
+    out["dA02_q3"] = (lambda: kin.dA(m, 2, [3]), N_("∂A_0,2/∂q3 (index above k)"))
     return out
 
 
@@ -185,11 +189,11 @@ def _box_corner():
 def _bodies():
     m = _paper()
     return {
-        "H_tube": (lambda: m.links[0].body.H, "thin-walled tube m1, R1, l1 on the z axis, frame at its lower end"),
-        "H_bar": (lambda: m.links[1].body.H, "bar m2, square section a2, total length 2·l2, frame at its centre"),
-        "H_point": (lambda: m.links[2].body.H, "point mass m3 at (l3, 0, 0)"),
+        "H_tube": (lambda: m.links[0].body.H, N_("thin-walled tube m1, R1, l1 on the z axis, frame at its lower end")),
+        "H_bar": (lambda: m.links[1].body.H, N_("bar m2, square section a2, total length 2·l2, frame at its centre")),
+        "H_point": (lambda: m.links[2].body.H, N_("point mass m3 at (l3, 0, 0)")),
         "Izz_tube": (lambda: m.links[0].body.H[0, 0] + m.links[0].body.H[1, 1],
-                     "the tube's moment of inertia about its axis, from H"),
+                     N_("the tube's moment of inertia about its axis, from H")),
     }
 
 
@@ -233,26 +237,26 @@ def _applied():
     a4, a5 = "ps4-drive-forces", "ps5-extrema"
     items = [
         E("QD", "array", lambda: ablation.drive_forces(arm, paper_motion()).QD, a4,
-          "drive forces (N, 3) by eq. (23) along the acceleration phase", rtol=1e-6, atol=1e-6),
+          N_("drive forces (N, 3) by eq. (23) along the acceleration phase"), rtol=1e-6, atol=1e-6),
         E("QD_peak", "array", lambda: np.abs(ablation.drive_forces(arm, paper_motion()).QD).max(axis=0),
-          a4, "max |Q_D,i| per drive", rtol=1e-6, atol=1e-9),
-        E("D1_k0_error", "number", ab("D1*"), a4, "max|D1 − D1*(k = 0)| / max|D1|", rtol=1e-5),
-        E("D2_s0_error", "number", ab("D2*"), a4, "max|D2 − D2*(s = 0)| / max|D2|", rtol=1e-5),
-        E("D3_m0_error", "number", ab("D3**"), a4, "max|D3 − D3**(m = 0)| / max|D3|", rtol=1e-5),
+          a4, N_("max |Q_D,i| per drive"), rtol=1e-6, atol=1e-9),
+        E("D1_k0_error", "number", ab("D1*"), a4, N_("max|D1 − D1*(k = 0)| / max|D1|"), rtol=1e-5),
+        E("D2_s0_error", "number", ab("D2*"), a4, N_("max|D2 − D2*(s = 0)| / max|D2|"), rtol=1e-5),
+        E("D3_m0_error", "number", ab("D3**"), a4, N_("max|D3 − D3**(m = 0)| / max|D3|"), rtol=1e-5),
         E("share_m_D1", "number", lambda: influence()[0]["share_peak"]["QM"], a4,
-          "tangential share of drive 1's peak forces", rtol=1e-5),
-        E("dominant_D3", "choice", dominant, a4, "the effect with the largest share on drive 3",
+          N_("tangential share of drive 1's peak forces"), rtol=1e-5),
+        E("dominant_D3", "choice", dominant, a4, N_("the effect with the largest share on drive 3"),
           choices=EFFECT_CHOICES),
         E("grad_m11", "expression", lambda: extrema.gradient(sym, "m11", joints=(2, 3)), a5,
-          "∇m11 in (q2, q3), eq. (12)", ranges=ranges),
+          N_("∇m11 in (q2, q3), eq. (12)"), ranges=ranges),
         E("hess_m11", "expression", lambda: extrema.hessian(sym, "m11", joints=(2, 3)), a5,
-          "Hessian of m11 in (q2, q3)", ranges=ranges),
-        E("q2_star", "expression", qstar, a5, "critical q2 of m11 at q3 = π", ranges=ranges),
-        E("kind_m11", "choice", kind_m11, a5, "kind of that critical point (default parameters)",
+          N_("Hessian of m11 in (q2, q3)"), ranges=ranges),
+        E("q2_star", "expression", qstar, a5, N_("critical q2 of m11 at q3 = π"), ranges=ranges),
+        E("kind_m11", "choice", kind_m11, a5, N_("kind of that critical point (default parameters)"),
           choices=CRITICAL_CHOICES),
-        E("newton_step", "array", newton, a5, "one Newton step for ∇m11 = 0 from NEWTON_START",
+        E("newton_step", "array", newton, a5, N_("one Newton step for ∇m11 = 0 from NEWTON_START"),
           rtol=1e-8, atol=1e-10),
-        E("kind_s31", "choice", kind_s31, a5, "kind of s31's critical point at q2 = l3 − l2, q3 = π",
+        E("kind_s31", "choice", kind_s31, a5, N_("kind of s31's critical point at q2 = l3 − l2, q3 = π"),
           choices=CRITICAL_CHOICES),
     ]
     return {e.name: e for e in items}
@@ -287,14 +291,14 @@ def _real_arm():
     items = [
         E("ur5_m5_pattern", "array",
           lambda: zero_patterns(arm).m.nonzero[4].astype(float), nb,
-          "zero pattern of [m_5ij] of the UR5 (6×6: 1 where not identically zero, 0 where it vanishes)",
+          N_("zero pattern of [m_5ij] of the UR5 (6×6: 1 where not identically zero, 0 where it vanishes)"),
           rtol=0.0, atol=0.1),
         E("ur5_share_g_D2", "number", share(2, "QG"), nb,
-          "gravity's share of drive 2's peak forces along the pick-and-place", rtol=1e-5),
+          N_("gravity's share of drive 2's peak forces along the pick-and-place"), rtol=1e-5),
         E("ur5_dominant_D1", "choice", dominant, nb,
-          "the effect with the largest share on drive 1 along the pick-and-place", choices=EFFECT_CHOICES),
+          N_("the effect with the largest share on drive 1 along the pick-and-place"), choices=EFFECT_CHOICES),
         E("ur5_m11_max", "number", m11_max, nb,
-          "the largest value of m11 over the box of (q2, q3), the wrist tool-down", rtol=1e-6,
+          N_("the largest value of m11 over the box of (q2, q3), the wrist tool-down"), rtol=1e-6,
           unit="kg·m²"),
     ]
     return {e.name: e for e in items}
@@ -308,7 +312,7 @@ def _build_registry():
     for nm, (fn, desc) in _bodies().items():
         reg[nm] = Exercise(nm, "expression", fn, "ps2-pseudo-inertia", desc, ranges=ranges)
     reg["H_box"] = Exercise("H_box", "expression", _box_corner, "ps2-pseudo-inertia",
-                            "box m with edges a, b, c along x, y, z, one corner at the frame origin",
+                            N_("box m with edges a, b, c along x, y, z, one corner at the frame origin"),
                             symbols="m a b c")
     reg.update(_applied())
     reg.update(_real_arm())
@@ -374,9 +378,10 @@ def _lookup(name) -> Exercise:
 
 def coefficient_exercise(name, **fields):
     """The exercise 'coefficient ``name`` of the paper's 3-DOF example' (reference:
-    :func:`lelib.coefficient`); ``fields`` add to it (notebook, label, hints)."""
+    :func:`lelib.coefficient`); ``fields`` add to it (notebook, label, hints, a description)."""
+    fields.setdefault("description", f"coefficient {name} of the paper's 3-DOF example")
     return Exercise(name, "expression", lambda: _coefficient(name), "ps3-coefficients",
-                    f"coefficient {name} of the paper's 3-DOF example", ranges=_paper_ranges(), **fields)
+                    ranges=_paper_ranges(), **fields)
 
 
 def names(assignment=None):

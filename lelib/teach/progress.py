@@ -2,8 +2,9 @@
 hints you have been given — from a small record the self-checks keep on your own machine.
 
 ``lelib.progress()`` shows the whole course, ``lelib.progress('05')`` one notebook (a table:
-done / tried / open, attempts, hints seen); ``lelib.progress.reset('ex3.1')`` forgets one
-exercise (``reset(notebook='03')`` a notebook's, ``reset(everything=True)`` all);
+done / tried / open, attempts, hints seen, what each exercise asks — in the reader's language);
+``lelib.progress.reset('ex3.1')`` forgets one exercise (``reset(notebook='03')`` a notebook's,
+``reset(everything=True)`` all);
 ``lelib.progress.path`` is where the record lives.  Hints come in steps:
 ``check(name, answer, hint=True)`` adds the next hint of that exercise to the feedback.
 
@@ -259,7 +260,8 @@ class Report:
                 extra = _("{n} attempt(s)").format(n=r.attempts) + (
                     ", " + _("{n} hint(s)").format(n=r.hints) if r.hints else "")
                 extra += ", " + _("answer shown") if r.revealed else ""
-                lines.append(f"{r.label:6s} {r.name:12s} {_(_STATUS_WORDS[r.status]):5s}  {extra:28s} {r.description}")
+                lines.append(f"{r.label:6s} {r.name:12s} {_(_STATUS_WORDS[r.status]):5s}  {extra:28s} "
+                             f"{_said(r.description)}")
         lines.append(self._footer())
         return "\n".join(lines)
 
@@ -288,16 +290,22 @@ class Report:
                            f"<td>{c['open']}</td></tr>")
         else:
             out.append("<tr>" + "".join(f"<th>{esc(h)}</th>" for h in (
-                _("exercise"), _("name"), _("state"), _("attempts"), _("hints"), "")) + "</tr>")
+                _("exercise"), _("name"), _("state"), _("attempts"), _("hints"), "", _("what it asks"))) + "</tr>")
             for r in self.rows:
                 note = _("answer shown") if r.revealed else ""
                 hints = _("{k} of {n}").format(k=r.hints, n=r.hints_available)
                 out.append(f"<tr><td>{esc(r.label)}</td><td><code>{esc(r.name)}</code></td>"
                            f"<td style='{style[r.status]}'>{esc(_(_STATUS_WORDS[r.status]))}</td><td>{r.attempts}</td>"
                            f"<td>{esc(hints)}</td>"
-                           f"<td>{esc(note)}</td></tr>")
+                           f"<td>{esc(note)}</td><td>{esc(_said(r.description))}</td></tr>")
         out.append(f"</table><p><small>{esc(self._footer())}</small></p></div>")
         return "".join(out)
+
+
+def _said(message):
+    """An exercise's description (a message of the catalog) in the current language; gettext
+    of "" would be the catalog's header."""
+    return _(message) if message else ""
 
 
 def _notebooks(rows):
