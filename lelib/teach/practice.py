@@ -26,6 +26,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..i18n import gettext as _, ngettext
 from .variants import DIFFICULTIES, draw, family as _family_of
 
 __all__ = ["practice", "Practice", "ProgressLog", "PracticeSummary", "DEFAULT_LOG"]
@@ -47,9 +48,15 @@ class PracticeSummary:
     by_kind: dict = field(default_factory=dict)
 
     def __str__(self):
+        """One line in the reader's language, each count with its plural form (Russian has three)."""
         kinds = ", ".join(f"{k}: {r}/{a}" for k, (r, a) in sorted(self.by_kind.items()))
-        return (f"{self.right} of {self.attempts} answers right, {self.items_done} items done, "
-                f"{self.arms_completed} of {self.arms} arms completed" + (f" ({kinds})" if kinds else ""))
+        parts = [ngettext("{right} of {attempts} answers right", "{right} of {attempts} answers right",
+                          self.right).format(right=self.right, attempts=self.attempts),
+                 ngettext("{count} item done", "{count} items done",
+                          self.items_done).format(count=self.items_done),
+                 ngettext("{done} of {arms} arms completed", "{done} of {arms} arms completed",
+                          self.arms_completed).format(done=self.arms_completed, arms=self.arms)]
+        return ", ".join(parts) + (f" ({kinds})" if kinds else "")
 
 
 class ProgressLog:
@@ -78,7 +85,8 @@ class ProgressLog:
         return entry
 
     def _memory_only(self, error):
-        print(f"(progress is kept in memory only: cannot write {self.path}: {error.strerror})")
+        print(_("(progress is kept in memory only: cannot write {path}: {error})").format(
+            path=self.path, error=error.strerror))
         self.path = None
 
     def entries(self):
@@ -154,16 +162,18 @@ class Practice:
         """The question of the current item, in words."""
         from .variants import describe_item
         if self.finished:
-            return (f"All {len(self.items)} items of arm {self.variant.arm_id} are done. "
-                    "p = p.new() draws another arm.")
-        return (f"Item {self._position + 1} of {len(self.items)}: `{self.current}` — "
-                f"{describe_item(self.variant, self.current)}")
+            return ngettext("The {count} item of arm {arm} is done. p = p.new() draws another arm.",
+                            "All {count} items of arm {arm} are done. p = p.new() draws another arm.",
+                            len(self.items)).format(count=len(self.items), arm=self.variant.arm_id)
+        return _("Item {position} of {count}: {name} — {what}").format(
+            position=self._position + 1, count=len(self.items), name=f"`{self.current}`",
+            what=describe_item(self.variant, self.current))
 
     def answer(self, expr, *, reveal=False):
         """Check ``expr`` as the answer to the current item; when right, the next item is asked.
         Returns the :class:`~lelib.teach.checker.CheckResult`."""
         if self.finished:
-            raise ValueError("answer: every item of this arm is done; p.new() draws another arm")
+            raise ValueError(_("answer: every item of this arm is done; p.new() draws another arm"))
         name = self.current
         res = self.variant.check(name, expr, reveal=reveal)
         self._record("answer", item=name, ok=bool(res.ok), kind=res.details.get("kind"))
@@ -190,7 +200,7 @@ class Practice:
     def reveal(self):
         """The reference of the current item (self-study: you may look)."""
         if self.finished:
-            raise ValueError("reveal: every item of this arm is done")
+            raise ValueError(_("reveal: every item of this arm is done"))
         self._record("reveal", item=self.current)
         return self.variant.reference(self.current)
 
@@ -205,10 +215,12 @@ class Practice:
     # -- display ------------------------------------------------------------------------
     def text(self) -> str:
         """The problem (Markdown) with the seed to get the same arm again."""
-        return (self.variant.text(self.items, title=f"Practice arm — {self.variant.spec.title}")
-                + f"\n*Seed {self.seed} (family `{self.family}`, difficulty {self.difficulty}): "
-                  f"`lelib.practice({self.family!r}, {self.difficulty}, seed={self.seed})` gives "
-                  "this arm again.*\n")
+        title = _("Practice arm — {title}").format(title=_(self.variant.spec.title))
+        again = f"`lelib.practice({self.family!r}, {self.difficulty}, seed={self.seed})`"
+        return (self.variant.text(self.items, title=title) + "\n*"
+                + _("Seed {seed} (family {family}, difficulty {difficulty}): {call} gives this arm "
+                    "again.").format(seed=self.seed, family=f"`{self.family}`",
+                                     difficulty=self.difficulty, call=again) + "*\n")
 
     def figure(self, **kw):
         return self.variant.figure(**kw)
@@ -227,8 +239,9 @@ class Practice:
         return self.text() + "\n" + self.question
 
     def __repr__(self):
+        done = _("{done}/{count} done").format(done=len(self.done), count=len(self.items))
         return (f"Practice({self.family!r}, difficulty={self.difficulty}, seed={self.seed}: "
-                f"{self.variant.label()}; {len(self.done)}/{len(self.items)} done)")
+                f"{self.variant.label()}; {done})")
 
     def _record(self, event, **kw):
         if self.log is None:

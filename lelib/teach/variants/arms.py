@@ -24,11 +24,12 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from ...i18n import N_, gettext as _
 from ...bodies import box, point_mass, slender_rod, solid_cylinder, sphere, thin_tube
 from ...model import Link, Model
 from ...transforms import trans
 
-__all__ = ["BodyOption", "LinkSpec", "Structure", "STRUCTURES", "PAPER_BODIES", "structure",
+__all__ = ["Phrase", "BodyOption", "LinkSpec", "Structure", "STRUCTURES", "PAPER_BODIES", "structure",
            "parameter_symbols", "parameter_kind"]
 
 
@@ -45,6 +46,16 @@ def parameter_symbols(names):
     return {n: sp.Symbol(n, positive=True) for n in names}
 
 
+class Phrase(str):
+    """A phrase put into another message (``'its frame'``, ``' at the base'``): a message
+    itself, said in the reader's language where the other is (plain strings — an axis,
+    LaTeX — stay as they are)."""
+
+
+def _words(pairs) -> dict:
+    return {k: _(v) if isinstance(v, Phrase) else v for k, v in pairs}
+
+
 @dataclass(frozen=True)
 class BodyOption:
     """A body a link may carry.
@@ -52,7 +63,9 @@ class BodyOption:
     ``params`` are the body's own parameters (beyond the structure's lengths) as
     ``(name, bound)``: a radius or section ``bound`` by a length is drawn at most half of it.
     ``make(p)`` builds the :class:`lelib.Body` from a mapping name → symbol or number;
-    ``text`` describes it (``{m1}`` … are replaced by the values, or the symbols).
+    ``text`` describes it — a message (:mod:`lelib.i18n`) whose placeholders ``fill`` maps:
+    ``(placeholder, parameter name)`` pairs, replaced by the values or the symbols, and
+    ``words``, ``(placeholder, value)`` pairs of fixed indices, axes and phrases (:class:`Phrase`).
     """
 
     key: str
@@ -60,10 +73,21 @@ class BodyOption:
     params: tuple
     make: object
     text: str
+    fill: tuple = ()
+    words: tuple = ()
 
     @property
     def names(self):
-        return tuple(n for n, _ in self.params)
+        return tuple(n for n, _x in self.params)
+
+    @property
+    def used(self):
+        """The parameter names the text mentions, in its order."""
+        return tuple(n for _p, n in self.fill)
+
+    def describe(self, show) -> str:
+        """The text in the current language, each parameter written as ``show(name)``."""
+        return _(self.text).format(**_words(self.words), **{ph: show(n) for ph, n in self.fill})
 
 
 @dataclass(frozen=True)
@@ -76,8 +100,13 @@ class LinkSpec:
     axis: str                  # local axis of the motion: 'z', '-y', 'x', '-z'
     before: object             # p -> 4×4 sympy Matrix
     before_tex: str            # the fixed factor in LaTeX ('' for none)
-    motion: str                # the joint's motion in words
+    motion: str                # the joint's motion in words (a message)
     options: tuple
+    motion_words: tuple = ()   # (placeholder, value) of the motion's message (a Phrase is one too)
+
+    def motion_text(self) -> str:
+        """The joint's motion in words, in the current language."""
+        return _(self.motion).format(**_words(self.motion_words))
 
     def option(self, key) -> BodyOption:
         for o in self.options:
@@ -164,67 +193,71 @@ class Structure:
 # ---------------------------------------------------------------------------------------
 def _column(k):
     m, R, l = f"m{k}", f"R{k}", f"l{k}"
+    fill = (("m", m), ("R", R), ("l", l))
     return (
-        BodyOption("tube", "thin-walled tube", ((m, None), (R, l)),
+        BodyOption("tube", N_("thin-walled tube"), ((m, None), (R, l)),
                    lambda p: thin_tube(p[m], p[R], p[l], axis="z", origin="start"),
-                   f"a thin-walled tube of mass {{{m}}}, radius {{{R}}} and length {{{l}}}, its axis "
-                   f"on the joint axis, its frame at its lower end"),
-        BodyOption("cylinder", "solid cylinder", ((m, None), (R, l)),
+                   N_("a thin-walled tube of mass {m}, radius {R} and length {l}, its axis on the "
+                      "joint axis, its frame at its lower end"), fill),
+        BodyOption("cylinder", N_("solid cylinder"), ((m, None), (R, l)),
                    lambda p: solid_cylinder(p[m], p[R], p[l], axis="z", origin="start"),
-                   f"a solid cylinder of mass {{{m}}}, radius {{{R}}} and length {{{l}}}, its axis "
-                   f"on the joint axis, its frame at its lower end"),
+                   N_("a solid cylinder of mass {m}, radius {R} and length {l}, its axis on the "
+                      "joint axis, its frame at its lower end"), fill),
     )
 
 
-def _bar(k, centred_on="its frame"):
+def _bar(k, centred_on=Phrase(N_("its frame"))):
     m, a, l = f"m{k}", f"a{k}", f"l{k}"
+    fill, words = (("m", m), ("a", a), ("l", l)), (("k", k), ("on", centred_on))
     return (
-        BodyOption("bar-centred", "bar centred on its frame", ((m, None), (a, l)),
+        BodyOption("bar-centred", N_("bar centred on its frame"), ((m, None), (a, l)),
                    lambda p: box(p[m], (2 * p[l], p[a], p[a])),
-                   f"a bar of mass {{{m}}}, square section {{{a}}} × {{{a}}} and total length twice {{{l}}}, "
-                   f"along x{k}, centred on {centred_on}"),
-        BodyOption("bar-end", "bar hung at one end", ((m, None), (a, l)),
+                   N_("a bar of mass {m}, square section {a} × {a} and total length twice {l}, "
+                      "along x{k}, centred on {on}"), fill, words),
+        BodyOption("bar-end", N_("bar hung at one end"), ((m, None), (a, l)),
                    lambda p: box(p[m], (p[l], p[a], p[a]), center=(p[l] / 2, 0, 0)),
-                   f"a bar of mass {{{m}}}, square section {{{a}}} × {{{a}}} and length {{{l}}}, "
-                   f"along x{k} from {centred_on} outward (its centre at {{{l}}}/2)"),
+                   N_("a bar of mass {m}, square section {a} × {a} and length {l}, along x{k} "
+                      "from {on} outward (its centre at {l}/2)"), fill, words),
     )
 
 
-def _point(k, where=None):
+def _point(k):
     m, l = f"m{k}", f"l{k}"
-    return BodyOption("point", "point mass", ((m, None),),
+    return BodyOption("point", N_("point mass"), ((m, None),),
                       lambda p: point_mass(p[m], (p[l], 0, 0)),
-                      f"a point mass {{{m}}} at distance {{{l}}} along x{k} "
-                      f"{where or f'from the origin of frame {k}'}")
+                      N_("a point mass {m} at distance {l} along x{k} from the origin of frame {k}"),
+                      (("m", m), ("l", l)), (("k", k),))
 
 
-def _rod(k, axis="x", where=None):
+def _rod(k, axis="x"):
     m, l = f"m{k}", f"l{k}"
-    return BodyOption("rod", "slender rod", ((m, None),),
+    return BodyOption("rod", N_("slender rod"), ((m, None),),
                       lambda p: slender_rod(p[m], p[l], axis=axis, origin="start"),
-                      f"a slender rod of mass {{{m}}} and length {{{l}}} along {axis}{k}, "
-                      f"{where or f'from the origin of frame {k}'}")
+                      N_("a slender rod of mass {m} and length {l} along {axis}{k}, from the origin "
+                         "of frame {k}"), (("m", m), ("l", l)), (("k", k), ("axis", axis)))
 
 
 def _sphere(k):
     m, r, l = f"m{k}", f"r{k}", f"l{k}"
-    return BodyOption("sphere", "solid sphere", ((m, None), (r, l)),
+    return BodyOption("sphere", N_("solid sphere"), ((m, None), (r, l)),
                       lambda p: sphere(p[m], p[r], center=(p[l], 0, 0)),
-                      f"a solid sphere of mass {{{m}}} and radius {{{r}}}, its centre at distance "
-                      f"{{{l}}} along x{k} from the origin of frame {k}")
+                      N_("a solid sphere of mass {m} and radius {r}, its centre at distance {l} "
+                         "along x{k} from the origin of frame {k}"),
+                      (("m", m), ("r", r), ("l", l)), (("k", k),))
 
 
 def _quill(k):
     m, r, l = f"m{k}", f"r{k}", f"l{k}"
     return (
-        BodyOption("rod", "slender rod", ((m, None),),
+        BodyOption("rod", N_("slender rod"), ((m, None),),
                    lambda p: slender_rod(p[m], p[l], axis="z", origin="start"),
-                   f"a slender rod of mass {{{m}}} and length {{{l}}} along z{k}, its frame at the "
-                   f"rod's lower end"),
-        BodyOption("cylinder", "solid cylinder", ((m, None), (r, l)),
+                   N_("a slender rod of mass {m} and length {l} along z{k}, its frame at the "
+                      "rod's lower end"), (("m", m), ("l", l)), (("k", k),)),
+        BodyOption("cylinder", N_("solid cylinder"), ((m, None), (r, l)),
                    lambda p: solid_cylinder(p[m], p[r], p[l], axis="z", origin="start"),
-                   f"a solid cylinder of mass {{{m}}}, radius {{{r}}} and length {{{l}}} along "
-                   f"z{k}, its frame at the cylinder's lower end"),
+                   N_("a solid cylinder of mass {m}, radius {r} and length {l} along z{k}, its "
+                      "frame at the cylinder's lower end"), (("m", m), ("r", r), ("l", l)),
+                   (("k", k),)),
     )
 
 
@@ -233,22 +266,22 @@ def _quill(k):
 # ---------------------------------------------------------------------------------------
 def _rpr():
     return Structure(
-        key="rpr", joints="RPR", title="R–P–R arm (the paper's structure, section 4)",
-        summary="a column turning about the vertical axis, a slide moving horizontally, a wrist "
-                "turning in the vertical plane of the slide",
+        key="rpr", joints="RPR", title=N_("R–P–R arm (the paper's structure, section 4)"),
+        summary=N_("a column turning about the vertical axis, a slide moving horizontally, a wrist "
+                   "turning in the vertical plane of the slide"),
         lengths=("l1", "l2", "l3"),
         links=(
-            LinkSpec("column", "revolute", "z", lambda p: sp.eye(4), "",
-                     "turns by $q_1$ about the vertical axis $z_0$", _column(1)),
-            LinkSpec("slide", "prismatic", "x", lambda p: trans(0, 0, p["l1"]), "T_z(l_1)",
-                     "slides by $q_2$ along the horizontal axis $x_1$ at height $l_1$: the origin "
-                     "of frame 2 is at distance $q_2$ from the vertical axis", _bar(2)),
-            LinkSpec("wrist", "revolute", "-y", lambda p: trans(p["l2"], 0, 0), "T_x(l_2)",
-                     "turns by $q_3$ about the horizontal axis $-y_2$, at $l_2$ beyond the origin "
-                     "of frame 2; $q_3 = 0$ points $x_3$ horizontally outward, $q_3 > 0$ lifts it",
+            LinkSpec(N_("column"), "revolute", "z", lambda p: sp.eye(4), "",
+                     N_("turns by $q_1$ about the vertical axis $z_0$"), _column(1)),
+            LinkSpec(N_("slide"), "prismatic", "x", lambda p: trans(0, 0, p["l1"]), "T_z(l_1)",
+                     N_("slides by $q_2$ along the horizontal axis $x_1$ at height $l_1$: the origin "
+                     "of frame 2 is at distance $q_2$ from the vertical axis"), _bar(2)),
+            LinkSpec(N_("wrist"), "revolute", "-y", lambda p: trans(p["l2"], 0, 0), "T_x(l_2)",
+                     N_("turns by $q_3$ about the horizontal axis $-y_2$, at $l_2$ beyond the origin "
+                     "of frame 2; $q_3 = 0$ points $x_3$ horizontally outward, $q_3 > 0$ lifts it"),
                      (_point(3), _rod(3), _sphere(3))),
         ),
-        gravity_tex="$g$ along $-z_0$",
+        gravity_tex=N_("$g$ along $-z_0$"),
         pose=lambda v: (0.5, 0.5 * float(v["l2"]), 0.6),
         dimensions=lambda p, b: [
             ("l1", (0, (0, 0, 0)), (0, (0, 0, p["l1"]))),
@@ -261,22 +294,22 @@ def _rpr():
 
 def _rrp():
     return Structure(
-        key="rrp", joints="RRP", title="R–R–P arm (column, shoulder, telescopic boom)",
-        summary="a column turning about the vertical axis, a shoulder tilting the boom in its "
-                "vertical plane, a boom sliding along its own axis",
+        key="rrp", joints="RRP", title=N_("R–R–P arm (column, shoulder, telescopic boom)"),
+        summary=N_("a column turning about the vertical axis, a shoulder tilting the boom in its "
+                   "vertical plane, a boom sliding along its own axis"),
         lengths=("l1", "l2", "l3"),
         links=(
-            LinkSpec("column", "revolute", "z", lambda p: sp.eye(4), "",
-                     "turns by $q_1$ about the vertical axis $z_0$", _column(1)),
-            LinkSpec("shoulder", "revolute", "-y", lambda p: trans(0, 0, p["l1"]), "T_z(l_1)",
-                     "turns by $q_2$ about the horizontal axis $-y_1$ at height $l_1$; $q_2 = 0$ "
-                     "points $x_2$ horizontally, $q_2 > 0$ lifts it", _bar(2, "the shoulder axis")),
-            LinkSpec("boom", "prismatic", "x", lambda p: sp.eye(4), "",
-                     "slides by $q_3$ along $x_2$: the origin of frame 3 is at distance $q_3$ from "
-                     "the shoulder axis",
+            LinkSpec(N_("column"), "revolute", "z", lambda p: sp.eye(4), "",
+                     N_("turns by $q_1$ about the vertical axis $z_0$"), _column(1)),
+            LinkSpec(N_("shoulder"), "revolute", "-y", lambda p: trans(0, 0, p["l1"]), "T_z(l_1)",
+                     N_("turns by $q_2$ about the horizontal axis $-y_1$ at height $l_1$; $q_2 = 0$ "
+                     "points $x_2$ horizontally, $q_2 > 0$ lifts it"), _bar(2, Phrase(N_("the shoulder axis")))),
+            LinkSpec(N_("boom"), "prismatic", "x", lambda p: sp.eye(4), "",
+                     N_("slides by $q_3$ along $x_2$: the origin of frame 3 is at distance $q_3$ from "
+                     "the shoulder axis"),
                      (_point(3), _rod(3), _sphere(3))),
         ),
-        gravity_tex="$g$ along $-z_0$",
+        gravity_tex=N_("$g$ along $-z_0$"),
         pose=lambda v: (0.5, 0.4, 0.5 * float(v["l2"]) + 0.25),
         dimensions=lambda p, b: [
             ("l1", (0, (0, 0, 0)), (0, (0, 0, p["l1"]))),
@@ -288,24 +321,24 @@ def _rrp():
 
 
 def _rrr():
-    plane = ("turns by $q_{i}$ about $-y$ (horizontal, normal to the vertical plane $x_0z_0$ of the "
-             "arm){where}; $q_{i} = 0$ points $x_{i}$ along {ref}, $q_{i} > 0$ lifts it")
+    plane = N_("turns by $q_{i}$ about $-y$ (horizontal, normal to the vertical plane $x_0z_0$ of "
+               "the arm){where}; $q_{i} = 0$ points $x_{i}$ along {ref}, $q_{i} > 0$ lifts it")
     return Structure(
-        key="rrr", joints="RRR", title="planar R–R–R arm in a vertical plane",
-        summary="three links turning about parallel horizontal axes, in the vertical plane x₀z₀",
+        key="rrr", joints="RRR", title=N_("planar R–R–R arm in a vertical plane"),
+        summary=N_("three links turning about parallel horizontal axes, in the vertical plane x₀z₀"),
         lengths=("l1", "l2", "l3"),
         links=(
-            LinkSpec("upper arm", "revolute", "-y", lambda p: sp.eye(4), "",
-                     plane.format(i=1, where=" at the base", ref="$x_0$ (horizontal)"),
-                     (_rod(1), _point(1))),
-            LinkSpec("forearm", "revolute", "-y", lambda p: trans(p["l1"], 0, 0), "T_x(l_1)",
-                     plane.format(i=2, where=" at $l_1$ along $x_1$", ref="$x_1$"),
-                     (_rod(2), _point(2))),
-            LinkSpec("hand", "revolute", "-y", lambda p: trans(p["l2"], 0, 0), "T_x(l_2)",
-                     plane.format(i=3, where=" at $l_2$ along $x_2$", ref="$x_2$"),
-                     (_rod(3), _point(3), _sphere(3))),
+            LinkSpec(N_("upper arm"), "revolute", "-y", lambda p: sp.eye(4), "",
+                     plane, (_rod(1), _point(1)),
+                     (("i", 1), ("where", Phrase(N_(" at the base"))), ("ref", Phrase(N_("$x_0$ (horizontal)"))))),
+            LinkSpec(N_("forearm"), "revolute", "-y", lambda p: trans(p["l1"], 0, 0), "T_x(l_1)",
+                     plane, (_rod(2), _point(2)),
+                     (("i", 2), ("where", Phrase(N_(" at $l_1$ along $x_1$"))), ("ref", "$x_1$"))),
+            LinkSpec(N_("hand"), "revolute", "-y", lambda p: trans(p["l2"], 0, 0), "T_x(l_2)",
+                     plane, (_rod(3), _point(3), _sphere(3)),
+                     (("i", 3), ("where", Phrase(N_(" at $l_2$ along $x_2$"))), ("ref", "$x_2$"))),
         ),
-        gravity_tex="$g$ along $-z_0$",
+        gravity_tex=N_("$g$ along $-z_0$"),
         pose=lambda v: (0.7, -0.9, -0.6),
         view=(12, -78),
         dimensions=lambda p, b: [
@@ -318,23 +351,23 @@ def _rrr():
 
 def _rrpr():
     return Structure(
-        key="rrpr", joints="RRPR", title="SCARA-like R–R–P–R arm",
-        summary="two arms turning about vertical axes, a quill moving vertically, a tool turning "
-                "about the quill's axis",
+        key="rrpr", joints="RRPR", title=N_("SCARA-like R–R–P–R arm"),
+        summary=N_("two arms turning about vertical axes, a quill moving vertically, a tool turning "
+                   "about the quill's axis"),
         lengths=("l1", "l2", "l3", "l4"),
         links=(
-            LinkSpec("inner arm", "revolute", "z", lambda p: sp.eye(4), "",
-                     "turns by $q_1$ about the vertical axis $z_0$", (_rod(1), _point(1))),
-            LinkSpec("outer arm", "revolute", "z", lambda p: trans(p["l1"], 0, 0), "T_x(l_1)",
-                     "turns by $q_2$ about the vertical axis $z_1$ at $l_1$ along $x_1$",
+            LinkSpec(N_("inner arm"), "revolute", "z", lambda p: sp.eye(4), "",
+                     N_("turns by $q_1$ about the vertical axis $z_0$"), (_rod(1), _point(1))),
+            LinkSpec(N_("outer arm"), "revolute", "z", lambda p: trans(p["l1"], 0, 0), "T_x(l_1)",
+                     N_("turns by $q_2$ about the vertical axis $z_1$ at $l_1$ along $x_1$"),
                      (_rod(2), _point(2))),
-            LinkSpec("quill", "prismatic", "-z", lambda p: trans(p["l2"], 0, 0), "T_x(l_2)",
-                     "moves down by $q_3$ along $-z_2$ at $l_2$ along $x_2$ (the origin of frame 3 "
-                     "is $q_3$ below the plane of the arms)", _quill(3)),
-            LinkSpec("tool", "revolute", "z", lambda p: sp.eye(4), "",
-                     "turns by $q_4$ about the quill's axis $z_3$", (_point(4), _sphere(4), _rod(4))),
+            LinkSpec(N_("quill"), "prismatic", "-z", lambda p: trans(p["l2"], 0, 0), "T_x(l_2)",
+                     N_("moves down by $q_3$ along $-z_2$ at $l_2$ along $x_2$ (the origin of frame 3 "
+                     "is $q_3$ below the plane of the arms)"), _quill(3)),
+            LinkSpec(N_("tool"), "revolute", "z", lambda p: sp.eye(4), "",
+                     N_("turns by $q_4$ about the quill's axis $z_3$"), (_point(4), _sphere(4), _rod(4))),
         ),
-        gravity_tex="$g$ along $-z_0$",
+        gravity_tex=N_("$g$ along $-z_0$"),
         pose=lambda v: (0.5, 0.9, 0.5 * float(v["l3"]), 0.8),
         dimensions=lambda p, b: [
             ("l1", (1, (0, 0, 0)), (1, (p["l1"], 0, 0))),

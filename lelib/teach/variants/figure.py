@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...i18n import gettext as _
+
 __all__ = ["variant_figure", "dimension_lines"]
 
 
@@ -85,27 +87,27 @@ def variant_figure(variant, q=None, *, figsize=(10.5, 5.6), dpi=100, title=None)
                 bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.75))
     ax.view_init(elev=variant.spec.view[0], azim=variant.spec.view[1])
     qtxt = ", ".join(f"{x:.2g}" for x in q)
-    ax.set_title(f"drawn at q = ({qtxt})", fontsize=9)
+    ax.set_title(_("drawn at q = ({q})").format(q=qtxt), fontsize=9)
     side = fig.add_subplot(grid[0, 1])
     side.axis("off")
     st = variant.spec
-    rows = [title or (f"{st.title}" + ("" if variant.is_paper else f"\nvariant {variant.arm_id}")),
-            ""]
+    rows = [title or (_(st.title) + ("" if variant.is_paper else "\n" + _("variant {arm}").format(
+        arm=variant.arm_id))), ""]
     for i, spec in enumerate(st.links, start=1):
-        kind = "R" if spec.joint == "revolute" else "P"
-        rows.append(f"joint {i} ({kind}, {spec.name}): {'about' if kind == 'R' else 'along'} "
-                    f"local {spec.axis}")
+        rows.append((_("joint {i} (R, {name}): about local {axis}") if spec.joint == "revolute" else
+                     _("joint {i} (P, {name}): along local {axis}")).format(
+                         i=i, name=_(spec.name), axis=spec.axis))
     rows.append("")
     for i, (spec, key) in enumerate(zip(st.links, variant.bodies), start=1):
-        rows.append(f"link {i}: {spec.option(key).label}")
+        rows.append(_("link {i}: {body}").format(i=i, body=_(spec.option(key).label)))
     rows.append("")
     if variant.is_paper:
-        rows.append("parameters: " + ", ".join(variant.parameters))
-        rows.append("(drawn with lelib.paper.PARAMETERS)")
+        rows.append(_("parameters: {names}").format(names=", ".join(variant.parameters)))
+        rows.append(_("(drawn with lelib.paper.PARAMETERS)"))
     else:
         for name in variant.parameters:
             rows.append(value_text(variant, name, tex=False))
-    rows += ["", "gravity: g along −z0", "frames: x red, y green, z blue"]
+    rows += ["", _("gravity: g along −z0"), _("frames: x red, y green, z blue")]
     side.text(0.0, 1.0, "\n".join(rows), va="top", ha="left", fontsize=9, family="monospace",
               transform=side.transAxes)
     return fig

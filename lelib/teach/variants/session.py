@@ -17,6 +17,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
+from ...i18n import gettext as _
 from .released import TABLE_NAME, VariantNotFound, VariantTable, find_table, student_id
 from .variant import Variant
 
@@ -34,8 +35,8 @@ class AssessedError(PermissionError):
 
 
 def _assessed_text(assignment):
-    return (f"{assignment} is assessed: the reference of its graded items is not shown in your "
-            "kernel (the grader checks your answers against your own arm)")
+    return _("{assignment} is assessed: the reference of its graded items is not shown in your "
+             "kernel (the grader checks your answers against your own arm)").format(assignment=assignment)
 
 
 @dataclass(frozen=True)
@@ -105,13 +106,13 @@ class VariantExercise:
             raise AssessedError(_assessed_text(self.assignment))
         return self.variant.reference(self.item)
 
-    def check(self, answer, *, reveal=False, **_):
+    def check(self, answer, *, reveal=False, **_ignored):
         res = self.variant.check(self.item, answer, reveal=reveal and not self.assessed)
         if res.name != self.name:
             res.message = res.message.replace(self.item, self.name, 1)
             res.name = self.name
         if reveal and self.assessed:
-            res.message += f" (reveal=True is off: {_assessed_text(self.assignment)}.)"
+            res.message += _(" (reveal=True is off: {why}.)").format(why=_assessed_text(self.assignment))
             res.details["reveal"] = "assessed"
         return res
 
@@ -133,7 +134,7 @@ class GatedExercise:
     def check(self, answer, *, reveal=False, **kw):
         res = self._ex.check(answer, reveal=False, **kw)
         if reveal:
-            res.message += f" (reveal=True is off: {_assessed_text(self._ex.assignment)}.)"
+            res.message += _(" (reveal=True is off: {why}.)").format(why=_assessed_text(self._ex.assignment))
             res.details["reveal"] = "assessed"
         return res
 
@@ -160,9 +161,9 @@ class _UnknownArm:
     def reference(self):
         raise VariantNotFound(self._s.note)
 
-    def check(self, answer, *, reveal=False, **_):
+    def check(self, answer, *, reveal=False, **_ignored):
         from ..checker.result import CheckResult
-        return CheckResult(False, f"{self.name}: not checked — {self._s.note}",
+        return CheckResult(False, _("{name}: not checked — {why}").format(name=self.name, why=self._s.note),
                            {"kind": "no_arm"}, self.name)
 
 
@@ -197,7 +198,7 @@ class StudentArm:
 
     def text(self):
         if self.variant is None:
-            return f"**Your arm could not be found.** {self.session.note}\n"
+            return _("**Your arm could not be found.** {why}").format(why=self.session.note) + "\n"
         head = f"*{self.note}*\n\n" if self.note else ""
         return head + self.variant.text(items=())
 
@@ -237,7 +238,7 @@ def my_arm(assignment, *, table=None, student=None, variant=None, show=True) -> 
         try:
             arm = _my_arm(assignment, table, student, variant)
         except Exception as e:                      # noqa: BLE001 - reported, never fatal here
-            print(f"(your arm could not be shown: {e})")
+            print(_("(your arm could not be shown: {error})").format(error=e))
             return StudentArm(use(assignment, None, note=str(e)))
         if show:
             arm.show(figure=False)
@@ -258,11 +259,12 @@ def _my_arm(assignment, table, student, variant):
     if variant is not None:
         v = variant if isinstance(variant, Variant) else Variant.from_dict(variant)
         s = use(assignment, v, assessed=False, student=student)
-        arm = StudentArm(s, f"The worked solution of {student}'s arm." if student else "")
+        arm = StudentArm(s, _("The worked solution of {student}'s arm.").format(student=student)
+                         if student else "")
     elif path is None:
         s = use(assignment, Variant.paper(), assessed=False)
-        arm = StudentArm(s, f"No {TABLE_NAME} here: this is the paper's arm (the instructor's "
-                            "source or the worked solution).")
+        arm = StudentArm(s, _("No {table} here: this is the paper's arm (the instructor's source "
+                              "or the worked solution).").format(table=TABLE_NAME))
     else:
         t = VariantTable.read(path)
         if t.assignment != assignment:
@@ -277,8 +279,8 @@ def _my_arm(assignment, table, student, variant):
             else:
                 v = t.lookup(who)
             s = use(assignment, v, assessed=t.assessed, student=who)
-            arm = StudentArm(s, "" if t.enabled else "Variants are off for this assignment: "
-                                                     "everyone has the paper's arm.")
+            arm = StudentArm(s, "" if t.enabled else _("Variants are off for this assignment: "
+                                                       "everyone has the paper's arm."))
         except VariantNotFound as e:
             s = use(assignment, None, assessed=t.assessed, student=who, note=str(e))
             arm = StudentArm(s)

@@ -3,6 +3,8 @@
 values, what is asked, and in which symbols."""
 from __future__ import annotations
 
+from ...i18n import gettext as _
+
 __all__ = ["problem_text", "motion_tex", "transform_tex", "symbol_tex", "answer_code"]
 
 
@@ -36,45 +38,54 @@ def transform_tex(spec, i) -> str:
 
 
 def problem_text(variant, items=None, *, title=None) -> str:
-    """The problem of ``variant``; ``items`` (names) says what is asked (default: the items
-    of its difficulty, :meth:`Variant.items`)."""
+    """The problem of ``variant`` in the reader's language (:mod:`lelib.i18n`); ``items``
+    (names) says what is asked (default: the items of its difficulty, :meth:`Variant.items`)."""
     from .variant import describe_item, value_text
     st = variant.spec
-    head = title or (f"Your arm — {st.title}" + ("" if variant.is_paper else
-                                                   f" (variant {variant.arm_id})"))
-    lines = [f"### {head}", "", st.summary[0].upper() + st.summary[1:] + ".", "",
-             "**Joints and frames.** The joint's own motion is always the last factor of "
-             r"$A_{i-1,i}$, so $\partial A_{i-1,i}/\partial q_i = A_{i-1,i} D_i$.", ""]
+    if title is None:
+        title = (_("Your arm — {title}") if variant.is_paper
+                 else _("Your arm — {title} (variant {arm})")).format(title=_(st.title),
+                                                                      arm=variant.arm_id)
+    summary = _(st.summary)
+    lines = [f"### {title}", "", summary[0].upper() + summary[1:] + ".", "",
+             _("**Joints and frames.** The joint's own motion is always the last factor of "
+               "{A}, so {dA}.").format(A=r"$A_{i-1,i}$",
+                                      dA=r"$\partial A_{i-1,i}/\partial q_i = A_{i-1,i} D_i$"), ""]
     for i, spec in enumerate(st.links, start=1):
-        kind = "revolute" if spec.joint == "revolute" else "prismatic"
-        lines.append(f"* Joint {i} ({kind}, the {spec.name}) {spec.motion}: "
-                     f"${transform_tex(spec, i)}$.")
-    lines += ["", "**Bodies** (each in its link's frame)."]
+        kind = _("revolute") if spec.joint == "revolute" else _("prismatic")
+        lines.append(_("* Joint {i} ({kind}, the {name}) {motion}: {A}.").format(
+            i=i, kind=kind, name=_(spec.name), motion=spec.motion_text(),
+            A=f"${transform_tex(spec, i)}$"))
+    lines += ["", _("**Bodies** (each in its link's frame).")]
+    mentioned = set()
     for i, (spec, key) in enumerate(zip(st.links, variant.bodies), start=1):
         opt = spec.option(key)
-        body = opt.text.format(**{n: symbol_tex(n) for n in variant.parameters})
-        used = [n for n in variant.parameters if "{" + n + "}" in opt.text]
-        vals = "" if variant.is_paper else " (" + ", ".join(value_text(variant, n) for n in used) + ")"
-        lines.append(f"* Link {i}, the {spec.name}: {body}{vals}.")
-    geometry = [n for n in st.lengths if all("{" + n + "}" not in spec.option(k).text
-                                             for spec, k in zip(st.links, variant.bodies))]
+        mentioned.update(opt.used)
+        body = opt.describe(symbol_tex)
+        vals = "" if variant.is_paper else " (" + ", ".join(value_text(variant, n)
+                                                            for n in opt.used
+                                                            if n in variant.parameters) + ")"
+        lines.append(_("* Link {i}, the {name}: {body}{values}.").format(
+            i=i, name=_(spec.name), body=body, values=vals))
+    geometry = [n for n in st.lengths if n not in mentioned]
     if geometry:
-        lines.append("* Lengths of the chain: " + ", ".join(value_text(variant, n) for n in geometry)
-                     + ".")
-    lines += ["", f"Gravity: {st.gravity_tex}."]
+        lines.append(_("* Lengths of the chain: {lengths}.").format(
+            lengths=", ".join(value_text(variant, n) for n in geometry)))
+    lines += ["", _("Gravity: {gravity}.").format(gravity=_(st.gravity_tex))]
     if not variant.is_paper:
-        lines += ["", "**Your values.** " + ", ".join(value_text(variant, n)
-                                                     for n in variant.parameters) + "."]
+        lines += ["", _("**Your values.** {values}.").format(
+            values=", ".join(value_text(variant, n) for n in variant.parameters))]
     q = ", ".join(f"q{i + 1}" for i in range(variant.n))
     if variant.is_paper:
-        lines += ["", f"**Symbols.** Write each answer as a sympy expression in {q}, g and the "
-                      f"parameters {', '.join(variant.parameters)}."]
+        lines += ["", _("**Symbols.** Write each answer as a sympy expression in {q}, g and the "
+                        "parameters {parameters}.").format(q=q, parameters=", ".join(variant.parameters))]
     else:
-        lines += ["", f"**Symbols.** Write each answer as a sympy expression in {q} and g only, "
-                      "with your arm's numbers as exact fractions (`sp.Rational(3, 10)`, not "
-                      "`0.3`; in Python `3/10` is a decimal number)."]
+        lines += ["", _("**Symbols.** Write each answer as a sympy expression in {q} and g only, "
+                        "with your arm's numbers as exact fractions ({exact}, not {decimal}; in "
+                        "Python {division} is a decimal number).").format(
+                            q=q, exact="`sp.Rational(3, 10)`", decimal="`0.3`", division="`3/10`")]
     items = variant.items() if items is None else tuple(items)
     if items:
-        lines += ["", "**Asked.**"]
+        lines += ["", _("**Asked.**")]
         lines += [f"* `{n}` — {describe_item(variant, n)}" for n in items]
     return "\n".join(lines) + "\n"

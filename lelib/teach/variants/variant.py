@@ -19,6 +19,7 @@ from functools import lru_cache
 
 import sympy as sp
 
+from ...i18n import gettext as _, unit as _unit
 from .arms import PAPER_BODIES, parameter_kind, structure
 from .draw import FAMILIES, draw_description, family, student_seed
 
@@ -211,12 +212,14 @@ class Variant:
                        for s in answer.free_symbols if s.name in vals}
                 res = check_expression(answer.subs(put), ref, syms, ranges=self.ranges, name=name)
                 given = ", ".join(f"{n} = {vals[n]}" for n in used)
-                head = (f"{name} is not right yet: it is written with {', '.join(used)}, which your "
-                        f"arm gives as numbers ({given}); write it with the numbers")
+                head = _("{name} is not right yet: it is written with {parameters}, which your arm "
+                         "gives as numbers ({given}); write it with the numbers").format(
+                             name=name, parameters=", ".join(used), given=given)
                 if res.ok:
-                    msg = head + " — with them put in, it is right."
+                    msg = head + _(" — with them put in, it is right.")
                 else:
-                    msg = head + f". With them put in, it is still not right: {res.reason}"
+                    msg = head + _(". With them put in, it is still not right: {reason}").format(
+                        reason=res.reason)
                 details = {"kind": "parameters", "parameters": used,
                            "with_values": res.details.get("kind")}
                 return CheckResult(False, msg, details, name)
@@ -246,41 +249,53 @@ _DERIV = re.compile(r"d(2?)A0(\d)_q(\d)(?:q(\d))?")
 
 
 def describe_item(variant, name) -> str:
-    """What item ``name`` is, in words (for the problem text and feedback)."""
+    """What item ``name`` is, in words of the reader's language (for the problem text and the
+    drill's question)."""
     from ...notation import coefficient_unit, pair_of, parse_name
     n = variant.n
     m = _TRANSFORM.fullmatch(name)
     if m:
         a, b = int(m.group(1)), int(m.group(2))
-        return (f"$A_{{{a},{b}}}$, link {b}'s frame in frame {a}" if b == a + 1
-                else f"$A_{{0,{b}}} = A_{{0,1}}\\cdots A_{{{b - 1},{b}}}$ (eq. 5)")
+        if b == a + 1:
+            return _("{A}, link {b}'s frame in frame {a}").format(A=f"$A_{{{a},{b}}}$", a=a, b=b)
+        return _("{A} (eq. 5)").format(A=f"$A_{{0,{b}}} = A_{{0,1}}\\cdots A_{{{b - 1},{b}}}$")
     if _GENERATOR.fullmatch(name):
-        return f"the special matrix $D_{{{name[1]}}}$ of joint {name[1]}"
+        return _("the special matrix {D} of joint {i}").format(D=f"$D_{{{name[1]}}}$", i=name[1])
     if _PSEUDO.fullmatch(name):
-        return f"the pseudo-inertia $H_{{{name[1]}}}$ of link {name[1]} in its own frame"
+        return _("the pseudo-inertia {H} of link {k} in its own frame").format(
+            H=f"$H_{{{name[1]}}}$", k=name[1])
     if _IZZ.fullmatch(name):
-        return (f"link {name[3]}'s moment of inertia about the $z_{{{name[3]}}}$ axis of its frame, "
-                f"from $H_{{{name[3]}}}$")
+        k = name[3]
+        return _("link {k}'s moment of inertia about the {z} axis of its frame, from {H}").format(
+            k=k, z=f"$z_{{{k}}}$", H=f"$H_{{{k}}}$")
     m = _DERIV.fullmatch(name)
     if m:
         k, i, j = m.group(2), m.group(3), m.group(4)
         if m.group(1):
             wrt = f"\\partial q_{{{i}}}^2" if j is None or j == i else f"\\partial q_{{{i}}}\\partial q_{{{j}}}"
-            return f"$\\partial^2 A_{{0,{k}}}/{wrt}$ by D-insertion"
-        return f"$\\partial A_{{0,{k}}}/\\partial q_{{{i}}}$ by D-insertion"
+            return _("{derivative} by D-insertion").format(derivative=f"$\\partial^2 A_{{0,{k}}}/{wrt}$")
+        return _("{derivative} by D-insertion").format(
+            derivative=f"$\\partial A_{{0,{k}}}/\\partial q_{{{i}}}$")
     c = parse_name(name, n)
-    unit = coefficient_unit(name, variant.model.kinds)
-    part = f"link {c.link}'s part of " if c.link else ""
+    unit = _unit(coefficient_unit(name, variant.model.kinds))
     if c.kind == "QG":
-        return f"the gravity force of joint {c.i}, $Q_{{G,{c.i}}}$ [{unit}]"
+        return _("the gravity force of joint {i}, {Q} [{unit}]").format(
+            i=c.i, Q=f"$Q_{{G,{c.i}}}$", unit=unit)
     if c.kind == "m":
-        return f"{part}$M_{{{c.i}{c.j}}}$ (eq. 2) [{unit}]"
-    if c.kind == "s":
-        return (f"{part}$S_{{{c.i}{c.j}}}$, multiplying $\\dot q_{{{c.j}}}^2$ in equation {c.i} "
-                f"(eq. 3) [{unit}]")
-    l, t = pair_of(n, c.j)
-    return (f"{part}$K_{{{c.i}{c.j}}}$, multiplying $2\\dot q_{{{l}}}\\dot q_{{{t}}}$ in equation "
-            f"{c.i} (eq. 4) [{unit}]")
+        what = f"$M_{{{c.i}{c.j}}}$"
+        text = _("{M} (eq. 2) [{unit}]")
+    elif c.kind == "s":
+        what = f"$S_{{{c.i}{c.j}}}$"
+        text = _("{S}, multiplying {rate} in equation {i} (eq. 3) [{unit}]")
+    else:
+        l, t = pair_of(n, c.j)
+        what = f"$K_{{{c.i}{c.j}}}$"
+        text = _("{K}, multiplying {rate} in equation {i} (eq. 4) [{unit}]")
+    if c.link:
+        what = _("link {k}'s part of {coefficient}").format(k=c.link, coefficient=what)
+    rate = (f"$\\dot q_{{{c.j}}}^2$" if c.kind == "s" else
+            f"$2\\dot q_{{{l}}}\\dot q_{{{t}}}$" if c.kind == "k" else "")
+    return text.format(M=what, S=what, K=what, rate=rate, i=c.i, unit=unit)
 
 
 @lru_cache(maxsize=4096)
@@ -421,7 +436,7 @@ def value_text(variant, name, *, tex=True) -> str:
     f = variant.value_map.get(name)
     if f is None:
         return f"${sym}$" if tex else sym
-    unit = _UNITS[parameter_kind(name)]
+    unit = _unit(_UNITS[parameter_kind(name)])
     if not tex:
         return f"{name} = {f} {unit}"
     num = str(f.numerator) if f.denominator == 1 else f"\\tfrac{{{f.numerator}}}{{{f.denominator}}}"
