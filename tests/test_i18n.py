@@ -383,3 +383,69 @@ def test_a_coefficient_of_05_says_what_it_means_in_both_languages(russian, no_re
     with i18n.use("en"):
         row = next(r for r in str(lelib.progress("05")).splitlines() if r.startswith("m111 "))
     assert row.endswith("moment of inertia of the tube (link 1) about axis 1"), row
+
+
+# -- the drill (lelib.practice): problem text, question, feedback, summary -------------------
+def test_the_drills_problem_text_and_question_in_russian_and_in_english(russian):
+    from lelib.teach.practice import practice
+    p = practice("paper", 1, seed=21, log=None)
+    text, question = p.text(), p.question
+    assert text.startswith("### Манипулятор для тренировки — манипулятор R–P–R (структура статьи, "
+                           "раздел 4)\n\nКолонна, вращающаяся вокруг вертикальной оси"), text[:300]
+    for line in ("* Пара 2 (поступательная, звено — ползун) перемещается на $q_2$ вдоль горизонтальной "
+                 "оси $x_1$ на высоте $l_1$",
+                 "* Звено 1 (колонна): тонкостенная труба массой $m_{1}$, радиусом $R_{1}$ и длиной "
+                 "$l_{1}$; её ось совпадает с осью пары, система координат — у нижнего торца ($m_{1} = "
+                 "4$ кг, $R_{1} = \\tfrac{1}{10}$ м, $l_{1} = \\tfrac{1}{4}$ м).",
+                 "**Ваши значения.** $l_{1} = \\tfrac{1}{4}$ м",
+                 "* `m323` — вклад звена 3 в $M_{23}$ (формула 2) [кг·м]",
+                 "(семейство `paper`, сложность 1): `lelib.practice('paper', 1, seed=21)` снова даёт "
+                 "этот манипулятор."):
+        assert line in text, (line, text)
+    assert question == "Задание 1 из 7: `m111` — вклад звена 1 в $M_{11}$ (формула 2) [кг·м²]"
+    # the words of every structure and body of the family, with no English left
+    from lelib.teach.variants import draw
+    for seed, fam in ((3, "rrr"), (3, "scara"), (3, "rrp"), (5, "three-dof"), (8, "any")):
+        body = draw(seed, fam, 3).text()
+        assert "**Требуется найти.**" in body and "Ускорение свободного падения" in body
+        english = re.findall(r"\b(?:the|of|along|about|turns|slides|mass|link|joint|frame|"
+                             r"multiplying|equation|gravity|part)\b", re.sub(r"`[^`]*`|\$[^$]*\$", "", body))
+        assert not english, (fam, english, body)
+    with i18n.use("en"):
+        p = practice("paper", 1, seed=21, log=None)
+        assert p.text().startswith("### Practice arm — R–P–R arm (the paper's structure, section 4)\n\n"
+                                   "A column turning about the vertical axis")
+        assert ("* Link 1, the column: a thin-walled tube of mass $m_{1}$, radius $R_{1}$ and length "
+                "$l_{1}$, its axis on the joint axis, its frame at its lower end ($m_{1} = 4$ kg"
+                in p.text())
+        assert p.question == "Item 1 of 7: `m111` — link 1's part of $M_{11}$ (eq. 2) [kg·m²]"
+        assert not re.search("[а-яё]", p.text() + p.question, re.I)
+
+
+def test_the_drills_feedback_and_summary_in_russian_with_its_plural_forms(russian):
+    from lelib.teach.practice import PracticeSummary, practice
+    p = practice("paper", 1, seed=21, log=None)
+    m3, l3 = sp.symbols("m3 l3", positive=True)
+    res = p.check("m333", m3 * l3 ** 2)            # m3 = 4 kg, l3 = 1/2 m: the reference is 1
+    assert not res.ok and res.message == (
+        "m333 пока неверно: ответ записан через l3, m3, а у вашего манипулятора это числа (l3 = 1/2, "
+        "m3 = 4); запишите его с числами — если их подставить, ответ верен."), res.message
+    assert p.answer(p.variant.reference("m111")).ok
+    assert str(p.progress()) == ("1 верный ответ из 2, выполнено 1 задание, пройдено 0 манипуляторов "
+                                 "из 1 (m: 1/2)")
+    assert repr(p).endswith("; выполнено 1/7)")
+    # the three Russian forms: 1, 2–4, 5–20 (and 21 like 1, 12 like 5)
+    s = PracticeSummary(attempts=30, right=22, items_done=5, arms=21, arms_completed=21)
+    assert str(s) == "22 верных ответа из 30, выполнено 5 заданий, пройден 21 манипулятор из 21"
+    s = PracticeSummary(attempts=12, right=12, items_done=3, arms=3, arms_completed=2)
+    assert str(s) == "12 верных ответов из 12, выполнено 3 задания, пройдено 2 манипулятора из 3"
+    while not p.finished:
+        p.answer(p.variant.reference(p.current))
+    assert p.question == ("Все 7 заданий манипулятора 9dfc1b44 выполнены. p = p.new() выбирает "
+                          "другой манипулятор.").replace("9dfc1b44", p.variant.arm_id)
+    with i18n.use("en"):
+        assert str(s) == "12 of 12 answers right, 3 items done, 2 of 3 arms completed"
+        assert p.question == f"All 7 items of arm {p.variant.arm_id} are done. p = p.new() draws another arm."
+        res = p.check("m333", m3 * l3 ** 2)
+        assert res.message.startswith("m333 is not right yet: it is written with l3, m3, which your "
+                                      "arm gives as numbers (l3 = 1/2, m3 = 4)"), res.message

@@ -133,10 +133,20 @@ def test_the_default_log_is_next_to_the_course_progress_record(tmp_path, monkeyp
 
 
 #: the drill's editions (notebooks/build.py): its folder, what the checker says there of a right
-#: answer, and of the answer in the parameters' symbols (Variant.check says that in English only:
-#: its message is not in the catalog yet)
-DRILL_EDITIONS = {"en": ("course", "m111 is right", "m333 is not right"),
-                  "ru": ("course/ru", "m111 — верно", None)}
+#: answer, of the answer in the parameters' symbols, and what drill.show() says of the arm (its
+#: problem text) and of the first item (Practice.question)
+DRILL_EDITIONS = {
+    "en": ("course", "m111 is right", "m333 is not right yet: it is written with l3, m3, which your arm "
+           "gives as numbers", ("### Practice arm — R–P–R arm (the paper's structure, section 4)",
+                                "* Joint 1 (revolute, the column) turns by $q_1$", "**Asked.**",
+                                "Item 1 of 7: `m111` — link 1's part of $M_{11}$ (eq. 2) [kg·m²]")),
+    "ru": ("course/ru", "m111 — верно", "m333 пока неверно: ответ записан через l3, m3, а у вашего "
+           "манипулятора это числа", ("### Манипулятор для тренировки — манипулятор R–P–R (структура "
+                                      "статьи, раздел 4)",
+                                      "* Пара 1 (вращательная, звено — колонна) поворачивается на $q_1$",
+                                      "**Требуется найти.**",
+                                      "Задание 1 из 7: `m111` — вклад звена 1 в $M_{11}$ (формула 2) "
+                                      "[кг·м²]"))}
 
 
 @pytest.mark.slow
@@ -150,7 +160,7 @@ def test_the_drill_notebook_runs_clean_and_checks_its_answers(tmp_path, edition)
 
     import nbformat
     from nbclient import NotebookClient
-    folder, right, wrong = DRILL_EDITIONS[edition]
+    folder, right, wrong, shown = DRILL_EDITIONS[edition]
     course = Path(__file__).resolve().parents[1] / folder
     nb = nbformat.read(course / "drill.ipynb", as_version=4)
     assert nb.metadata.get("lelib", {}).get("language", "en") == edition
@@ -167,7 +177,11 @@ def test_the_drill_notebook_runs_clean_and_checks_its_answers(tmp_path, edition)
     assert not [o for o in outs if o.output_type == "error" or o.get("name") == "stderr"]
     text = "".join(o.get("text", "") + "".join(v for v in o.get("data", {}).values()
                                                if isinstance(v, str)) for o in outs)
-    assert right in text and (wrong is None or wrong in text), text[:3000]
+    assert right in text and wrong in text, text[:3000]
+    assert all(s in text for s in shown), text[:3000]
+    if edition != "en":             # nothing of the English problem text is left in another edition
+        assert not [s for s in DRILL_EDITIONS["en"][3] + ("Bodies", "Your values", "Symbols.")
+                    if s in text], text[:3000]
     logged = [json.loads(x) for x in (tmp_path / "practice.jsonl").read_text().splitlines()]
     assert logged and {"m111", "m211"} <= {e.get("item") for e in logged}
     answers = [(e["item"], e["ok"]) for e in logged if e.get("event") == "answer"]
