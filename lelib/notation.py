@@ -19,8 +19,11 @@ import re
 from dataclasses import dataclass
 from itertools import combinations
 
+from .i18n import N_, gettext as _
+
 __all__ = ["pairs", "pair_of", "pair_index", "Coefficient", "parse_name", "parse_sum",
-           "coefficient_name", "coefficient_unit", "KINDS"]
+           "coefficient_name", "coefficient_unit", "KINDS", "EFFECT_WORDS", "effect_name",
+           "effect_names", "drive_name", "joint_name", "link_name", "time_label"]
 
 KINDS = ("m", "s", "k", "QG")
 
@@ -151,3 +154,54 @@ def parse_sum(name: str, n: int):
     if any(not p for p in parts):
         raise ValueError(f"coefficient {name!r}: empty term in the sum; write e.g. 'm211+m311'")
     return [parse_name(p, n) for p in parts]
+
+
+# ---------------------------------------------------------------------------------------
+# the words of eq. (7) and of the drives, in the reader's language (lelib.i18n)
+# ---------------------------------------------------------------------------------------
+#: the parts of a drive force, eq. (7): the inertial forces — tangential ``Q_M = M q̈``,
+#: centrifugal ``Q_S = S q̇²``, Coriolis ``Q_K = 2K q̇_l q̇_t`` (section 2) — gravity ``Q_G``
+#: and external loads ``Q_F`` (messages: said by :func:`effect_name`)
+EFFECT_WORDS = {"QM": N_("tangential"), "QS": N_("centrifugal"), "QK": N_("Coriolis"),
+                "QG": N_("gravity"), "QF": N_("external loads")}
+
+
+def effect_name(key) -> str:
+    """The short name of a part of the drive force (``'QM'`` → ``'tangential'``; in Russian, the
+    paper's word ``'касательные'``), in the current language.
+
+    >>> effect_name("QK")
+    'Coriolis'
+    """
+    if key not in EFFECT_WORDS:
+        raise ValueError(f"effect: expected one of {', '.join(EFFECT_WORDS)}, got {key!r}")
+    return _(EFFECT_WORDS[key])
+
+
+def effect_names(keys=("QM", "QS", "QK", "QG")) -> dict:
+    """``{key: effect_name(key)}`` for a table's columns, in the order given.
+
+    >>> effect_names()
+    {'QM': 'tangential', 'QS': 'centrifugal', 'QK': 'Coriolis', 'QG': 'gravity'}
+    """
+    return {k: effect_name(k) for k in keys}
+
+
+def drive_name(i) -> str:
+    """``'drive 1'`` (``'привод 1'``): drive ``i`` (1-based, as the paper numbers them)."""
+    return _("drive {i}").format(i=i)
+
+
+def joint_name(i) -> str:
+    """``'joint 1'`` (``'пара 1'``): joint ``i`` (1-based)."""
+    return _("joint {i}").format(i=i)
+
+
+def link_name(k) -> str:
+    """``'link 1'`` (``'звено 1'``): link ``k`` (1-based)."""
+    return _("link {k}").format(k=k)
+
+
+def time_label() -> str:
+    """The time axis of a figure along a motion: ``'time t [s]'`` (``'время t [с]'``)."""
+    return _("time t [s]")

@@ -449,3 +449,19 @@ def test_the_drills_feedback_and_summary_in_russian_with_its_plural_forms(russia
         res = p.check("m333", m3 * l3 ** 2)
         assert res.message.startswith("m333 is not right yet: it is written with l3, m3, which your "
                                       "arm gives as numbers (l3 = 1/2, m3 = 4)"), res.message
+
+
+def test_the_effects_and_drives_are_named_in_the_readers_language(russian):
+    """The words the shared code cells of 06–11 print and plot (lelib.notation): the paper's
+    Russian names of the inertial forces, the drives, joints and links."""
+    from lelib.notation import drive_name, effect_name, effect_names, joint_name, link_name, time_label
+    assert effect_names() == {"QM": "касательные", "QS": "центробежные", "QK": "кориолисовы",
+                              "QG": "сила тяжести"}
+    assert (effect_name("QF"), drive_name(2), joint_name(3), link_name(4), time_label()) == (
+        "внешние нагрузки", "привод 2", "пара 3", "звено 4", "время t [с]")
+    with i18n.use("en"):
+        assert effect_names(("QK", "QM")) == {"QK": "Coriolis", "QM": "tangential"}
+        assert (drive_name(2), joint_name(3), link_name(4), time_label()) == (
+            "drive 2", "joint 3", "link 4", "time t [s]")
+    with pytest.raises(ValueError, match="effect: expected one of QM, QS, QK, QG, QF, got 'QX'"):
+        effect_name("QX")
