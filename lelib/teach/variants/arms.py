@@ -303,7 +303,8 @@ def _rrp():
                      N_("turns by $q_1$ about the vertical axis $z_0$"), _column(1)),
             LinkSpec(N_("shoulder"), "revolute", "-y", lambda p: trans(0, 0, p["l1"]), "T_z(l_1)",
                      N_("turns by $q_2$ about the horizontal axis $-y_1$ at height $l_1$; $q_2 = 0$ "
-                     "points $x_2$ horizontally, $q_2 > 0$ lifts it"), _bar(2, Phrase(N_("the shoulder axis")))),
+                     "points $x_2$ horizontally, $q_2 > 0$ lifts it"),
+                     _bar(2, Phrase(N_("the shoulder axis")))),
             LinkSpec(N_("boom"), "prismatic", "x", lambda p: sp.eye(4), "",
                      N_("slides by $q_3$ along $x_2$: the origin of frame 3 is at distance $q_3$ from "
                      "the shoulder axis"),
@@ -330,7 +331,8 @@ def _rrr():
         links=(
             LinkSpec(N_("upper arm"), "revolute", "-y", lambda p: sp.eye(4), "",
                      plane, (_rod(1), _point(1)),
-                     (("i", 1), ("where", Phrase(N_(" at the base"))), ("ref", Phrase(N_("$x_0$ (horizontal)"))))),
+                     (("i", 1), ("where", Phrase(N_(" at the base"))),
+                      ("ref", Phrase(N_("$x_0$ (horizontal)"))))),
             LinkSpec(N_("forearm"), "revolute", "-y", lambda p: trans(p["l1"], 0, 0), "T_x(l_1)",
                      plane, (_rod(2), _point(2)),
                      (("i", 2), ("where", Phrase(N_(" at $l_1$ along $x_1$"))), ("ref", "$x_1$"))),

@@ -36,7 +36,8 @@ class AssessedError(PermissionError):
 
 def _assessed_text(assignment):
     return _("{assignment} is assessed: the reference of its graded items is not shown in your "
-             "kernel (the grader checks your answers against your own arm)").format(assignment=assignment)
+             "kernel (the grader checks your answers against your own arm)").format(
+                 assignment=assignment)
 
 
 @dataclass(frozen=True)
@@ -134,7 +135,8 @@ class GatedExercise:
     def check(self, answer, *, reveal=False, **kw):
         res = self._ex.check(answer, reveal=False, **kw)
         if reveal:
-            res.message += _(" (reveal=True is off: {why}.)").format(why=_assessed_text(self._ex.assignment))
+            res.message += _(" (reveal=True is off: {why}.)").format(
+                why=_assessed_text(self._ex.assignment))
             res.details["reveal"] = "assessed"
         return res
 
@@ -163,7 +165,8 @@ class _UnknownArm:
 
     def check(self, answer, *, reveal=False, **_ignored):
         from ..checker.result import CheckResult
-        return CheckResult(False, _("{name}: not checked — {why}").format(name=self.name, why=self._s.note),
+        return CheckResult(False, _("{name}: not checked — {why}").format(name=self.name,
+                                                                          why=self._s.note),
                            {"kind": "no_arm"}, self.name)
 
 

@@ -78,7 +78,8 @@ def problem_text(variant, items=None, *, title=None) -> str:
     q = ", ".join(f"q{i + 1}" for i in range(variant.n))
     if variant.is_paper:
         lines += ["", _("**Symbols.** Write each answer as a sympy expression in {q}, g and the "
-                        "parameters {parameters}.").format(q=q, parameters=", ".join(variant.parameters))]
+                        "parameters {parameters}.").format(
+                            q=q, parameters=", ".join(variant.parameters))]
     else:
         lines += ["", _("**Symbols.** Write each answer as a sympy expression in {q} and g only, "
                         "with your arm's numbers as exact fractions ({exact}, not {decimal}; in "
