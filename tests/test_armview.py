@@ -186,3 +186,71 @@ def test_live_figure_blits_and_redraws_only_what_changed():
     assert nice_limits(3.0, 3.0)[0] == (2.6, 3.4)                # a constant: 3 ± 10 %, rounded out
     # the same data give the same limits (so a redrawn axes can be reused)
     assert nice_limits(0.13, 1.91) == nice_limits(0.1301, 1.9099)
+
+
+def test_ladder_limits_span_a_fixed_number_of_round_steps():
+    from lelib.viz.live import LADDER, ladder_limits
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        c, w = rng.normal() * 10 ** rng.uniform(-6, 6), 10 ** rng.uniform(-7, 5)
+        lo, hi = c - w * rng.uniform(0, 1), c + w * rng.uniform(0, 1)
+        for K in (4, 5):
+            (a, b), step, changed = ladder_limits(lo, hi, intervals=K)
+            assert changed and a <= lo and hi <= b
+            assert b - a == pytest.approx(K * step, rel=1e-9, abs=1e-15 * max(abs(a), abs(b)))
+            m = step / 10 ** np.floor(np.log10(step) + 1e-12)
+            assert any(m == pytest.approx(x) for x in LADDER)
+            assert a / step == pytest.approx(round(a / step), abs=1e-6 + 1e-15 * abs(a) / step)  # round
+            assert (hi - lo) >= 0.2 * (b - a) or hi - lo < 1e-9 * max(abs(lo), abs(hi))
+            if lo >= 0:
+                assert a >= 0                     # positive data: no negative half
+            # the same data give the same limits; a small change keeps them
+            assert ladder_limits(lo, hi, (a, b), intervals=K)[2] is False
+    assert ladder_limits(0.0, 1.3, start=0.0) == ((0.0, 2.0), 0.5, True)
+    assert ladder_limits(0.0, 1.0, (0.0, 10.0))[2]                      # too small a share: renewed
+
+
+def test_ladder_axis_keeps_its_ticks_where_they_are():
+    from lelib.viz.live import LadderAxis, LiveFigure
+    live = LiveFigure((4, 3))
+    ax = live.fig.add_subplot()
+    ax.set_ylabel("force [N]")
+    ax.grid(True)
+    scale = LadderAxis(live, ax, "y")
+    ln = live.animate(ax.plot([], [])[0])
+    x = np.linspace(0, 1, 50)
+    pixels, labels = [], []
+    for k, amp in enumerate((1.0, 37.0, 0.004, -2e5, 1.0)):
+        y = amp * np.sin(6 * x)
+        ln.set_data(x, y)
+        scale.fit(y.min(), y.max())
+        live.refresh()
+        lo, hi = ax.get_ylim()
+        ticks = ax.yaxis.get_majorticklocs()
+        assert len(ticks) == 5 and ticks[0] == pytest.approx(lo) and ticks[-1] == pytest.approx(hi)
+        pixels.append(ax.transData.transform(np.c_[np.zeros(5), ticks])[:, 1])
+        labels.append(scale.texts() + [scale.power.get_text()])
+        # the labels say the tick values (a power of ten apart when large or small)
+        p = scale.power.get_text()
+        mult = 10.0 ** int(p.replace("×1e", "").replace("\N{MINUS SIGN}", "-")) if p else 1.0
+        got = [float(t.replace("\N{MINUS SIGN}", "-")) * mult for t in scale.texts()]
+        np.testing.assert_allclose(got, ticks, rtol=1e-9, atol=1e-12 * abs(hi - lo))
+    # one full draw, then blits only: the ticks never moved, so the background stayed valid
+    assert live.full_draws == 1 and live.partial_draws == 0 and live.blits == 4
+    for p in pixels[1:]:
+        np.testing.assert_allclose(p, pixels[0], atol=1e-6)
+    assert labels[0] == labels[-1] and labels[1] != labels[0]
+    assert labels[3][-1] == "×1e5"
+
+
+def test_frames_are_valid_png_of_the_same_pixels():
+    import io
+    from PIL import Image
+    from lelib.viz.live import png_bytes
+    rgba = np.random.default_rng(5).integers(0, 256, (37, 53, 4), dtype=np.uint8)
+    rgba[5:20] = 0                                   # a diff frame: unchanged pixels are 0
+    img = Image.open(io.BytesIO(png_bytes(rgba)))
+    assert img.mode == "RGBA" and img.size == (53, 37)
+    np.testing.assert_array_equal(np.asarray(img), rgba)
+    with pytest.raises(ValueError, match="rgba"):
+        png_bytes(rgba[..., :3])

@@ -222,6 +222,36 @@ def test_phase_selection(arm):
         tr.phase("cruise")
 
 
+@pytest.mark.parametrize("profile", ["accel-decel", "trapezoid", "quintic"])
+def test_retimed_is_the_motion_made_for_that_duration(arm, profile):
+    """The same line in another time: what line_trajectory computes afresh for that duration
+    (its IK and rates), sample by sample; q̇ ∝ 1/T and q̈ ∝ 1/T² on the same path."""
+    ref = line_trajectory(arm, START, END, 1.5, profile=profile, accel_fraction=0.4, samples=61)
+    for T in (0.37, 1.1, 1.5, 2.9, 6.0):
+        fresh = line_trajectory(arm, START, END, T, profile=profile, accel_fraction=0.4, samples=61)
+        got = ref.retimed(T)
+        assert len(got) == len(fresh) and got.duration == pytest.approx(T, rel=1e-15)
+        for f in ("t", "q", "qd", "qdd", "p", "pd", "pdd"):
+            a, b = getattr(got, f), getattr(fresh, f)
+            assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max(), (profile, T, f)
+        assert got.phases.keys() == fresh.phases.keys()
+        for k in fresh.phases:
+            np.testing.assert_allclose(got.phases[k], fresh.phases[k], rtol=1e-14, atol=0)
+        assert got.info["duration"] == pytest.approx(T, rel=1e-15)
+        # the acceleration phase of the retimed motion is the fresh one's
+        acc, facc = got.phase("acceleration"), fresh.phase("acceleration")
+        assert len(acc) == len(facc)
+        np.testing.assert_allclose(acc.qdd, facc.qdd, rtol=1e-12, atol=1e-12 * np.abs(facc.qdd).max())
+    # the time law by hand: constant acceleration 2/(T t_a) along the line on the first phase
+    fast = ref.retimed(0.5) if profile == "accel-decel" else None
+    if fast is not None:
+        d = np.asarray(END) - np.asarray(START)
+        first = fast.phase("acceleration")
+        assert np.abs(first.pdd - 2 / (0.5 * 0.2) * d).max() < 1e-9
+    with pytest.raises(ValueError, match="duration"):
+        ref.retimed(0.0)
+
+
 def test_joint_trajectory_exact():
     tr = joint_trajectory(3, [0, 0.1, -1], [1, 0.3, 1], 2.0, profile="trapezoid", samples=101)
     dq = np.array([1, 0.2, 2])

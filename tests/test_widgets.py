@@ -260,7 +260,7 @@ def test_start_values_are_kept_not_clipped():
 import lelib  # noqa: E402
 from lelib import bodies  # noqa: E402
 from lelib.analysis import extrema  # noqa: E402
-from lelib.analysis.ablation import influence  # noqa: E402
+from lelib.analysis.ablation import influence, paper_ablations  # noqa: E402
 from lelib.models import load_model  # noqa: E402
 from lelib.teach.widgets import (AblationExplorer, DesignExplorer, TrajectoryExplorer,  # noqa: E402
                                  format_number)
@@ -489,3 +489,77 @@ def test_arrow_labels_do_not_overlap():
     for a in range(len(boxes)):
         for b in range(a + 1, len(boxes)):
             assert not boxes[a].overlaps(boxes[b]), (a, b)
+
+
+# =======================================================================================
+# a new duration retimes the motion: the numbers are those of a fresh computation
+# =======================================================================================
+def _fresh_line(arm, start, end, T, samples, profile="accel-decel", fraction=0.5):
+    from lelib.analysis.trajectory import line_trajectory
+    return line_trajectory(arm, start, end, T, profile=profile, accel_fraction=fraction, samples=samples)
+
+
+def _rel(a, b):
+    """max |a − b| relative to the size of b."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-300))
+
+
+def test_trajectory_explorer_retimes_exactly():
+    arm = numeric("paper-3dof")
+    ex = TrajectoryExplorer("paper-3dof", samples=61)
+    for T, prof in ((0.7, "accel-decel"), (2.3, "accel-decel"), (4.1, "trapezoid"), (1.5, "quintic")):
+        ex.profile.value = prof
+        ex.duration.value = T
+        tr = ex.data["traj"]
+        fresh = _fresh_line(arm, ex.start, ex.data["end"], T, 61, prof)
+        assert len(tr) == len(fresh)
+        for f in ("t", "q", "qd", "qdd"):
+            assert _rel(getattr(tr, f), getattr(fresh, f)) < 1e-12, (T, prof, f)
+        QD = lelib.Q_D(arm, fresh.q, fresh.qd, fresh.qdd)           # afresh, the direct path
+        assert _rel(ex.data["QD"], QD) < 1e-12, (T, prof)
+    # the joint path was solved once per time law: later durations reuse it
+    assert len(ex._paths) == 3
+
+
+def test_ablation_explorer_reuses_the_path_exactly():
+    ex = AblationExplorer("paper-3dof", samples=61)
+    for T, m3, phase in ((0.9, None, "acceleration"), (3.3, None, "all"), (2.2, 2.6, "acceleration"),
+                         (0.9, 2.6, "all")):
+        ex.phase.value = phase
+        if m3 is not None:
+            ex.param_sliders["m3"].value = m3
+        ex.duration.value = T
+        assert ex.status.value == ""
+        vals = {k: s.value for k, s in ex.param_sliders.items()}
+        arm = load_model("paper-3dof").numeric(vals)
+        fresh = _fresh_line(arm, ex.start, ex.end, T, 61)
+        seg = fresh.phase("acceleration") if phase == "acceleration" else fresh
+        assert len(ex.data["traj"]) == len(seg)
+        want = influence(arm, seg)
+        for got, ref in zip(ex.data["influence"], want):
+            for c in ("QD", "QM", "QS", "QK", "QG"):
+                assert got["peak"][c] == pytest.approx(ref["peak"][c], rel=1e-12, abs=1e-12), (T, m3, phase, c)
+                assert got["rms"][c] == pytest.approx(ref["rms"][c], rel=1e-12, abs=1e-12), (T, m3, phase, c)
+        abl = paper_ablations(arm, seg)
+        for k, v in abl.items():
+            assert _rel(ex.data["ablations"][k]["QD"], v["QD"]) < 1e-12, (T, m3, phase, k)
+
+
+def test_design_explorer_reuses_the_path_exactly():
+    ex = DesignExplorer("paper-3dof", samples=61)
+    for T, dx, m3 in ((0.8, 0.0, None), (2.7, 0.0, None), (2.7, -0.1, 3.1), (1.2, -0.1, 3.1)):
+        if m3 is not None:
+            ex.param_sliders["m3"].value = m3
+        ex.dx.value = dx
+        ex.duration.value = T
+        assert ex.status.value == ""
+        vals = {k: s.value for k, s in ex.param_sliders.items()}
+        arm = load_model("paper-3dof").numeric(vals)
+        shift = np.array([dx, 0.0, 0.0])
+        fresh = _fresh_line(arm, ex.start + shift, ex.end + shift, T, 61)
+        QD = lelib.Q_D(arm, fresh.q, fresh.qd, fresh.qdd)
+        alt = ex.data["alt"]
+        assert _rel(alt["QD"], QD) < 1e-12, (T, dx, m3)
+        np.testing.assert_allclose(alt["peak"], np.abs(QD).max(0), rtol=1e-12)
+        np.testing.assert_allclose(alt["power"], np.abs(QD * fresh.qd).max(0), rtol=1e-12)

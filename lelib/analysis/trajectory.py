@@ -205,6 +205,38 @@ class Trajectory:
     def duration(self):
         return float(self.t[-1] - self.t[0])
 
+    def retimed(self, duration):
+        """The same path travelled in ``duration`` seconds: with ``r = duration / T`` (T this
+        motion's duration) the samples sit at the times ``t·r`` and keep ``q`` and ``p``;
+        ``q̇ = q̇/r``, ``q̈ = q̈/r²`` (and ``ṗ``, ``p̈`` alike), the phases scale with the time.
+
+        Every time law of :func:`time_law` is a function of ``t/T`` (the acceleration
+        fraction and the blend are fractions of T), so this is exactly the motion
+        :func:`line_trajectory` or :func:`joint_trajectory` makes for ``duration`` — without
+        its inverse kinematics.
+
+        >>> tr = joint_trajectory(1, [0.0], [1.0], 2.0, samples=5)
+        >>> fast = tr.retimed(1.0)
+        >>> fast.t.tolist(), float(fast.qd[2, 0] / tr.qd[2, 0]), float(fast.qdd[1, 0] / tr.qdd[1, 0])
+        ([0.0, 0.25, 0.5, 0.75, 1.0], 2.0, 4.0)
+        >>> fast.phases['acceleration']
+        (0.0, 0.5)
+        """
+        T = _check_duration(duration)
+        if self.duration <= 0:
+            raise ValueError("retimed: this trajectory has no duration (a single instant)")
+        r = T / self.duration
+        t0 = self.t[0]
+        scale = lambda x, k: None if x is None else x / r ** k
+        info = dict(self.info)
+        if "duration" in info:                   # the whole motion's (this may be a phase)
+            info["duration"] = info["duration"] * r
+        return replace(self, t=t0 + (self.t - t0) * r, qd=self.qd / r, qdd=self.qdd / r ** 2,
+                       pd=scale(self.pd, 1), pdd=scale(self.pdd, 2),
+                       phases={k: (float(t0 + (a - t0) * r), float(t0 + (b - t0) * r))
+                               for k, (a, b) in self.phases.items()},
+                       info=info)
+
     def phase(self, name):
         """The samples of one phase (e.g. ``'acceleration'``, the paper's Figs. 9–11)."""
         if name not in self.phases:

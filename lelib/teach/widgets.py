@@ -12,8 +12,12 @@ the explorer in a notebook shows ``widget``.  Tests set a control's value and re
     ex.data['coms'][2]                # where the point mass went
 
 Fast refreshes: the figure is built once (axes, ticks, labels, legends) and a refresh
-moves its curves, bodies and markers in place and redraws only them (blitting); the axes
-are redrawn only when the data leave their limits.  Models with parameters on sliders are
+moves its curves, bodies and markers in place and redraws only them (blitting).  Axes whose
+limits follow the data keep their ticks at the same pixels
+(:class:`lelib.viz.live.LadderAxis`): new limits change only the tick labels, still a blit.
+A motion's joint path is solved once per line, time law and lengths; a new duration retimes
+it (:meth:`lelib.analysis.trajectory.Trajectory.retimed`) and rescales the inertial part of
+the drive forces, which the same path makes exactly ∝ 1/T².  Models with parameters on sliders are
 evaluated by generated code with the parameters as arguments
 (:func:`lelib.compiled.compile_model` with ``params='arguments'``), not by a new
 ``Model.numeric()`` per refresh.  Sliders use ``continuous_update=False``: the figure is
@@ -52,7 +56,7 @@ from ..models import load_model
 from ..notation import coefficient_name, coefficient_unit, pairs, parse_name
 from ..viz.armview import (ArmArtists, LabelLayer, arm_geometry, frame_view, joint_ranges,
                            plane_of_motion, view_limits)
-from ..viz.live import LiveFigure, nice_limits
+from ..viz.live import LadderAxis, LiveFigure, nice_limits
 
 __all__ = ["PoseExplorer", "BodyExplorer", "CoefficientExplorer", "SurfaceExplorer",
            "TrajectoryExplorer", "AblationExplorer", "DesignExplorer", "DEFAULT_RANGES",
@@ -197,6 +201,11 @@ def _values_of(terms, name, n):
     return sum(pick(terms, parse_name(p.strip(), n)) for p in name.split("+"))
 
 
+def _per_link(names, n):
+    """Whether any of these names (sums allowed) is a per-link coefficient (m311 …)."""
+    return any(parse_name(p.strip(), n).link is not None for nm in names for p in nm.split("+"))
+
+
 def _nonzero_names(model, numeric):
     """The coefficients of eqs. (2)–(4) and Q_G that are not identically zero, by name, in the
     order of :func:`lelib.dynamics.coefficients` (per link, totals, gravity) — found
@@ -309,23 +318,6 @@ class _Explorer:
 
     def _repr_mimebundle_(self, **kw):
         return self.widget._repr_mimebundle_(**kw)
-
-
-def _fit(ax, lo, hi, axis="y", floor=0.0, pad=0.06):
-    """Keep or renew an axis's limits for data in [lo, hi] (:func:`lelib.viz.live.nice_limits`);
-    True when they changed."""
-    put = ax.set_ylim if axis == "y" else ax.set_xlim if axis == "x" else ax.set_zlim
-    cur = getattr(ax, f"_lelib_{axis}lim", None)
-    if hi - lo < floor:
-        c = (hi + lo) / 2
-        lo, hi = c - floor / 2, c + floor / 2
-    lim, changed = nice_limits(lo, hi, cur, pad=pad)
-    if changed and axis == "x" and lo == 0.0:       # time starts at 0
-        lim = (0.0, lim[1])
-    if changed:
-        put(*lim)
-        setattr(ax, f"_lelib_{axis}lim", lim)
-    return changed
 
 
 def _finite_range(*arrays):
@@ -756,8 +748,8 @@ class CoefficientExplorer(_CoefficientBase):
         Q = np.tile(self.q, (self.samples + 1, 1))
         Q[:-1, iv] = x                                 # the last row: the sliders' pose
         name = self.name.value
-        t = self.dyn.terms(Q)
         n = self.model.n
+        t = self.dyn.terms(Q, per_link=_per_link([name] + self._parts(), n))
         y = _values_of(t, name, n)
         parts = {p: _values_of(t, p, n)[:-1] for p in self._parts()} if len(self._parts()) > 1 else {}
         self.data = {"x": x, "y": y[:-1], "parts": parts, "value": float(y[-1]),
@@ -781,8 +773,8 @@ class CoefficientExplorer(_CoefficientBase):
         ax.set_xlim(*self.ranges[iv])
         ax.set_xlabel(_q_label(mn, iv))
         ax.set_ylabel(f"{name} [{unit_text(unit)}]")
-        ax.axhline(0, color="0.7", lw=0.8)
-        ax.locator_params(axis="y", nbins=5)
+        self.yaxis = LadderAxis(self.live, ax, "y", intervals=5)
+        self.live.animate(ax.axhline(0, color="0.7", lw=0.8))     # it moves with the limits
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
         ax.set_title(_("{name} against {variable}, other joints at the slider values").format(
@@ -800,8 +792,8 @@ class CoefficientExplorer(_CoefficientBase):
         unit = coefficient_unit(name, self.numeric.kinds)
         self.readout.value = (f"<b>{_esc(name)}</b> = {format_number(d['value'], d['scale'])} {unit} "
                               "at the sliders' pose")
-        lo, hi = _finite_range(0.0, d["y"], *d["parts"].values())
-        return [self.ax] if _fit(self.ax, lo, hi, "y", floor=1e-3 * d["scale"]) else []
+        self.yaxis.fit(*_finite_range(0.0, d["y"], *d["parts"].values()), floor=1e-3 * d["scale"])
+        return []
 
 
 class SurfaceExplorer(_CoefficientBase):
@@ -863,8 +855,8 @@ class SurfaceExplorer(_CoefficientBase):
         X, Y = np.meshgrid(np.linspace(*box[0], r), np.linspace(*box[1], r))
         Q = np.tile(self.q, (r * r, 1))
         Q[:, ix], Q[:, iy] = X.ravel(), Y.ravel()
-        t = self.dyn.terms(Q)
         name = self.name.value
+        t = self.dyn.terms(Q, per_link=_per_link([name], self.model.n))
         Z = _values_of(t, name, self.model.n).reshape(X.shape)
         scale = _scale_of(t, name)
         search = None
@@ -913,8 +905,9 @@ class SurfaceExplorer(_CoefficientBase):
         ax.set_ylabel(f"q{iy + 1} [{unit_text(unit(iy))}]")
         name = self.name.value
         ax.set_zlabel(f"{tex_name(name)} [{unit_text(coefficient_unit(name, mn.kinds))}]")
-        for a in (ax.xaxis, ax.yaxis, ax.zaxis):
+        for a in (ax.xaxis, ax.yaxis):
             a.set_major_locator(_locator())
+        self.zscale = LadderAxis(self.live, ax, "z")          # new z limits: new labels only
         ax.legend(handles=handles, loc="upper left", fontsize=7)
         ax.set_title(f"{name}(q{ix + 1}, q{iy + 1}) — {mn.name}", fontsize=10)
 
@@ -931,7 +924,7 @@ class SurfaceExplorer(_CoefficientBase):
         self.surf.set_array(quads[:, :, 2].mean(axis=1))
         zlo, zhi = float(np.nanmin(Z)), float(np.nanmax(Z))
         self.surf.set_clim(zlo, zhi if zhi > zlo else zlo + 1e-12)
-        changed = _fit(self.ax, zlo, zhi, "z", floor=1e-3 * d["scale"], pad=0.15)
+        self.zscale.fit(zlo, zhi, floor=1e-3 * d["scale"], pad=0.15)
         floor = self.ax.get_zlim()[0]
         gx, gy, gz = d["grid_max"]
         self.big.set_data_3d([gx], [gy], [gz])
@@ -958,7 +951,7 @@ class SurfaceExplorer(_CoefficientBase):
                 pt.set_data_3d(xs, ys, zs)
                 shadow.set_data_3d(xs, ys, np.full(len(xs), floor))
         self.readout.value = self._describe(d)
-        return [self.ax] if changed else []
+        return []
 
     def _describe(self, d):
         name, s = self.name.value, d["scale"]
@@ -1054,6 +1047,8 @@ class _MotionBase(_Explorer):
         self.start = np.asarray(s0 if start is None else start, float)
         self.end = np.asarray(e0 if end is None else end, float)
         self.samples = samples
+        self._reference_duration = float(duration)
+        self._paths = OrderedDict()
         return [self.duration, self.profile, self.accel_fraction] + list(self.param_sliders.values())
 
     def _is_geometric(self, name):
@@ -1065,10 +1060,13 @@ class _MotionBase(_Explorer):
                 return True
         return False
 
+    def _lengths(self):
+        return tuple((k, float(self.param_sliders[k].value)) for k in self._geometry_params)
+
     def _kinematic_model(self):
         """A numeric model with the sliders' lengths (masses at their defaults: the motion's
         geometry does not see them), kept for the last few length values."""
-        key = tuple((k, float(self.param_sliders[k].value)) for k in self._geometry_params)
+        key = self._lengths()
         if not key:
             return self.numeric
         if key not in self._kinematics:
@@ -1086,6 +1084,56 @@ class _MotionBase(_Explorer):
                                accel_fraction=self.accel_fraction.value if accel_fraction is None
                                else accel_fraction, samples=self.samples, components=self.components,
                                q_guess=self.q_guess)
+
+    def _path(self, *, start=None, end=None, profile=None, accel_fraction=None):
+        """The motion along a line at the reference duration (the explorer's first), with
+        what was computed along it (``'split'``, ``'terms'``), kept per line, time law and
+        lengths: a new duration retimes it (:meth:`Trajectory.retimed`: the same joint path,
+        no new inverse kinematics).  Returns ``(entry, the motion at the slider's duration)``."""
+        mn = self._kinematic_model()
+        start = self.start if start is None else np.asarray(start, float)
+        end = self.end if end is None else np.asarray(end, float)
+        profile = self.profile.value if profile is None else profile
+        fraction = self.accel_fraction.value if accel_fraction is None else accel_fraction
+        key = (self._lengths(), tuple(start), tuple(end), profile, fraction)
+        if key not in self._paths:
+            self._paths[key] = {"traj": self._motion(mn, duration=self._reference_duration, profile=profile,
+                                                     accel_fraction=fraction, start=start, end=end),
+                                "split": OrderedDict(), "terms": OrderedDict()}
+            while len(self._paths) > 16:
+                self._paths.popitem(last=False)
+        self._paths.move_to_end(key)
+        entry = self._paths[key]
+        return entry, entry["traj"].retimed(self.duration.value)
+
+    def _drive_forces(self, entry):
+        """Q_D along ``entry``'s motion retimed to the slider's duration (eqs. (1), (6)): the inertial
+        part ``M q̈ + S q̇² + 2K q̇_l q̇_t`` scales with 1/r² on the same path (q̇ ∝ 1/r,
+        q̈ ∝ 1/r²), gravity does not — both are computed once per path and parameters."""
+        ref = entry["traj"]
+        key = tuple(self.dyn.values().items())
+        split = entry["split"]
+        if key not in split:
+            zero = np.zeros_like(ref.qd)
+            G = -self.dyn.Q_D(ref.q, zero, zero)                 # Q_D(q, 0, 0) = −Q_G
+            split[key] = (self.dyn.Q_D(ref.q, ref.qd, ref.qdd) + G, G)
+            while len(split) > 16:
+                split.popitem(last=False)
+        inertial, G = split[key]
+        r = float(self.duration.value) / ref.duration         # as tr = ref.retimed(duration)
+        return inertial / r ** 2 - G
+
+    def _terms_along(self, entry, phase=None):
+        """The per-link terms (M, S, K, Q_G …) at the joint values of ``entry``'s motion (or
+        of one phase of it), at the sliders' parameters: they depend on q only, so every
+        duration shares them."""
+        key = (tuple(self.dyn.values().items()), phase)
+        if key not in entry["terms"]:
+            ref = entry["traj"] if phase is None else entry["traj"].phase(phase)
+            entry["terms"][key] = self.dyn.terms(ref.q)
+            while len(entry["terms"]) > 16:
+                entry["terms"].popitem(last=False)
+        return entry["terms"][key]
 
     def _arm_axes(self, spec, traj_q):
         """A 3-D axes (or 2-D for a planar arm) framed around the poses of the motion."""
@@ -1108,8 +1156,9 @@ class _MotionBase(_Explorer):
         return ax, plane, float((hi - lo).max())
 
 
-def _joint_axes_pair(ax, model, what, unit_of):
-    """Empty curves per joint: revolute on ``ax``, prismatic on a twin axis (other units)."""
+def _joint_axes_pair(live, ax, model, what, unit_of):
+    """Empty curves per joint: revolute on ``ax``, prismatic on a twin axis (other units);
+    the axes' scales (:class:`lelib.viz.live.LadderAxis`): ``x`` (time), ``y`` and ``twin``."""
     twin = None
     lines = []
     for i in range(model.n):
@@ -1119,25 +1168,20 @@ def _joint_axes_pair(ax, model, what, unit_of):
         a = ax if rev else twin
         lines += a.plot([], [], "-" if rev else "--", lw=1.8, color=f"C{i}",
                         label=f"{what}{i + 1} [{unit_of(i)}]")
-    for a in (ax, twin):
-        if a is not None:
-            a.locator_params(nbins=4)
+    scales = {"x": LadderAxis(live, ax, "x"), "y": LadderAxis(live, ax, "y"),
+              "twin": None if twin is None else LadderAxis(live, twin, "y", side="right")}
     ax.grid(alpha=0.3)
-    return lines, twin
+    return lines, twin, scales
 
 
-def _fit_pair(ax, twin, lines, model, t_end, zero=False):
-    """Sticky limits of a joint-curve axes and its twin (with 0 in the range when ``zero``):
-    the axes to redraw (both, as they share their place), or none."""
-    changed = _fit(ax, 0.0, t_end, "x")
-    for a, rev in ((ax, True), (twin, False)):
-        if a is None:
-            continue
+def _fit_pair(scales, lines, model, t_end, zero=False):
+    """Limits of a joint-curve axes and its twin for their curves (with 0 in the range when
+    ``zero``), time from 0 to ``t_end``: new limits only change tick labels."""
+    scales["x"].fit(0.0, t_end, start=0.0, pad=0.0)
+    for key, rev in (("y", True), ("twin", False)):
         ys = [ln.get_ydata() for ln, k in zip(lines, model.kinds) if (k == "revolute") == rev]
-        if ys:
-            lo, hi = _finite_range(*ys, *([0.0] if zero else []))
-            changed |= _fit(a, lo, hi, "y", floor=1e-6)
-    return [a for a in (ax, twin) if a is not None] if changed else []
+        if scales[key] is not None and ys:
+            scales[key].fit(*_finite_range(*ys, *([0.0] if zero else [])), floor=1e-6)
 
 
 class TrajectoryExplorer(_MotionBase):
@@ -1165,8 +1209,8 @@ class TrajectoryExplorer(_MotionBase):
 
     def _compute(self):
         end = np.array([s.value for s in self.end_sliders])
-        tr = self._motion(end=end)
-        QD = self.dyn.Q_D(tr.q, tr.qd, tr.qdd)
+        entry, tr = self._path(end=end)
+        QD = self._drive_forces(entry)
         self.data = {"model": self.numeric, "traj": tr, "QD": QD, "peak": np.abs(QD).max(axis=0),
                      "end": end}
 
@@ -1184,24 +1228,26 @@ class TrajectoryExplorer(_MotionBase):
                              color=None if last else "0.6", size=size,
                              skeleton_kw=None if last else dict(color="0.6", lw=1.2, ms=2))
             self.arms.append(arm)
-            self.live.animate(*arm.artists)
+            self.live.animate(*arm.artists, still=True)     # they move with the path, not with T
         dims = [0, 1, 2] if plane is None else list(plane)
         plot = (lambda *a, **k: ax3.plot([], [], [], *a, **k)[0]) if plane is None else \
             (lambda *a, **k: ax3.plot([], [], *a, **k)[0])
         self._dims = dims
-        self.path = self.live.animate(plot(color="tab:red", lw=2.5))
-        self.path_start = self.live.animate(plot("s", color="tab:red", ms=6))
+        self.path = self.live.animate(plot(color="tab:red", lw=2.5), still=True)
+        self.path_start = self.live.animate(plot("s", color="tab:red", ms=6), still=True)
+        self._shown_path = None
         ax3.legend(handles=self.arms[-1].handles, loc="upper left", fontsize=7, framealpha=0.8)
         ax3.set_title(_("Fig. 2: the point on a straight line (start ■, arm at 5 instants)"), fontsize=9)
         unit_q = lambda i: "rad" if mn.kinds[i] == "revolute" else "m"
         self.axq = self.fig.add_subplot(gs[0, 1])
-        self.qlines, self.qtwin = _joint_axes_pair(self.axq, mn, "q", unit_q)
+        self.qlines, self.qtwin, self.qscales = _joint_axes_pair(self.live, self.axq, mn, "q", unit_q)
         self.axq.set_ylabel(_("joint angles [rad]"))
         if self.qtwin is not None:
             self.qtwin.set_ylabel(_("slide [m]"))
         self.axq.set_title(_("Fig. 3: the joint motions q(t)"), fontsize=9)
         self.axf = self.fig.add_subplot(gs[1, 1], sharex=self.axq)
-        self.flines, self.ftwin = _joint_axes_pair(self.axf, mn, "Q_D", lambda i: force_unit(mn, i + 1))
+        self.flines, self.ftwin, self.fscales = _joint_axes_pair(self.live, self.axf, mn, "Q_D",
+                                                                 lambda i: force_unit(mn, i + 1))
         self.axf.set_ylabel(_("drive torques [N·m]"))
         if self.ftwin is not None:
             self.ftwin.set_ylabel(_("drive forces [N]"))
@@ -1221,15 +1267,19 @@ class TrajectoryExplorer(_MotionBase):
     def _show(self):
         mn, d = self.numeric, self.data
         tr = d["traj"]
-        for arm, idx in zip(self.arms, np.linspace(0, len(tr) - 1, 5).astype(int)):
-            arm.update(tr.q[idx])
-        P = tr.p[:, self._dims]
-        if self.plane is None:
-            self.path.set_data_3d(*P.T)
-            self.path_start.set_data_3d(*P[:1].T)
-        else:
-            self.path.set_data(*P.T)
-            self.path_start.set_data(*P[:1].T)
+        moved = tr.q is not self._shown_path
+        if moved:                                 # a new path (a retimed one keeps its q)
+            self._shown_path = tr.q
+            self.live.touch()
+            for arm, idx in zip(self.arms, np.linspace(0, len(tr) - 1, 5).astype(int)):
+                arm.update(tr.q[idx])
+            P = tr.p[:, self._dims]
+            if self.plane is None:
+                self.path.set_data_3d(*P.T)
+                self.path_start.set_data_3d(*P[:1].T)
+            else:
+                self.path.set_data(*P.T)
+                self.path_start.set_data(*P[:1].T)
         for ln, y in zip(self.qlines, tr.q.T):
             ln.set_data(tr.t, y)
         for ln, y in zip(self.flines, d["QD"].T):
@@ -1238,12 +1288,12 @@ class TrajectoryExplorer(_MotionBase):
         for v in self.phase_lines:
             v.set_xdata([tacc, tacc])
             v.set_visible(tacc < tr.t[-1])
-        redraw = _fit_pair(self.axq, self.qtwin, self.qlines, mn, tr.t[-1])
-        redraw += _fit_pair(self.axf, self.ftwin, self.flines, mn, tr.t[-1], zero=True)
+        _fit_pair(self.qscales, self.qlines, mn, tr.t[-1])
+        _fit_pair(self.fscales, self.flines, mn, tr.t[-1], zero=True)
+        redraw = []
         # the arm's view: kept while the poses stay inside it
         lo, hi = self._lims
-        g = arm_geometry(mn, tr.q[::10])
-        pts = np.concatenate([g["skeleton"].reshape(-1, 3), tr.p])
+        pts = np.concatenate([arm_geometry(mn, tr.q[::10])["skeleton"].reshape(-1, 3), tr.p]) if moved else lo
         if np.any(pts < lo - 1e-9) or np.any(pts > hi + 1e-9):
             self._lims = lo, hi = view_limits(mn, q=tr.q, pad=0.12)
             if self.plane is None:
@@ -1299,10 +1349,11 @@ class AblationExplorer(_MotionBase):
         return self.numeric.n == 3
 
     def _compute(self):
-        tr = self._motion()
-        seg = tr.phase("acceleration") if self.phase.value == "acceleration" and "acceleration" in tr.phases else tr
+        entry, tr = self._path()
+        phase = "acceleration" if self.phase.value == "acceleration" and "acceleration" in tr.phases else None
+        seg = tr if phase is None else tr.phase(phase)
         mn = self._kinematic_model()
-        terms = self.dyn.terms(seg.q)
+        terms = self._terms_along(entry, phase)
         inf = influence(mn, seg, terms=terms)
         key = "share_peak" if self.measure.value == "peak" else "share_rms"
         shares = np.array([[d[key][c] or 0.0 for c in self.EFFECTS] for d in inf])
@@ -1321,7 +1372,7 @@ class AblationExplorer(_MotionBase):
         n = mn.n
         gs = self.fig.add_gridspec(2, n, height_ratios=(1.5, 1), left=0.07, right=0.98, top=0.86,
                                    bottom=0.17, wspace=0.32, hspace=0.45)
-        self.drive_axes, self.curves = [], []
+        self.drive_axes, self.curves, self.scales = [], [], []
         for i in range(n):
             ax = self.fig.add_subplot(gs[0, i])
             if self._paper_arm:
@@ -1338,11 +1389,11 @@ class AblationExplorer(_MotionBase):
             for lab, ls, col, lw, key in specs:
                 ln = ax.plot([], [], ls, color=col, lw=lw, label=lab)[0]
                 lines.append((key, ln))
-            ax.axhline(0, color="0.7", lw=0.6)
+            self.live.animate(ax.axhline(0, color="0.7", lw=0.6))      # it moves with the limits
             ax.set_xlabel(_("time t [s]"), fontsize=8)
             ax.set_ylabel(f"$Q_{{D{i + 1}}}$ [{unit_text(force_unit(mn, i + 1))}]", fontsize=8)
-            ax.tick_params(labelsize=7)
-            ax.locator_params(nbins=4)
+            self.scales.append((LadderAxis(self.live, ax, "x", fontsize=7),
+                                LadderAxis(self.live, ax, "y", fontsize=7)))
             ax.grid(alpha=0.3)
             if self._paper_arm:
                 zeros = [f"{'*' * (k + 1)}: {', '.join(v['zero'])} = 0" for k, v in
@@ -1380,7 +1431,7 @@ class AblationExplorer(_MotionBase):
         d = self.data
         mn, seg, n = d["model"], d["traj"], self.numeric.n
         redraw = []
-        for i, (ax, lines) in enumerate(zip(self.drive_axes, self.curves)):
+        for i, (lines, (xs, ys_)) in enumerate(zip(self.curves, self.scales)):
             ys = []
             for key, ln in lines:
                 if self._paper_arm:
@@ -1390,10 +1441,8 @@ class AblationExplorer(_MotionBase):
                     y = d["parts"][key][:, i]
                 ln.set_data(seg.t, y)
                 ys.append(y)
-            changed = _fit(ax, float(seg.t[0]), float(seg.t[-1]), "x")
-            lo, hi = _finite_range(0.0, *ys)
-            if _fit(ax, lo, hi, "y", floor=1e-9) or changed:
-                redraw.append(ax)
+            xs.fit(0.0, float(seg.t[-1]), start=0.0, pad=0.0)
+            ys_.fit(*_finite_range(0.0, *ys), floor=1e-9)
         left = np.zeros(n)
         for c in self.EFFECTS:
             v = 100 * d["shares"][:, self.EFFECTS.index(c)]
@@ -1463,19 +1512,19 @@ class DesignExplorer(_MotionBase):
             self.status, self.canvas, self.table])
         self.update()
 
-    def _run(self, mn, duration, profile, accel_fraction, start, end, qd_of=None):
-        tr = self._motion(mn, duration=duration, profile=profile, accel_fraction=accel_fraction,
-                          start=start, end=end)
-        QD = (qd_of or (lambda q, qd, qdd: dynamics.Q_D(mn, q, qd, qdd)))(tr.q, tr.qd, tr.qdd)
+    @staticmethod
+    def _summary(mn, tr, QD):
         return {"model": mn, "traj": tr, "QD": QD, "peak": np.abs(QD).max(axis=0),
                 "rms": np.sqrt(np.mean(QD ** 2, axis=0)), "power": np.abs(QD * tr.qd).max(axis=0)}
 
     def _compute(self):
         if self.base is None:                      # the model's defaults, the paper's time law
-            self.base = self._run(self.numeric, *self._base_args, self.start, self.end)
+            duration, profile, fraction = self._base_args
+            tr = self._motion(self.numeric, duration=duration, profile=profile, accel_fraction=fraction)
+            self.base = self._summary(self.numeric, tr, dynamics.Q_D(self.numeric, tr.q, tr.qd, tr.qdd))
         shift = np.array([self.dx.value, 0.0, self.dz.value])
-        alt = self._run(self._kinematic_model(), self.duration.value, self.profile.value,
-                        self.accel_fraction.value, self.start + shift, self.end + shift, self.dyn.Q_D)
+        entry, tr = self._path(start=self.start + shift, end=self.end + shift)
+        alt = self._summary(self._kinematic_model(), tr, self._drive_forces(entry))
         self.data = {"base": self.base, "alt": alt,
                      "change": {k: alt[k] / np.where(self.base[k] > 0, self.base[k], np.nan) - 1
                                 for k in ("peak", "rms", "power")}}
@@ -1486,16 +1535,18 @@ class DesignExplorer(_MotionBase):
         n = mn.n
         gs = self.fig.add_gridspec(2, n, height_ratios=(1.4, 1), left=0.07, right=0.98, top=0.88,
                                    bottom=0.08, wspace=0.32, hspace=0.38)
-        self.drive_axes, self.alt_lines = [], []
+        self.drive_axes, self.alt_lines, self.scales = [], [], []
         for i in range(n):
             ax = self.fig.add_subplot(gs[0, i])
-            ax.plot(b["traj"].t, b["QD"][:, i], color="0.5", ls="--", lw=1.5, label=_("baseline"))
+            # the baseline is animated too: it moves when the limits change
+            self.live.animate(ax.plot(b["traj"].t, b["QD"][:, i], color="0.5", ls="--", lw=1.5,
+                                      label=_("baseline"))[0])
             self.alt_lines.append(self.live.animate(ax.plot([], [], color=f"C{i}", lw=2,
                                                             label=_("alternative"))[0]))
             ax.set_xlabel(_("time t [s]"), fontsize=8)
             ax.set_ylabel(f"Q_D{i + 1} [{unit_text(force_unit(mn, i + 1))}]", fontsize=8)
-            ax.tick_params(labelsize=7)
-            ax.locator_params(nbins=4)
+            self.scales.append((LadderAxis(self.live, ax, "x", fontsize=7),
+                                LadderAxis(self.live, ax, "y", fontsize=7)))
             ax.set_title(_("drive {i}").format(i=i + 1), fontsize=9)
             ax.grid(alpha=0.3)
             self.drive_axes.append(ax)
@@ -1510,9 +1561,10 @@ class DesignExplorer(_MotionBase):
             self.bar_texts[key] = [ax.text(xx + (k - 1) * 0.27, 0, "", ha="center", va="bottom", fontsize=7)
                                    for xx in x]
             self.live.animate(*self.bars[key], *self.bar_texts[key])
-        ax.axhline(0, color="k", lw=0.8)
+        self.live.animate(ax.axhline(0, color="k", lw=0.8))          # it moves with the limits
         ax.set_xticks(x, [_("drive {i}").format(i=i + 1) for i in range(n)])
         ax.set_ylabel(_("alternative vs baseline [%]"))
+        self.bar_scale = LadderAxis(self.live, ax, "y")
         ax.legend(fontsize=8, ncol=3, loc="upper left")
         ax.grid(axis="y", alpha=0.3)
         self.fig.suptitle(_("Alternative against baseline: drive forces along the motion"), fontsize=10)
@@ -1523,12 +1575,10 @@ class DesignExplorer(_MotionBase):
         mn = self.numeric
         n = mn.n
         redraw = []
-        for i, (ax, ln) in enumerate(zip(self.drive_axes, self.alt_lines)):
+        for i, (ln, (xs, ys)) in enumerate(zip(self.alt_lines, self.scales)):
             ln.set_data(a["traj"].t, a["QD"][:, i])
-            changed = _fit(ax, 0.0, max(a["traj"].t[-1], b["traj"].t[-1]), "x")
-            lo, hi = _finite_range(0.0, a["QD"][:, i], b["QD"][:, i])
-            if _fit(ax, lo, hi, "y", floor=1e-9) or changed:
-                redraw.append(ax)
+            xs.fit(0.0, max(a["traj"].t[-1], b["traj"].t[-1]), start=0.0, pad=0.0)
+            ys.fit(*_finite_range(0.0, a["QD"][:, i], b["QD"][:, i]), floor=1e-9)
         vals = []
         for key in ("peak", "rms", "power"):
             v = 100 * np.nan_to_num(d["change"][key])
@@ -1539,9 +1589,7 @@ class DesignExplorer(_MotionBase):
                 txt.set_position((bar.get_x() + bar.get_width() / 2, v[y]))
                 txt.set_va("bottom" if v[y] >= 0 else "top")
                 txt.set_text(f"{v[y]:+.0f}%")
-        lo, hi = _finite_range(0.0, *vals)
-        if _fit(self.bar_ax, lo, hi, "y", floor=10.0):
-            redraw.append(self.bar_ax)
+        self.bar_scale.fit(*_finite_range(0.0, *vals), floor=10.0)
         rows = "".join(
             f"<tr><td>drive {i + 1}</td><td>{format_number(b['peak'][i], b['peak'].max())}</td>"
             f"<td>{format_number(a['peak'][i], a['peak'].max())}</td>"

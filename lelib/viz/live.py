@@ -12,17 +12,21 @@ draws the animated artists on top and sends the new pixels (ipympl sends only th
 that changed).  Axes, ticks, labels and legends are drawn once, not at every refresh; a
 caller that changes them (limits, a title) asks for ``refresh(full=True)``.
 
+An axis whose limits follow the data (:class:`LadderAxis`) keeps its ticks, grid lines and
+spine at the same pixels whatever its limits — the limits always span the same number of
+steps of a 1-2-2.5-5 ladder — and draws its tick labels as animated texts: new limits change
+a few strings, the background stays valid and the refresh is still a blit.
+
 When the figure does not show the current input (a callback failed), :meth:`mark_stale`
 veils it and writes why; :meth:`mark_current` lifts the veil.
 """
 from __future__ import annotations
 
-import io
 import warnings
 
 import numpy as np
 
-__all__ = ["LiveFigure", "nice_limits"]
+__all__ = ["LiveFigure", "LadderAxis", "nice_limits", "ladder_limits", "png_bytes"]
 
 #: the veil over a figure that is not current
 _VEIL = dict(facecolor="white", alpha=0.72, edgecolor="tab:red", linewidth=3)
@@ -41,13 +45,13 @@ def _canvas_class():
                           "(or pip install -e '.[course]')") from None
 
     class FastCanvas(Canvas):
-        """ipympl's canvas with a faster frame encoder: the pixels that changed, as a PNG at
-        zlib level 1 (level 6, the default, costs several times more for the same picture)."""
+        """ipympl's canvas with a faster frame encoder: the pixels that changed, as a PNG
+        without row filters at zlib level 1 (:func:`png_bytes`; PIL's encoder, which tries
+        every row filter, costs ~3× more for the same picture)."""
 
         def get_diff_image(self):
             if not self._png_is_old:
                 return None
-            from PIL import Image
             pixels = np.asarray(self.get_renderer().buffer_rgba())
             buff = pixels.view(np.uint32).squeeze(2)
             if (self._force_full or buff.shape != self._last_buff.shape
@@ -60,10 +64,7 @@ def _canvas_class():
             self._last_buff = buff.copy()
             self._force_full = False
             self._png_is_old = False
-            data = output.view(dtype=np.uint8).reshape((*output.shape, 4))
-            with io.BytesIO() as png:
-                Image.fromarray(data).save(png, format="png", compress_level=1)
-                return png.getvalue()
+            return png_bytes(output.view(dtype=np.uint8).reshape((*output.shape, 4)))
 
         def send_binary(self, data):
             # until a front end says it is there, the picture also travels in the widget's
@@ -71,15 +72,31 @@ def _canvas_class():
             # the front end cannot show when the canvas is displayed inside a box)
             if self.syncing_data_url:
                 from base64 import b64encode
-                from PIL import Image
-                with io.BytesIO() as png:
-                    Image.fromarray(self._last_buff.view(dtype=np.uint8).reshape(
-                        (*self._last_buff.shape, 4))).save(png, format="png", compress_level=1)
-                    self._data_url = "data:image/png;base64," + b64encode(png.getvalue()).decode("ascii")
+                png = png_bytes(self._last_buff.view(dtype=np.uint8).reshape((*self._last_buff.shape, 4)))
+                self._data_url = "data:image/png;base64," + b64encode(png).decode("ascii")
             self.send({"data": '{"type": "binary"}'}, buffers=[data])
 
     _CLASSES.extend([FastCanvas, FigureManager])
     return _CLASSES
+
+
+def png_bytes(rgba, level=1):
+    """An RGBA image (H, W, 4) uint8 as PNG bytes: every row unfiltered (filter type 0),
+    zlib at ``level`` — what a frame of mostly unchanged (zero) pixels needs, fast."""
+    import struct
+    import zlib
+    rgba = np.ascontiguousarray(rgba, dtype=np.uint8)
+    if rgba.ndim != 3 or rgba.shape[2] != 4:
+        raise ValueError(f"rgba: expected an (H, W, 4) array, got shape {rgba.shape}")
+    h, w = rgba.shape[:2]
+    rows = np.zeros((h, 1 + 4 * w), np.uint8)            # a 0 (no filter) before each row
+    rows[:, 1:] = rgba.reshape(h, -1)
+
+    def chunk(kind, data):
+        return (struct.pack(">I", len(data)) + kind + data
+                + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(rows.tobytes(), level)) + chunk(b"IEND", b""))
 
 
 class LiveFigure:
@@ -95,7 +112,8 @@ class LiveFigure:
     ----------
     fig : the Figure;  canvas : the ipympl Canvas widget (display it, or put it in a box)
     full_draws, partial_draws, blits : how many refreshes drew the whole figure, redrew some
-        axes, or only blitted the animated artists
+        axes, or only blitted the animated artists;  repaints : how many of the latter two
+        also repainted changed static texts (:meth:`repaint`)
     """
 
     def __init__(self, figsize, *, dpi=80, toolbar=True):
@@ -115,6 +133,12 @@ class LiveFigure:
         c.toolbar_visible = "fade-in-fade-out" if toolbar else False
         c.toolbar_position = "right"
         self._animated = []
+        self._still = []
+        self._still_bg = None                  # the background with the still artists on it
+        self._before_animated = []
+        self._repaints = []
+        self.repaints = 0
+        self.still_draws = 0
         self._background = None
         self._size = None
         self.full_draws = 0
@@ -128,20 +152,61 @@ class LiveFigure:
         c.mpl_connect("scroll_event", self._on_scroll)
 
     # -- artists -------------------------------------------------------------------------
-    def animate(self, *artists):
-        """Draw these artists at every refresh (and leave them out of the background)."""
+    def animate(self, *artists, still=False):
+        """Draw these artists at every refresh (and leave them out of the background).
+
+        ``still``: artists that change less often than the others (an arm view along a
+        path, when only the duration changes): they are drawn once onto a copy of the
+        background, which later refreshes reuse until :meth:`touch` says they moved."""
         for a in artists:
             if a is None:
                 continue
             a.set_animated(True)
-            self._animated.append(a)
+            (self._still if still else self._animated).append(a)
         return artists[0] if len(artists) == 1 else artists
+
+    def touch(self):
+        """The still artists (:meth:`animate` with ``still=True``) changed: draw them again."""
+        self._still_bg = None
+
+    def repaint(self, boxes, artists, overlapping=()):
+        """Static artists that changed (e.g. a :class:`LadderAxis`'s tick labels): at the next
+        refresh the pixel ``boxes`` are painted with the figure's colour in the kept
+        background and ``artists`` are drawn again there — nothing else is redrawn — and so
+        is any of ``overlapping`` (e.g. an axis label) whose extent a box overlaps."""
+        self._repaints.append((list(boxes), list(artists), list(overlapping)))
+
+    def _apply_repaints(self, r):
+        painted = []
+        for boxes, artists, overlapping in self._repaints:
+            for bb in boxes:
+                painted.append(self._paint(bb, r))
+            for a in overlapping:
+                ext = a.get_window_extent(r) if a.get_visible() and a.get_text() else None
+                if ext is not None and any(ext.overlaps(bb) for bb in boxes):
+                    painted.append(self._paint(ext.padded(1), r))
+                    artists.append(a)
+            for a in artists:
+                a.draw(r)
+        self._repaints.clear()
+        self.repaints += 1
+        self._background = self._keep()
+        if self._still_bg is not None:
+            # the repainted boxes (tick labels, outside the axes) into the still layer too
+            for rows, cols in painted:
+                self._still_bg[rows, cols] = self._background[rows, cols]
+
+    def before_animated(self, fn):
+        """Call ``fn()`` each time before the animated artists are drawn (after a full draw,
+        and at every refresh) — e.g. to place texts where the last full draw put something."""
+        self._before_animated.append(fn)
 
     def forget(self, *artists):
         """Remove animated artists from the figure (e.g. before drawing new ones)."""
         for a in artists:
-            if a in self._animated:
-                self._animated.remove(a)
+            for group in (self._animated, self._still):
+                if a in group:
+                    group.remove(a)
             try:
                 a.remove()
             except (ValueError, NotImplementedError, AttributeError):
@@ -150,6 +215,10 @@ class LiveFigure:
     def clear(self):
         """Remove everything: the next refresh is a full draw of a new layout."""
         self._animated.clear()
+        self._before_animated.clear()
+        self._repaints.clear()
+        self._still.clear()
+        self._still_bg = None
         self._veil = self._veil_text = None
         self.fig.clear()
         self._background = None
@@ -157,7 +226,8 @@ class LiveFigure:
     # -- drawing -------------------------------------------------------------------------
     def _on_draw(self, event):
         """After a full draw (also one the canvas asks for, e.g. when the view turns)."""
-        self._background = self.canvas.copy_from_bbox(self.fig.bbox)
+        self._background = self._keep()
+        self._still_bg = None
         self._size = self.canvas.get_width_height()
         self._cells = {}                         # a full draw may have changed any cell
         r = self.canvas.get_renderer()
@@ -166,13 +236,27 @@ class LiveFigure:
         self._drawn = {ax: ax.get_tightbbox(r) for ax in self.fig.axes if ax.name != "3d"}
         self._draw_animated()
 
-    def _paint(self, bb, r):
-        """Fill a pixel box with the figure's background colour."""
-        from matplotlib.patches import Rectangle
-        patch = Rectangle((bb.x0, bb.y0), bb.width, bb.height, transform=None, lw=0,
-                          facecolor=self.fig.get_facecolor())
-        patch.set_figure(self.fig)
-        patch.draw(r)
+    def _buffer(self):
+        """The canvas's pixels (H, W, 4), writable, row 0 at the top."""
+        return np.asarray(self.canvas.get_renderer().buffer_rgba())
+
+    def _keep(self):
+        return self._buffer().copy()
+
+    def _restore(self, pixels):
+        self._buffer()[...] = pixels
+
+    def _paint(self, bb, r=None):
+        """Fill a pixel box (display coordinates, y up) with the figure's background colour,
+        rounded out to whole pixels; returns the (rows, columns) slices it filled."""
+        from matplotlib.colors import to_rgba
+        buf = self._buffer()
+        H, W = buf.shape[:2]
+        c0, c1 = max(0, int(np.floor(bb.x0))), min(W, int(np.ceil(bb.x1)))
+        r0, r1 = max(0, H - int(np.ceil(bb.y1))), min(H, H - int(np.floor(bb.y0)))
+        sl = (slice(r0, max(r0, r1)), slice(c0, max(c0, c1)))
+        buf[sl] = np.round(255 * np.array(to_rgba(self.fig.get_facecolor()))).astype(np.uint8)
+        return sl
 
     def _cell(self, ax):
         """The part of the canvas an axes owns, in pixels: its grid cell with half the space to
@@ -199,8 +283,23 @@ class LiveFigure:
         return Bbox.from_extents(left * W, bottom * H, right * W, top * H)
 
     def _draw_animated(self):
+        """The still layer (drawn anew, or its kept copy), then the animated artists, onto
+        the background on the canvas."""
+        for fn in self._before_animated:
+            fn()
         r = self.canvas.get_renderer()
-        for a in sorted(self._animated, key=lambda a: a.get_zorder()):
+        if self._still:
+            if self._still_bg is None:
+                self.still_draws += 1
+                self._draw_artists(self._still, r)
+                self._still_bg = self._keep()
+            else:
+                self._restore(self._still_bg)
+        self._draw_artists(self._animated, r)
+
+    @staticmethod
+    def _draw_artists(artists, r):
+        for a in sorted(artists, key=lambda a: a.get_zorder()):
             if not a.get_visible() or a.axes is None and a.figure is None:
                 continue
             if hasattr(a, "do_3d_projection"):
@@ -213,6 +312,7 @@ class LiveFigure:
         first draw, or after the canvas changed size."""
         if full or self._background is None or self._size != self.canvas.get_width_height():
             self.full_draws += 1
+            self._repaints.clear()               # a full draw draws them
             self.canvas.draw()                   # the draw event keeps the background
             return
         r = self.canvas.get_renderer()
@@ -221,7 +321,9 @@ class LiveFigure:
             self._redraw_axes(list(dict.fromkeys(axes)), r)
         else:
             self.blits += 1
-            self.canvas.restore_region(self._background)
+            self._restore(self._background)
+        if self._repaints:
+            self._apply_repaints(r)
         self._draw_animated()
         self.canvas.blit(self.fig.bbox)
 
@@ -229,7 +331,8 @@ class LiveFigure:
         """Repaint the background where these axes draw (their old and new extents) and draw
         their static parts again: the rest of the figure is not redrawn."""
         from matplotlib.transforms import Bbox
-        self.canvas.restore_region(self._background)
+        self._restore(self._background)
+        self._still_bg = None                    # the still layer is drawn again on the new one
         for ax in axes:
             cell = self._cell(ax)
             # the axes drawn in this cell (a twin shares it) and what their static parts show
@@ -253,16 +356,13 @@ class LiveFigure:
             if len(self._cells) > 96:
                 self._cells.pop(next(iter(self._cells)))
             self._cells[key] = (self.canvas.copy_from_bbox(region_box), drawn)
-        self._background = self.canvas.copy_from_bbox(self.fig.bbox)
+        self._background = self._keep()
 
     def png(self):
         """The picture as it is now (PNG bytes): what the canvas shows."""
         if self._background is None:
             self.refresh(full=True)
-        buf = io.BytesIO()
-        from PIL import Image
-        Image.fromarray(np.asarray(self.canvas.get_renderer().buffer_rgba())).save(buf, format="png")
-        return buf.getvalue()
+        return png_bytes(np.asarray(self.canvas.get_renderer().buffer_rgba()))
 
     # -- not current ---------------------------------------------------------------------
     def mark_stale(self, reason="not current"):
@@ -340,3 +440,230 @@ def nice_limits(lo, hi, current=None, *, pad=0.06, fill=0.35, headroom=0.2):
     step = _step((hi - lo) / 8)
     a, b = np.floor(lo / step + 1e-9) * step, np.ceil(hi / step - 1e-9) * step
     return (round(float(a), 12) + 0.0, round(float(b), 12) + 0.0), True
+
+
+#: the steps of a :class:`LadderAxis` (times a power of ten)
+LADDER = (1.0, 2.0, 2.5, 5.0)
+
+
+def _ladder_step(x):
+    """The smallest step of :data:`LADDER` at or above x > 0, as (step, mantissa, exponent)."""
+    e = int(np.floor(np.log10(x)))
+    for k in (e, e + 1):
+        for m in LADDER:
+            if m * 10.0 ** k >= x * (1 - 1e-12):
+                return m * 10.0 ** k, m, k
+    raise AssertionError(x)                               # pragma: no cover
+
+
+def ladder_limits(lo, hi, current=None, *, intervals=4, pad=0.06, fill=0.35, headroom=0.2,
+                  floor=0.0, start=None):
+    """Limits for data in ``[lo, hi]`` that span exactly ``intervals`` steps of the ladder
+    1-2-2.5-5 (× 10^k), starting at a multiple of the step — so that ticks placed evenly
+    between the limits are round numbers and sit at the same pixels for any limits.
+
+    ``current`` is kept while the data fit in it and fill at least ``fill`` of it; new
+    limits give the data a margin ``pad`` (``headroom`` when they grew out of ``current``),
+    are centred on the data where there is room (not across 0 when the data keep one
+    sign) and start at ``start`` when it is given (time from 0).  A span below ``floor``
+    is widened to ``floor`` around its middle (a constant gets a window of ±10 %).
+    Returns ``(limits, step, changed)``.
+
+    >>> ladder_limits(-0.2, 1.0)
+    ((-0.5, 1.5), 0.5, True)
+    >>> ladder_limits(0.1, 0.9, (-0.5, 1.5))
+    ((-0.5, 1.5), 0.5, False)
+    >>> ladder_limits(0.0, 1.0)                          # positive data: from 0
+    ((0.0, 2.0), 0.5, True)
+    >>> ladder_limits(0.0, 1.3, start=0.0)
+    ((0.0, 2.0), 0.5, True)
+    """
+    lo, hi = float(lo), float(hi)
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        lo, hi = -1.0, 1.0
+    if hi - lo < floor:
+        c = (hi + lo) / 2
+        lo, hi = c - floor / 2, c + floor / 2
+    span = hi - lo
+    if span <= 1e-12 * max(1.0, abs(lo), abs(hi)):       # a constant: a window around it
+        span = 0.2 * max(abs(lo), abs(hi)) or 1.0
+        lo, hi = lo - span / 2, hi + span / 2
+    K = int(intervals)
+    cur_step = None
+    if current is not None:
+        a, b = current
+        cur_step = (b - a) / K
+        if a <= lo and hi <= b and span >= fill * (b - a):
+            return (a, b), cur_step, False
+    m = headroom if current is not None and (lo < current[0] or hi > current[1]) else pad
+    lo2 = lo - m * span if start is None else float(start)
+    hi2 = hi + m * span
+    if start is None and lo >= 0 > lo2:                   # a margin, but not across 0
+        lo2 = 0.0
+    if hi <= 0 < hi2:
+        hi2 = 0.0
+    step, *_ = _ladder_step((hi2 - lo2) / K)
+    while True:
+        a = int(np.floor(lo2 / step + 1e-9))
+        top = int(np.ceil(hi2 / step - 1e-9))
+        if top - a <= K:
+            break
+        step, *_ = _ladder_step(step * (1 + 1e-9))
+    spare = K - (top - a)
+    d = 0 if start is not None else spare // 2
+    if start is None and lo >= 0:
+        d = min(d, max(a, 0))                             # positive data: not below 0
+    if start is None and hi <= 0:
+        d = max(d, spare + min(top, 0))                   # negative data: not above 0
+    a -= d
+    dec = max(0, 3 - int(np.floor(np.log10(step))))       # clean of rounding residues
+    lim = (round(a * step, dec) + 0.0, round((a + K) * step, dec) + 0.0)
+    changed = current is None or tuple(current) != lim
+    return lim, step, changed
+
+
+def _tick_texts(values, step):
+    """Tick labels of evenly spaced round values: plain decimals, or mantissas and a common
+    power of ten (returned apart, e.g. ``'×1e−6'``) when the numbers are large or small."""
+    _, m, e = _ladder_step(step)
+    big = max(abs(values[0]), abs(values[-1]))
+    p = int(np.floor(np.log10(big))) if big > 0 and (big >= 1e4 or step < 1e-3) else 0
+    dec = max(0, p - e + (1 if m == 2.5 else 0))
+    out = []
+    for v in values:
+        t = f"{v / 10.0 ** p:.{dec}f}"
+        if float(t) == 0:
+            t = f"{0:.{dec}f}"                             # no "-0"
+        out.append(t.replace("-", "\N{MINUS SIGN}"))
+    return out, (f"×1e{p}".replace("-", "\N{MINUS SIGN}") if p else "")
+
+
+class LadderAxis:
+    """One axis whose limits change without redrawing its axes.
+
+    Its limits always span ``intervals`` steps (:func:`ladder_limits`) and its ticks divide
+    them evenly, so ticks, grid lines and spine stay at the same pixels for any limits and
+    the background of the :class:`LiveFigure` stays valid.  The tick labels are texts of
+    their own whose strings :meth:`fit` sets; when they change, only the boxes they fill are
+    painted over and drawn again in the background (:meth:`LiveFigure.repaint`) — text is
+    the costly part of a matplotlib frame, so unchanged labels are never drawn again.  (On
+    a 3-D axes the labels are animated: matplotlib places them by the view.)  Every artist
+    of these axes that is placed in data coordinates (curves, a zero line, bars) must be
+    animated.
+
+    Parameters
+    ----------
+    live : the LiveFigure;  ax : a 2-D axes of its figure
+    axis : ``'x'`` or ``'y'`` (or ``'z'`` of a 3-D axes, whose labels go where matplotlib
+        places tick labels for the view);  side : ``'left'``/``'right'`` (y), ``'bottom'``
+        (x); default left, bottom (``'right'`` for the y axis of a twin)
+    intervals : steps between the limits;  fontsize : of the tick labels (default:
+        matplotlib's)
+    chars : the widest tick label expected (the axis label is placed beyond it)
+    """
+
+    def __init__(self, live, ax, axis="y", *, side=None, intervals=4, fontsize=None, chars=5):
+        from matplotlib import rcParams
+        from matplotlib.font_manager import FontProperties
+        from matplotlib.ticker import LinearLocator, NullFormatter, NullLocator
+        from matplotlib.transforms import ScaledTranslation
+        is3d = getattr(ax, "name", "") == "3d"
+        if axis not in (("x", "y", "z") if is3d else ("x", "y")):
+            raise ValueError(f"axis: expected 'x' or 'y'{' or z' if is3d else ''}, got {axis!r}")
+        side = side or ("left" if axis == "y" else "bottom")
+        if not is3d and side not in (("left", "right") if axis == "y" else ("bottom",)):
+            raise ValueError(f"side: {side!r} is not a side of the {axis} axis")
+        self.live, self.ax, self.axis, self.intervals = live, ax, axis, int(intervals)
+        self._is3d = is3d
+        self.limits, self.step = None, None
+        if fontsize is None:                              # as matplotlib's tick labels
+            rc = "y" if axis == "z" else axis
+            fontsize = FontProperties(size=rcParams[f"{rc}tick.labelsize"]).get_size_in_points()
+        a = getattr(ax, f"{axis}axis")
+        a.set_major_locator(LinearLocator(self.intervals + 1))
+        a.set_major_formatter(NullFormatter())
+        a.set_minor_locator(NullLocator())
+        self._put = getattr(ax, f"set_{axis}lim")
+        if is3d:
+            # matplotlib places the (empty) tick labels of a 3-D axis at each full draw, by
+            # the view; the animated labels take those places before they are drawn
+            self.labels = [ax.text2D(0, 0, "", fontsize=fontsize) for _ in range(self.intervals + 1)]
+            self.power = ax.text2D(0, 0, "", fontsize=fontsize)
+            self._axis = a
+            live.before_animated(self._follow)
+            live.animate(*self.labels, self.power)
+            return
+        fig = ax.figure
+        off = (rcParams[f"{axis}tick.major.size"] + rcParams[f"{axis}tick.major.pad"]) / 72
+        shift = lambda dx, dy: ax.transAxes + ScaledTranslation(dx, dy, fig.dpi_scale_trans)
+        K = self.intervals
+        if axis == "y":
+            x, sgn, ha = (0.0, -1, "right") if side == "left" else (1.0, 1, "left")
+            tr = shift(sgn * off, 0)
+            self.labels = [ax.text(x, i / K, "", transform=tr, ha=ha, va="center", fontsize=fontsize)
+                           for i in range(K + 1)]
+            self.power = ax.text(x, 1.0, "", transform=shift(0, 2 / 72), ha=ha, va="bottom",
+                                 fontsize=fontsize)
+            a.set_label_coords(x, 0.5, transform=shift(sgn * (off + (0.62 * chars * fontsize + 2) / 72), 0))
+        else:
+            tr = shift(0, -off)
+            self.labels = [ax.text(i / K, 0.0, "", transform=tr, ha="center", va="top", fontsize=fontsize)
+                           for i in range(K + 1)]
+            self.power = ax.text(1.0, 0.0, "", transform=shift(0, -off - 1.3 * fontsize / 72), ha="right",
+                                 va="top", fontsize=fontsize)
+            a.set_label_coords(0.5, 0.0, transform=shift(0, -(off + (1.25 * fontsize + 2) / 72)))
+        self._shown = [""] * (K + 2)                      # the strings drawn last (labels, power)
+
+    def fit(self, lo, hi, **kw):
+        """Limits for data in [lo, hi] (keywords of :func:`ladder_limits`); True when they
+        changed (the labels then say so — nothing needs a redraw)."""
+        lim, step, changed = ladder_limits(lo, hi, self.limits, intervals=self.intervals, **kw)
+        if changed:
+            self._put(*lim)
+            self.limits, self.step = lim, step
+            vals = [lim[0] + i * step for i in range(self.intervals + 1)]
+            texts, power = _tick_texts(vals, step)
+            for t, s in zip(self.labels, texts):
+                t.set_text(s)
+            self.power.set_text(power)
+            if not self._is3d:
+                # every label is painted over and drawn again (an unchanged one drawn over
+                # itself would turn bold), in the boxes of its old and new strings
+                arts = self.labels + [self.power]
+                new = texts + [power]
+                boxes = [self._box(t, x) for t, old, nw in zip(arts, self._shown, new) for x in (old, nw) if x]
+                label = getattr(self.ax, f"{self.axis}axis").label
+                self.live.repaint(boxes, arts, overlapping=[label])
+                self._shown = new
+        return changed
+
+    def _box(self, t, s):
+        """The pixels text ``t`` covers when it shows ``s``: an estimate from the widths of
+        DejaVu Sans's characters (digits 0.64 em, '−' and '×' 0.84 em), with a margin."""
+        from matplotlib.transforms import Bbox
+        px = t.get_fontsize() * self.ax.figure.dpi / 72
+        w = px * sum(0.86 if c in "\N{MINUS SIGN}×" else 0.34 if c in ".," else 0.66 for c in s) + 4
+        h = 1.3 * px + 3
+        x, y = t.get_transform().transform(t.get_position())
+        x0 = {"left": x - 2, "right": x - w + 2}.get(t.get_ha(), x - w / 2)
+        y0 = {"bottom": y - 2, "top": y - h + 2}.get(t.get_va(), y - h / 2)
+        return Bbox.from_bounds(x0, y0, w, h)
+
+    def _follow(self):
+        """3-D: each label where matplotlib placed the tick's own (empty) label."""
+        ticks = self._axis.get_major_ticks()
+        for t, tick in zip(self.labels, ticks):
+            src = tick.label1
+            t.set_position(src.get_position())
+            t.set_transform(src.get_transform())
+            t.set_ha(src.get_ha())
+            t.set_va(src.get_va())
+        off = self._axis.offsetText
+        self.power.set_position(off.get_position())
+        self.power.set_transform(off.get_transform())
+        self.power.set_ha(off.get_ha())
+        self.power.set_va(off.get_va())
+
+    def texts(self):
+        """The tick labels shown now (strings, from the lowest)."""
+        return [t.get_text() for t in self.labels]
