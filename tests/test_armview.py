@@ -241,6 +241,14 @@ def test_ladder_axis_keeps_its_ticks_where_they_are():
         np.testing.assert_allclose(p, pixels[0], atol=1e-6)
     assert labels[0] == labels[-1] and labels[1] != labels[0]
     assert labels[3][-1] == "×1e5"
+    # the picture after these repaints (the last one from kept label pixels) is the picture
+    # a full draw of the same state makes
+    from PIL import Image
+    import io
+    shown = np.asarray(Image.open(io.BytesIO(live.png()))).astype(int)
+    live.refresh(full=True)
+    fresh = np.asarray(Image.open(io.BytesIO(live.png()))).astype(int)
+    assert (np.abs(shown - fresh).max(-1) > 0).sum() <= 8
 
 
 def test_frames_are_valid_png_of_the_same_pixels():

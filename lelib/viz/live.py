@@ -137,6 +137,7 @@ class LiveFigure:
         self._still_bg = None                  # the background with the still artists on it
         self._before_animated = []
         self._repaints = []
+        self._text_pixels = {}                 # (text, string, where) -> its pixels
         self.repaints = 0
         self.still_draws = 0
         self._background = None
@@ -169,24 +170,41 @@ class LiveFigure:
         """The still artists (:meth:`animate` with ``still=True``) changed: draw them again."""
         self._still_bg = None
 
-    def repaint(self, boxes, artists, overlapping=()):
-        """Static artists that changed (e.g. a :class:`LadderAxis`'s tick labels): at the next
-        refresh the pixel ``boxes`` are painted with the figure's colour in the kept
-        background and ``artists`` are drawn again there — nothing else is redrawn — and so
-        is any of ``overlapping`` (e.g. an axis label) whose extent a box overlaps."""
-        self._repaints.append((list(boxes), list(artists), list(overlapping)))
+    def repaint(self, texts, overlapping=()):
+        """Static texts that changed (e.g. a :class:`LadderAxis`'s tick labels): ``texts`` is a
+        list of ``(text, old box, new box)`` (pixel Bboxes that hold the text's old and new
+        strings).  At the next refresh both boxes are painted with the figure's colour in
+        the kept background and the text drawn again there — or its pixels copied from the
+        last time it showed that string there — and so is any of ``overlapping`` (e.g. an
+        axis label) whose extent a box overlaps.  Nothing else is redrawn."""
+        self._repaints.append((list(texts), list(overlapping)))
 
     def _apply_repaints(self, r):
         painted = []
-        for boxes, artists, overlapping in self._repaints:
+        for texts, overlapping in self._repaints:
+            boxes = [b for _, old, new in texts for b in (old, new) if b is not None]
             for bb in boxes:
                 painted.append(self._paint(bb, r))
+            again = []
             for a in overlapping:
                 ext = a.get_window_extent(r) if a.get_visible() and a.get_text() else None
                 if ext is not None and any(ext.overlaps(bb) for bb in boxes):
                     painted.append(self._paint(ext.padded(1), r))
-                    artists.append(a)
-            for a in artists:
+                    again.append(a)
+            buf = self._buffer()
+            for t, _, new in texts:
+                if new is None or not t.get_text():
+                    continue
+                sl = self._slices(new)
+                key = (id(t), t.get_text(), sl[0].start, sl[0].stop, sl[1].start, sl[1].stop)
+                if key in self._text_pixels:         # drawn here before: its pixels again
+                    buf[sl] = self._text_pixels[key]
+                    continue
+                t.draw(r)
+                if len(self._text_pixels) > 512:
+                    self._text_pixels.pop(next(iter(self._text_pixels)))
+                self._text_pixels[key] = buf[sl].copy()
+            for a in again:
                 a.draw(r)
         self._repaints.clear()
         self.repaints += 1
@@ -228,6 +246,7 @@ class LiveFigure:
         """After a full draw (also one the canvas asks for, e.g. when the view turns)."""
         self._background = self._keep()
         self._still_bg = None
+        self._text_pixels = {}                   # a full draw may have changed what lies under them
         self._size = self.canvas.get_width_height()
         self._cells = {}                         # a full draw may have changed any cell
         r = self.canvas.get_renderer()
@@ -246,16 +265,20 @@ class LiveFigure:
     def _restore(self, pixels):
         self._buffer()[...] = pixels
 
-    def _paint(self, bb, r=None):
-        """Fill a pixel box (display coordinates, y up) with the figure's background colour,
-        rounded out to whole pixels; returns the (rows, columns) slices it filled."""
-        from matplotlib.colors import to_rgba
-        buf = self._buffer()
-        H, W = buf.shape[:2]
+    def _slices(self, bb):
+        """The (rows, columns) of the canvas's pixels in a box (display coordinates, y up),
+        rounded out to whole pixels."""
+        H, W = self._buffer().shape[:2]
         c0, c1 = max(0, int(np.floor(bb.x0))), min(W, int(np.ceil(bb.x1)))
         r0, r1 = max(0, H - int(np.ceil(bb.y1))), min(H, H - int(np.floor(bb.y0)))
-        sl = (slice(r0, max(r0, r1)), slice(c0, max(c0, c1)))
-        buf[sl] = np.round(255 * np.array(to_rgba(self.fig.get_facecolor()))).astype(np.uint8)
+        return slice(r0, max(r0, r1)), slice(c0, max(c0, c1))
+
+    def _paint(self, bb, r=None):
+        """Fill a pixel box (display coordinates, y up) with the figure's background colour;
+        returns the (rows, columns) it filled."""
+        from matplotlib.colors import to_rgba
+        sl = self._slices(bb)
+        self._buffer()[sl] = np.round(255 * np.array(to_rgba(self.fig.get_facecolor()))).astype(np.uint8)
         return sl
 
     def _cell(self, ax):
@@ -631,9 +654,10 @@ class LadderAxis:
                 # itself would turn bold), in the boxes of its old and new strings
                 arts = self.labels + [self.power]
                 new = texts + [power]
-                boxes = [self._box(t, x) for t, old, nw in zip(arts, self._shown, new) for x in (old, nw) if x]
+                box = lambda t, x: self._box(t, x) if x else None
                 label = getattr(self.ax, f"{self.axis}axis").label
-                self.live.repaint(boxes, arts, overlapping=[label])
+                self.live.repaint([(t, box(t, old), box(t, nw)) for t, old, nw in zip(arts, self._shown, new)],
+                                  overlapping=[label])
                 self._shown = new
         return changed
 
