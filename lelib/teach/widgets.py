@@ -822,6 +822,7 @@ class SurfaceExplorer(_CoefficientBase):
         self.sliders = self._sliders_for(mn)
         self.resolution = resolution
         self._numeric_cache = OrderedDict()
+        self._searches = OrderedDict()
         self._setup([self.name, self.x, self.y, self.critical] + self.sliders
                     + list(self.param_sliders.values()), figsize)
         ps = list(self.param_sliders.values())
@@ -861,8 +862,15 @@ class SurfaceExplorer(_CoefficientBase):
         scale = _scale_of(t, name)
         search = None
         if self.critical.value:
-            search = find_extrema(self._numeric_now(), name, box, joints=(ix + 1, iy + 1),
-                                  q_fixed=self.q, grid=31)
+            # the search (grid, then Newton) is kept for the last few inputs: going back to a
+            # slider value shows its critical points at once
+            key = (name, ix, iy, tuple(self.q), tuple(self.dyn.values().items()))
+            if key not in self._searches:
+                self._searches[key] = find_extrema(self._numeric_now(), name, box, joints=(ix + 1, iy + 1),
+                                                   q_fixed=self.q, grid=31)
+                while len(self._searches) > 32:
+                    self._searches.popitem(last=False)
+            search = self._searches[key]
         crit = [] if search is None else [(c.kind, (float(c.q[ix]), float(c.q[iy])), float(c.value))
                                           for c in search.critical]
         a, b = np.argmax(Z), np.argmin(Z)
@@ -950,6 +958,8 @@ class SurfaceExplorer(_CoefficientBase):
                 lines.set_data_3d([], [], [])
                 pt.set_data_3d(xs, ys, zs)
                 shadow.set_data_3d(xs, ys, np.full(len(xs), floor))
+            for a in (pt, shadow, lines):              # an empty marker is not drawn at all
+                a.set_visible(len(a.get_data_3d()[0]) > 0)
         self.readout.value = self._describe(d)
         return []
 
