@@ -280,7 +280,17 @@ class _Explorer:
 
     def update(self):
         """Recompute and refresh; returns the figure.  Any error shows in ``status`` and
-        veils the figure as not current."""
+        veils the figure as not current.  The new picture goes to the browser before the new
+        tables and readouts (they are held until it is sent): it is what a student watches."""
+        from contextlib import ExitStack
+        w = _widgets()
+        with ExitStack() as hold:
+            for v in list(vars(self).values()):
+                if isinstance(v, w.HTML | w.HTMLMath):
+                    hold.enter_context(v.hold_sync())
+            return self._update()
+
+    def _update(self):
         try:
             self._compute()
             key = self._layout_key()
