@@ -168,8 +168,14 @@ def time_law(t, duration, profile="accel-decel", *, accel_fraction=0.5, blend=0.
 def _times(duration, samples, phases):
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
         raise ValueError(f"samples: expected an integer >= 2, got {samples!r}")
-    bounds = [x for ab in phases.values() for x in ab]
-    return np.union1d(np.linspace(0.0, duration, int(samples)), bounds)
+    bounds = np.array([x for ab in phases.values() for x in ab], float)
+    t = np.linspace(0.0, duration, int(samples))
+    # a sample that sits at a switching time up to rounding is that time, not a second
+    # sample a few ulps beside it (which one it is must not depend on the duration)
+    k = np.abs(t[:, None] - bounds[None, :]).argmin(axis=0)
+    near = np.abs(t[k] - bounds) <= 1e-9 * duration
+    t[k[near]] = bounds[near]
+    return np.union1d(t, bounds)
 
 
 # =======================================================================================
