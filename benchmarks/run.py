@@ -49,6 +49,7 @@ MODES = {
     "full": dict(N=10_000, R=15, calls=1000, gN=10_000, gn=tuple(range(2, 13)) + (14, 16, 18, 20,
                  22, 25, 28, 30), gR=9, tR=41, sym=True, gc=True, steps=500),
 }
+SECTIONS = ("puma560_batch", "interactive", "trajectory", "growth", "symbolic")
 TARGETS = {  # name: (limit, unit, description)
     # the batched and symbolic paths
     "direct_vs_pinocchio": (5.0, "×", "direct M+S+K+Q_G, N=10⁴, vs Pinocchio"),
@@ -574,6 +575,9 @@ def main(argv=None):
                     help="where to write the JSON report (default: %(default)s)")
     ap.add_argument("--all", action="store_true",
                     help="also run benchmarks/analysis.py and benchmarks/grading.py")
+    ap.add_argument("--sections", nargs="+", choices=SECTIONS, default=list(SECTIONS),
+                    metavar="SECTION", help="run only these sections (default: all of "
+                    f"{', '.join(SECTIONS)}); the ratios and targets of the others are n/a")
     a = ap.parse_args(argv)
     mode = "smoke" if a.smoke else "quick" if a.quick else "full"
     cfg = MODES[mode]
@@ -582,11 +586,10 @@ def main(argv=None):
               "config": {k: (list(v) if isinstance(v, range) else v) for k, v in cfg.items()},
               "results": []}
     res = report["results"]
-    report["puma560_batch"] = puma_batch(cfg, res)
-    report["interactive"] = interactive(cfg, res)
-    report["trajectory"] = trajectory(cfg, res)
-    report["growth"] = growth(cfg, res)
-    report["symbolic"] = symbolic(cfg)
+    runners = {"puma560_batch": puma_batch, "interactive": interactive,
+               "trajectory": trajectory, "growth": growth, "symbolic": lambda cfg, res: symbolic(cfg)}
+    for name in SECTIONS:
+        report[name] = runners[name](cfg, res) if name in a.sections else {}
     if a.all:
         report["extras"] = extras(mode != "full")
 
@@ -611,19 +614,19 @@ def main(argv=None):
         "direct_qd_vs_rnea": ratio(med("Q_D (inverse dynamics)", "lelib direct"), rnea),
         "compiled_qd_vs_rnea": ratio(med("Q_D (inverse dynamics)", "lelib compiled"), rnea),
         "compiled_qd_vs_rtb": ratio(med("Q_D (inverse dynamics)", "lelib compiled"), rtb),
-        "compiled_n1_vs_pinocchio": ratio(inter["compiled_n1_us"], inter.get("pinocchio_n1_us")),
-        "direct_n1_vs_pinocchio": ratio(inter["interactive_us"], inter.get("pinocchio_n1_us")),
-        "rk4_step_vs_aba": ratio(inter["rk4_step_us"], inter.get("aba_n1_us")),
+        "compiled_n1_vs_pinocchio": ratio(inter.get("compiled_n1_us"), inter.get("pinocchio_n1_us")),
+        "direct_n1_vs_pinocchio": ratio(inter.get("interactive_us"), inter.get("pinocchio_n1_us")),
+        "rk4_step_vs_aba": ratio(inter.get("rk4_step_us"), inter.get("aba_n1_us")),
         "reference": "Pinocchio crba + computeCoriolisMatrix + computeGeneralizedGravity (rnea "
                      f"for Q_D, aba for RK4), PUMA 560, N = {cfg['N']} (or N = 1), medians",
     }
-    report["growth_exponent"] = gr["exponent"]
+    report["growth_exponent"] = gr.get("exponent")
     rt = report["ratios"]
     values = {"direct_vs_pinocchio": rt["direct_vs_pinocchio"],
               "compiled_vs_pinocchio": rt["compiled_vs_pinocchio"],
-              "interactive_us": inter["interactive_us"],
-              "trajectory_ms": report["trajectory"]["trajectory_ms"],
-              "growth_exponent": gr["exponent"],
+              "interactive_us": inter.get("interactive_us"),
+              "trajectory_ms": report["trajectory"].get("trajectory_ms"),
+              "growth_exponent": gr.get("exponent"),
               **{k: report["symbolic"].get(k) for k in ("paper_coefficients_s",
                                                           "puma_symbolic_cse_s", "puma_compile_s",
                                                           "puma_coefficients_s",
@@ -632,7 +635,7 @@ def main(argv=None):
                                     "compiled_qd_vs_rnea", "compiled_qd_vs_rtb",
                                     "compiled_n1_vs_pinocchio", "direct_n1_vs_pinocchio",
                                     "rk4_step_vs_aba")},
-              "numeric_ms": inter["numeric_ms"],
+              "numeric_ms": inter.get("numeric_ms"),
               "compiled_vs_direct_growth": gr.get("compiled_vs_direct_worst")}
     report["targets"] = [
         {"name": k, "value": values[k], "limit": lim, "unit": unit, "what": what,
@@ -654,18 +657,19 @@ def main(argv=None):
             print(f"  {k}: {v:.2f}" if v is not None else f"  {k}: n/a")
     gr = report["growth"]
     fmt = lambda x: "n/a" if x is None else f"{x:.2f}"
-    print(f"\n## growth: per-configuration cost ∝ n^{fmt(gr['exponent'])} (n = {gr['n'][0]}…"
-          f"{gr['n'][-1]}); n ≥ {gr['large_n_from']}: direct n^{fmt(gr['exponent_large_n'])}"
-          + (f", Pinocchio n^{fmt(gr.get('pinocchio_exponent_large_n'))}" if "pinocchio_us" in gr
-             else "")
-          + f"; floor (smallest n): direct {gr['floor_us']:.3g} µs"
-          + (f", Pinocchio {gr['pinocchio_floor_us']:.3g} µs" if "pinocchio_us" in gr else "")
-          + (f"; compiled / direct at worst {fmt(gr.get('compiled_vs_direct_worst'))} "
-             f"(generated code up to n = {gr['max_generated_joints']['c']} with C, "
-             f"{gr['max_generated_joints']['numpy']} with numpy; beyond: the direct engine)"
-             if "compiled_us" in gr else ""))
+    if gr:
+        print(f"\n## growth: per-configuration cost ∝ n^{fmt(gr['exponent'])} (n = {gr['n'][0]}…"
+              f"{gr['n'][-1]}); n ≥ {gr['large_n_from']}: direct n^{fmt(gr['exponent_large_n'])}"
+              + (f", Pinocchio n^{fmt(gr.get('pinocchio_exponent_large_n'))}" if "pinocchio_us" in gr
+                 else "")
+              + f"; floor (smallest n): direct {gr['floor_us']:.3g} µs"
+              + (f", Pinocchio {gr['pinocchio_floor_us']:.3g} µs" if "pinocchio_us" in gr else "")
+              + (f"; compiled / direct at worst {fmt(gr.get('compiled_vs_direct_worst'))} "
+                 f"(generated code up to n = {gr['max_generated_joints']['c']} with C, "
+                 f"{gr['max_generated_joints']['numpy']} with numpy; beyond: the direct engine)"
+                 if "compiled_us" in gr else ""))
     loads = {k: report[k].get("load") for k in ("puma560_batch", "interactive", "trajectory",
-                                                 "growth", "symbolic") if isinstance(report[k], dict)}
+                                                 "growth", "symbolic") if report[k]}
     print("\n## machine load (1-minute load average after each section): "
           + ", ".join(f"{k} {v}" for k, v in loads.items() if v is not None))
     print("\n## symbolic / compile")

@@ -110,6 +110,33 @@ def _chain_jm(arr, q):
     return links, A0, D3
 
 
+def _chain_one(arr, q):
+    """The chain of one configuration ``q`` (n,) — a slider, a simulation step — by the
+    formulas of :func:`_chain_jm` in the fewest numpy calls (each costs about a microsecond
+    there, whatever its size): links, A_0,k (n, 4, 4), Δ's rows (n, 3, 4), their rotation
+    blocks Ω (n, 3, 3) and W_k = A_0,k H_k A_0,kᵀ (n, 4, 4)."""
+    n = q.shape[0]
+    T = np.concatenate((np.cos(q), np.sin(q), q, _ones(n))).reshape(4, n).T      # (c, s, q, 1)
+    links = (T[:, None] @ arr.link_terms_csq1).reshape(n, 4, 4)
+    acc = links[0]
+    A = [acc]
+    for L in links[1:]:                                # the one sequential step: A_0,k (5)
+        acc = acc.dot(L)
+        A.append(acc)
+    A0 = np.concatenate(A).reshape(n, 4, 4)
+    AX = A0 @ arr.H_twist                              # [A_0,k H_k | R E rows]
+    At = A0.transpose(0, 2, 1)
+    X = AX[:, :3, 4:]
+    Om = X[..., :3] @ At[:, :3, :3]
+    D3 = np.concatenate((Om, X[..., 3:] - Om @ A0[:, :3, 3:]), axis=-1)
+    return links, A0, D3, Om, AX[..., :4] @ At
+
+
+@lru_cache(maxsize=64)
+def _ones(n):
+    return np.ones(n)
+
+
 def chain(model, q) -> Chain:
     """Frames and twists for validated ``q`` of shape (N, n)."""
     links, A0, D3 = _chain_jm(model.arrays, q)
@@ -168,14 +195,35 @@ def _blocks(n):
                     (l * 3 + e) * 3 * n + i * 3 + a).ravel()
 
 
+@lru_cache(maxsize=64)
+def _h_flat(n):
+    """Positions of h's, S's and K's entries ``[i, (j, l)]`` in the flat ``[i, l, j]``
+    products of :meth:`_Chunk.velocity_products` (one configuration)."""
+    ix = pair_index(n)
+    h = (np.arange(n)[:, None] * n + ix.L) * n + ix.J
+    return np.concatenate((h.ravel(), h[:, ix.s_cols].ravel(), h[:, ix.k_cols].ravel())), (h.size, h.size + n * n)
+
+
+@lru_cache(maxsize=64)
+def _mirror(n):
+    """Positions ``(min(i, j), max(i, j))`` in a flat n × n matrix: its upper triangle mirrored."""
+    i, j = np.indices((n, n))
+    return np.minimum(i, j) * n + np.maximum(i, j)
+
+
 def chunk_size(n, per_link=False):
     """Configurations per chunk: :data:`CHUNK_BYTES` over the bytes one configuration's
     intermediates take."""
+    return _chunk_size(n, per_link, CHUNK_BYTES)
+
+
+@lru_cache(maxsize=256)
+def _chunk_size(n, per_link, budget):
     npf = n * (n + 1) // 2
     per = 8 * (n * 16 * 6 + 3 * 9 * n * n + n * n * n + n * npf * 2 + 2 * n * n)
     if per_link:
         per += 8 * (n * npf * 12 + n * n * npf * 2)
-    return max(1, CHUNK_BYTES // per)
+    return max(1, budget // per)
 
 
 def base_inertias(A0, H):
@@ -248,18 +296,28 @@ class _Chunk:
     """One chunk's intermediates (joint-major): what the velocity products, the per-link
     parts and the loads need once M and Q_G are known."""
 
-    __slots__ = ("links", "A0", "D3", "W", "_Y")
+    __slots__ = ("links", "A0", "D3", "W", "_Y", "_one")
 
     def __init__(self, arr, q):
-        self.links, self.A0, self.D3 = _chain_jm(arr, q)
-        self.W = _inertias_jm(arr, self.A0)
+        if q.shape[0] == 1:                            # one configuration: fewest calls
+            links, A0, D3, Om, W = _chain_one(arr, q[0])
+            self._one = (D3, W, Om)
+            self.links, self.A0, self.D3, self.W = links[:, None], A0[:, None], D3[:, None], W[:, None]
+        else:
+            self._one = None
+            self.links, self.A0, self.D3 = _chain_jm(arr, q)
+            self.W = _inertias_jm(arr, self.A0)
         self._Y = None
 
     @property
     def Y(self):
         """``Y_j = Δ_j W̄_j`` (3 rows), ``W̄_m = Σ_{k≥m} W_k``."""
         if self._Y is None:
-            self._Y = self.D3 @ np.cumsum(self.W[::-1], axis=0)[::-1]
+            if self._one is not None:
+                D3, W, _ = self._one
+                self._Y = (D3 @ W[::-1].cumsum(axis=0)[::-1])[:, None]
+            else:
+                self._Y = self.D3 @ np.cumsum(self.W[::-1], axis=0)[::-1]
         return self._Y
 
     @property
@@ -275,6 +333,10 @@ class _Chunk:
         """M (N, n, n) and Q_G (N, n): ``M_ij = <Δ_i, Δ_j W̄_j>`` (i ≤ j, mirrored) and
         ``Q_G,i = g̃ᵀ Δ_i W̄_i e_4`` (W̄_i's last column: ``A_0,kᵀ e_4 = e_4``)."""
         n, N = self.D3.shape[:2]
+        if self._one is not None:                          # the same products, fewest calls
+            Y = self.Y[:, 0]
+            Mu = self._one[0].reshape(n, 12).dot(Y.reshape(n, 12).T)
+            return Mu.take(_mirror(n))[None], Y[:, :, 3].dot(arr.gravity)[None]
         Df = self.D3.reshape(n, N, 12).transpose(1, 0, 2)
         Yf = self.Y.reshape(n, N, 12).transpose(1, 0, 2)
         Mu = Df @ np.swapaxes(Yf, 1, 2)
@@ -283,9 +345,18 @@ class _Chunk:
         return M, np.ascontiguousarray(QG)
 
     def velocity_products(self):
-        """h (N, n, n(n+1)/2): ``C = [Δ_i W̄ Δ_lᵀ]`` (3n × 3n per configuration) and
-        ``h_ijl = Σ Ω_j ∘ C_il`` with C_il the block (i, l) for i ≤ l, (l, i) transposed else."""
+        """h (N, n, n(n+1)/2) and its columns S (N, n, n), K (N, n, C(n,2)):
+        ``C = [Δ_i W̄ Δ_lᵀ]`` (3n × 3n per configuration) and ``h_ijl = Σ Ω_j ∘ C_il`` with
+        C_il the block (i, l) for i ≤ l, (l, i) transposed else."""
         n, N = self.D3.shape[:2]
+        if self._one is not None:                          # the same products, fewest calls
+            D3, _, Om = self._one
+            C = D3.reshape(3 * n, 4).dot(self.Y.reshape(3 * n, 4).T)
+            Hf = C.take(_blocks(n)).reshape(n * n, 9).dot(Om.reshape(n, 9).T)
+            flat, (a, b) = _h_flat(n)
+            out = Hf.take(flat)                            # h, S, K side by side
+            return (out[:a].reshape(1, n, -1), out[a:b].reshape(1, n, n),
+                    out[b:].reshape(1, n, n * (n - 1) // 2))
         D = self.D3.transpose(1, 0, 2, 3).reshape(N, 3 * n, 4)
         Y = self.Y.transpose(1, 0, 2, 3).reshape(N, 3 * n, 4)
         C = (D @ np.swapaxes(Y, 1, 2)).reshape(N, -1)   # [(i a), (l e)] = Δ_i W̄_l Δ_lᵀ
@@ -294,7 +365,8 @@ class _Chunk:
             self.D3.transpose(1, 0, 2, 3)[..., :3].reshape(N, n, 9), 1, 2))
         Hf = (Ch @ Om).reshape(N, n, n, n)                 # [i, l, j]
         ix = pair_index(n)
-        return Hf[:, :, ix.L, ix.J]
+        h = Hf[:, :, ix.L, ix.J]
+        return h, h[:, :, ix.s_cols], h[:, :, ix.k_cols]
 
 
 def _chunk_terms(model, ck, *, per_link=False, need_h=True):
@@ -303,9 +375,7 @@ def _chunk_terms(model, ck, *, per_link=False, need_h=True):
     M, QG = ck.totals(arr)
     out = Terms(M=M, QG=QG, chain=ck.chain())
     if need_h:
-        ix = pair_index(model.n)
-        out.h = ck.velocity_products()
-        out.S, out.K = out.h[:, :, ix.s_cols], out.h[:, :, ix.k_cols]
+        out.h, out.S, out.K = ck.velocity_products()
     if per_link:
         _link_terms(model, out, ck, need_h)
     return out
@@ -389,6 +459,18 @@ class Memo:
     def _fill(self, model, missing):
         N, n = self.q.shape
         groups = {_GROUP_OF[k] for k in missing}
+        if N == 1 and self.keep and groups <= {"T", "H"}:
+            # one configuration (a slider, a step): its chain kept, the groups asked for
+            # filled with their by-products, none of the chunk bookkeeping below
+            if self.chunks is None:
+                self.chunks = [_Chunk(model.arrays, self.q)]
+            ck, v = self.chunks[0], self.values
+            if "T" in groups:
+                v["M"], v["QG"] = ck.totals(model.arrays)
+            if "H" in groups:
+                v["h"], v["S"], v["K"] = ck.velocity_products()
+            self.nbytes = self.q.nbytes + ck.nbytes + sum(x.nbytes for x in v.values())
+            return
         store = set(missing)
         if self.keep:                               # by-products are kept for the next call
             store |= {f for g in groups for f in _GROUPS[g]}
@@ -400,8 +482,7 @@ class Memo:
             if "T" in groups:
                 t["M"], t["QG"] = ck.totals(model.arrays)
             if "H" in groups:
-                h = t["h"] = ck.velocity_products()
-                t["S"], t["K"] = h[:, :, ix.s_cols], h[:, :, ix.k_cols]
+                t["h"], t["S"], t["K"] = ck.velocity_products()
             if "L" in groups or "LH" in groups:
                 lt = Terms(M=None, QG=None)
                 _link_terms(model, lt, ck, "LH" in groups)
@@ -428,6 +509,7 @@ class Memo:
 
 
 _MEMO_LOCK = threading.Lock()
+_TERMS_FIELDS = tuple(f.name for f in fields(Terms) if f.name != "chain")
 
 
 def _names(per_link, need_h):
@@ -502,7 +584,7 @@ def batched(model, qa, *, per_link=False, need_h=True, copy=False, one=False) ->
     names = _names(per_link, need_h)
     m, out = _lookup(model, qa, names, copy and not one)
     if one:
-        return Terms(**{k: v[0].copy() for k, v in out.items()})
+        return Terms(*[out[k][0].copy() if k in out else None for k in _TERMS_FIELDS])
     t = Terms(**out)
     t.chain = m.chain(model)
     return t
@@ -584,10 +666,12 @@ def inverse_dynamics(model, qa, qd, qdd, loads=()):
         v = m.values
         return drive_forces(v["M"], v["h"], v["QG"], qd, qdd)
     step = chunk_size(n)
+    # a batch the memo holds the chain of (M or Q_G asked for first) is not built again
+    held = m.chunks if m is not None and m.chunks is not None else None
     out = np.empty((N, n))
-    for a in range(0, N, step):
+    for c, a in enumerate(range(0, N, step)):
         b = min(N, a + step)
-        ck = _Chunk(arr, qa[a:b])
+        ck = held[c] if held is not None else _Chunk(arr, qa[a:b])
         out[a:b] = _inverse_dynamics_chunk(arr, ck, qd[a:b], qdd[a:b])
         if loads:
             out[a:b] -= load_forces(n, ck.chain(), loads, slice(a, b)).sum(axis=1)

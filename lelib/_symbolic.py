@@ -328,18 +328,22 @@ class Totals:
         return self.h.get((i, min(j, l), max(j, l)), sp.Integer(0))
 
 
-def composite_totals(model, qs, atom=None) -> Totals:
+def composite_totals(model, qs, atom=None, parts=("M", "h", "QG")) -> Totals:
     """Totals (M, h, Q_G) as composite traces in the links' own frames, unexpanded.
 
     The traces are frame-independent (every ``E`` has a zero last row, so
     ``tr(Δ_i W Δ_jᵀ) = tr(E_i W' E_jᵀ)`` in any link frame): ``M_ij = tr(E^j_i W̄_j E^j_jᵀ)``
     (i ≤ j), ``h_ijl = tr(E^m_i W̄_m (E^m_j E^m_l)ᵀ)`` (j ≤ l, m = max(i, l)),
-    ``Q_G,i = g̃ᵀ A_0,i E^i_i W̄_i e_4``.  ``atom`` as in :func:`link_terms`.
+    ``Q_G,i = g̃ᵀ A_0,i E^i_i W̄_i e_4``.  ``atom`` as in :func:`link_terms`; only ``parts``
+    (``'M'``, ``'h'``, ``'QG'``) are formed — the others are None (M alone, for the forward
+    dynamics' kernel, needs none of the O(n³) velocity products).
     """
-    key = ("composite", qs)
+    parts = tuple(p for p in ("M", "h", "QG") if p in parts)
+    key = ("composite", qs, parts)
     store = _store(model) if atom is None else {}
-    if key in store:
-        return store[key]
+    for k in (key, ("composite", qs, ("M", "h", "QG"))):
+        if k in store:
+            return store[k]
     at = atom or (lambda M: M)
     n = model.n
     Wb = [None] * n
@@ -365,21 +369,25 @@ def composite_totals(model, qs, atom=None) -> Totals:
         return EW[(m, i)]
 
     EE = {}
-    Mt = sp.zeros(n, n)
-    for i in range(n):
-        for j in range(i, n):
-            Mt[i, j] = Mt[j, i] = trace_abt(ew(j, i), twists(j)[j])
-    h = {}
-    for i in range(n):
-        for j in range(n):
-            for l in range(j, n):
-                m = max(i, l)
-                if (m, j, l) not in EE:
-                    EE[(m, j, l)] = at(twists(m)[j] * twists(m)[l])
-                h[(i, j, l)] = trace_abt(ew(m, i), EE[(m, j, l)])
+    Mt = h = G = None
+    if "M" in parts:
+        Mt = sp.zeros(n, n)
+        for i in range(n):
+            for j in range(i, n):
+                Mt[i, j] = Mt[j, i] = trace_abt(ew(j, i), twists(j)[j])
+    if "h" in parts:
+        h = {}
+        for i in range(n):
+            for j in range(n):
+                for l in range(j, n):
+                    m = max(i, l)
+                    if (m, j, l) not in EE:
+                        EE[(m, j, l)] = at(twists(m)[j] * twists(m)[l])
+                    h[(i, j, l)] = trace_abt(ew(m, i), EE[(m, j, l)])
     g4 = sp.Matrix(list(model.gravity) + [0])
-    G = sp.zeros(n, 1)
-    if any(g4):
+    if "QG" in parts:
+        G = sp.zeros(n, 1)
+    if "QG" in parts and any(g4):
         frames = chain_frames(model, qs, atom)
         for i in range(n):
             G[i] = (g4.T * frames[i] * (ew(i, i)[:, 3]))[0, 0]
@@ -393,7 +401,7 @@ def totals(model, qs, simplify, parts=("M", "h", "QG"), progress=None) -> Totals
     the composite traces as built.  Only ``parts`` (``'M'``, ``'h'``, ``'QG'``) are formed;
     the others are None."""
     if not simplify:
-        return composite_totals(model, qs)
+        return composite_totals(model, qs, parts=parts)
     store = _store(model)
     n = model.n
     done = {p: store.get(("totals", qs, p)) for p in ("M", "h", "QG")}

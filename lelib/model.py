@@ -497,10 +497,15 @@ def _arrays(links, before, after, H, gravity):
     motion = np.stack([before, before @ Ts, before @ Tc, before @ Tq], axis=1)
     # the link's twist in its own frame, F⁻¹ D F (F = the part after the motion; rigid)
     Finv = inverse(after)
+    lt = np.ascontiguousarray((motion @ after[:, None]).reshape(n, 4, 16))
     return _Arrays(before=before, after=after, H=H, axes=axes, revolute=revolute,
-                   gravity=gravity, D=D, motion=motion,
-                   link_terms=np.ascontiguousarray((motion @ after[:, None]).reshape(n, 4, 16)),
-                   twist=np.ascontiguousarray((Finv @ D @ after)[:, :3, :]))
+                   gravity=gravity, D=D, motion=motion, link_terms=lt,
+                   # T0 + s T1 + (1 − c) T2 + q T3 = (c, s, q, 1) · (−T2, T1, T3, T0 + T2)
+                   link_terms_csq1=np.ascontiguousarray(
+                       np.stack([-lt[:, 2], lt[:, 1], lt[:, 3], lt[:, 0] + lt[:, 2]], axis=1)),
+                   twist=np.ascontiguousarray((Finv @ D @ after)[:, :3, :]),
+                   # [H | twist; 0]: A_0,k H_k and the twist's R E rows from one product
+                   H_twist=np.concatenate((H, Finv @ D @ after), axis=2))
 
 
 @dataclass(frozen=True)
@@ -516,5 +521,9 @@ class _Arrays:
     motion: np.ndarray = None
     #: (n, 4, 16): the same times F — ``A_(i-1),i = T0 + sin q T1 + (1 − cos q) T2 + q T3``
     link_terms: np.ndarray = None
+    #: (n, 4, 16): the same terms for ``(cos q, sin q, q, 1)``: one product per configuration
+    link_terms_csq1: np.ndarray = None
     #: (n, 3, 4): joint i's twist in link i's frame, ``F⁻¹ D F`` (its last row is zero)
     twist: np.ndarray = None
+    #: (n, 4, 8): ``[H_k | F⁻¹ D F]`` side by side (one product with A_0,k gives both)
+    H_twist: np.ndarray = None

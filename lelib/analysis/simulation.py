@@ -17,6 +17,7 @@ load terms are the inverse dynamics at zero acceleration, so both are taken from
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -159,9 +160,21 @@ def simulate(model, q0, qd0, t_end, dt, drive=None, loads=None):
     if compiled is None:
         def f(t, q, qd):
             return forward_dynamics(model, q, qd, force(t, q, qd), loads)
-    else:
+    elif loads:
         def f(t, q, qd):
             return compiled.forward_dynamics(q, qd, force(t, q, qd), loads)
+    else:
+        # the states are checked above and the drive by force(): each RK4 stage goes
+        # straight to the generated code
+        zero = np.zeros(q.shape)
+
+        def f(t, q, qd):
+            tau = force(t, q, qd)
+            qdd = compiled.accelerations(q, qd, zero if tau is None else tau)
+            if not math.isfinite(float(qdd.sum())):
+                raise ValueError(f"simulate: the state is not finite any more at t = {t:.6g} s "
+                                 "(the motion diverges); take a smaller dt or check the drive")
+            return qdd
 
     steps = int(np.ceil(t_end / dt - 1e-9))
     t = np.minimum(np.arange(steps + 1) * dt, t_end)

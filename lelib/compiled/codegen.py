@@ -199,13 +199,16 @@ def symbolic_rows(model, kernels, rec, qd, qdd):
     need_tot = bool(parts & {"M", "S", "K", "QG"})
     src = {}
     if need_tot:
-        tot = _symbolic.composite_totals(model, qs, atom=rec)
-        Mt, h, G = tot.M, tot.h, tot.QG
+        # only what the kernels read: the forward dynamics' M needs no velocity products
+        want = ({"M"} & parts) | ({"h"} if parts & {"S", "K"} else set()) | ({"QG"} & parts)
+        tot = _symbolic.composite_totals(model, qs, atom=rec, parts=tuple(want))
         for i in range(n):
-            src[("QG", i)] = G[i]
-            for j in range(n):
-                src[("M", i, j)] = Mt[i, j]
-        for key, e in h.items():
+            if tot.QG is not None:
+                src[("QG", i)] = tot.QG[i]
+            if tot.M is not None:
+                for j in range(n):
+                    src[("M", i, j)] = tot.M[i, j]
+        for key, e in (tot.h or {}).items():
             src[("h",) + key] = e
     if "QD" in parts:
         for i, e in enumerate(_symbolic.inverse_dynamics(model, qs, qd, qdd, atom=rec)):

@@ -4,6 +4,8 @@ C through :mod:`lelib.compiled.native` when a C compiler is available, numpy oth
 from __future__ import annotations
 
 import os
+import shutil
+import tempfile
 import time
 import warnings
 
@@ -130,11 +132,16 @@ def compile_model(model, outputs=TOTALS, *, params="substitute", values=None, ca
     native, native_error = None, None
     if want_c:
         try:
+            tmp = None
             if lib is None:
                 if _native.compiler() is None:
                     raise _native.BuildError("no C compiler (set CC, or install cc/gcc/clang)")
-                lib = _build(csrc, folder if cache else None, stem, key)
-            native = _native.load(lib, kernels, target.n, nparams)
+                lib, tmp = _build(csrc, folder if cache else None, stem, key)
+            try:
+                native = _native.load(lib, kernels, target.n, nparams)
+            finally:
+                if tmp is not None:          # loaded (or failed): the private copy goes
+                    shutil.rmtree(tmp, ignore_errors=True)
         except (_native.BuildError, OSError) as e:
             native_error = str(e)
             if backend == "c":
@@ -155,12 +162,16 @@ def _say_fallback(why):
 
 
 def _build(csrc, folder, stem, key):
-    """Build the C library into the cache (with its manifest), or into a temporary place
-    that is removed once loaded (``folder`` None: no cache)."""
+    """Build the C library into the cache (with its manifest): ``(path, None)``; or, with
+    ``folder`` None (no cache) or an unwritable cache, into a private temporary directory:
+    ``(path, that directory)``, which the caller removes once the library is loaded."""
     if folder is None:
-        import tempfile
         tmp = tempfile.mkdtemp(prefix="lelib-native-")
-        return _native.build(csrc, tmp, stem)
+        try:
+            return _native.build(csrc, tmp, stem), tmp
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
     try:
         lib = _native.build(csrc, folder, stem)
     except OSError as e:                    # an unwritable cache: build privately instead
@@ -168,7 +179,7 @@ def _build(csrc, folder, stem, key):
                       "set LELIB_CACHE_DIR to a writable directory", stacklevel=4)
         return _build(csrc, None, stem, key)
     _native.manifest(folder / f"{stem}.native", key, lib)
-    return lib
+    return lib, None
 
 
 def _safe(name):
@@ -390,9 +401,12 @@ class CompiledModel:
         out = self.accelerations(qa, qda, tau, P)
         return out[0] if one else out
 
-    def accelerations(self, qa, qda, tau, P=()):
+    def accelerations(self, qa, qda, tau, P=None):
         """q̈ for validated arrays (N, n) — the step :meth:`forward_dynamics` and the
-        simulation share."""
+        simulation share (no input checks: every RK4 stage calls it).  ``P``: the
+        parameters' values in :attr:`parameters` order, or None for the defaults."""
+        if P is None:
+            P = self._values(qa.shape[0], {})
         if self._native is not None:
             qdd, piv = self._native.fd(qa, qda, tau, P)
             if (piv[0] > 1e-8) if piv.shape[0] == 1 else bool(piv.min() > 1e-8):
@@ -405,12 +419,15 @@ class CompiledModel:
         r = self._eval("mb", qa, (qda,), P)
         return _numeric.solve_inertia(r["M"], tau - r["bias"], qa)
 
-    def integrate(self, q, qd, tau, steps, P=()):
+    def integrate(self, q, qd, tau, steps, P=None):
         """Fixed-step RK4 over the step sizes ``steps`` at constant drive ``tau``, in C:
         ``(q, q̇, q̈)`` each (T, N, n), or None when the backend is numpy or some M on the
-        way may be singular (the caller then steps in Python, with its exact checks)."""
+        way may be singular (the caller then steps in Python, with its exact checks).
+        ``P`` as in :meth:`accelerations` (None: the defaults)."""
         if self._native is None or "mb" not in self._kernels:
             return None
+        if P is None:
+            P = self._values(q.shape[0], {})
         Q, V, A, piv = self._native.rk4(q, qd, tau, P, steps)
         return None if np.any(piv <= 1e-8) else (Q, V, A)
 

@@ -164,11 +164,17 @@ class NativeKernels:
             sizes = [int(np.prod(self._shapes[p])) for p in KERNELS[k]]
             buf = np.zeros(sum(sizes))
             offs = np.cumsum([0] + sizes)
-            self._blocks[k] = (buf, [(p, int(a), int(b)) for p, a, b in
-                                     zip(KERNELS[k], offs[:-1], offs[1:])],
-                               [_addr(buf[a:]) for a in offs[:-1]])
+            nr = len(RATES.get(k, ()))
+            # the whole argument list of a one-configuration call, as ctypes objects: ctypes
+            # then converts nothing (converting a dozen ints costs more than the kernel)
+            args = ((_c_long(1),) + tuple(_ptr(a) for a in self._in_addr[:1 + nr])
+                    + (_ptr(self._p_addr), _c_long(0)) + tuple(_ptr(_addr(buf[a:])) for a in offs[:-1]))
+            self._blocks[k] = (buf, [(p, int(a), int(b), self._shapes[p]) for p, a, b in
+                                     zip(KERNELS[k], offs[:-1], offs[1:])], args)
         self._fdbuf = np.zeros(3 * n + 1)
-        self._fd_addr = [_addr(self._fdbuf[i * n:]) for i in range(3)] + [_addr(self._fdbuf[3 * n:])]
+        self._fd_args = ((_c_long(1),) + tuple(_ptr(a) for a in self._in_addr)
+                         + (_ptr(self._p_addr), _c_long(0), _ptr(_addr(self._fdbuf)),
+                            _ptr(_addr(self._fdbuf[3 * n:]))))
 
     # -- parameters -------------------------------------------------------------------
     def _params(self, N, P):
@@ -195,7 +201,7 @@ class NativeKernels:
         N = q.shape[0]
         f = self._fn[kern]
         if N == 1 and not any(isinstance(x, np.ndarray) for x in P):
-            buf, parts, addrs = self._blocks[kern]
+            buf, parts, args = self._blocks[kern]
             with self._lock:
                 inb = self._in
                 inb[:1] = q
@@ -203,10 +209,11 @@ class NativeKernels:
                     inb[i:i + 1] = r
                 if P:
                     self._p[:len(P)] = P
-                f(1, *self._in_addr[:1 + len(rates)], self._p_addr, 0, *addrs)
+                f(*args)
                 out = buf.copy()
-            lead = () if one else (1,)
-            return {p: out[a:b].reshape(lead + self._shapes[p]) for p, a, b in parts}
+            if one:
+                return {p: out[a:b].reshape(shape) for p, a, b, shape in parts}
+            return {p: out[a:b].reshape((1,) + shape) for p, a, b, shape in parts}
         res = {p: np.zeros((N,) + self._shapes[p]) for p in KERNELS[kern]}
         qc = np.ascontiguousarray(q, dtype=float)
         rc = [np.ascontiguousarray(r, dtype=float) for r in rates]
@@ -225,8 +232,7 @@ class NativeKernels:
                 inb[:1], inb[1:2], inb[2:3] = q, v, tau
                 if P:
                     self._p[:len(P)] = P
-                self._lib.kernel_fd(1, *self._in_addr, self._p_addr, 0, self._fd_addr[0],
-                                    self._fd_addr[3])
+                self._lib.kernel_fd(*self._fd_args)
                 out = self._fdbuf.copy()
             return out[:n].reshape(1, n), out[3 * n:]
         qdd, piv = np.empty((N, n)), np.empty(N)
