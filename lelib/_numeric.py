@@ -86,27 +86,35 @@ class Chain:
         return Chain(self.links[sl], self.A[sl], self.D3[sl])
 
 
+#: the entries of ω× (3 × 3, row-major) as positions in ω and signs
+_SKEW = np.array([0, 2, 1, 2, 0, 0, 1, 0, 0])
+_SKEW_SIGN = np.array([0.0, -1.0, 1.0, 1.0, 0.0, -1.0, -1.0, 1.0, 0.0])
+
+
 def _chain_jm(arr, q):
     """Joint-major chain of validated q (N, n): links, A_0,k (n, N, 4, 4), Δ's rows (n, N, 3, 4)."""
     N, n = q.shape
+    T = np.empty((n, 4, N))                            # (cos q, sin q, q, 1), contiguous rows
     qt = q.T
-    T = np.stack((np.sin(qt), 1.0 - np.cos(qt), qt), axis=-1)     # (n, N, 3)
+    np.cos(qt, out=T[:, 0])
+    np.sin(qt, out=T[:, 1])
+    T[:, 2] = qt
+    T[:, 3] = 1.0
     # A_(i-1),i = T0 + sin q T1 + (1 − cos q) T2 + q T3: one product per joint
-    links = (T @ arr.link_terms[:, 1:]).reshape(n, N, 4, 4) + arr.link_terms[:, :1].reshape(n, 1, 4, 4)
+    links = (T.transpose(0, 2, 1) @ arr.link_terms_csq1).reshape(n, N, 4, 4)
     acc = links[0]
     A = [acc]
-    for L in list(links)[1:]:                          # the one sequential step: A_0,k (5)
+    for L in links[1:]:                                # the one sequential step: A_0,k (5)
         acc = acc @ L
         A.append(acc)
     A0 = np.stack(A)
-    # Δ_i = A_0,i E_i A_0,i⁻¹: rows [R Ω' Rᵀ | R v' − (R Ω' Rᵀ) p] of R = rotation, p = origin
-    R = A0[:, :, :3, :3]
-    if N <= 32:                                        # few configurations: fewest calls
-        X = R @ arr.twist[:, None]
-    else:                                              # many: one product per joint
-        X = (A0.reshape(n, N * 4, 4)[:, :, :3] @ arr.twist).reshape(n, N, 4, 4)[:, :, :3]
-    Om = X[..., :3] @ np.swapaxes(R, -1, -2)
-    D3 = np.concatenate((Om, X[..., 3:] - Om @ A0[:, :, :3, 3:]), axis=-1)
+    # Δ_i = A_0,i E_i A_0,i⁻¹ = [ω× | R v' + p × ω] with ω = R ω', E_i = [ω'× | v']: the
+    # columns R ω', R v' in one product per joint, the rest elementwise
+    Rw = (A0.reshape(n, N * 4, 4)[:, :, :3] @ arr.twist_wv).reshape(n, N, 4, 2)[:, :, :3]
+    w = Rw[..., 0]
+    D3 = np.empty((n, N, 3, 4))
+    D3[..., :3] = (w[..., _SKEW] * _SKEW_SIGN).reshape(n, N, 3, 3)
+    D3[..., 3] = Rw[..., 1] + np.cross(A0[:, :, :3, 3], w)
     return links, A0, D3
 
 
@@ -241,7 +249,8 @@ def _inertias_jm(arr, A0):
     """Joint-major W_k (n, N, 4, 4): ``A_0,k H_k`` is one product per link."""
     n, N = A0.shape[:2]
     AH = (A0.reshape(n, N * 4, 4) @ arr.H).reshape(n, N, 4, 4)
-    return AH @ np.swapaxes(A0, -1, -2)
+    # a contiguous A_0,kᵀ: the stacked 4 × 4 products are faster than with a transposed view
+    return AH @ np.ascontiguousarray(np.swapaxes(A0, -1, -2))
 
 
 # =======================================================================================

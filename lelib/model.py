@@ -505,7 +505,9 @@ def _arrays(links, before, after, H, gravity):
                        np.stack([-lt[:, 2], lt[:, 1], lt[:, 3], lt[:, 0] + lt[:, 2]], axis=1)),
                    twist=np.ascontiguousarray((Finv @ D @ after)[:, :3, :]),
                    # [H | twist; 0]: A_0,k H_k and the twist's R E rows from one product
-                   H_twist=np.concatenate((H, Finv @ D @ after), axis=2))
+                   H_twist=np.concatenate((H, Finv @ D @ after), axis=2),
+                   twist_wv=np.ascontiguousarray(np.stack(
+                       [(Finv @ D @ after)[:, [2, 0, 1], [1, 2, 0]], (Finv @ D @ after)[:, :3, 3]], axis=-1)))
 
 
 @dataclass(frozen=True)
@@ -527,3 +529,5 @@ class _Arrays:
     twist: np.ndarray = None
     #: (n, 4, 8): ``[H_k | F⁻¹ D F]`` side by side (one product with A_0,k gives both)
     H_twist: np.ndarray = None
+    #: (n, 3, 2): the same twist as the columns (ω', v'): ``F⁻¹ D F = [ω'× | v']``
+    twist_wv: np.ndarray = None
