@@ -237,7 +237,13 @@ def cmd_models(args):
 _TIP_HELP = N_("a URDF model's last link (default: the end of its longest chain)")
 
 
-def build_parser():
+#: the commands of this module; the others come from the plugins (``register(subparsers)``)
+CORE_COMMANDS = ("coefficients", "evaluate", "export", "models")
+
+
+def build_parser(plugins=True):
+    """The parser of every command; ``plugins=False``: the core commands alone (the plugins'
+    modules import nbgrader and Jupyter, seconds of start-up a core command does not need)."""
     p = _Parser(prog="lelib", description=_("Lagrange–Euler analysis of inertial forces (Krakhmalev, 2012)"))
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -277,6 +283,8 @@ def build_parser():
     ml = sub.add_parser("models", help=_("list the built-in models"))
     ml.set_defaults(func=cmd_models)
 
+    if not plugins:
+        return p
     # modules that contribute subcommands: each has register(subparsers) -> None
     from . import reproduce
     from .grading import feedback, grader, solutions, variantplan
@@ -285,9 +293,15 @@ def build_parser():
     return p
 
 
+def _command(argv):
+    """The command word of ``argv`` (its first token that is not an option), or None."""
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
 def main(argv=None):
-    parser = build_parser()
-    args = parser.parse_args(_vectors_joined(sys.argv[1:] if argv is None else list(argv)))
+    argv = _vectors_joined(sys.argv[1:] if argv is None else list(argv))
+    parser = build_parser(plugins=_command(argv) not in CORE_COMMANDS)
+    args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except BrokenPipeError:

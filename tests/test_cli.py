@@ -264,3 +264,17 @@ def test_every_option_has_a_help_text(command):
         assert len(text.strip()) >= 8, f"lelib {command}: {name!r} has no help text"
     for a in wanted:
         assert a.help and len(a.help) >= 8, f"lelib {command}: {a.option_strings or a.dest} has no help"
+
+
+def test_a_core_command_does_not_load_the_grading_plugins():
+    """``lelib coefficients``/``evaluate``/``export``/``models`` start without importing
+    nbgrader and Jupyter (the plugins' modules: seconds of start-up and tens of MB read),
+    and the full command list is still what ``lelib --help`` shows."""
+    code = ("import sys, io, contextlib; from lelib.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    rc = main(['models'])\n"
+            "print(rc, 'nbgrader' in sys.modules, 'lelib.grading.grader' in sys.modules)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.stdout.split() == ["0", "False", "False"], r.stdout + r.stderr
+    assert {"coefficients", "grade", "reproduce", "release-feedback", "solutions",
+            "variants"} <= set(_subcommands())

@@ -169,8 +169,10 @@ class NativeKernels:
             # then converts nothing (converting a dozen ints costs more than the kernel)
             args = ((_c_long(1),) + tuple(_ptr(a) for a in self._in_addr[:1 + nr])
                     + (_ptr(self._p_addr), _c_long(0)) + tuple(_ptr(_addr(buf[a:])) for a in offs[:-1]))
-            self._blocks[k] = (buf, [(p, int(a), int(b), self._shapes[p]) for p, a, b in
-                                     zip(KERNELS[k], offs[:-1], offs[1:])], args)
+            # each part as a view of the block in its own shape: a result is one copy each
+            views = [(p, buf[a:b].reshape(self._shapes[p]), buf[a:b].reshape((1,) + self._shapes[p]))
+                     for p, a, b in zip(KERNELS[k], offs[:-1], offs[1:])]
+            self._blocks[k] = (views, args)
         self._fdbuf = np.zeros(3 * n + 1)
         self._fd_args = ((_c_long(1),) + tuple(_ptr(a) for a in self._in_addr)
                          + (_ptr(self._p_addr), _c_long(0), _ptr(_addr(self._fdbuf)),
@@ -201,7 +203,7 @@ class NativeKernels:
         N = q.shape[0]
         f = self._fn[kern]
         if N == 1 and not any(isinstance(x, np.ndarray) for x in P):
-            buf, parts, args = self._blocks[kern]
+            views, args = self._blocks[kern]
             with self._lock:
                 inb = self._in
                 inb[:1] = q
@@ -210,10 +212,9 @@ class NativeKernels:
                 if P:
                     self._p[:len(P)] = P
                 f(*args)
-                out = buf.copy()
-            if one:
-                return {p: out[a:b].reshape(shape) for p, a, b, shape in parts}
-            return {p: out[a:b].reshape((1,) + shape) for p, a, b, shape in parts}
+                if one:
+                    return {p: v.copy() for p, v, _ in views}
+                return {p: v.copy() for p, _, v in views}
         res = {p: np.zeros((N,) + self._shapes[p]) for p in KERNELS[kern]}
         qc = np.ascontiguousarray(q, dtype=float)
         rc = [np.ascontiguousarray(r, dtype=float) for r in rates]
