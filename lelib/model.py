@@ -496,18 +496,18 @@ def _arrays(links, before, after, H, gravity):
     D[:, :3, 3] = (1 - r[:, 0]) * axes
     motion = np.stack([before, before @ Ts, before @ Tc, before @ Tq], axis=1)
     # the link's twist in its own frame, F⁻¹ D F (F = the part after the motion; rigid)
-    Finv = inverse(after)
-    lt = np.ascontiguousarray((motion @ after[:, None]).reshape(n, 4, 16))
+    tw = inverse(after) @ D @ after
+    lt = (motion @ after[:, None]).reshape(n, 4, 16)
+    # T0 + s T1 + (1 − c) T2 + q T3 = (c, s, q, 1) · (−T2, T1, T3, T0 + T2)
+    csq1 = np.empty((n, 4, 16))
+    csq1[:, 0], csq1[:, 1], csq1[:, 2], csq1[:, 3] = -lt[:, 2], lt[:, 1], lt[:, 3], lt[:, 0] + lt[:, 2]
+    wv = np.empty((n, 3, 2))
+    wv[:, :, 0], wv[:, :, 1] = tw[:, [2, 0, 1], [1, 2, 0]], tw[:, :3, 3]
     return _Arrays(before=before, after=after, H=H, axes=axes, revolute=revolute,
-                   gravity=gravity, D=D, motion=motion, link_terms=lt,
-                   # T0 + s T1 + (1 − c) T2 + q T3 = (c, s, q, 1) · (−T2, T1, T3, T0 + T2)
-                   link_terms_csq1=np.ascontiguousarray(
-                       np.stack([-lt[:, 2], lt[:, 1], lt[:, 3], lt[:, 0] + lt[:, 2]], axis=1)),
-                   twist=np.ascontiguousarray((Finv @ D @ after)[:, :3, :]),
+                   gravity=gravity, D=D, motion=motion, link_terms=lt, link_terms_csq1=csq1,
+                   twist=np.ascontiguousarray(tw[:, :3, :]),
                    # [H | twist; 0]: A_0,k H_k and the twist's R E rows from one product
-                   H_twist=np.concatenate((H, Finv @ D @ after), axis=2),
-                   twist_wv=np.ascontiguousarray(np.stack(
-                       [(Finv @ D @ after)[:, [2, 0, 1], [1, 2, 0]], (Finv @ D @ after)[:, :3, 3]], axis=-1)))
+                   H_twist=np.concatenate((H, tw), axis=2), twist_wv=wv)
 
 
 @dataclass(frozen=True)

@@ -247,6 +247,21 @@ def test_memo_shares_one_chain_between_the_calls_a_user_writes(rng, monkeypatch)
     assert sum(calls) == len(Q)
 
 
+def test_q_d_after_m_reuses_the_chain_the_memo_holds(rng, monkeypatch, rel):
+    """Q_D at a batch whose M (not yet h) the memo holds builds no second chain, and gives
+    the O(n) recursion's numbers on a fresh model."""
+    m = load_model("puma560")
+    Q, qd, qdd = rng.uniform(-np.pi, np.pi, (3, 500, 6))
+    ref = lelib.Q_D(load_model("puma560"), Q, qd, qdd)
+    calls = []
+    real = _numeric._chain_jm
+    monkeypatch.setattr(_numeric, "_chain_jm", lambda arr, q: calls.append(len(q)) or real(arr, q))
+    lelib.M(m, Q)
+    assert sum(calls) == len(Q)
+    rel(lelib.Q_D(m, Q, qd, qdd), ref, rtol=1e-13, atol=1e-13)
+    assert sum(calls) == len(Q)                           # the M memo's chain, not a new one
+
+
 def test_memo_is_bounded_in_entries_and_bytes(rng, monkeypatch):
     m = load_model("puma560")
     for _ in range(3 * _numeric.MEMO_ENTRIES):
