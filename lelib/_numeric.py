@@ -651,13 +651,16 @@ def _inverse_dynamics_chunk(arr, ck, qd, qdd):
     ``Λ_k = Σ_{j≤k} (Δ_j q̈_j + [V_j−1, V_j]) + V_k² − g̃ e_4ᵀ`` and ``V_k = Σ_{j≤k} Δ_j q̇_j``
     (``Ä_0,k = (Λ_k + g̃ e_4ᵀ) A_0,k``; gravity is the base accelerated upwards)."""
     D3 = ck.D3                                             # (n, N, 3, 4)
-    V = np.cumsum(D3 * qd.T[:, :, None, None], axis=0)     # V_k (rows)
-    Vp = np.zeros_like(V)
-    Vp[1:] = V[:-1]                                        # V_k−1
-    br = _rows_of(Vp, V) - _rows_of(V, Vp)                 # [V_k−1, V_k] = [V_k−1, Δ_k] q̇_k
-    Lam = np.cumsum(D3 * qdd.T[:, :, None, None] + br, axis=0) + _rows_of(V, V)
+    V = D3 * qd.T[:, :, None, None]
+    np.cumsum(V, axis=0, out=V)                            # V_k (rows)
+    Lam = D3 * qdd.T[:, :, None, None]
+    # [V_k−1, V_k] = [V_k−1, Δ_k] q̇_k (zero for k = 1)
+    Lam[1:] += _rows_of(V[:-1], V[1:]) - _rows_of(V[1:], V[:-1])
+    np.cumsum(Lam, axis=0, out=Lam)
+    Lam += _rows_of(V, V)
     Lam[..., 3] -= arr.gravity                             # − g̃ e_4ᵀ: only the last column
-    U = np.cumsum((Lam @ ck.W)[::-1], axis=0)[::-1]        # Σ_{k≥i} Λ_k W_k
+    U = Lam @ ck.W
+    np.cumsum(U[::-1], axis=0, out=U[::-1])                # Σ_{k≥i} Λ_k W_k
     return np.einsum("inab,inab->ni", D3, U)
 
 
