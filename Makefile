@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 PORT   ?= 8888
 
-.PHONY: lab instructor-lab test install install-test notebooks reproduce bench solutions messages clean hub hub-stop hub-env
+.PHONY: lab instructor-lab test install install-test notebooks accept-translations reproduce bench solutions messages clean hub hub-stop hub-env
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -55,6 +55,11 @@ bench: install-test
 notebooks: install
 	$(BIN)/python notebooks/build.py
 	$(BIN)/lelib solutions
+
+# After translating a changed English cell: record every (English, Russian) cell pair as up to
+# date in notebooks/translations.lock (tests/test_editions.py fails on English changed alone).
+accept-translations: install
+	$(BIN)/python notebooks/build.py --accept-translations
 
 solutions: install
 	$(BIN)/lelib solutions

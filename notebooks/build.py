@@ -3,6 +3,7 @@
     python notebooks/build.py                    # write every .ipynb from its source
     python notebooks/build.py --check            # exit 1 naming each .ipynb that disagrees
     python notebooks/build.py --from-ipynb P ... # write the source of notebooks edited in JupyterLab
+    python notebooks/build.py --accept-translations  # record the translations as up to date
 
 The sources are Jupytext MyST Markdown (``format_name: myst``), the only place a cell is
 written:
@@ -40,6 +41,14 @@ toolbar) and its own rules: ``manual`` and ``tests`` are graded and need points;
 only.  A locked cell is also not editable and not deletable.  Every cell of an assignment
 carries a marker; course notebooks carry none.
 
+The translation lock ``notebooks/translations.lock`` keeps the two languages in step: for every
+(English cell, its translation) pair of every source, a short hash of each.  After changing an
+English cell, update its translation, then record both with ``make accept-translations``
+(``python notebooks/build.py --accept-translations``).  ``--check`` (and
+``tests/test_editions.py``) fails while an English cell differs from the lock and its
+translation does not (the English changed, the translation was not updated), and while the lock
+is stale in any other way (a translation changed, a pair added or removed: accept it).
+
 Cell ids: an assignment cell's id is its grade_id, a course cell's is ``cell-NN`` (its
 position), so rebuilding an unchanged source changes no byte.
 """
@@ -47,6 +56,8 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import hashlib
+import json
 import os
 import sys
 
@@ -55,6 +66,8 @@ import nbformat
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SOURCES = os.path.join(ROOT, "notebooks")
+LOCK = os.path.join("notebooks", "translations.lock")
+ACCEPT = "make accept-translations"
 FORMAT = "md:myst"
 LEXER = "ipython3"          # the code fences' language, for syntax highlighting only
 
@@ -449,23 +462,145 @@ def with_translations(edited, pair, source_cells):
     return out
 
 
+# ---------------------------------------------------------------------------------------
+# the translation lock: an English cell changed after its translation is caught
+# ---------------------------------------------------------------------------------------
+def cell_hash(text):
+    """A short hash of a cell's text (12 hex digits of its SHA-256)."""
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:12]
+
+
+def _first_words(text, n=8):
+    return " ".join(text.split()[:n])
+
+
+def translation_pairs(root=ROOT):
+    """``{source: [{"en": hash, <lang>: hash, "text": first words}, ...]}``: every English markdown
+    cell of every translated source with its translations, in the source's order."""
+    out = {}
+    for kind in ("course", "assignments"):
+        for dirpath, _dirs, files in sorted(os.walk(os.path.join(root, "notebooks", kind))):
+            for name in sorted(files):
+                if not name.endswith(".md"):
+                    continue
+                path = os.path.join(dirpath, name)
+                if not languages_of(path):
+                    continue
+                source = os.path.relpath(path, root).replace(os.sep, "/")
+                try:
+                    cells = jupytext.read(path, fmt=FORMAT).cells
+                except Exception as e:
+                    raise ValueError(f"{source}: not a readable MyST notebook: {e}") from e
+                entries = []
+                for english, tr in _groups(cells):
+                    if english.cell_type == "markdown" and tr:
+                        entry = {"en": cell_hash(english.source)}
+                        entry.update({lang: cell_hash(tr[lang].source) for lang in TRANSLATED if lang in tr})
+                        entry["text"] = _first_words(english.source)
+                        entries.append(entry)
+                out[source] = entries
+    return dict(sorted(out.items()))
+
+
+def render_lock(lock):
+    """The lock as committed: JSON, sources sorted, one line per cell (a readable diff)."""
+    lines = ["{"]
+    for s, (source, entries) in enumerate(lock.items()):
+        lines.append(f"  {json.dumps(source)}: [")
+        lines += [f"    {json.dumps(e, ensure_ascii=False, sort_keys=True)}" + ("," if i < len(entries) - 1 else "")
+                  for i, e in enumerate(entries)]
+        lines.append("  ]" + ("," if s < len(lock) - 1 else ""))
+    return "\n".join(lines) + "\n}\n"
+
+
+def read_lock(root=ROOT):
+    """The committed lock ({} when there is none)."""
+    path = os.path.join(root, LOCK)
+    if not os.path.exists(path):
+        return {}
+    with open(path, encoding="utf-8") as fh:
+        try:
+            return json.load(fh)
+        except ValueError as e:
+            raise ValueError(f"{LOCK}: not JSON ({e}); rebuild it with '{ACCEPT}'") from None
+
+
+def accept_translations(root=ROOT):
+    """Write the lock for the sources as they are now; returns its path."""
+    path = os.path.join(root, LOCK)
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(render_lock(translation_pairs(root)))
+    return path
+
+
+def translation_drift(root=ROOT):
+    """Messages for every English cell changed since its translation was accepted (its
+    translation unchanged) and for every other way the lock is stale; [] when it is current.
+
+    A current cell and a locked one are the same cell when their English or their translation
+    agree; a cell whose English differs from the lock while its translation does not is drift."""
+    lock, now = read_lock(root), translation_pairs(root)
+    drift, other = [], []
+    for source in sorted(set(lock) | set(now)):
+        if source not in now:
+            other.append(f"{LOCK} lists {source}, which has no translated cells: run '{ACCEPT}'")
+            continue
+        if source not in lock:
+            other.append(f"{source}: its translations are not in {LOCK}: run '{ACCEPT}'")
+            continue
+        left = [dict(e) for e in lock[source]]
+        pending = []
+        for entry in now[source]:
+            same = next((e for e in left if all(e.get(k) == entry.get(k) for k in ("en", *TRANSLATED))), None)
+            if same is not None:
+                left.remove(same)
+            else:
+                pending.append(entry)
+        for entry in pending:
+            for lang in TRANSLATED:
+                old = next((e for e in left if lang in entry and e.get(lang) == entry[lang]), None)
+                if old is not None:
+                    left.remove(old)
+                    drift.append(f"{source}: the English cell \"{entry['text']}\" changed since its {lang} "
+                                 f"translation was accepted, and the translation did not: update the "
+                                 f"{lang} cell after it, then run '{ACCEPT}'")
+                    break
+            else:
+                old = next((e for e in left if e.get("en") == entry["en"]), None)
+                if old is not None:
+                    left.remove(old)
+                    other.append(f"{source}: the translation of \"{entry['text']}\" changed: run '{ACCEPT}'")
+                else:
+                    other.append(f"{source}: the cell \"{entry['text']}\" and its translation are not in "
+                                 f"{LOCK}: run '{ACCEPT}'")
+        for e in left:
+            other.append(f"{source}: {LOCK} lists a cell the source no longer has (\"{e.get('text', '')}\"): "
+                         f"run '{ACCEPT}'")
+    return drift + other
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python notebooks/build.py", description=__doc__.split("\n")[0])
     ap.add_argument("--check", action="store_true", help="only check that every .ipynb agrees with its source")
     ap.add_argument("--from-ipynb", nargs="+", metavar="NOTEBOOK",
                     help="write the text source of these notebooks (an edit made in JupyterLab)")
+    ap.add_argument("--accept-translations", action="store_true",
+                    help=f"record every English cell and its translation as up to date in {LOCK}")
     args = ap.parse_args(argv)
     try:
+        if args.accept_translations:
+            print(os.path.relpath(accept_translations(), ROOT))
+            return 0
         if args.from_ipynb:
             for path in args.from_ipynb:
                 print(write_source(path))
             return 0
         if args.check:
-            bad = stale()
+            bad = stale() + translation_drift()
             for line in bad:
                 print(f"notebooks: {line}", file=sys.stderr)
             if not bad:
-                print("every notebook agrees with its text source")
+                print("every notebook agrees with its text source, every translation with its lock")
             return 1 if bad else 0
         for path in write_all():
             print(path)

@@ -10,6 +10,7 @@ terminology or, in notebook 05, the paper's own description of a coefficient.
 from __future__ import annotations
 
 import importlib.util
+import json
 import re
 import sys
 from pathlib import Path
@@ -244,3 +245,88 @@ def test_the_quotations_give_no_value_away():
     for name in PAPER_EQUATION:
         assert sp.latex(exercises.get(name).reference) not in quotes, name
     assert "m_1 R_1^2" not in quotes and "= m_2\\ddot" not in quotes and "= m_3\\ddot" not in quotes
+
+
+# ---------------------------------------------------------------------------------------
+# the translation lock: an English cell changed after its translation is caught
+# ---------------------------------------------------------------------------------------
+def test_the_translation_lock_is_current():
+    """notebooks/translations.lock records every (English, Russian) cell pair as the sources hold
+    them now, written as --accept-translations writes it (sorted, one line per cell)."""
+    assert build.translation_drift() == []
+    lock = (ROOT / build.LOCK).read_text(encoding="utf-8")
+    assert lock == build.render_lock(build.translation_pairs())
+    data = json.loads(lock)
+    translated = [s for s in SOURCES if s not in KNOWN_GAPS]
+    assert sorted(data) == translated == list(data)
+    first = data["notebooks/course/02-d-matrix.md"][0]
+    import hashlib
+    cells = jupytext.read(ROOT / "notebooks" / "course" / "02-d-matrix.md", fmt="md:myst").cells
+    assert cells[1].metadata == {"lang": "ru"}
+    assert first["en"] == hashlib.sha256(cells[0].source.encode()).hexdigest()[:12]
+    assert first["ru"] == hashlib.sha256(cells[1].source.encode()).hexdigest()[:12]
+    assert first["text"].startswith("# 02 · The D matrix") and set(first) == {"en", "ru", "text"}
+
+
+def _copy_sources(tmp_path):
+    import shutil
+    root = tmp_path / "repo"
+    shutil.copytree(ROOT / "notebooks", root / "notebooks", ignore=shutil.ignore_patterns("__pycache__"))
+    return root, root / "notebooks" / "course" / "02-d-matrix.md"
+
+
+def _edit(path, old, new):
+    text = path.read_text(encoding="utf-8")
+    assert text.count(old) == 1, old
+    path.write_text(text.replace(old, new), encoding="utf-8")
+
+
+def test_an_english_cell_changed_without_its_translation_fails(tmp_path):
+    """One English word changed: the drift names the source, the cell's first words and the
+    command; the Russian changed too: still stale until accepted; accepted: current."""
+    import subprocess
+    root, src = _copy_sources(tmp_path)
+    assert build.translation_drift(str(root)) == []
+    _edit(src, "derivatives as products\n\n**Learning objectives**", "derivatives as matrix products\n\n"
+          "**Learning objectives**")
+    drift = build.translation_drift(str(root))
+    assert drift == ['notebooks/course/02-d-matrix.md: the English cell "# 02 · The D matrix: derivatives '
+                     'as matrix products" changed since its ru translation was accepted, and the translation '
+                     "did not: update the ru cell after it, then run 'make accept-translations'"], drift
+    r = subprocess.run([sys.executable, str(root / "notebooks" / "build.py"), "--check"],
+                       capture_output=True, text=True)
+    assert r.returncode == 1 and "02-d-matrix.md: the English cell" in r.stderr, r.stderr
+    _edit(src, "производные как произведения\n\n**Цели**", "производные как произведения матриц\n\n**Цели**")
+    assert build.translation_drift(str(root)) == [
+        'notebooks/course/02-d-matrix.md: the cell "# 02 · The D matrix: derivatives as matrix products" and '
+        "its translation are not in notebooks/translations.lock: run 'make accept-translations'"]
+    r = subprocess.run([sys.executable, str(root / "notebooks" / "build.py"), "--accept-translations"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.strip() == "notebooks/translations.lock", r
+    assert build.translation_drift(str(root)) == []
+    lock = json.loads((root / build.LOCK).read_text(encoding="utf-8"))
+    assert lock["notebooks/course/02-d-matrix.md"][0]["text"] == "# 02 · The D matrix: derivatives as matrix products"
+
+
+def test_a_stale_lock_is_named(tmp_path):
+    """A retranslated cell, a source missing from the lock and an entry the sources lack."""
+    root, src = _copy_sources(tmp_path)
+    _edit(src, "производные как произведения\n\n**Цели**", "производные — произведения\n\n**Цели**")
+    assert build.translation_drift(str(root)) == [
+        'notebooks/course/02-d-matrix.md: the translation of "# 02 · The D matrix: derivatives as products" '
+        "changed: run 'make accept-translations'"]
+    build.accept_translations(str(root))
+    lock = json.loads((root / build.LOCK).read_text(encoding="utf-8"))
+    del lock["notebooks/course/01-homogeneous-transforms.md"]
+    lock["notebooks/course/02-d-matrix.md"].append({"en": "0" * 12, "ru": "1" * 12, "text": "Gone cell"})
+    lock["notebooks/course/zz-removed.md"] = []
+    (root / build.LOCK).write_text(build.render_lock(lock), encoding="utf-8")
+    assert build.translation_drift(str(root)) == [
+        "notebooks/course/01-homogeneous-transforms.md: its translations are not in notebooks/translations.lock: "
+        "run 'make accept-translations'",
+        'notebooks/course/02-d-matrix.md: notebooks/translations.lock lists a cell the source no longer has '
+        "(\"Gone cell\"): run 'make accept-translations'",
+        "notebooks/translations.lock lists notebooks/course/zz-removed.md, which has no translated cells: "
+        "run 'make accept-translations'"]
+    (root / build.LOCK).unlink()
+    assert len(build.translation_drift(str(root))) == len(build.translation_pairs(str(root)))
