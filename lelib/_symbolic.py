@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import sympy as sp
 from sympy import binomial
 
+from .i18n import gettext as _
 from .kinematics import A, body_twists, chain_frames
 from .transforms import inverse
 
@@ -305,8 +306,8 @@ def link_terms(model, qs, simplify, atom=None, parts=PARTS, progress=None) -> Li
                                   for i in range(k)})
             if progress is not None:
                 count = sum(len(new[p][-1]) for p in todo)
-                progress(f"{model.name}: link {k}/{n} — {count} per-link coefficients "
-                         f"({', '.join(todo)})")
+                progress(_("{model}: link {k}/{n} — {count} per-link coefficients ({parts})").format(
+                    model=model.name, k=k, n=n, count=count, parts=", ".join(todo)))
         for p in todo:
             store[("links", qs, bool(simplify), p)] = done[p] = new[p]
     return LinkTerms(*(done[p] if p in parts else None for p in PARTS))

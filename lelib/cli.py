@@ -16,6 +16,7 @@ listed in ``_PLUGINS`` (``reproduce``, ``grade``, ``solutions`` …).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
@@ -24,7 +25,7 @@ import warnings
 import numpy as np
 
 from .expressions import parse_number
-from .i18n import N_, gettext as _
+from .i18n import N_, gettext as _, language, translation
 from .notation import coefficient_name, pairs, parse_name
 
 __all__ = ["main", "UsageError"]
@@ -37,14 +38,43 @@ class UsageError(Exception):
 
 #: options that take a vector: their values may begin with a minus sign (``--q -0.5,0.2``)
 _VECTOR_OPTIONS = ("--q", "--qd", "--qdd")
-_VECTOR_HINT = "write n numbers after it, e.g. {opt} -0.5,0.2,0.1 or {opt} -0.5 0.2 0.1"
+_VECTOR_HINT = N_("write n numbers after it, e.g. {opt} -0.5,0.2,0.1 or {opt} -0.5 0.2 0.1")
+
+#: argparse's own words that a user of ``lelib`` reads (usage, help, its errors), in lelib's catalog:
+#: argparse looks them up with the ``gettext`` it imported (the process's default domain), which
+#: :func:`_argparse_speaks` points at lelib's catalog while ``lelib`` runs
+ARGPARSE_MESSAGES = (
+    N_("usage: "), N_("positional arguments"), N_("options"), N_("show this help message and exit"),
+    N_("the following arguments are required: %s"), N_("unrecognized arguments: %s"),
+    N_("argument %(argument_name)s: %(message)s"), N_("expected one argument"),
+    N_("expected at most one argument"), N_("expected at least one argument"),
+    N_("invalid choice: %(value)r (choose from %(choices)s)"), N_("invalid %(type)s value: %(value)r"),
+    N_("ambiguous option: %(option)s could match %(matches)s"), N_("not allowed with argument %s"),
+    N_("one of the arguments %s is required"), N_("ignored explicit argument %r"),
+    N_("%(prog)s: error: %(message)s\n"),
+)
+
+
+@contextlib.contextmanager
+def _argparse_speaks(lang):
+    """argparse's words in ``lang`` inside the block (it imported ``gettext`` and ``ngettext``
+    from the stdlib; lelib's catalog holds its messages, :data:`ARGPARSE_MESSAGES`)."""
+    before = argparse._, argparse.ngettext
+    t = translation(lang)
+    argparse._, argparse.ngettext = t.gettext, t.ngettext
+    try:
+        yield
+    finally:
+        argparse._, argparse.ngettext = before
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit code 2 (argparse's own convention)
         for opt in _VECTOR_OPTIONS:
-            if message == f"argument {opt}: expected at least one argument":
-                message += f"; {_VECTOR_HINT.format(opt=opt)}"
+            expected = _("argument %(argument_name)s: %(message)s") % {
+                "argument_name": opt, "message": _("expected at least one argument")}
+            if message == expected:
+                message += f"; {_(_VECTOR_HINT).format(opt=opt)}"
         self.exit(2, _("{prog}: error: {message}").format(prog=self.prog, message=message) + "\n")
 
 
@@ -106,11 +136,12 @@ def _floats(vals, name, n):
             try:
                 out.append(float(part))
             except ValueError:
-                raise UsageError(f"{name}: {part!r} is not a number") from None
+                raise UsageError(_("{name}: {value} is not a number").format(name=name, value=repr(part))) from None
     if len(out) != n:
-        raise UsageError(f"{name}: expected {n} values for this model, got {len(out)}")
+        raise UsageError(_("{name}: expected {n} values for this model, got {count}").format(
+            name=name, n=n, count=len(out)))
     if not np.all(np.isfinite(out)):
-        raise UsageError(f"{name}: values must be finite")
+        raise UsageError(_("{name}: values must be finite").format(name=name))
     return np.array(out)
 
 
@@ -132,10 +163,10 @@ def cmd_coefficients(args):
     pr = ", ".join(f"h={h}:({l},{t})" for h, (l, t) in enumerate(pairs(m.n), 1))
     if pr:
         print("# " + _("K columns: {pairs}").format(pairs=pr))
-    print(f"# zero patterns: {NONZERO} non-zero, {ZERO} zero.  An entry vanishes by section 2 (an index "
-          "above k),\n#   by an identity of every arm (s_kii = 0, k_ki(l,i) = 0 for l < i), by a "
-          "prismatic joint j\n#   (s_kij = 0, k_ki(j,t) = 0) or by this arm's geometry and masses "
-          "(see lelib.patterns)")
+    print("# " + _("zero patterns: {nonzero} non-zero, {zero} zero.  An entry vanishes by section 2 (an "
+                   "index above k),\n#   by an identity of every arm (s_kii = 0, k_ki(l,i) = 0 for l < i), by "
+                   "a prismatic joint j\n#   (s_kij = 0, k_ki(j,t) = 0) or by this arm's geometry and masses "
+                   "(see lelib.patterns)").format(nonzero=NONZERO, zero=ZERO))
     width = max((len(k) for k in coeffs), default=0)
 
     def line(name, value):
@@ -144,7 +175,7 @@ def cmd_coefficients(args):
     def entry(name):
         c = parse_name(name, m.n)
         if c.kind == "m" and c.j < c.i:          # (2) is symmetric: say so rather than print it twice
-            line(name, coefficient_name("m", c.j, c.i, link=c.link, n=m.n) + " (symmetry)")
+            line(name, coefficient_name("m", c.j, c.i, link=c.link, n=m.n) + " " + _("(symmetry)"))
         else:
             line(name, sp.sstr(coeffs[name]))
 
@@ -155,22 +186,22 @@ def cmd_coefficients(args):
             for why, v in p.counts(k).items():
                 counts[why] = counts.get(why, 0) + v
         label = m.links[k - 1].name
-        print(f"#\n# link {k}" + (f" ({label})" if label else ""))
+        print("#\n# " + _("link {k}").format(k=k) + (f" ({label})" if label else ""))
         for row in zp.table(k).splitlines():
             print(f"#   {row}")
-        print(f"#   zeros: {counts['index']} by section 2, {counts['identity']} by identities, "
-              f"{counts['prismatic']} by prismatic joints, {counts['arm']} by this arm")
+        print("#   " + _("zeros: {index} by section 2, {identity} by identities, {prismatic} by prismatic "
+                      "joints, {arm} by this arm").format(**counts))
         for name in per_link:
             if parse_name(name, m.n).link == k:
                 entry(name)
     totals = [k for k in coeffs if k[0] in "msk" and parse_name(k, m.n).link is None]
     if totals:
-        print("#\n# totals: M = Σ_k [m_kij], S = Σ_k [s_kij], K = Σ_k [k_kih]")
+        print("#\n# " + _("totals") + ": M = Σ_k [m_kij], S = Σ_k [s_kij], K = Σ_k [k_kih]")
         for name in totals:
             entry(name)
     gravity = [k for k in coeffs if k.startswith("QG")]
     if gravity:
-        print("#\n# gravity: Q_G")
+        print("#\n# " + _("gravity") + ": Q_G")
         for name in gravity:
             line(name, sp.sstr(coeffs[name]))
     return 0
@@ -230,7 +261,7 @@ def cmd_models(args):
     for name in builtin_models():
         m = load_model(name)
         kinds = "".join("R" if k == "revolute" else "P" for k in m.kinds)
-        print(f"{name:<12} n={m.n} {kinds:<7} {m.description}")
+        print(f"{name:<12} n={m.n} {kinds:<7} {_(m.description) if m.description else ''}")
     return 0
 
 
@@ -256,10 +287,10 @@ def build_parser(plugins=True):
     c.set_defaults(func=cmd_coefficients)
 
     e = sub.add_parser("evaluate", help=_("M, S, K, C, QG, QD, QM, QS, QK at one configuration"),
-                       description="Evaluate the terms of eq. (1) and the kinetostatic split (7) at "
-                                   "one configuration.  Give each vector as n numbers separated by "
-                                   "spaces or commas; a list may begin with a minus sign: "
-                                   "--q -0.5,0.2,0.1 or --q -0.5 0.2 0.1.")
+                       description=_("Evaluate the terms of eq. (1) and the kinetostatic split (7) at one "
+                                     "configuration.  Give each vector as n numbers separated by spaces or "
+                                     "commas; a list may begin with a minus sign: --q -0.5,0.2,0.1 or "
+                                     "--q -0.5 0.2 0.1."))
     e.add_argument("model", help=_("built-in model name, model file or URDF file"))
     e.add_argument("--q", nargs="+", required=True, metavar="Q",
                    help=_("joint values q_1 … q_n (rad for revolute, m for prismatic joints)"))
@@ -299,6 +330,11 @@ def _command(argv):
 
 
 def main(argv=None):
+    with _argparse_speaks(language()):
+        return _main(argv)
+
+
+def _main(argv):
     argv = _vectors_joined(sys.argv[1:] if argv is None else list(argv))
     parser = build_parser(plugins=_command(argv) not in CORE_COMMANDS)
     args = parser.parse_args(argv)

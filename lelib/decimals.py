@@ -27,6 +27,8 @@ from fractions import Fraction
 
 import sympy as sp
 
+from .i18n import gettext as _
+
 __all__ = ["parse_decimal", "exact", "decimal_string"]
 
 # what C's strtod and the URDF readers accept, minus hex, inf and nan
@@ -48,11 +50,12 @@ def parse_decimal(text, where="value"):
     s = str(text).strip()
     if not _DECIMAL.fullmatch(s):
         shown = s if len(s) <= 40 else s[:37] + "..."
-        raise ValueError(f"{where}: {shown!r} is not a number; write a decimal such as 0.25 "
-                         "or 1e-3")
-    mantissa, _, exponent = s.lower().partition("e")
+        raise ValueError(_("{where}: {value} is not a number; write a decimal such as 0.25 or 1e-3").format(
+            where=where, value=repr(shown)))
+    mantissa, _e, exponent = s.lower().partition("e")
     if len(mantissa) > MAX_DIGITS or len(exponent) > 6 or abs(int(exponent or 0)) > MAX_DIGITS:
-        raise ValueError(f"{where}: {s[:40]!r} has more than {MAX_DIGITS} digits")
+        raise ValueError(_("{where}: {value} has more than {digits} digits").format(
+            where=where, value=repr(s[:40]), digits=MAX_DIGITS))
     f = Fraction(s)
     return sp.Rational(f.numerator, f.denominator)
 

@@ -35,6 +35,7 @@ import re
 import sympy as sp
 
 from .decimals import MAX_DIGITS, parse_decimal
+from .i18n import gettext as _
 
 __all__ = ["parse", "parse_number", "ExpressionError", "MAX_LENGTH", "MAX_DEPTH", "MAX_NODES",
            "MAX_EXPONENT"]
@@ -57,7 +58,7 @@ class ExpressionError(ValueError):
 
 def _fail(where, text, why):
     shown = text if len(text) <= 60 else text[:57] + "..."
-    raise ExpressionError(f"{where}: {shown!r} {why}")
+    raise ExpressionError(f"{where}: {shown!r} {why}")     # why: a translated predicate
 
 
 def parse(text, symbols, *, where="expression", declare=None):
@@ -76,30 +77,34 @@ def parse(text, symbols, *, where="expression", declare=None):
         using them); without it such a name is an error naming it.
     """
     if isinstance(text, bool):
-        raise ExpressionError(f"{where}: expected a number or an expression, got {text!r}")
+        raise ExpressionError(_("{where}: expected a number or an expression, got {value}").format(
+            where=where, value=repr(text)))
     if isinstance(text, int):
         return sp.Integer(text)
     if isinstance(text, float):
         return parse_number(repr(text), where=where)
     if not isinstance(text, str):
-        raise ExpressionError(f"{where}: expected a number or an expression, got {type(text).__name__}")
+        raise ExpressionError(_("{where}: expected a number or an expression, got {value}").format(
+            where=where, value=type(text).__name__))
     s = text.strip()
     if not s:
-        raise ExpressionError(f"{where}: empty expression")
+        raise ExpressionError(_("{where}: empty expression").format(where=where))
     if len(s) > MAX_LENGTH:
-        raise ExpressionError(f"{where}: expression of {len(s)} characters; at most {MAX_LENGTH}")
-    allowed = ", ".join(sorted(symbols)) or "(none)"
-    not_allowed = (f"is not allowed here: only numbers, the symbols {allowed}, + - * / **, "
-                   "parentheses, sin cos tan sqrt exp, pi and Rational(p, q)")
+        raise ExpressionError(_("{where}: expression of {count} characters; at most {most}").format(
+            where=where, count=len(s), most=MAX_LENGTH))
+    allowed = ", ".join(sorted(symbols)) or _("(none)")
+    not_allowed = _("is not allowed here: only numbers, the symbols {allowed}, + - * / **, parentheses, "
+                    "sin cos tan sqrt exp, pi and Rational(p, q)").format(allowed=allowed)
     try:
         tree = ast.parse(s, mode="eval")
     except SyntaxError:
-        _fail(where, s, "is not an expression (check its parentheses and operators)")
+        _fail(where, s, _("is not an expression (check its parentheses and operators)"))
     except (ValueError, RecursionError, MemoryError):
-        _fail(where, s, "is too deeply nested")
+        _fail(where, s, _("is too deeply nested"))
     nodes = sum(1 for _ in ast.walk(tree))
     if nodes > MAX_NODES:
-        raise ExpressionError(f"{where}: expression of {nodes} parts; at most {MAX_NODES}")
+        raise ExpressionError(_("{where}: expression of {count} parts; at most {most}").format(
+            where=where, count=nodes, most=MAX_NODES))
     return _Builder(symbols, where, s, not_allowed, declare).build(tree.body, 0)
 
 
@@ -124,12 +129,12 @@ class _Builder:
         # a number (or a number inside a product) must stay of a readable size
         for a in (e.atoms(sp.Rational) if isinstance(e, sp.Basic) else ()):
             if max(abs(int(a.p)), int(a.q)).bit_length() > MAX_DIGITS * 3.33:
-                self.fail(f"makes a number of more than {MAX_DIGITS} digits")
+                self.fail(_("makes a number of more than {digits} digits").format(digits=MAX_DIGITS))
         return e
 
     def build(self, node, depth):
         if depth > MAX_DEPTH:
-            self.fail(f"is nested more than {MAX_DEPTH} levels deep")
+            self.fail(_("is nested more than {depth} levels deep").format(depth=MAX_DEPTH))
         d = depth + 1
         if isinstance(node, ast.Constant):
             v = node.value
@@ -137,7 +142,7 @@ class _Builder:
                 self.fail()
             if isinstance(v, int):
                 if v.bit_length() > MAX_DIGITS * 3.33:
-                    self.fail(f"has a number of more than {MAX_DIGITS} digits")
+                    self.fail(_("has a number of more than {digits} digits").format(digits=MAX_DIGITS))
                 return sp.Integer(v)
             segment = ast.get_source_segment(self.text, node) or repr(v)
             return parse_number(segment, where=self.where)
@@ -149,9 +154,9 @@ class _Builder:
             if _NAME.match(node.id) and node.id not in _FUNCTIONS and node.id != "Rational":
                 if self.declare is not None:
                     return self.declare(node.id)
-                allowed = ", ".join(sorted(self.symbols)) or "none"
-                self.fail(f"uses the name {node.id!r}, which is not a symbol of this file "
-                          f"(its symbols: {allowed}; declare it under 'parameters')")
+                allowed = ", ".join(sorted(self.symbols)) or _("none")
+                self.fail(_("uses the name {name}, which is not a symbol of this file (its symbols: {allowed}; "
+                            "declare it under 'parameters')").format(name=repr(node.id), allowed=allowed))
             self.fail()
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.UAdd, ast.USub)):
             v = self.build(node.operand, d)
@@ -161,18 +166,18 @@ class _Builder:
                 base = self.build(node.left, d)
                 exp = self.build(node.right, d)
                 if not (isinstance(exp, sp.Expr) and exp.is_number and exp.is_real):
-                    self.fail("has an exponent that is not a number; write powers such as x**2")
+                    self.fail(_("has an exponent that is not a number; write powers such as x**2"))
                 if abs(exp) > MAX_EXPONENT:
-                    self.fail(f"has an exponent larger than {MAX_EXPONENT}")
+                    self.fail(_("has an exponent larger than {most}").format(most=MAX_EXPONENT))
                 if base.is_number and base == 0 and exp.is_negative:
-                    self.fail("divides by zero")
+                    self.fail(_("divides by zero"))
                 return self.check_size(base ** exp)
             op = _OPS.get(type(node.op))
             if op is None:
                 self.fail()
             a, b = self.build(node.left, d), self.build(node.right, d)
             if isinstance(node.op, ast.Div) and b.is_number and b == 0:
-                self.fail("divides by zero")
+                self.fail(_("divides by zero"))
             return self.check_size(op(a, b))
         if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and not node.keywords:
             name = node.func.id
@@ -181,6 +186,6 @@ class _Builder:
             if name == "Rational" and len(node.args) == 2:
                 p, q = (self.build(x, d) for x in node.args)
                 if not (isinstance(p, sp.Integer) and isinstance(q, sp.Integer)) or q == 0:
-                    self.fail("has Rational(p, q) whose p, q are not integers with q ≠ 0")
+                    self.fail(_("has Rational(p, q) whose p, q are not integers with q ≠ 0"))
                 return sp.Rational(p, q)
         self.fail()

@@ -28,6 +28,7 @@ import numpy as np
 import sympy as sp
 
 from .bodies import Body, massless, validate_pseudo_inertia_values
+from .i18n import gettext as _
 from .transforms import generator, inverse, joint_motion, rotx, rotz, trans, unit_axis
 
 __all__ = ["Joint", "Link", "Model", "joint_symbols"]
@@ -298,22 +299,24 @@ class Model:
             name = k.name if isinstance(k, sp.Symbol) else str(k)
             if name in {x.name for x in self.q}:
                 # the links hold no joint variable: substituting one would change nothing
-                raise ValueError(f"set: {name} is a joint variable, not a parameter; give joint "
-                                 f"values as q (e.g. lelib.M(model, q))")
+                raise ValueError(_("set: {name} is a joint variable, not a parameter; give joint values as q "
+                                   "(e.g. lelib.M(model, q))").format(name=name))
             # a Symbol is matched by name: sp.Symbol('m3') is the model's m3 whatever its assumptions
             s = next((p for p in self.free_symbols if p.name == name), None)
             if s is None:
-                raise ValueError(f"set: {k!r} is not a parameter of model {self.name!r}; "
-                                 f"its parameters are {[p.name for p in self.parameters]}")
+                raise ValueError(_("set: {name} is not a parameter of model {model}; its parameters are "
+                                   "{names}").format(name=repr(k), model=repr(self.name),
+                                                     names=[p.name for p in self.parameters]))
             if isinstance(v, str):
                 # text is parsed as data (never evaluated): "2.5", "l2/2", "sqrt(2)*l3"
                 from .expressions import parse
                 v = parse(v, {p.name: p for p in self.free_symbols}, where=f"set: {s.name}")
             elif isinstance(v, (bool, np.bool_)):
-                raise TypeError(f"set: {s.name} must be a number or an expression, got {v!r}")
+                raise TypeError(_("set: {name} must be a number or an expression, got {value}").format(
+                    name=s.name, value=repr(v)))
             v = sp.sympify(v)
             if v.is_number and (not v.is_finite or not v.is_real):
-                raise ValueError(f"set: {s.name} must be a finite real number, got {v}")
+                raise ValueError(_("set: {name} must be a finite real number, got {value}").format(name=s.name, value=v))
             mapping[s] = v
         links = []
         for L in self.links:
@@ -342,12 +345,12 @@ class Model:
         free = {s.name for s in self.free_symbols}
         for k, v in given.items():
             if k not in free:
-                raise ValueError(f"numeric: {k!r} is not a free parameter of model {self.name!r}; "
-                                 f"its free parameters are {sorted(free)}"
-                                 + ("" if free else " (the model is already numeric: start from the "
-                                    "symbolic model, e.g. load_model(name).numeric(...))"))
+                raise ValueError(_("numeric: {name} is not a free parameter of model {model}; its free parameters "
+                                   "are {names}").format(name=repr(k), model=repr(self.name), names=sorted(free))
+                                 + ("" if free else " " + _("(the model is already numeric: start from the symbolic "
+                                                            "model, e.g. load_model(name).numeric(...))")))
             if not _is_number(v):
-                raise ValueError(f"numeric: {k} must be a number, got {v!r}")
+                raise ValueError(_("numeric: {name} must be a number, got {value}").format(name=k, value=repr(v)))
         vals = {s.name: v for s, v in self.defaults.items() if s.name in free}
         vals.update(given)
         if vals and free <= set(vals) and all(isinstance(v, (float, np.floating))
@@ -364,8 +367,8 @@ class Model:
                 return m
         m = self.subs(vals) if vals else self
         if m.free_symbols:
-            raise ValueError(f"model {self.name!r}: no value for {sorted(s.name for s in m.free_symbols)}; "
-                             "pass them, e.g. model.numeric(m1=1.0)")
+            raise ValueError(_("model {model}: no value for {names}; pass them, e.g. model.numeric(m1=1.0)").format(
+                model=repr(self.name), names=sorted(s.name for s in m.free_symbols)))
         return m
 
     # -- numeric copies for float values (a slider's refresh) ---------------------------

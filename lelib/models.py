@@ -36,6 +36,7 @@ import sympy as sp
 
 from . import paper as _paper
 from .bodies import Body, box, point_mass, slender_rod, solid_cylinder, thin_tube
+from .i18n import N_, gettext as _
 from .model import Link, Model
 from .transforms import trans
 
@@ -59,7 +60,7 @@ def paper_3dof() -> Model:
                       name="wrist"),
     ]
     return Model(links, gravity=(0, 0, -g), name="paper-3dof", defaults=PAPER_3DOF_DEFAULTS,
-                 description="Krakhmalev (2012), section 4: R–P–R arm with a point load")
+                 description=N_("Krakhmalev (2012), section 4: R–P–R arm with a point load"))
 
 
 def planar_2r() -> Model:
@@ -73,7 +74,7 @@ def planar_2r() -> Model:
              Link.dh(a=l2, body=slender_rod(m2, l2, axis="x", origin="end"), name="forearm")]
     return Model(links, gravity=(0, -g, 0), name="planar-2r",
                  defaults={"m1": 1.0, "m2": 1.0, "l1": 1.0, "l2": 1.0, "g": 9.81},
-                 description="two slender rods, vertical plane")
+                 description=N_("two slender rods, vertical plane"))
 
 
 def scara() -> Model:
@@ -88,7 +89,7 @@ def scara() -> Model:
                 name="quill"),
         Link.dh(d=0.05, body=solid_cylinder(0.5, 0.04, 0.05, axis="z"), name="tool flange"),
     ]
-    return Model(links, gravity=(0, 0, -9.81), name="scara", description="SCARA, R R P R")
+    return Model(links, gravity=(0, 0, -9.81), name="scara", description=N_("SCARA, R R P R"))
 
 
 def puma560() -> Model:
@@ -119,7 +120,7 @@ def puma560() -> Model:
                                  label=f"puma link {i + 1}", check=False)
         links.append(Link.dh(a=R(a), alpha=alpha, d=R(d), body=body, name=f"link {i + 1}"))
     return Model(links, gravity=(0, 0, R("-9.81")), name="puma560",
-                 description="PUMA 560, Corke/Armstrong parameters, standard DH")
+                 description=N_("PUMA 560, Corke/Armstrong parameters, standard DH"))
 
 
 #: built-in arms that are URDF files shipped with lelib (``lelib/data``): name -> file
@@ -157,21 +158,21 @@ def load_model(spec, *, numeric=False, tip=None, **values) -> Model:
     urdf = is_urdf_text(spec) or (isinstance(spec, (str, os.PathLike))
                                   and str(spec).lower().endswith((".urdf", ".xacro")))
     if tip is not None and not urdf:
-        raise ValueError(f"tip: only a URDF model has a tip; {str(spec)!r} is not a URDF file")
+        raise ValueError(_("tip: only a URDF model has a tip; {model} is not a URDF file").format(model=repr(str(spec))))
     if urdf:
         m = read_urdf(spec, tip=tip)
     elif isinstance(spec, Model):
         m = spec
     elif not isinstance(spec, (str, os.PathLike)):
-        raise TypeError(f"model: expected a built-in name or a file path, got {type(spec).__name__}")
+        raise TypeError(_("model: expected a built-in name or a file path, got {type}").format(type=type(spec).__name__))
     elif str(spec) in _BUILTIN:
         m = _BUILTIN[str(spec)]()
     elif os.path.exists(spec):
         from .modelfile import read_model_file
         m = read_model_file(spec)
     else:
-        raise ValueError(f"model: {str(spec)!r} is neither a built-in model "
-                         f"({', '.join(builtin_models())}) nor an existing file")
+        raise ValueError(_("model: {model} is neither a built-in model ({names}) nor an existing file").format(
+            model=repr(str(spec)), names=", ".join(builtin_models())))
     if numeric or values:
         m = m.numeric(values) if numeric else m.subs(values)
     return m

@@ -48,6 +48,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import paper, ur5
+from .i18n import gettext as _
 
 __all__ = ["Study", "STUDIES", "PAPER", "UR5", "DEFAULTS", "study_for", "reproduce", "load_params",
            "register"]
@@ -600,17 +601,17 @@ def _cmd(args):
 
 def register(subparsers):
     """Add ``lelib reproduce`` to the command line (called by :mod:`lelib.cli`)."""
-    p = subparsers.add_parser("reproduce", help="the paper's section 4 (Figs. 4–15) or a real arm's "
-                                                "analysis: figures and a report, headless",
-                              description="Compute section 4 of the paper for paper-3dof with documented "
-                                          "default parameters (fig04…fig15), or the same analysis for "
-                                          "the UR5 (--model ur5); write the figures (PNG, SVG), "
-                                          "report.md and report.json.")
+    p = subparsers.add_parser("reproduce", help=_("the paper's section 4 (Figs. 4–15) or a real arm's "
+                                                  "analysis: figures and a report, headless"),
+                              description=_("Compute section 4 of the paper for paper-3dof with documented "
+                                            "default parameters (fig04…fig15), or the same analysis for "
+                                            "the UR5 (--model ur5); write the figures (PNG, SVG), "
+                                            "report.md and report.json."))
     p.add_argument("--model", default="paper-3dof", metavar="STUDY",
-                   help=f"what to analyse: {', '.join(STUDIES)}, or a model file of one of them "
-                        "(e.g. examples/models/ur5.urdf); default paper-3dof")
-    p.add_argument("--out", default="lelib-reproduce", metavar="DIR", help="output directory")
+                   help=_("what to analyse: {studies}, or a model file of one of them (e.g. "
+                          "examples/models/ur5.urdf); default paper-3dof").format(studies=", ".join(STUDIES)))
+    p.add_argument("--out", default="lelib-reproduce", metavar="DIR", help=_("output directory"))
     p.add_argument("--params", default=None, metavar="FILE",
-                   help="JSON/YAML overrides of the study's defaults (lelib.reproduce.STUDIES[...].defaults)")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+                   help=_("JSON/YAML overrides of the study's defaults (lelib.reproduce.STUDIES[...].defaults)"))
+    p.add_argument("--quiet", action="store_true", help=_("no progress lines on stderr"))
     p.set_defaults(func=_cmd)

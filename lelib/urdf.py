@@ -91,6 +91,7 @@ import sympy as sp
 
 from .bodies import Body, pseudo_inertia, validate_pseudo_inertia
 from .decimals import decimal_string, exact, parse_decimal
+from .i18n import gettext as _
 from .model import Link, Model
 from .transforms import rotx, roty, rotz, trans
 
@@ -163,17 +164,17 @@ def read_urdf(source, *, tip=None, gravity=(0, 0, -9.81), branches="lock", check
     chain = [j for j in path if j.type != "fixed"]
     for j in chain:
         if j.type not in _MOVABLE:
-            raise URDFError(f"{where}: joint {j.name!r} on the chain to {tip!r} is {j.type!r} "
-                            "(more than one degree of freedom); lelib chains have revolute, "
-                            "continuous and prismatic joints — choose a tip before it")
+            raise URDFError(_("{where}: joint {joint} on the chain to {tip} is {type} (more than one degree of "
+                              "freedom); lelib chains have revolute, continuous and prismatic joints — choose a "
+                              "tip before it").format(where=where, joint=repr(j.name), tip=repr(tip), type=repr(j.type)))
         if j.mimic:
-            raise URDFError(f"{where}: joint {j.name!r} on the chain to {tip!r} is a <mimic> "
-                            "joint (its q follows another joint's); lelib's q_i are independent "
-                            "— choose a tip before it")
+            raise URDFError(_("{where}: joint {joint} on the chain to {tip} is a <mimic> joint (its q follows "
+                              "another joint's); lelib's q_i are independent — choose a tip before it").format(
+                where=where, joint=repr(j.name), tip=repr(tip)))
     if not chain:
-        raise URDFError(f"{where}: the path from {root!r} to tip {tip!r} has no movable joint "
-                        "(only fixed ones); choose a tip below a revolute, continuous or "
-                        "prismatic joint")
+        raise URDFError(_("{where}: the path from {root} to tip {tip} has no movable joint (only fixed ones); "
+                          "choose a tip below a revolute, continuous or prismatic joint").format(
+            where=where, root=repr(root), tip=repr(tip)))
     on_chain = {j.name for j in chain}
     off_chain = []
 
@@ -207,11 +208,11 @@ def read_urdf(source, *, tip=None, gravity=(0, 0, -9.81), branches="lock", check
         kind = "prismatic" if j.type == "prismatic" else "revolute"
         model_links.append(Link.explicit(kind, j.axis, before=before, body=body, name=j.child))
     if off_chain:
-        fate = ("locked at q = 0 and the bodies beyond them merged into the link they hang "
-                "from (branches='drop' leaves them out)" if branches == "lock"
-                else "left out with the bodies beyond them (branches='drop')")
-        warnings.warn(f"{where}: joint(s) {', '.join(sorted(off_chain))} are not on the chain "
-                      f"{root} → {tip}: {fate}", stacklevel=2)
+        fate = (_("locked at q = 0 and the bodies beyond them merged into the link they hang from "
+                  "(branches='drop' leaves them out)") if branches == "lock"
+                else _("left out with the bodies beyond them (branches='drop')"))
+        warnings.warn(_("{where}: joint(s) {joints} are not on the chain {root} → {tip}: {fate}").format(
+            where=where, joints=", ".join(sorted(off_chain)), root=root, tip=tip, fate=fate), stacklevel=2)
     robot_name = robot.get("name") or os.path.splitext(os.path.basename(where))[0]
     desc = (f"URDF robot {robot_name!r}, chain {root} → {tip}; joints "
             + ", ".join(j.name for j in chain))
@@ -224,36 +225,37 @@ def _source_text(source):
     if is_urdf_text(source):
         return source, "<urdf string>"
     if not isinstance(source, (str, os.PathLike)):
-        raise TypeError(f"urdf: expected a file path or URDF text, got {type(source).__name__}")
+        raise TypeError(_("urdf: expected a file path or URDF text, got {type}").format(type=type(source).__name__))
     path = os.fspath(source)
     if not os.path.exists(path):
-        raise FileNotFoundError(f"URDF file {path!r} does not exist")
+        raise FileNotFoundError(_("URDF file {path} does not exist").format(path=repr(path)))
     if path.endswith(".xacro"):
-        raise URDFError(f"{path}: is a xacro file; expand it first (xacro {os.path.basename(path)}"
-                        " > robot.urdf)")
+        raise URDFError(_("{path}: is a xacro file; expand it first (xacro {name} > robot.urdf)").format(
+            path=path, name=os.path.basename(path)))
     try:
         with open(path, encoding="utf-8") as fh:
             return fh.read(), path
     except (OSError, UnicodeDecodeError) as e:
-        raise URDFError(f"{path}: cannot read the URDF file ({e})") from None
+        raise URDFError(_("{path}: cannot read the URDF file ({error})").format(path=path, error=e)) from None
 
 
 def _parse_xml(text, where):
     try:
         robot = ET.fromstring(text)
     except ET.ParseError as e:
-        raise URDFError(f"{where}: not well-formed XML ({e})") from None
+        raise URDFError(_("{where}: not well-formed XML ({error})").format(where=where, error=e)) from None
     if robot.tag != "robot":
-        raise URDFError(f"{where}: the root element is <{robot.tag}>; a URDF file is one "
-                        "<robot> element")
+        raise URDFError(_("{where}: the root element is <{tag}>; a URDF file is one <robot> element").format(
+            where=where, tag=robot.tag))
     for el in robot.iter():
         if isinstance(el.tag, str) and el.tag.startswith(_XACRO_NS):
-            raise URDFError(f"{where}: contains xacro element <xacro:{el.tag.split('}')[1]}>; "
-                            "expand it first (xacro robot.urdf.xacro > robot.urdf)")
+            raise URDFError(_("{where}: contains xacro element <xacro:{tag}>; expand it first (xacro "
+                              "robot.urdf.xacro > robot.urdf)").format(where=where, tag=el.tag.split("}")[1]))
         for k, v in el.attrib.items():
             if "${" in v or "$(" in v:
-                raise URDFError(f"{where}: <{el.tag}> attribute {k}={v!r} is a xacro expression; "
-                                "expand it first (xacro robot.urdf.xacro > robot.urdf)")
+                raise URDFError(_("{where}: <{tag}> attribute {attribute} is a xacro expression; expand it "
+                                  "first (xacro robot.urdf.xacro > robot.urdf)").format(
+                    where=where, tag=el.tag, attribute=f"{k}={v!r}"))
     return robot
 
 
@@ -275,7 +277,7 @@ def _elements(robot, where):
             raise URDFError(f"{where}: two joints are named {n!r}; joint names must be unique")
         joints[n] = _joint(el, n, where)
     if not links:
-        raise URDFError(f"{where}: the robot has no <link>")
+        raise URDFError(_("{where}: the robot has no <link>").format(where=where))
     return links, joints
 
 
@@ -420,8 +422,8 @@ def _cycle(j, parent_joint):
 def _choose_tip(tip, links, joints, parent_joint, root, where):
     if tip is not None:
         if tip not in links:
-            raise URDFError(f"{where}: tip {tip!r} is not a link of the robot; its links are "
-                            f"{', '.join(links)}")
+            raise URDFError(_("{where}: tip {tip} is not a link of the robot; its links are {links}").format(
+                where=where, tip=repr(tip), links=", ".join(links)))
         return tip
     # per link: (number of movable joints from the root, the last of them)
     depth = {}
@@ -441,8 +443,8 @@ def _choose_tip(tip, links, joints, parent_joint, root, where):
         walk(ln)
     best = max(n for n, _ in depth.values())
     if best == 0:
-        raise URDFError(f"{where}: the robot has no revolute, continuous or prismatic joint; "
-                        "there is no chain to analyse")
+        raise URDFError(_("{where}: the robot has no revolute, continuous or prismatic joint; there is no "
+                          "chain to analyse").format(where=where))
     ends = {}
     for ln, (n, last) in depth.items():
         if n == best:

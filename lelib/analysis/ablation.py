@@ -32,6 +32,7 @@ import numpy as np
 
 from .._numeric import chain, load_forces
 from .._validate import as_q, as_rate, check_loads
+from ..i18n import N_
 from ..dynamics import dynamics_terms, kinetostatics
 from ..paper import ABLATIONS
 from ..notation import Coefficient, pairs, parse_name, parse_sum
@@ -41,8 +42,9 @@ __all__ = ["EFFECTS", "EFFECT_NAMES", "coefficient_history", "drive_forces", "pi
            "link_shares"]
 
 EFFECTS = ("QM", "QS", "QK", "QG", "QF")
-EFFECT_NAMES = {"QM": "tangential (M q̈)", "QS": "centrifugal (S q̇²)",
-                "QK": "Coriolis (2K q̇_l q̇_t)", "QG": "gravity", "QF": "external loads"}
+#: what a legend calls each effect (translated where they are shown: ``gettext(EFFECT_NAMES[c])``)
+EFFECT_NAMES = {"QM": N_("tangential (M q̈)"), "QS": N_("centrifugal (S q̇²)"),
+                "QK": N_("Coriolis (2K q̇_l q̇_t)"), "QG": N_("gravity"), "QF": N_("external loads")}
 _CLASS = {"m": "QM", "M": "QM", "QM": "QM", "tangential": "QM",
           "s": "QS", "S": "QS", "QS": "QS", "centrifugal": "QS",
           "k": "QK", "K": "QK", "QK": "QK", "coriolis": "QK", "Coriolis": "QK",

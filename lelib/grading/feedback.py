@@ -23,6 +23,7 @@ import os
 import sys
 from dataclasses import dataclass, field
 
+from ..i18n import gettext as _
 from .coursedir import check_exchange, disk_full_message, find_course_dir, load_course_config
 from .export import status_of
 
@@ -137,13 +138,13 @@ def release_feedback(assignment, course_dir=None, *, students=None, allow_ungrad
 
 def register(subparsers):
     """Add ``lelib release-feedback`` to the ``lelib`` command line."""
-    p = subparsers.add_parser("release-feedback", help="generate and release nbgrader feedback, once the "
-                                                      "manual grading is done")
-    p.add_argument("assignment", help="assignment id, e.g. ps3-coefficients")
-    p.add_argument("--course-dir", default=None, help="nbgrader course directory (default: found as for lelib grade)")
-    p.add_argument("--student", action="append", default=None, help="only this student (repeatable)")
+    p = subparsers.add_parser("release-feedback", help=_("generate and release nbgrader feedback, once the "
+                                                        "manual grading is done"))
+    p.add_argument("assignment", help=_("assignment id, e.g. ps3-coefficients"))
+    p.add_argument("--course-dir", default=None, help=_("nbgrader course directory (default: found as for lelib grade)"))
+    p.add_argument("--student", action="append", default=None, help=_("only this student (repeatable)"))
     p.add_argument("--allow-ungraded", action="store_true",
-                   help="release even while a manually graded part is open (it shows 0 points)")
+                   help=_("release even while a manually graded part is open (it shows 0 points)"))
     p.set_defaults(func=_cmd)
 
 

@@ -63,6 +63,7 @@ import time
 from dataclasses import dataclass, field
 
 from ..teach.variants.released import TABLE_NAME
+from ..i18n import gettext as _
 from .coursedir import check_disk, find_course_dir, load_config_files
 from .failures import keep_log
 
@@ -722,20 +723,20 @@ def _summary(out, report):
 # =======================================================================================
 def register(subparsers):
     """Add ``lelib grade`` to the ``lelib`` command line."""
-    p = subparsers.add_parser("grade", help="autograde an nbgrader assignment in parallel, then "
-                                            "feedback and CSV export")
-    p.add_argument("assignment", help="assignment id, e.g. ps3-coefficients")
-    p.add_argument("--course-dir", default=None, help="nbgrader course directory (default: the current "
-                   "directory if it is one, else CourseDirectory.root of ~/.jupyter, else ./assignments)")
-    p.add_argument("--workers", type=int, default=None, help="parallel workers (default: CPUs)")
-    p.add_argument("--timeout", type=float, default=600.0, help="seconds per submission (default 600)")
-    p.add_argument("--student", action="append", default=None, help="only this student (repeatable)")
-    p.add_argument("--force", action="store_true", help="regrade submissions already autograded")
-    p.add_argument("--no-feedback", action="store_true", help="skip generate_feedback")
-    p.add_argument("--no-export", action="store_true", help="skip the CSV export")
+    p = subparsers.add_parser("grade", help=_("autograde an nbgrader assignment in parallel, then "
+                                              "feedback and CSV export"))
+    p.add_argument("assignment", help=_("assignment id, e.g. ps3-coefficients"))
+    p.add_argument("--course-dir", default=None, help=_("nbgrader course directory (default: the current "
+                     "directory if it is one, else CourseDirectory.root of ~/.jupyter, else ./assignments)"))
+    p.add_argument("--workers", type=int, default=None, help=_("parallel workers (default: CPUs)"))
+    p.add_argument("--timeout", type=float, default=600.0, help=_("seconds per submission (default 600)"))
+    p.add_argument("--student", action="append", default=None, help=_("only this student (repeatable)"))
+    p.add_argument("--force", action="store_true", help=_("regrade submissions already autograded"))
+    p.add_argument("--no-feedback", action="store_true", help=_("skip generate_feedback"))
+    p.add_argument("--no-export", action="store_true", help=_("skip the CSV export"))
     p.add_argument("--no-sandbox", action="store_true",
-                   help="run the submissions' kernels WITHOUT a sandbox (they get your rights: they can "
-                        "read the hidden tests and change the gradebook); only for trusted submissions")
+                   help=_("run the submissions' kernels WITHOUT a sandbox (they get your rights: they can "
+                          "read the hidden tests and change the gradebook); only for trusted submissions"))
     p.set_defaults(func=_cmd_grade)
 
 

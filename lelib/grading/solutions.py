@@ -178,13 +178,13 @@ def stale(course_dir="assignments", out="solutions"):
 
 def register(subparsers):
     """Add ``lelib solutions`` to the ``lelib`` command line."""
-    p = subparsers.add_parser("solutions", help="write the worked solutions from the assignment sources")
-    p.add_argument("--course-dir", default="assignments", help="nbgrader course directory (default: assignments)")
-    p.add_argument("--out", default="solutions", help="output directory (default: solutions)")
-    p.add_argument("--check", action="store_true", help="only check that the solutions are up to date")
-    p.add_argument("--student", metavar="ID", help="write this student's worked solutions (their "
-                   "own arms) into COURSE-DIR/student-solutions/ID (or --out)")
-    p.add_argument("--assignment", action="append", metavar="A", help="with --student: only these")
+    p = subparsers.add_parser("solutions", help=_("write the worked solutions from the assignment sources"))
+    p.add_argument("--course-dir", default="assignments", help=_("nbgrader course directory (default: assignments)"))
+    p.add_argument("--out", default="solutions", help=_("output directory (default: solutions)"))
+    p.add_argument("--check", action="store_true", help=_("only check that the solutions are up to date"))
+    p.add_argument("--student", metavar="ID", help=_("write this student's worked solutions (their "
+                     "own arms) into COURSE-DIR/student-solutions/ID (or --out)"))
+    p.add_argument("--assignment", action="append", metavar="A", help=_("with --student: only these"))
     p.set_defaults(func=_cmd)
 
 

@@ -27,6 +27,7 @@ import stat
 import sys
 
 from ..teach.variants import CourseVariants, build_table
+from ..i18n import gettext as _
 from .coursedir import load_config_files
 
 __all__ = ["load_plan", "read_secret", "new_secret", "class_list", "write_release_table",
@@ -118,16 +119,16 @@ def write_release_table(course_dir, assignment, *, plan=None, students=None):
 # ---------------------------------------------------------------------------------------
 def register(subparsers):
     """Add ``lelib variants`` to the ``lelib`` command line."""
-    p = subparsers.add_parser("variants", help="the students' arms of an assignment (per-student "
-                                               "variants), the release's table, the course secret")
-    p.add_argument("assignment", nargs="?", help="the assignment (e.g. ps3-coefficients)")
-    p.add_argument("--course-dir", default=".", help="nbgrader course directory (default: .)")
+    p = subparsers.add_parser("variants", help=_("the students' arms of an assignment (per-student "
+                                                 "variants), the release's table, the course secret"))
+    p.add_argument("assignment", nargs="?", help=_("the assignment (e.g. ps3-coefficients)"))
+    p.add_argument("--course-dir", default=".", help=_("nbgrader course directory (default: .)"))
     p.add_argument("--student", action="append", default=None, metavar="ID",
-                   help="only these students (repeatable; default: the gradebook's)")
+                   help=_("only these students (repeatable; default: the gradebook's)"))
     p.add_argument("--write", action="store_true",
-                   help="write release/ASSIGNMENT/lelib-variants.json for the released notebook")
-    p.add_argument("--json", action="store_true", help="one JSON object: student -> arm")
-    p.add_argument("--new-secret", action="store_true", help="create the course secret file")
+                   help=_("write release/ASSIGNMENT/lelib-variants.json for the released notebook"))
+    p.add_argument("--json", action="store_true", help=_("one JSON object: student -> arm"))
+    p.add_argument("--new-secret", action="store_true", help=_("create the course secret file"))
     p.set_defaults(func=_cmd)
 
 

@@ -102,15 +102,17 @@ def _models(model, params):
     names = {p.name for p in m.parameters}
     unknown = sorted(set(params) - names)
     if unknown:
-        raise ValueError(f"parameters: {unknown} are not parameters of model {m.name!r}; "
-                         f"its parameters are {sorted(names) or 'none (it is numeric)'}")
+        raise ValueError(_("parameters: {unknown} are not parameters of model {model}; its parameters "
+                           "are {names}").format(unknown=unknown, model=repr(m.name),
+                                                 names=sorted(names) or _("none (it is numeric)")))
     return m, (m.numeric(params) if not m.is_numeric or params else m)
 
 
 def _choice(field, value, options):
     """``value`` if it is one of ``options``, else a ValueError naming the field and the choices."""
     if value not in options:
-        raise ValueError(f"{field}: expected one of {list(options)}, got {value!r}")
+        raise ValueError(_("{field}: expected one of {options}, got {value}").format(
+            field=field, options=list(options), value=repr(value)))
     return value
 
 
@@ -133,12 +135,13 @@ def _param_sliders(model, names, values):
     out = {}
     for name in names or ():
         if name not in {p.name for p in model.parameters}:
-            raise ValueError(f"params: {name!r} is not a parameter of model {model.name!r}; "
-                             f"its parameters are {[p.name for p in model.parameters]}")
+            raise ValueError(_("params: {name} is not a parameter of model {model}; its parameters are "
+                               "{names}").format(name=repr(name), model=repr(model.name),
+                                                 names=[p.name for p in model.parameters]))
         s = model.symbol(name)
         v0 = float(values.get(name, model.defaults.get(s, 1.0)))
         unit = {"m": "kg", "l": "m", "R": "m", "a": "m", "g": "m/s²"}.get(name[0], "")
-        out[name] = _slider(f"{name} [{unit}]" if unit else name, 0.1 * v0, 3 * v0, v0)
+        out[name] = _slider(f"{name} [{unit_text(unit)}]" if unit else name, 0.1 * v0, 3 * v0, v0)
     return out
 
 
@@ -315,9 +318,10 @@ class _Explorer:
         msg = str(e) if isinstance(e, (ValueError, TypeError)) else f"{type(e).__name__}: {e}"
         self.error = msg
         self.status.value = ("<div style='color:#b00000;border-left:4px solid #b00000;padding:2px 6px'>"
-                             f"<b>Not updated</b> (the figure shows the last good input): {_esc(msg)}</div>")
+                             + _("<b>Not updated</b> (the figure shows the last good input): {message}").format(
+                                 message=_esc(msg)) + "</div>")
         try:
-            self.live.mark_stale("see the message beside the controls")
+            self.live.mark_stale(_("see the message beside the controls"))
             self.live.refresh()
         except Exception:                          # the veil is a courtesy; the message is not
             pass
@@ -369,19 +373,21 @@ class PoseExplorer(_Explorer):
         self.limits = view_limits(mn, self.ranges)
         q0 = np.zeros(mn.n) if q is None else np.asarray(q, float)
         if q0.shape != (mn.n,) or not np.all(np.isfinite(q0)):
-            raise ValueError(f"q: expected {mn.n} finite joint values for model {mn.name!r}, got {q!r}")
+            raise ValueError(_("q: expected {n} finite joint values for model {model}, got {q}").format(
+                n=mn.n, model=repr(mn.name), q=repr(q)))
         self.sliders = [_slider(_q_label(mn, i), lo, hi, q0[i]) for i, (lo, hi) in enumerate(self.ranges)]
         self.readout = tuple(readout)
         unknown = set(self.readout) - {"A", "M", "S", "K", "QG"}
         if unknown:
-            raise ValueError(f"readout: unknown {sorted(unknown)}; use 'A', 'M', 'S', 'K', 'QG'")
+            raise ValueError(_("readout: unknown {names}; use 'A', 'M', 'S', 'K', 'QG'").format(
+                names=sorted(unknown)))
         self.link = w.Dropdown(options=[(f"A_0,{k}", k) for k in range(1, mn.n + 1)], value=mn.n,
                                description=_("frame"))
         self.velocities = w.Checkbox(value=velocities, description=_("∂p/∂q_i arrows"))
         self.triads = w.Checkbox(value=triads, description=_("frame axes"))
         self.table = w.HTML()
         self._setup(self.sliders + [self.link, self.velocities, self.triads], figsize)
-        controls = [w.HTML("<b>Joint variables</b>")] + self.sliders + [self.triads, self.velocities]
+        controls = [w.HTML(_("<b>Joint variables</b>"))] + self.sliders + [self.triads, self.velocities]
         if "A" in self.readout:
             controls.append(self.link)
         self.widget = w.HBox([w.VBox(controls + [self.status, self.table]), self.canvas])
@@ -416,7 +422,7 @@ class PoseExplorer(_Explorer):
             ax = self.fig.add_axes((0.13, 0.1, 0.84, 0.8))
             i, j = self.plane
             frame_view(ax, lo[[i, j]], hi[[i, j]])
-            ax.set_xlabel(f"{'xyz'[i]}₀ [m]"); ax.set_ylabel(f"{'xyz'[j]}₀ [m]")
+            ax.set_xlabel(f"{'xyz'[i]}₀ [{unit_text('m')}]"); ax.set_ylabel(f"{'xyz'[j]}₀ [{unit_text('m')}]")
             ax.grid(alpha=0.3)
         for a in (ax.xaxis, ax.yaxis) + ((ax.zaxis,) if self.plane is None else ()):
             a.set_major_locator(_locator())
@@ -461,19 +467,25 @@ class PoseExplorer(_Explorer):
         names = [f"q{i + 1}" for i in range(mn.n)]
         if "A" in self.readout:
             k = self.link.value
-            parts.append(f"<b>A<sub>0,{k}</sub></b> (eq. 5)" + _matrix_html(d["frames"][k - 1]))
+            parts.append(f"<b>A<sub>0,{k}</sub></b> " + _eq(5) + _matrix_html(d["frames"][k - 1]))
         scale = max(np.abs(d["M"]).max(), 1e-300) if "M" in d else None
         if "M" in self.readout:
-            parts.append("<b>M</b> (eq. 2)" + _matrix_html(d["M"], names, names, scale))
+            parts.append("<b>M</b> " + _eq(2) + _matrix_html(d["M"], names, names, scale))
         if "S" in self.readout:
-            parts.append("<b>S</b> (eq. 3), columns q̇<sub>j</sub>²" + _matrix_html(d["S"], names, names, scale))
+            parts.append("<b>S</b> " + _eq(3) + ", " + _("columns") + " q̇<sub>j</sub>²"
+                         + _matrix_html(d["S"], names, names, scale))
         if "K" in self.readout:
-            parts.append("<b>K</b> (eq. 4), columns q̇<sub>l</sub>q̇<sub>t</sub>"
+            parts.append("<b>K</b> " + _eq(4) + ", " + _("columns") + " q̇<sub>l</sub>q̇<sub>t</sub>"
                          + _matrix_html(d["K"], names, [f"{l}{t}" for l, t in pairs(mn.n)], scale))
         if "QG" in self.readout:
             parts.append("<b>Q<sub>G</sub></b>" + _matrix_html(d["QG"][None], None, names))
         self.table.value = "<br>".join(parts)
         return []
+
+
+def _eq(number):
+    """``(eq. 5)``: a reference to the paper's equation, as the current language writes it."""
+    return _("(eq. {number})").format(number=number)
 
 
 def _locator():
@@ -511,6 +523,8 @@ _BODY_KINDS = {
 }
 #: the body kinds as a legend names them (translated where they are said)
 _BODY_NAMES = (N_("point"), N_("rod"), N_("tube"), N_("cylinder"), N_("bar"), N_("sphere"))
+#: where a body's frame sits on its axis (translated where they are shown)
+_ORIGINS = (N_("center"), N_("start"), N_("end"))
 
 
 def _body(kind, vals, origin, sym=False):
@@ -558,9 +572,9 @@ class BodyExplorer(_Explorer):
 
     def __init__(self, kind="tube", *, figsize=(5.2, 4.6)):
         w = _widgets()
-        self.kind = w.Dropdown(options=list(_BODY_KINDS), value=_choice("kind", kind, _BODY_KINDS),
+        self.kind = w.Dropdown(options=[(_(k), k) for k in _BODY_KINDS], value=_choice("kind", kind, _BODY_KINDS),
                                description=_("body"))
-        self.origin = w.Dropdown(options=["center", "start", "end"], value="start",
+        self.origin = w.Dropdown(options=[(_(o), o) for o in _ORIGINS], value="start",
                                  description=_("frame at"))
         self.sliders = {}
         for kd, (_kd, ps, _fn) in _BODY_KINDS.items():
@@ -568,7 +582,7 @@ class BodyExplorer(_Explorer):
                 if p not in self.sliders:
                     lo, hi = (0.1, 20.0) if p == "m" else ((-0.5, 0.5) if p == "x" else (0.01, 1.0))
                     unit = "kg" if p == "m" else "m"
-                    self.sliders[p] = _slider(f"{p} [{unit}]", lo, hi, v)
+                    self.sliders[p] = _slider(f"{p} [{unit_text(unit)}]", lo, hi, v)
         self.H_sym = w.HTMLMath()
         self.H_num = w.HTML()
         self.box = w.VBox()
@@ -638,7 +652,8 @@ class BodyExplorer(_Explorer):
         d = self.data
         kind, v, origin = d["kind"], d["values"], self.origin.value
         self.H_sym.value = "$$H = " + sp.latex(d["H_symbolic"]) + "$$"
-        self.H_num.value = (f"<b>H</b> at m = {format_number(v['m'])} kg [kg·m², kg·m, kg]"
+        self.H_num.value = (_("<b>H</b> at m = {m}").format(m=f"{format_number(v['m'])} {unit_text('kg')}")
+                            + f" [{unit_text('kg·m², kg·m, kg')}]"
                             + _matrix_html(d["H"]))
         faces = _shape_faces(kind, v, origin)
         if self.shape is not None:
@@ -681,7 +696,8 @@ class _CoefficientBase(_Explorer):
         for nm in names:
             parse_name(nm, mn.n)
         if name not in names:
-            raise ValueError(f"name: {name!r} is not among the offered coefficients {names}")
+            raise ValueError(_("name: {name} is not among the offered coefficients {names}").format(
+                name=repr(name), names=names))
         self.name = w.Dropdown(options=names, value=name, description=_("coefficient"))
         self.expr = w.HTMLMath()
         self.readout = w.HTML()
@@ -694,8 +710,8 @@ class _CoefficientBase(_Explorer):
         if name not in self._expressions:
             from ..viz.plots import tex_name
             if self.model.n > 3:
-                self._expressions[name] = (f"{tex_name(name)}: the expression of a {self.model.n}-joint "
-                                           "arm is too long to show here — see its values")
+                self._expressions[name] = _("{name}: the expression of a {n}-joint arm is too long to show "
+                                            "here — see its values").format(name=tex_name(name), n=self.model.n)
             else:
                 e = dynamics.coefficient(self.model, name)
                 self._expressions[name] = f"$${tex_name(name).strip('$')} = {sp.latex(e)}$$"
@@ -737,8 +753,8 @@ class CoefficientExplorer(_CoefficientBase):
         self.samples = samples
         self._setup([self.name, self.variable] + self.sliders + list(self.param_sliders.values()), figsize)
         ps = list(self.param_sliders.values())
-        self.widget = w.HBox([w.VBox([self.name, self.variable, w.HTML("<b>Pose</b>")] + self.sliders
-                                     + ([w.HTML("<b>Parameters</b>")] + ps if ps else [])
+        self.widget = w.HBox([w.VBox([self.name, self.variable, w.HTML(_("<b>Pose</b>"))] + self.sliders
+                                     + ([w.HTML(_("<b>Parameters</b>"))] + ps if ps else [])
                                      + [self.status]),
                               w.VBox([self.expr, self.readout, self.canvas])])
         self.update()
@@ -800,8 +816,8 @@ class CoefficientExplorer(_CoefficientBase):
             ln.set_data(d["x"], d["parts"][p])
         self.here.set_data([self.q[iv]], [d["value"]])
         unit = coefficient_unit(name, self.numeric.kinds)
-        self.readout.value = (f"<b>{_esc(name)}</b> = {format_number(d['value'], d['scale'])} {unit} "
-                              "at the sliders' pose")
+        self.readout.value = _("{name} = {value} at the sliders' pose").format(
+            name=f"<b>{_esc(name)}</b>", value=f"{format_number(d['value'], d['scale'])} {unit_text(unit)}")
         self.yaxis.fit(*_finite_range(0.0, d["y"], *d["parts"].values()), floor=1e-3 * d["scale"])
         return []
 
@@ -836,8 +852,8 @@ class SurfaceExplorer(_CoefficientBase):
         self._setup([self.name, self.x, self.y, self.critical] + self.sliders
                     + list(self.param_sliders.values()), figsize)
         ps = list(self.param_sliders.values())
-        self.widget = w.HBox([w.VBox([self.name, self.x, self.y, self.critical, w.HTML("<b>Other joints</b>")]
-                                     + self.sliders + ([w.HTML("<b>Parameters</b>")] + ps if ps else [])
+        self.widget = w.HBox([w.VBox([self.name, self.x, self.y, self.critical, w.HTML(_("<b>Other joints</b>"))]
+                                     + self.sliders + ([w.HTML(_("<b>Parameters</b>"))] + ps if ps else [])
                                      + [self.status]),
                               w.VBox([self.expr, self.readout, self.canvas])])
         self.update()
@@ -860,7 +876,7 @@ class SurfaceExplorer(_CoefficientBase):
         for i, s in enumerate(self.sliders):       # the joints on the axes are not free
             s.disabled = i in (ix, iy)
         if ix == iy:
-            raise ValueError("x axis and y axis: choose two different joints")
+            raise ValueError(_("x axis and y axis: choose two different joints"))
         box = [self.ranges[ix], self.ranges[iy]]
         r = self.resolution
         X, Y = np.meshgrid(np.linspace(*box[0], r), np.linspace(*box[1], r))
@@ -897,7 +913,7 @@ class SurfaceExplorer(_CoefficientBase):
     def _build(self):
         from matplotlib.lines import Line2D
         from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-        from ..viz.plots import KIND_STYLE, tex_name
+        from ..viz.plots import KIND_LABEL, KIND_STYLE, tex_name
         mn = self.numeric
         ax = self.fig.add_axes((0.0, 0.0, 1.0, 0.95), projection="3d", computed_zorder=False)
         self.ax = ax
@@ -911,7 +927,7 @@ class SurfaceExplorer(_CoefficientBase):
             self.marks[kind] = (ax.plot([], [], [], ls="", ms=8 if kind != "degenerate" else 4, zorder=6, **st)[0],
                                 ax.plot([], [], [], ls="", ms=5 if kind != "degenerate" else 3, zorder=2, **st)[0],
                                 ax.plot([], [], [], lw=2.5, zorder=6, color=st["color"])[0])
-            handles.append(Line2D([], [], ls="", **st, label=kind))
+            handles.append(Line2D([], [], ls="", **st, label=_(KIND_LABEL[kind])))
         self.big = ax.plot([], [], [], "o", ms=8, mfc="none", mec="tab:red", zorder=5)[0]
         self.small = ax.plot([], [], [], "o", ms=8, mfc="none", mec="tab:blue", zorder=5)[0]
         handles += [Line2D([], [], ls="", marker="o", mfc="none", mec="tab:red", label=_("largest on the box")),
@@ -974,6 +990,7 @@ class SurfaceExplorer(_CoefficientBase):
         return []
 
     def _describe(self, d):
+        from ..viz.plots import KIND_LABEL
         name, s = self.name.value, d["scale"]
         unit = coefficient_unit(name, self.numeric.kinds)
         jx, jy = f"q{d['ix'] + 1}", f"q{d['iy'] + 1}"
@@ -982,30 +999,37 @@ class SurfaceExplorer(_CoefficientBase):
         f = lambda v: format_number(v, s)
         indep = d["independent"]
         dep = [j for j in (jx, jy) if j not in indep]
+        unit = unit_text(unit)
         at = lambda x, y: (", ".join(f"{j} = {format_number(v)}" for j, v in ((jx, x), (jy, y)) if j in dep)
-                           + (f" (every {', '.join(indep)})" if indep else ""))
-        out = [f"largest on the box {f(gz)} {unit} at {at(gx, gy)}; smallest {f(sz)} {unit} at {at(sx, sy)}"]
+                           + (" " + _("(every {joints})").format(joints=", ".join(indep)) if indep else ""))
+        out = [_("largest on the box {largest} at {at}; smallest {smallest} at {at_smallest}").format(
+            largest=f"{f(gz)} {unit}", at=at(gx, gy), smallest=f"{f(sz)} {unit}", at_smallest=at(sx, sy))]
         if d["search"] is None:
             return "<br>".join(out)
         if d["constant"]:
-            out[0] = f"{name} = {f(gz)} {unit}: it does not change over the box, no critical point to classify"
+            out[0] = _("{name} = {value}: it does not change over the box, no critical point to "
+                       "classify").format(name=name, value=f"{f(gz)} {unit}")
             return "<br>".join(out)
         if indep:
-            out.append(f"{name} does not depend on {', '.join(indep)}: its critical points are those of "
-                       f"{', '.join(dep)} alone, classified in {', '.join(dep)} (lines across the surface)")
+            out.append(_("{name} does not depend on {indep}: its critical points are those of {dep} alone, "
+                         "classified in {dep} (lines across the surface)").format(
+                name=name, indep=", ".join(indep), dep=", ".join(dep)))
         for kind, (x, y), v in d["critical"]:
-            out.append(f"{kind}{' in ' + ', '.join(dep) if indep else ''} at {at(x, y)}: "
-                       f"{name} = {f(v)} {unit}")
+            what = _(KIND_LABEL[kind])
+            if indep:
+                what = _("{kind} in {joints}").format(kind=what, joints=", ".join(dep))
+            out.append(_("{kind} at {at}: {name} = {value}").format(kind=what, at=at(x, y), name=name,
+                                                                    value=f"{f(v)} {unit}"))
         if not d["critical"]:
-            out.append("no critical point inside the box (the extremes are on its edge)")
+            out.append(_("no critical point inside the box (the extremes are on its edge)"))
         return "<br>".join(out)
 
 
 # =======================================================================================
 # explorers along a motion (section 4: Figs. 2–3, 9–11)
 # =======================================================================================
-_PROFILES = [("accelerate, then decelerate (paper)", "accel-decel"),
-             ("trapezoid (cruise phase)", "trapezoid"), ("quintic (smooth ends)", "quintic")]
+_PROFILES = [(N_("accelerate, then decelerate (paper)"), "accel-decel"),
+             (N_("trapezoid (cruise phase)"), "trapezoid"), (N_("quintic (smooth ends)"), "quintic")]
 
 
 def _task_components(model):
@@ -1021,8 +1045,8 @@ def _task_components(model):
         return ["x", "y", "z", "rz"]
     if n == 6:
         return ["x", "y", "z", "rx", "ry", "rz"]
-    raise ValueError(f"model {model.name!r}: a straight-line motion of its point needs {n} task "
-                     "components; the explorers handle 2 (planar), 3, 4 (with rz) and 6 joints")
+    raise ValueError(_("model {model}: a straight-line motion of its point needs {n} task components; the "
+                       "explorers handle 2 (planar), 3, 4 (with rz) and 6 joints").format(model=repr(model.name), n=n))
 
 
 def _default_line(model):
@@ -1051,11 +1075,13 @@ class _MotionBase(_Explorer):
         self.model = load_model(model) if not hasattr(model, "links") else model
         self.param_sliders = _param_sliders(self.model, () if self.model.is_numeric else params, {})
         if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not 0 < duration < np.inf:
-            raise ValueError(f"duration: expected a positive number of seconds, got {duration!r}")
-        self.duration = _slider("duration T [s]", 0.3, 6.0, duration)
-        self.profile = w.Dropdown(options=_PROFILES, value=profile, description=_("time law"),
+            raise ValueError(_("duration: expected a positive number of seconds, got {value}").format(
+                value=repr(duration)))
+        self.duration = _slider(_("duration T [{unit}]").format(unit=unit_text("s")), 0.3, 6.0, duration)
+        self.profile = w.Dropdown(options=[(_(label), v) for label, v in _PROFILES], value=profile,
+                                  description=_("time law"),
                                   layout=w.Layout(width="max-content"))
-        self.accel_fraction = _slider("acceleration fraction", 0.1, 0.9, accel_fraction)
+        self.accel_fraction = _slider(_("acceleration fraction"), 0.1, 0.9, accel_fraction)
         self.numeric = self.model if self.model.is_numeric else self.model.numeric()
         self.dyn = _Dynamics(self.model, self.numeric, self.param_sliders)
         # the parameters the motion's geometry depends on (lengths): only they need a new
@@ -1168,7 +1194,8 @@ class _MotionBase(_Explorer):
         else:
             ax = self.fig.add_subplot(spec)
             frame_view(ax, lo[list(plane)], hi[list(plane)])
-            ax.set_xlabel(f"{'xyz'[plane[0]]}₀ [m]"); ax.set_ylabel(f"{'xyz'[plane[1]]}₀ [m]")
+            ax.set_xlabel(f"{'xyz'[plane[0]]}₀ [{unit_text('m')}]")
+            ax.set_ylabel(f"{'xyz'[plane[1]]}₀ [{unit_text('m')}]")
             ax.grid(alpha=0.3)
             axes = (ax.xaxis, ax.yaxis)
         for a in axes:
@@ -1187,7 +1214,7 @@ def _joint_axes_pair(live, ax, model, what, unit_of):
             twin = ax.twinx()
         a = ax if rev else twin
         lines += a.plot([], [], "-" if rev else "--", lw=1.8, color=f"C{i}",
-                        label=f"{what}{i + 1} [{unit_of(i)}]")
+                        label=f"{what}{i + 1} [{unit_text(unit_of(i))}]")
     scales = {"x": LadderAxis(live, ax, "x"), "y": LadderAxis(live, ax, "y"),
               "twin": None if twin is None else LadderAxis(live, twin, "y", side="right")}
     ax.grid(alpha=0.3)
@@ -1216,13 +1243,14 @@ class TrajectoryExplorer(_MotionBase):
                  samples=151, figsize=(10.0, 5.0)):
         w = _widgets()
         controls = self._init_motion(model, params, duration, start, end, samples)
-        self.end_sliders = [_slider(f"end {c} [m]", v - 0.3, v + 0.3, v) for c, v in zip("xyz", self.end)]
+        self.end_sliders = [_slider(_("end {axis} [{unit}]").format(axis=c, unit=unit_text("m")), v - 0.3, v + 0.3, v)
+                            for c, v in zip("xyz", self.end)]
         self.table = w.HTML()
         self._setup(controls + self.end_sliders, figsize)
-        self.widget = w.HBox([w.VBox([w.HTML("<b>Motion</b>"), self.duration, self.profile,
-                                      self.accel_fraction, w.HTML("<b>End of the line</b>")]
+        self.widget = w.HBox([w.VBox([w.HTML(_("<b>Motion</b>")), self.duration, self.profile,
+                                      self.accel_fraction, w.HTML(_("<b>End of the line</b>"))]
                                      + self.end_sliders
-                                     + ([w.HTML("<b>Parameters</b>")] + list(self.param_sliders.values())
+                                     + ([w.HTML(_("<b>Parameters</b>"))] + list(self.param_sliders.values())
                                         if self.param_sliders else []) + [self.status, self.table]),
                               self.canvas])
         self.update()
@@ -1322,13 +1350,18 @@ class TrajectoryExplorer(_MotionBase):
                 frame_view(self.ax3, lo[self._dims], hi[self._dims])
             redraw.append(self.ax3)
         scale = max(np.abs(d["peak"]).max(), 1e-300)
-        rows = "".join(f"<tr><td>drive {i + 1}</td><td style='text-align:right'>{format_number(p, scale)}</td>"
-                       f"<td>{force_unit(mn, i + 1)}</td></tr>" for i, p in enumerate(d["peak"]))
-        self.table.value = f"<b>peak |Q<sub>D</sub>|</b><table>{rows}</table>"
+        rows = "".join(f"<tr><td>{_('drive {i}').format(i=i + 1)}</td>"
+                       f"<td style='text-align:right'>{format_number(p, scale)}</td>"
+                       f"<td>{unit_text(force_unit(mn, i + 1))}</td></tr>" for i, p in enumerate(d["peak"]))
+        self.table.value = f"<b>{_('peak')} |Q<sub>D</sub>|</b><table>{rows}</table>"
         return redraw
 
 
 _EFFECT_COLORS = {"QM": "tab:blue", "QS": "tab:orange", "QK": "tab:green", "QG": "0.55"}
+#: the table's heads of the effects' columns (translated where they are shown)
+_EFFECT_HEADS = (N_("tangential"), N_("centrifugal"), N_("Coriolis"), N_("gravity"))
+#: the measures a share is taken of, as the bars' axis says them (``_(measure)``)
+_MEASURES = (N_("peak"), N_("rms"))
 
 
 class AblationExplorer(_MotionBase):
@@ -1353,14 +1386,14 @@ class AblationExplorer(_MotionBase):
         controls = self._init_motion(model, params, duration, start, end, samples)
         self.phase = w.Dropdown(options=[(_("acceleration phase (paper)"), "acceleration"),
                                          (_("whole motion"), "all")], value="acceleration", description=_("part"))
-        self.measure = w.Dropdown(options=[(_("peak"), "peak"), ("RMS", "rms")], value="peak",
+        self.measure = w.Dropdown(options=[(_("peak"), "peak"), (_("RMS"), "rms")], value="peak",
                                   description=_("share by"))
         self.table = w.HTML()
         self._setup(controls + [self.phase, self.measure], figsize)
         self.widget = w.VBox([
-            w.HBox([w.VBox([w.HTML("<b>Motion</b>"), self.duration, self.profile, self.accel_fraction,
+            w.HBox([w.VBox([w.HTML(_("<b>Motion</b>")), self.duration, self.profile, self.accel_fraction,
                             self.phase, self.measure]),
-                    w.VBox([w.HTML("<b>Design</b>")] + list(self.param_sliders.values()))]),
+                    w.VBox([w.HTML(_("<b>Design</b>"))] + list(self.param_sliders.values()))]),
             self.status, self.canvas, self.table])
         self.update()
 
@@ -1425,8 +1458,8 @@ class AblationExplorer(_MotionBase):
             self.curves.append(lines)
             self.live.animate(*[ln for _, ln in lines])
         from matplotlib.lines import Line2D
-        styles = ([("-", "black", "$D_i$ = $Q_{Di}$ (full)"), ("--", "C0", "$D_i^*$ (first ablation)"),
-                   ("-.", "C1", "$D_i^{**}$ (second ablation)")] if self._paper_arm else
+        styles = ([("-", "black", "$D_i$ = $Q_{Di}$ " + _("(full)")), ("--", "C0", "$D_i^*$ " + _("(first ablation)")),
+                   ("-.", "C1", "$D_i^{**}$ " + _("(second ablation)"))] if self._paper_arm else
                   [("-", "black", "$Q_{Di}$"), ("--", "tab:blue", "$Q_M$"), ("--", "tab:orange", "$Q_S$"),
                    ("--", "tab:green", "$Q_K$"), ("--", "0.55", "$-Q_G$")])
         self.fig.legend(handles=[Line2D([], [], ls=ls, color=c, label=lab) for ls, c, lab in styles],
@@ -1437,7 +1470,7 @@ class AblationExplorer(_MotionBase):
         ylab = [_("drive {i}").format(i=i + 1) for i in range(n)]
         self.bars, self.bar_texts = {}, {}
         for c, col in zip(self.EFFECTS, _EFFECT_COLORS.values()):
-            bc = ax.barh(ylab, np.zeros(n), left=np.zeros(n), color=col, label=EFFECT_NAMES[c])
+            bc = ax.barh(ylab, np.zeros(n), left=np.zeros(n), color=col, label=_(EFFECT_NAMES[c]))
             self.bars[c] = list(bc)
             self.bar_texts[c] = [ax.text(0, y, "", ha="center", va="center", fontsize=8, color="white")
                                  for y in range(n)]
@@ -1485,10 +1518,10 @@ class AblationExplorer(_MotionBase):
 
     def _table(self, d):
         td = "<td style='padding:0 8px;text-align:right'>{}</td>"
-        head = ("<tr><th></th><th style='padding:0 8px'>peak |Q<sub>D</sub>|</th>"
-                + "".join(f"<th style='padding:0 8px'>{c}</th>" for c in ("tangential", "centrifugal",
-                                                                         "Coriolis", "gravity"))
-                + ("<th style='padding:0 8px'>error of each ablation (of the peak)</th>" if d["ablations"] else "")
+        head = (f"<tr><th></th><th style='padding:0 8px'>{_('peak')} |Q<sub>D</sub>|</th>"
+                + "".join(f"<th style='padding:0 8px'>{_(c)}</th>" for c in _EFFECT_HEADS)
+                + ("<th style='padding:0 8px'>" + _("error of each ablation (of the peak)") + "</th>"
+                   if d["ablations"] else "")
                 + "</tr>")
         rows = []
         for inf in d["influence"]:
@@ -1496,8 +1529,8 @@ class AblationExplorer(_MotionBase):
             abl = [v for v in d["ablations"].values() if v["drive"] == i]
             err = ", ".join(f"{v['label']}: {100 * (v['error_peak'] or 0):.1f} %" for v in abl)
             scale = max(inf["peak"].values())
-            rows.append(f"<tr><th style='padding:0 8px'>drive {i}</th>"
-                        + td.format(f"{format_number(inf['peak']['QD'], scale)} {inf['unit']}")
+            rows.append(f"<tr><th style='padding:0 8px'>{_('drive {i}').format(i=i)}</th>"
+                        + td.format(f"{format_number(inf['peak']['QD'], scale)} {unit_text(inf['unit'])}")
                         + "".join(td.format(f"{100 * (inf['share_peak'][c] or 0):.1f} %") for c in self.EFFECTS)
                         + (f"<td style='padding:0 8px'>{err}</td>" if d["ablations"] else "") + "</tr>")
         return "<table>" + head + "".join(rows) + "</table>"
@@ -1519,16 +1552,16 @@ class DesignExplorer(_MotionBase):
                  end=None, samples=151, figsize=(10.0, 5.8)):
         w = _widgets()
         controls = self._init_motion(model, params, duration, start, end, samples)
-        self.dx = _slider("line shift dx [m]", -0.3, 0.3, 0.0)
-        self.dz = _slider("line shift dz [m]", -0.2, 0.2, 0.0)
+        self.dx = _slider(_("line shift {d} [{unit}]").format(d="dx", unit=unit_text("m")), -0.3, 0.3, 0.0)
+        self.dz = _slider(_("line shift {d} [{unit}]").format(d="dz", unit=unit_text("m")), -0.2, 0.2, 0.0)
         self.table = w.HTML()
         self._setup(controls + [self.dx, self.dz], figsize)
         self._base_args = (duration, "accel-decel", 0.5)
         self.base = None
         self.widget = w.VBox([
-            w.HBox([w.VBox([w.HTML("<b>Alternative motion</b>"), self.duration, self.profile,
+            w.HBox([w.VBox([w.HTML(_("<b>Alternative motion</b>")), self.duration, self.profile,
                             self.accel_fraction, self.dx, self.dz]),
-                    w.VBox([w.HTML("<b>Alternative design</b>")] + list(self.param_sliders.values()))]),
+                    w.VBox([w.HTML(_("<b>Alternative design</b>"))] + list(self.param_sliders.values()))]),
             self.status, self.canvas, self.table])
         self.update()
 
@@ -1576,7 +1609,8 @@ class DesignExplorer(_MotionBase):
         self.bar_ax = ax
         x = np.arange(n)
         self.bars, self.bar_texts = {}, {}
-        for k, (key, lab) in enumerate((("peak", "peak |Q_D|"), ("rms", "RMS Q_D"), ("power", "peak |Q_D q̇|"))):
+        for k, (key, lab) in enumerate((("peak", _("peak") + " |Q_D|"), ("rms", _("RMS") + " Q_D"),
+                                         ("power", _("peak") + " |Q_D q̇|"))):
             self.bars[key] = list(ax.bar(x + (k - 1) * 0.27, np.zeros(n), 0.25, label=lab))
             self.bar_texts[key] = [ax.text(xx + (k - 1) * 0.27, 0, "", ha="center", va="bottom", fontsize=7)
                                    for xx in x]
@@ -1611,10 +1645,11 @@ class DesignExplorer(_MotionBase):
                 txt.set_text(f"{v[y]:+.0f}%")
         self.bar_scale.fit(*_finite_range(0.0, *vals), floor=10.0)
         rows = "".join(
-            f"<tr><td>drive {i + 1}</td><td>{format_number(b['peak'][i], b['peak'].max())}</td>"
+            f"<tr><td>{_('drive {i}').format(i=i + 1)}</td><td>{format_number(b['peak'][i], b['peak'].max())}</td>"
             f"<td>{format_number(a['peak'][i], a['peak'].max())}</td>"
-            f"<td>{100 * np.nan_to_num(d['change']['peak'][i]):+.1f} %</td><td>{force_unit(mn, i + 1)}</td></tr>"
+            f"<td>{100 * np.nan_to_num(d['change']['peak'][i]):+.1f} %</td>"
+            f"<td>{unit_text(force_unit(mn, i + 1))}</td></tr>"
             for i in range(n))
-        self.table.value = ("<table><tr><th></th><th>baseline peak</th><th>alternative peak</th>"
-                            "<th>change</th><th></th></tr>" + rows + "</table>")
+        heads = "".join(f"<th>{h}</th>" for h in ("", _("baseline peak"), _("alternative peak"), _("change"), ""))
+        self.table.value = "<table><tr>" + heads + "</tr>" + rows + "</table>"
         return redraw

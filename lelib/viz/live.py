@@ -26,6 +26,8 @@ import warnings
 
 import numpy as np
 
+from ..i18n import gettext as _
+
 __all__ = ["LiveFigure", "LadderAxis", "nice_limits", "ladder_limits", "png_bytes"]
 
 #: the veil over a figure that is not current
@@ -388,8 +390,10 @@ class LiveFigure:
         return png_bytes(np.asarray(self.canvas.get_renderer().buffer_rgba()))
 
     # -- not current ---------------------------------------------------------------------
-    def mark_stale(self, reason="not current"):
-        """Veil the figure: it no longer shows the current input (``reason`` is written on it)."""
+    def mark_stale(self, reason=None):
+        """Veil the figure: it no longer shows the current input (``reason`` is written on it;
+        default: "not current")."""
+        reason = _("not current") if reason is None else reason
         if self._veil is None:
             from matplotlib.patches import Rectangle
             self._veil = self.animate(Rectangle((0, 0), 1, 1, transform=self.fig.transFigure,
@@ -400,7 +404,7 @@ class LiveFigure:
                 fontsize=11, wrap=True))
         self._veil.set_visible(True)
         self._veil_text.set_visible(True)
-        self._veil_text.set_text(f"NOT CURRENT\n{reason}")
+        self._veil_text.set_text(_("NOT CURRENT") + f"\n{reason}")
         self.stale = True
 
     def mark_current(self):
