@@ -470,8 +470,10 @@ def cell_hash(text):
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:12]
 
 
-def _first_words(text, n=8):
-    return " ".join(text.split()[:n])
+def _first_words(text, n=10):
+    """The cell's first words (of its first line), by which a message names it."""
+    line = next((ln for ln in text.splitlines() if ln.strip()), "")
+    return " ".join(line.split()[:n])
 
 
 def translation_pairs(root=ROOT):
@@ -549,7 +551,7 @@ def translation_drift(root=ROOT):
             other.append(f"{source}: its translations are not in {LOCK}: run '{ACCEPT}'")
             continue
         left = [dict(e) for e in lock[source]]
-        pending = []
+        pending, new = [], []
         for entry in now[source]:
             same = next((e for e in left if all(e.get(k) == entry.get(k) for k in ("en", *TRANSLATED))), None)
             if same is not None:
@@ -571,9 +573,14 @@ def translation_drift(root=ROOT):
                     left.remove(old)
                     other.append(f"{source}: the translation of \"{entry['text']}\" changed: run '{ACCEPT}'")
                 else:
-                    other.append(f"{source}: the cell \"{entry['text']}\" and its translation are not in "
-                                 f"{LOCK}: run '{ACCEPT}'")
-        for e in left:
+                    new.append(entry)
+        for entry in new[:len(left)]:        # both languages of a cell changed: said once
+            other.append(f"{source}: the cell \"{entry['text']}\" and its translation changed since "
+                         f"{LOCK}: run '{ACCEPT}'")
+        for entry in new[len(left):]:
+            other.append(f"{source}: the cell \"{entry['text']}\" and its translation are not in "
+                         f"{LOCK}: run '{ACCEPT}'")
+        for e in left[len(new):]:
             other.append(f"{source}: {LOCK} lists a cell the source no longer has (\"{e.get('text', '')}\"): "
                          f"run '{ACCEPT}'")
     return drift + other

@@ -299,7 +299,7 @@ def test_an_english_cell_changed_without_its_translation_fails(tmp_path):
     _edit(src, "производные как произведения\n\n**Цели**", "производные как произведения матриц\n\n**Цели**")
     assert build.translation_drift(str(root)) == [
         'notebooks/course/02-d-matrix.md: the cell "# 02 · The D matrix: derivatives as matrix products" and '
-        "its translation are not in notebooks/translations.lock: run 'make accept-translations'"]
+        "its translation changed since notebooks/translations.lock: run 'make accept-translations'"]
     r = subprocess.run([sys.executable, str(root / "notebooks" / "build.py"), "--accept-translations"],
                        capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.strip() == "notebooks/translations.lock", r
@@ -328,5 +328,11 @@ def test_a_stale_lock_is_named(tmp_path):
         "(\"Gone cell\"): run 'make accept-translations'",
         "notebooks/translations.lock lists notebooks/course/zz-removed.md, which has no translated cells: "
         "run 'make accept-translations'"]
+    build.accept_translations(str(root))
+    src.write_text(src.read_text(encoding="utf-8") + "\nA new cell.\n\n+++ {\"lang\": \"ru\"}\n\nНовая ячейка.\n",
+                   encoding="utf-8")
+    assert build.translation_drift(str(root)) == [
+        'notebooks/course/02-d-matrix.md: the cell "A new cell." and its translation are not in '
+        "notebooks/translations.lock: run 'make accept-translations'"]
     (root / build.LOCK).unlink()
     assert len(build.translation_drift(str(root))) == len(build.translation_pairs(str(root)))
