@@ -186,6 +186,7 @@ def cmd_coefficients(args):
             for why, v in p.counts(k).items():
                 counts[why] = counts.get(why, 0) + v
         label = m.links[k - 1].name
+        label = _(label) if label else label          # a built-in arm's link names are in the catalog
         print("#\n# " + _("link {k}").format(k=k) + (f" ({label})" if label else ""))
         for row in zp.table(k).splitlines():
             print(f"#   {row}")

@@ -41,7 +41,7 @@ import os
 import re
 import warnings
 
-__all__ = ["LANGUAGES", "DOMAIN", "LOCALE_DIR", "language", "set_language", "use", "edition_of",
+__all__ = ["LANGUAGES", "DOMAIN", "LOCALE_DIR", "language", "set_language", "use", "edition_of", "without_edition",
            "translation", "gettext", "ngettext", "N_", "unit"]
 
 #: the languages lelib speaks (English is the source language)
@@ -95,6 +95,18 @@ def edition_of(path):
         if m and m.group(1) in LANGUAGES and m.group(1) != "en":
             return m.group(1)
     return None
+
+
+def without_edition(assignment):
+    """The assignment an edition belongs to: ``'ps3-coefficients-ru'`` → ``'ps3-coefficients'``
+    (a name without an edition's suffix is returned as it is).  Both editions of an assignment
+    are one assignment for what does not depend on the language: a student's arm, its seed, the
+    variant plan."""
+    name = str(assignment)
+    for lang in LANGUAGES:
+        if lang != "en" and name.endswith(f"-{lang}") and len(name) > len(lang) + 1:
+            return name[:-len(lang) - 1]
+    return name
 
 
 def language():

@@ -53,11 +53,11 @@ def paper_3dof() -> Model:
     m1, m2, m3, R1, l1, l2, l3, a2, g = sp.symbols("m1 m2 m3 R1 l1 l2 l3 a2 g", positive=True)
     links = [
         Link.explicit("revolute", "z", body=thin_tube(m1, R1, l1, axis="z", origin="start"),
-                      name="column"),
+                      name=N_("column")),
         Link.explicit("prismatic", "x", before=trans(0, 0, l1), body=box(m2, (2 * l2, a2, a2)),
-                      name="arm"),
+                      name=N_("arm")),
         Link.explicit("revolute", "-y", before=trans(l2, 0, 0), body=point_mass(m3, (l3, 0, 0)),
-                      name="wrist"),
+                      name=N_("wrist")),
     ]
     return Model(links, gravity=(0, 0, -g), name="paper-3dof", defaults=PAPER_3DOF_DEFAULTS,
                  description=N_("Krakhmalev (2012), section 4: R–P–R arm with a point load"))
@@ -70,8 +70,8 @@ def planar_2r() -> Model:
     ``m1 = m2 = 1 kg, l1 = l2 = 1 m, g = 9.81``.
     """
     m1, m2, l1, l2, g = sp.symbols("m1 m2 l1 l2 g", positive=True)
-    links = [Link.dh(a=l1, body=slender_rod(m1, l1, axis="x", origin="end"), name="upper arm"),
-             Link.dh(a=l2, body=slender_rod(m2, l2, axis="x", origin="end"), name="forearm")]
+    links = [Link.dh(a=l1, body=slender_rod(m1, l1, axis="x", origin="end"), name=N_("upper arm")),
+             Link.dh(a=l2, body=slender_rod(m2, l2, axis="x", origin="end"), name=N_("forearm"))]
     return Model(links, gravity=(0, -g, 0), name="planar-2r",
                  defaults={"m1": 1.0, "m2": 1.0, "l1": 1.0, "l2": 1.0, "g": 9.81},
                  description=N_("two slender rods, vertical plane"))
@@ -82,12 +82,12 @@ def scara() -> Model:
     pi = sp.pi
     links = [
         Link.dh(a=0.4, d=0.3, body=Body.from_inertia(6.0, (-0.2, 0, 0), [0.02, 0.10, 0.10, 0, 0, 0]),
-                name="inner arm"),
+                name=N_("inner arm")),
         Link.dh(a=0.3, alpha=pi, body=Body.from_inertia(4.0, (-0.15, 0, 0), [0.01, 0.04, 0.04, 0, 0, 0]),
-                name="outer arm"),
+                name=N_("outer arm")),
         Link.dh(joint="prismatic", body=solid_cylinder(1.0, 0.02, 0.4, axis="z", origin="end"),
-                name="quill"),
-        Link.dh(d=0.05, body=solid_cylinder(0.5, 0.04, 0.05, axis="z"), name="tool flange"),
+                name=N_("quill")),
+        Link.dh(d=0.05, body=solid_cylinder(0.5, 0.04, 0.05, axis="z"), name=N_("tool flange")),
     ]
     return Model(links, gravity=(0, 0, -9.81), name="scara", description=N_("SCARA, R R P R"))
 

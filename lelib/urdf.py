@@ -243,7 +243,10 @@ def _parse_xml(text, where):
     try:
         robot = ET.fromstring(text)
     except ET.ParseError as e:
-        raise URDFError(_("{where}: not well-formed XML ({error})").format(where=where, error=e)) from None
+        from xml.parsers.expat import ErrorString
+        line, column = e.position
+        raise URDFError(_("{where}: not well-formed XML (line {line}, column {column}: {error})").format(
+            where=where, line=line, column=column, error=ErrorString(e.code))) from None
     if robot.tag != "robot":
         raise URDFError(_("{where}: the root element is <{tag}>; a URDF file is one <robot> element").format(
             where=where, tag=robot.tag))

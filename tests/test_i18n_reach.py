@@ -15,13 +15,14 @@ from lelib import i18n
 
 #: names a Russian text keeps as they are: file formats, tools, models' and people's names, the
 #: options' metavariables, the functions an expression may use, URDF joint types, the API's
-#: argument names that a message starts with (the field the message is about)
+#: argument names that a message starts with (the field the message is about), the commands
 KEPT = set("""
 lelib sympy numpy nbgrader xacro URDF JSON YAML CSV PNG SVG XML SCARA PUMA DH Corke Armstrong UR
 NAME VALUE LINK FILE STUDY DIR ID COURSE ASSIGNMENT QDD QD QG QM QS QK Ixx Iyy Izz Ixy Iyz Ixz
 sin cos tan sqrt exp pi Rational revolute prismatic continuous fixed mimic true false dh mdh
 stderr stdout command model tip set numeric readout params parameters name duration urdf
 dx dz rz mass com inertia primitive joint links pseudo_inertia convention gravity check
+coefficients evaluate export models reproduce grade solutions variants assignments scara
 """.split())
 _HIDE = [
     r"<[^>]*>",                          # HTML tags, XML elements
@@ -30,10 +31,12 @@ _HIDE = [
     r"'[^']*'|\"[^\"]*\"",               # quoted values and names (reprs)
     r"(?<![\w-])--?[A-Za-z][\w-]*",      # options
     r"\S*[\\/]\S*",                      # paths
-    r"\b\w+(?:\.\w+)+\b",                # dotted names: lelib.patterns, report.json
+    r"\S*\w\.\w\S*",                     # dotted names: lelib.patterns, report.json, STUDIES[...].defaults
+    r"(?<!\w)\.\w+",                      # file extensions: .yaml
     r"\b\w+(?:-\w+)+\b",                 # hyphenated names: paper-3dof, ps3-coefficients
     r"\b\w*[\d_]\w*\b",                  # identifiers with a digit or an underscore: m311, Q_D
     r"&[a-z]+;",                         # HTML entities
+    r"^\s*\w+(?=:)",                      # the field a message begins with: ``kind: ожидалось …``
 ]
 
 
@@ -194,10 +197,12 @@ def test_the_help_is_russian(russian, capsys, argv):
     assert out.startswith("использование: lelib"), out
     assert "показать эту справку и выйти" in out
     assert "параметры:" in out
-    for line in out.splitlines():
-        if line.strip() and not line.lstrip().startswith(("использование", "{", "lelib")):
-            # an option's own line (``--q Q [Q ...]``) is a name; its help is the text after it
+    body = out.split("\n\n", 1)[1]             # after the usage: the description and the arguments
+    for line in body.splitlines():
+        if line.strip() and not line.lstrip().startswith("{"):
+            # an argument's own name (``--q Q [Q ...]``, ``model``) is a name; its help is the text after it
             text = re.sub(r"^\s*(-\S+(?: [A-Z=_.\[\]]+)*(?:, )?)+\s*", " ", line)
+            text = re.sub(r"^  [a-z][\w-]*(?:\s{2,}|$)", " ", text)
             assert not english_words(text), (argv, line)
 
 
@@ -235,7 +240,7 @@ def test_bad_input_of_the_command_line_is_told_in_russian(russian, capsys, tmp_p
     link = "links:\n  - {joint: revolute, a: l1, mass: m1}\n"
     cases = [
         (["coefficients", "no-such-model-here"], "model: 'no-such-model-here' — не встроенная модель ("),
-        (["coefficients", str(tmp_path / "gone.yaml")], "файл модели '"),
+        (["coefficients", str(tmp_path / "gone.yaml")], "gone.yaml' — не встроенная модель ("),
         (["coefficients", str(tmp_path)], ": это каталог; укажите файл модели"),
         (["coefficients", _model_file(tmp_path, "bad.yaml", "links: [\n")], ": недопустимый YAML: "),
         (["coefficients", _model_file(tmp_path, "top.yaml", "colour: red\n" + link)],
@@ -248,7 +253,7 @@ def test_bad_input_of_the_command_line_is_told_in_russian(russian, capsys, tmp_p
          ": звено 1: поле 'a': 'l1 +' не является выражением (проверьте скобки и операции)"),
         (["coefficients", _model_file(tmp_path, "mass.yaml", "links:\n  - {joint: revolute, com: [0, 0, 0]}\n")],
          ": звено 1: нет поля 'mass' (для com/inertia нужна масса)"),
-        (["coefficients", _model_file(tmp_path, "x.urdf", "<robot><link></robot>")], ": некорректный XML ("),
+        (["coefficients", _model_file(tmp_path, "x.urdf", "<robot><link></robot>")], ": некорректный XML (строка 1, столбец 15: mismatched tag)"),
         (["coefficients", "paper-3dof", "--tip", "x"], "tip: конечное звено задаётся только для модели URDF"),
         (["evaluate", "paper-3dof", "--q", "0", "0", "0", "--set", "m9=1"], "set: 'm9' — не параметр модели"),
         (["evaluate", "paper-3dof", "--q", "0", "x", "0"], "--q: 'x' — не число"),
@@ -260,7 +265,11 @@ def test_bad_input_of_the_command_line_is_told_in_russian(russian, capsys, tmp_p
         assert code == 2, (argv, out, err)
         assert err.startswith(f"lelib {argv[0]}: ошибка: ") and part in err, (argv, err)
         assert err.count("\n") == 1, err
-        assert not english_words(err.split(": ошибка: ", 1)[1]), (argv, err)
+        said = err.split(": ошибка: ", 1)[1]
+        if "недопустимый YAML: " in said:       # after it, PyYAML's own words (line and column)
+            said = said.split("недопустимый YAML: ")[0]
+        said = re.sub(r"(столбец \d+: )[^)]*", r"\1", said)   # expat's name of the XML error
+        assert not english_words(said), (argv, err)
 
 
 def test_the_coefficients_listing_and_models_are_russian(russian, capsys):
@@ -269,7 +278,7 @@ def test_the_coefficients_listing_and_models_are_russian(russian, capsys):
     comments = [line for line in out.splitlines() if line.startswith("#")]
     assert comments[0].startswith("# planar-2r: все ненулевые коэффициенты")
     assert any(line.startswith("# нулевые элементы: ") for line in comments)
-    assert "# звено 1" in comments and any(line.startswith("#   нули: ") for line in comments)
+    assert "# звено 1 (плечо)" in comments and any(line.startswith("#   нули: ") for line in comments)
     for line in comments:
         assert not english_words(line.replace("×", " ").replace("·", " ")), line
     assert "звено 1/2" in err and not english_words(err), err

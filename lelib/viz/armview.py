@@ -346,7 +346,8 @@ class ArmArtists:
         boxes = equivalent_boxes(model)
         for k in range(n):
             col = color or _COLORS[k % len(_COLORS)]
-            name = model.links[k].name or _("link {k}").format(k=k + 1)
+            # a built-in arm's link names are in the catalog (lelib.models); others stay as they are
+            name = _(model.links[k].name) if model.links[k].name else _("link {k}").format(k=k + 1)
             eb = boxes[k]
             if eb is None:
                 self.bodies.append(None)

@@ -27,6 +27,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ...i18n import without_edition
 from .draw import canonical_encoding
 from .variant import Variant
 
@@ -45,8 +46,9 @@ class VariantNotFound(LookupError):
 
 
 def table_key(course, assignment, student) -> str:
-    """``SHA-256(canonical_encoding(course, assignment, student))`` in hex (no secret)."""
-    return hashlib.sha256(canonical_encoding(course, assignment, student)).hexdigest()
+    """``SHA-256(canonical_encoding(course, assignment, student))`` in hex (no secret); the
+    assignment without its edition's suffix (both editions: one arm per student)."""
+    return hashlib.sha256(canonical_encoding(course, without_edition(assignment), student)).hexdigest()
 
 
 @dataclass(frozen=True)
@@ -106,7 +108,10 @@ class VariantTable:
 
 def build_table(plan, assignment, students) -> VariantTable:
     """The table of ``assignment`` for ``students`` under the instructor's
-    :class:`~lelib.teach.variants.CourseVariants` ``plan``."""
+    :class:`~lelib.teach.variants.CourseVariants` ``plan``; the table of either edition names
+    the assignment without the edition's suffix (the notebooks of both call
+    ``my_arm('<assignment>')``)."""
+    assignment = without_edition(assignment)
     arms = {}
     enabled = plan.enabled(assignment)
     if enabled:
@@ -160,7 +165,7 @@ def my_variant(assignment, *, table=None, student=None) -> Variant:
         raise VariantNotFound(f"variant: {TABLE_NAME} is not next to this notebook — open the "
                               f"notebook in the folder nbgrader fetched for {assignment!r}")
     t = VariantTable.read(path)
-    if t.assignment != assignment:
+    if without_edition(t.assignment) != without_edition(assignment):
         raise ValueError(f"variant: {path} is the table of {t.assignment!r}, not {assignment!r}")
     if not t.enabled:
         return Variant.paper()

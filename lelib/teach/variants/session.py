@@ -17,7 +17,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
-from ...i18n import gettext as _
+from ...i18n import gettext as _, without_edition
 from .released import TABLE_NAME, VariantNotFound, VariantTable, find_table, student_id
 from .variant import Variant
 
@@ -270,7 +270,7 @@ def _my_arm(assignment, table, student, variant):
                               "or the worked solution).").format(table=TABLE_NAME))
     else:
         t = VariantTable.read(path)
-        if t.assignment != assignment:
+        if without_edition(t.assignment) != without_edition(assignment):
             raise ValueError(f"my_arm: {path} is the table of {t.assignment!r}, not {assignment!r}")
         who = student or student_id()
         try:

@@ -19,7 +19,7 @@ from functools import lru_cache
 
 import sympy as sp
 
-from ...i18n import gettext as _, unit as _unit
+from ...i18n import gettext as _, unit as _unit, without_edition
 from .arms import PAPER_BODIES, parameter_kind, structure
 from .draw import FAMILIES, draw_description, family, student_seed
 
@@ -385,7 +385,11 @@ def student_variant(course, assignment, student, secret, *, family_name=None, en
 class CourseVariants:
     """The instructor's variant plan: the course id, the secret, and per assignment whether
     it has variants (``True``: its own family, a family name, or ``False``/``None``: off —
-    everyone the paper's arm).  Assignments not listed have variants off."""
+    everyone the paper's arm).  Assignments not listed have variants off.
+
+    The editions of an assignment (``ps3-coefficients`` and its Russian edition
+    ``ps3-coefficients-ru``) are one assignment here (:func:`lelib.i18n.without_edition`): the plan
+    names it once, and a student has the same arm, drawn from the same seed, in either edition."""
 
     course: str
     secret: object
@@ -394,35 +398,40 @@ class CourseVariants:
     self_study: tuple = ()
 
     def __post_init__(self):
-        object.__setattr__(self, "self_study", tuple(sorted(self.self_study)))
+        object.__setattr__(self, "self_study", tuple(sorted({without_edition(a) for a in self.self_study})))
         items = self.assignments.items() if isinstance(self.assignments, dict) else self.assignments
-        plan = []
-        for a, spec in sorted(items):
+        plan = {}
+        for name, spec in sorted(items):
+            a = without_edition(name)
             if spec is True:
                 spec = a
             elif spec is False:
                 spec = None
             if spec is not None:
                 family(spec)
-            plan.append((a, spec))
-        object.__setattr__(self, "assignments", tuple(plan))
+            if a in plan and plan[a] != spec:
+                raise ValueError(f"assignments: {a!r} and its edition {name!r} are one assignment (the same "
+                                 f"arms in both editions); name it once, e.g. {{{a!r}: True}}")
+            plan[a] = spec
+        object.__setattr__(self, "assignments", tuple(sorted(plan.items())))
         student_seed(self.course, "check", "check", self.secret)   # validates course and secret
 
     def family_of(self, assignment):
-        """The family name of ``assignment``, or None when its variants are off."""
-        return dict(self.assignments).get(assignment)
+        """The family name of ``assignment`` (either edition), or None when its variants are off."""
+        return dict(self.assignments).get(without_edition(assignment))
 
     def enabled(self, assignment) -> bool:
         return self.family_of(assignment) is not None
 
     def assessed(self, assignment) -> bool:
-        """True unless ``assignment`` is listed as self-study."""
-        return assignment not in self.self_study
+        """True unless ``assignment`` (either edition) is listed as self-study."""
+        return without_edition(assignment) not in self.self_study
 
     def variant(self, assignment, student) -> Variant:
-        """The variant of ``student`` in ``assignment`` (the paper's arm when off)."""
+        """The variant of ``student`` in ``assignment`` (the paper's arm when off); the same in
+        both editions of the assignment."""
         fam = self.family_of(assignment)
-        return student_variant(self.course, assignment, student, self.secret,
+        return student_variant(self.course, without_edition(assignment), student, self.secret,
                                family_name=fam, enabled=fam is not None)
 
     def table(self, assignment, students):
