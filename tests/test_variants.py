@@ -552,6 +552,33 @@ def test_the_released_table_gives_each_student_their_arm(tmp_path):
         V.my_variant("ps1-transforms", table=path, student="alice")
 
 
+def test_both_editions_are_one_assignment(tmp_path):
+    """The Russian edition (``<a>-ru``) of an assignment gives every student the arm of the
+    English one — the same seed, the same release table — and the plan names the assignment once."""
+    a, ru = "ps3-coefficients", "ps3-coefficients-ru"
+    plan = V.CourseVariants("ME-451", SECRET, {a: True}, self_study=[a])
+    for s in STUDENTS:
+        assert plan.variant(ru, s) == plan.variant(a, s)
+        assert plan.variant(ru, s).seed == student_seed("ME-451", a, s, SECRET)
+    assert plan.variant(ru, "alice") != plan.variant(ru, "bob")
+    assert plan.enabled(ru) and plan.family_of(ru) == a and not plan.assessed(ru)
+    assert V.CourseVariants("ME-451", SECRET, {ru: True}).variant(a, "alice") == plan.variant(a, "alice")
+    with pytest.raises(ValueError, match="'ps3-coefficients' and its edition 'ps3-coefficients-ru' are one"):
+        V.CourseVariants("ME-451", SECRET, {a: True, ru: False})
+    # the Russian release's table: the notebook of either edition calls my_arm('ps3-coefficients')
+    en_table, ru_table = tmp_path / "en", tmp_path / "ru"
+    en_path = V.build_table(plan, a, STUDENTS).write(en_table.mkdir() or en_table)
+    ru_path = V.build_table(plan, ru, STUDENTS).write(ru_table.mkdir() or ru_table)
+    assert json.loads(ru_path.read_text()) == json.loads(en_path.read_text())
+    for s in STUDENTS:
+        for name in (a, ru):
+            assert V.my_variant(name, table=ru_path, student=s).arm_id == plan.variant(a, s).arm_id
+    assert V.released.table_key("ME-451", ru, "alice") == V.released.table_key("ME-451", a, "alice")
+    from lelib.i18n import without_edition
+    assert [without_edition(x) for x in (ru, a, "ru", "ps1-transforms-ru", "x-en")] == \
+        [a, a, "ru", "ps1-transforms", "x-en"]
+
+
 def test_a_table_with_variants_off_gives_the_paper_arm(tmp_path):
     plan = V.CourseVariants("ME-451", SECRET, {"ps3-coefficients": False})
     path = V.build_table(plan, "ps3-coefficients", STUDENTS).write(tmp_path)
