@@ -142,12 +142,15 @@ def test_the_check_fails_when_a_source_or_a_notebook_is_edited_or_missing(tmp_pa
     # the points and the unpaired sources reach both editions (ps3, 11-new, ps5: two lines each)
     assert any("ps3-coefficients-ru.ipynb disagrees" in l and "its metadata" in l for l in lines), r.stderr
     assert any("course/ru/11-new.ipynb" in l for l in lines), r.stderr
-    assert len(lines) == 8, r.stderr
-    # make notebooks puts the built side right again (the unpaired notebook stays reported)
+    # the translation lock: 05's English prose changed and its Russian did not; ps5 and 11-new
+    lock = [l for l in lines if "accept-translations" in l]
+    assert any("05-three-dof-example.md: the English cell" in l for l in lock), r.stderr
+    assert len(lock) == 3 and len(lines) == 8 + len(lock), r.stderr
+    # make notebooks puts the built side right again (the unpaired notebook and the lock stay reported)
     subprocess.run([sys.executable, str(root / "notebooks" / "build.py")], check=True, capture_output=True)
     r = _check(root)
     assert r.returncode == 1 and r.stderr.strip().splitlines() == [
-        l for l in lines if "ps5-extrema" in l], r.stderr
+        l for l in lines if "ps5-extrema" in l or l in lock], r.stderr
     assert "This is the heart." in (root / "course" / "05-three-dof-example.ipynb").read_text(encoding="utf-8")
 
 
