@@ -10,6 +10,9 @@ MODEL is a built-in name (``lelib models``), a model file (YAML/JSON) or a URDF 
 (``--tip LINK`` chooses its chain's last link).  Bad input
 exits with code 2 and one line on stderr saying what is wrong.
 
+Everything it says — its help, argparse's own words (usage, options, its errors) and the
+errors of bad input — is said in the language of :mod:`lelib.i18n` (``LELIB_LANG=ru``).
+
 Other modules add their own subcommands through ``register(subparsers)`` functions
 listed in ``_PLUGINS`` (``reproduce``, ``grade``, ``solutions`` …).
 """

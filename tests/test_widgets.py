@@ -461,9 +461,9 @@ def test_every_dropdown_of_every_explorer(model):
 def test_every_body_and_frame_choice():
     ex = BodyExplorer("tube")
     m, R, l = 3.0, 0.1, 0.5
-    for kind in ex.kind.options:
+    for _label, kind in ex.kind.options:           # (label in the reader's language, value)
         ex.kind.value = kind
-        for origin in ex.origin.options:
+        for _label, origin in ex.origin.options:
             ex.origin.value = origin
             assert ex.status.value == "", (kind, origin, ex.status.value)
             v = ex.data["values"]
