@@ -87,7 +87,7 @@ def _is_option(token):
 
 
 def _vectors_joined(argv):
-    """``--q -0.5,0.2,0.1`` (or ``--q -0.5 0.2 0.1``) as ``--q=-0.5,0.2,0.1``.
+    """``--q -0.5,0.2,0.1`` (or ``--q -0.5 0.2 0.1``) as ``--q=-0.5,0.2,0.1`` (or ``--q=-0.5 0.2 0.1``).
 
     argparse reads a token that begins with a minus and is not one plain negative number
     (``-0.5,0.2,0.1``) as an unknown option and reports "expected at least one argument";
@@ -102,7 +102,7 @@ def _vectors_joined(argv):
             while j < len(argv) and not _is_option(argv[j]):
                 j += 1
         if j > i + 1:
-            out.append(f"{tok}={','.join(argv[i + 1:j])}")
+            out.append(f"{tok}={' '.join(argv[i + 1:j])}")
         else:
             out.append(tok)
         i = j
@@ -130,11 +130,26 @@ def _model(spec, sets=(), tip=None):
     return m
 
 
+def _numeric(m):
+    """``m`` with every parameter a number, or the usage error naming what is missing."""
+    if m.is_numeric:
+        return m
+    try:
+        return m.numeric()
+    except ValueError as e:
+        raise UsageError(_("{error} (use --set NAME=VALUE)").format(error=e)) from None
+
+
 def _floats(vals, name, n):
     if vals is None:
         return np.zeros(n)
     out = []
     for v in vals:
+        for token in str(v).split():
+            # '-0.5,,0.1' or ',0.2': a value left out (a token's trailing comma, '-0.5, 0.2', is fine)
+            if any(not item for item in token.split(",")[:-1]):
+                raise UsageError(_("{name}: an empty value between commas in {value}; write every value, "
+                                   "e.g. {name} 0.1,0.2,0.3").format(name=name, value=repr(token)))
         for part in str(v).replace(",", " ").split():
             try:
                 out.append(float(part))
@@ -214,11 +229,7 @@ def cmd_coefficients(args):
 def cmd_evaluate(args):
     from . import dynamics
     m = _model(args.model, args.set, args.tip)
-    if not m.is_numeric:
-        try:
-            m = m.numeric()
-        except ValueError as e:
-            raise UsageError(_("{error} (use --set NAME=VALUE)").format(error=e)) from None
+    m = _numeric(m)
     q = _floats(args.q, "--q", m.n)
     qd = _floats(args.qd, "--qd", m.n)
     qdd = _floats(args.qdd, "--qdd", m.n)
@@ -233,7 +244,9 @@ def cmd_evaluate(args):
     print("# " + _("{model} at q = {q}, qd = {qd}, qdd = {qdd}").format(model=m.name, q=q.tolist(), qd=qd.tolist(),
                                                                        qdd=qdd.tolist()))
     for k, v in out.items():
-        print(f"{k} =\n{np.asarray(v)}")
+        a = np.asarray(v, dtype=float)
+        # what prints as 0 at 6 decimals (a rounding residue such as -1e-17) prints without a sign
+        print(f"{k} =\n{np.where(np.abs(a) < 5e-7, 0.0, a)}")
     return 0
 
 
@@ -242,11 +255,7 @@ def cmd_export(args):
     if not args.urdf:
         raise UsageError(_("choose a format: --urdf"))
     m = _model(args.model, args.set, args.tip)
-    if not m.is_numeric:
-        try:
-            m = m.numeric()
-        except ValueError as e:
-            raise UsageError(_("{error} (use --set NAME=VALUE)").format(error=e)) from None
+    m = _numeric(m)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         text = to_urdf(m)

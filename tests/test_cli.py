@@ -154,6 +154,7 @@ def test_evaluate_json_has_exactly_the_keys_and_balances():
     (["evaluate", "no-such-model", "--q", "1"], "neither a built-in model"),
     (["coefficients", "/nonexistent/arm.yaml"], "neither a built-in model"),
     (["evaluate", "paper-3dof"], "required: --q"),
+    (["evaluate", "paper-3dof", "--q", "-0.5,,0.1"], "an empty value between commas"),
     (["frobnicate"], "invalid choice"),
 ])
 def test_bad_input_exit_2_one_line(args, match):
@@ -278,3 +279,11 @@ def test_a_core_command_does_not_load_the_grading_plugins():
     assert r.stdout.split() == ["0", "False", "False"], r.stdout + r.stderr
     assert {"coefficients", "grade", "reproduce", "release-feedback", "solutions",
             "variants"} <= set(_subcommands())
+
+
+def test_evaluate_prints_no_signed_zero():
+    """A rounding residue (−1e−17) prints as 0., not −0.; the JSON keeps the computed numbers."""
+    rc, out, err = run("evaluate", "paper-3dof", "--q", "0,0,0", "--qd", "1,1,1")
+    assert rc == 0, err
+    assert "-0." not in out.replace("-0.5", "")
+    assert "-1.1" in out and "-0.5" in out          # real negative values keep their sign
