@@ -28,7 +28,7 @@ import warnings
 import numpy as np
 
 from .expressions import parse_number
-from .i18n import N_, gettext as _, language, translation
+from .i18n import N_, gettext as _, language, ngettext, translation
 from .notation import coefficient_name, pairs, parse_name
 
 __all__ = ["main", "UsageError"]
@@ -156,7 +156,8 @@ def _floats(vals, name, n):
             except ValueError:
                 raise UsageError(_("{name}: {value} is not a number").format(name=name, value=repr(part))) from None
     if len(out) != n:
-        raise UsageError(_("{name}: expected {n} values for this model, got {count}").format(
+        raise UsageError(ngettext("{name}: expected {n} value for this model, got {count}",
+                                  "{name}: expected {n} values for this model, got {count}", n).format(
             name=name, n=n, count=len(out)))
     if not np.all(np.isfinite(out)):
         raise UsageError(_("{name}: values must be finite").format(name=name))
