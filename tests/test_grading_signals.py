@@ -88,40 +88,52 @@ def test_a_signal_stops_the_run_and_leaves_nothing(generated, tmp_path, sig):
     ipc_before = set(glob.glob("/tmp/lelib-ipc-*"))
     proc = subprocess.Popen([sys.executable, "-m", "lelib", "grade", A, "--course-dir", course, "--workers", "2"],
                             cwd=course, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    # a sandbox's uid is UID_BASE + the pid of the process of this run that made it (launcher
-    # or zygote child, both with this test's TMPDIR): that tells this run's kernels from
-    # those of any other run on the machine
-    ours = set()
+    try:
+        # a sandbox's uid is UID_BASE + the pid of the process of this run that made it (launcher
+        # or zygote child, both with this test's TMPDIR): that tells this run's kernels from
+        # those of any other run on the machine
+        ours = set()
 
-    def mine():
-        ours.update(sb.UID_BASE + p for p in _pids_mentioning(tmp))
-        return {p for p, uid in procs.sandbox_uids().items() if uid in ours}
-    # wait until the submissions' kernels run (sandboxed processes of this run exist)
-    deadline = time.monotonic() + 120
-    while not mine() and time.monotonic() < deadline and proc.poll() is None:
-        time.sleep(0.2)
-    def state():
-        if proc.poll() is None:
-            return "lelib grade still running"
-        return f"lelib grade ended ({proc.returncode}): {proc.stderr.read()[-800:]}"
-    assert mine(), f"no kernel of this run started in a sandbox; {state()}"
-    assert [d for d in os.listdir(tmp) if d.startswith("lelib-grade-")], (os.listdir(tmp), state())
-    time.sleep(1.0)
-    mine()
-    proc.send_signal(sig)
-    out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 128 + sig, (out, err)
-    assert f"stopped ({sig.name})" in err and err.count("\n") == 1, err
-    assert os.listdir(tmp) == []                                   # the run directory is gone
-    assert set(glob.glob("/tmp/lelib-ipc-*")) <= ipc_before        # and the sockets' links
-    # orphaned kernels notice their parent's end within about a second; a loaded machine
-    # may take longer, so wait (bounded) for the last ones to go
-    deadline = time.monotonic() + 30
-    while (_pids_mentioning(tmp) or mine()) and time.monotonic() < deadline:
-        time.sleep(0.5)
-    left = {p: _cmdline(p) for p in _pids_mentioning(tmp) + sorted(mine())}
-    assert _pids_mentioning(tmp) == [], left                       # workers, zygotes, launchers
-    assert mine() == set(), left                                   # every kernel and its children
+        def mine():
+            ours.update(sb.UID_BASE + p for p in _pids_mentioning(tmp))
+            return {p for p, uid in procs.sandbox_uids().items() if uid in ours}
+        # wait until the submissions' kernels run: the run directory exists (made after the
+        # sandbox's own start-up probe, itself a short-lived sandboxed process of this run, has
+        # ended) and sandboxed processes of this run exist
+        def running():
+            return [d for d in os.listdir(tmp) if d.startswith("lelib-grade-")] and mine()
+        # ... and still exist a second later: a sandbox's start has short-lived processes of
+        # its own before the kernel enters it
+        deadline, seen = time.monotonic() + 120, 0
+        while seen < 5 and time.monotonic() < deadline and proc.poll() is None:
+            seen = seen + 1 if running() else 0
+            time.sleep(0.25)
+        def state():
+            if proc.poll() is None:
+                return "lelib grade still running"
+            return f"lelib grade ended ({proc.returncode}): {proc.stderr.read()[-800:]}"
+        assert mine(), f"no kernel of this run started in a sandbox; {state()}"
+        assert [d for d in os.listdir(tmp) if d.startswith("lelib-grade-")], (os.listdir(tmp), state())
+        time.sleep(1.0)
+        mine()
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=60)
+        assert proc.returncode == 128 + sig, (out, err)
+        assert f"stopped ({sig.name})" in err and err.count("\n") == 1, err
+        assert os.listdir(tmp) == []                                   # the run directory is gone
+        assert set(glob.glob("/tmp/lelib-ipc-*")) <= ipc_before        # and the sockets' links
+        # orphaned kernels notice their parent's end within about a second; a loaded machine
+        # may take longer, so wait (bounded) for the last ones to go
+        deadline = time.monotonic() + 30
+        while (_pids_mentioning(tmp) or mine()) and time.monotonic() < deadline:
+            time.sleep(0.5)
+        left = {p: _cmdline(p) for p in _pids_mentioning(tmp) + sorted(mine())}
+        assert _pids_mentioning(tmp) == [], left                       # workers, zygotes, launchers
+        assert mine() == set(), left                                   # every kernel and its children
+    finally:                 # a failed assertion must not leave this run grading (and its kernels
+        if proc.poll() is None:  # to fail the next tests that count sandboxed processes)
+            proc.terminate()
+            proc.communicate(timeout=60)
 
 
 def test_a_tampered_gradebook_is_refused_before_any_submission_runs(generated, tmp_path):
