@@ -257,7 +257,7 @@ def test_bad_input_of_the_command_line_is_told_in_russian(russian, capsys, tmp_p
         (["coefficients", "paper-3dof", "--tip", "x"], "tip: конечное звено задаётся только для модели URDF"),
         (["evaluate", "paper-3dof", "--q", "0", "0", "0", "--set", "m9=1"], "set: 'm9' — не параметр модели"),
         (["evaluate", "paper-3dof", "--q", "0", "x", "0"], "--q: 'x' — не число"),
-        (["evaluate", "paper-3dof", "--q", "0", "0"], "--q: для этой модели ожидалось 3 значений, получено 2"),
+        (["evaluate", "paper-3dof", "--q", "0", "0"], "--q: для этой модели ожидалось 3 значения, получено 2"),
         (["evaluate", "paper-3dof", "--q", "0", "0", "0", "--set", "m3=abc"], "--set m3: 'abc' — не число"),
     ]
     for argv, part in cases:
