@@ -265,7 +265,7 @@ def test_the_command_line_speaks_russian(russian, capsys):
     assert main(["coefficients", "planar-2r"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("# planar-2r: все ненулевые коэффициенты (индексы с 1"), out
-    # a count takes its Russian plural form: 3 значения, 5 значений (paper's arm: 3 joints)
+    # a count takes its Russian plural form: 3 значения (paper-3dof), 6 значений (puma560)
     assert main(["evaluate", "paper-3dof", "--q", "1"]) == 2
     assert "--q: для этой модели ожидалось 3 значения, получено 1" in capsys.readouterr().err
     assert main(["evaluate", "puma560", "--q", "1"]) == 2
