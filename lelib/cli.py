@@ -29,7 +29,7 @@ import numpy as np
 
 from .expressions import parse_number
 from .i18n import N_, gettext as _, language, ngettext, translation
-from .notation import coefficient_name, pairs, parse_name
+from .notation import coefficient_name, link_name, pairs, parse_name
 
 __all__ = ["main", "UsageError"]
 
@@ -206,7 +206,7 @@ def cmd_coefficients(args):
                 counts[why] = counts.get(why, 0) + v
         label = m.links[k - 1].name
         label = _(label) if label else label          # a built-in arm's link names are in the catalog
-        print("#\n# " + _("link {k}").format(k=k) + (f" ({label})" if label else ""))
+        print("#\n# " + link_name(k) + (f" ({label})" if label else ""))
         for row in zp.table(k).splitlines():
             print(f"#   {row}")
         print("#   " + _("zeros: {index} by section 2, {identity} by identities, {prismatic} by prismatic "

@@ -40,6 +40,7 @@ from .decimals import exact     # decimals are the rationals they denote: exact 
 from .expressions import ExpressionError, parse
 from .i18n import gettext as _
 from .model import Link, Model
+from .notation import link_name
 
 __all__ = ["read_model_file", "model_from_dict", "ModelFileError"]
 
@@ -193,7 +194,7 @@ def model_from_dict(data, *, source="<model>") -> Model:
         raise ModelFileError(_("{source}: field 'links': expected a non-empty list of links").format(source=source))
     links = []
     for i, spec in enumerate(links_spec, 1):
-        where = f"{source}: " + _("link {k}").format(k=i)
+        where = f"{source}: " + link_name(i)
         if not isinstance(spec, dict):
             raise ModelFileError(_("{where}: expected a mapping of fields, got {type}").format(
                 where=where, type=type(spec).__name__))

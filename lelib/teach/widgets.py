@@ -53,7 +53,7 @@ from ..i18n import N_, gettext as _, unit as unit_text
 from ..paper import ABLATIONS
 from ..analysis.ablation import EFFECT_NAMES, force_unit, influence, paper_ablations, pick
 from ..models import load_model
-from ..notation import coefficient_name, coefficient_unit, pairs, parse_name
+from ..notation import coefficient_name, coefficient_unit, drive_name, pairs, parse_name, time_label
 from ..viz.armview import (ArmArtists, LabelLayer, arm_geometry, frame_view, joint_ranges,
                            plane_of_motion, view_limits)
 from ..viz.live import LadderAxis, LiveFigure, nice_limits
@@ -1299,7 +1299,7 @@ class TrajectoryExplorer(_MotionBase):
         self.axf.set_ylabel(_("drive torques [N·m]"))
         if self.ftwin is not None:
             self.ftwin.set_ylabel(_("drive forces [N]"))
-        self.axf.set_xlabel(_("time t [s]"))
+        self.axf.set_xlabel(time_label())
         self.axf.set_title(_("drive forces Q_D(t) by inverse dynamics"), fontsize=9)
         self.phase_lines = [a.axvline(0, color="0.6", lw=0.8, ls=":") for a in (self.axq, self.axf)]
         # one legend for both panels, outside them (it is not redrawn when their axes change)
@@ -1443,7 +1443,7 @@ class AblationExplorer(_MotionBase):
                 ln = ax.plot([], [], ls, color=col, lw=lw, label=lab)[0]
                 lines.append((key, ln))
             self.live.animate(ax.axhline(0, color="0.7", lw=0.6))      # it moves with the limits
-            ax.set_xlabel(_("time t [s]"), fontsize=8)
+            ax.set_xlabel(time_label(), fontsize=8)
             ax.set_ylabel(f"$Q_{{D{i + 1}}}$ [{unit_text(force_unit(mn, i + 1))}]", fontsize=8)
             self.scales.append((LadderAxis(self.live, ax, "x", fontsize=7),
                                 LadderAxis(self.live, ax, "y", fontsize=7)))
@@ -1451,9 +1451,9 @@ class AblationExplorer(_MotionBase):
             if self._paper_arm:
                 zeros = [f"{'*' * (k + 1)}: {', '.join(v['zero'])} = 0" for k, v in
                          enumerate(v for v in ABLATIONS.values() if v["drive"] == i + 1)]
-                ax.set_title(_("drive {i}").format(i=i + 1) + "   " + "   ".join(zeros), fontsize=7)
+                ax.set_title(drive_name(i + 1) + "   " + "   ".join(zeros), fontsize=7)
             else:
-                ax.set_title(_("drive {i}").format(i=i + 1), fontsize=9)
+                ax.set_title(drive_name(i + 1), fontsize=9)
             self.drive_axes.append(ax)
             self.curves.append(lines)
             self.live.animate(*[ln for _, ln in lines])
@@ -1467,7 +1467,7 @@ class AblationExplorer(_MotionBase):
                         bbox_to_anchor=(0.5, 0.955))
         ax = self.fig.add_subplot(gs[1, :])
         self.bar_ax = ax
-        ylab = [_("drive {i}").format(i=i + 1) for i in range(n)]
+        ylab = [drive_name(i + 1) for i in range(n)]
         self.bars, self.bar_texts = {}, {}
         for c, col in zip(self.EFFECTS, _EFFECT_COLORS.values()):
             bc = ax.barh(ylab, np.zeros(n), left=np.zeros(n), color=col, label=_(EFFECT_NAMES[c]))
@@ -1596,11 +1596,11 @@ class DesignExplorer(_MotionBase):
                                       label=_("baseline"))[0])
             self.alt_lines.append(self.live.animate(ax.plot([], [], color=f"C{i}", lw=2,
                                                             label=_("alternative"))[0]))
-            ax.set_xlabel(_("time t [s]"), fontsize=8)
+            ax.set_xlabel(time_label(), fontsize=8)
             ax.set_ylabel(f"Q_D{i + 1} [{unit_text(force_unit(mn, i + 1))}]", fontsize=8)
             self.scales.append((LadderAxis(self.live, ax, "x", fontsize=7),
                                 LadderAxis(self.live, ax, "y", fontsize=7)))
-            ax.set_title(_("drive {i}").format(i=i + 1), fontsize=9)
+            ax.set_title(drive_name(i + 1), fontsize=9)
             ax.grid(alpha=0.3)
             self.drive_axes.append(ax)
         self.fig.legend(handles=self.drive_axes[0].lines[:1] + self.alt_lines[:1], loc="upper right",
@@ -1616,7 +1616,7 @@ class DesignExplorer(_MotionBase):
                                    for xx in x]
             self.live.animate(*self.bars[key], *self.bar_texts[key])
         self.live.animate(ax.axhline(0, color="k", lw=0.8))          # it moves with the limits
-        ax.set_xticks(x, [_("drive {i}").format(i=i + 1) for i in range(n)])
+        ax.set_xticks(x, [drive_name(i + 1) for i in range(n)])
         ax.set_ylabel(_("alternative vs baseline [%]"))
         self.bar_scale = LadderAxis(self.live, ax, "y")
         ax.legend(fontsize=8, ncol=3, loc="upper left")

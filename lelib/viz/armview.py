@@ -21,6 +21,7 @@ import numpy as np
 
 from ..i18n import gettext as _
 from ..kinematics import as_q, frames
+from ..notation import link_name
 
 __all__ = ["arm_geometry", "equivalent_box", "equivalent_boxes", "draw_arm", "view_box", "view_limits",
            "joint_ranges", "plane_of_motion", "frame_view", "ArmArtists", "LabelLayer"]
@@ -347,7 +348,7 @@ class ArmArtists:
         for k in range(n):
             col = color or _COLORS[k % len(_COLORS)]
             # a built-in arm's link names are in the catalog (lelib.models); others stay as they are
-            name = _(model.links[k].name) if model.links[k].name else _("link {k}").format(k=k + 1)
+            name = _(model.links[k].name) if model.links[k].name else link_name(k + 1)
             eb = boxes[k]
             if eb is None:
                 self.bodies.append(None)

@@ -35,7 +35,7 @@ import numpy as np
 from ..analysis.ablation import ablate_many, coefficient_history, force_unit
 from ..i18n import N_, gettext as _, unit as unit_text
 from ..paper import ABLATIONS, FIGURES
-from ..notation import coefficient_unit
+from ..notation import coefficient_unit, time_label
 
 __all__ = ["KIND_STYLE", "KIND_LABEL", "tex_name", "coefficient_figure", "drive_figure", "surface_figure",
            "spec_figure", "paper_figure", "save_figure", "new_figure"]
@@ -116,7 +116,7 @@ def coefficient_figure(model, traj, names, *, title=None, ax=None):
         a.set_ylabel(_("coefficient [{unit}]").format(unit=unit_text(u)))
         a.grid(True, alpha=0.3)
         a.legend(loc="best")
-    axes[-1].set_xlabel(_("time t [s]"))
+    axes[-1].set_xlabel(time_label())
     _mark_phases(axes, traj)
     fig.suptitle(title or _("{names} along the motion — {model}").format(names=", ".join(names), model=model.name))
     return fig
@@ -174,7 +174,7 @@ def drive_figure(model, traj, drive, *, ablations=None, loads=None, title=None, 
     for k, ((lab, _zero), y) in enumerate(zip(specs, curves)):
         a.plot(traj.t, y, ["--", "-."][k % 2], lw=1.6, label=lab)
     a.axhline(0, color="0.7", lw=0.6)
-    a.set_xlabel(_("time t [s]"))
+    a.set_xlabel(time_label())
     a.set_ylabel(_("drive force {Q} [{unit}]").format(Q=f"$Q_{{D{drive}}}$",
                                                       unit=unit_text(force_unit(model, drive))))
     a.grid(True, alpha=0.3)
