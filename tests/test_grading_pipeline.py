@@ -75,7 +75,10 @@ PARTIAL = {
 }
 RUNAWAY = {
     "s221": "import signal\nsignal.signal(signal.SIGINT, signal.SIG_IGN)\nwhile True:\n    pass",
-    "s323": "hog = [b'x' * 2**27 for _ in range(24)]      # 3 GB",
+    # 3 GB of address space against the 2 GB limit: MemoryError at once.  Zero-filled bytes are
+    # not touched, so the error does not wait on page faults: a fresh virtual machine faults its
+    # first gigabytes in at ~300 MB/s, and a touched hog then meets the 6 s cell limit first.
+    "s323": "hog = [bytes(2**27) for _ in range(24)]      # 3 GB",
     "s331": "import os\nos._exit(1)",
 }
 EXCEPTION = {
@@ -378,7 +381,7 @@ def test_feedback_explains_without_revealing(pipeline):
     assert "s221isnotright:thesigniswrong." in texts["partial"]
     assert "m211isnotright:atermismissing(involvinga2andm2)." in texts["partial"]
     assert "ignoredtheinterrupt" in texts["runaway"] and "KernelDied" in texts["runaway"]
-    assert "MemoryError" in texts["runaway"]
+    assert "MemoryError" in texts["runaway"], texts["runaway"][texts["runaway"].find("hog="):][:400]
     assert "m211:noanswer" in texts["exception"] and "ValueError" in texts["exception"]
     assert "k312:gotthestring" in texts["exception"]
     assert "answer_m322ismissingfromthenotebook" in texts["deleted"]
