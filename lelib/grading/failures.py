@@ -29,7 +29,7 @@ class KeptLog:
         return f"log: {self.path}: {self.last_line}"
 
 
-def _telling_line(text):
+def telling_line(text):
     """The last exception line of ``text`` (a traceback's verdict), else its last line that is
     not nbgrader's pointer to a traceback."""
     lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
@@ -65,5 +65,5 @@ def keep_log(course_dir, assignment, student, result=None, reason=""):
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(text)
     except OSError as e:                       # a full disk must not hide the failure itself
-        return KeptLog(f"(not written: {e.strerror})", _telling_line(text))
-    return KeptLog(path, _telling_line("\n".join(parts[1:]) or reason))
+        return KeptLog(f"(not written: {e.strerror})", telling_line(text))
+    return KeptLog(path, telling_line("\n".join(parts[1:]) or reason))

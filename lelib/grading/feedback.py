@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from ..i18n import gettext as _
 from .coursedir import check_exchange, disk_full_message, find_course_dir, load_course_config
 from .export import status_of
+from .failures import telling_line
 
 __all__ = ["release_feedback", "FeedbackReport", "register"]
 
@@ -43,10 +44,8 @@ class FeedbackReport:
 
 
 def _last_error(res):
-    text = (res.get("log", "") or "") + "\n" + (res.get("error", "") or "")
-    lines = [ln.strip() for ln in text.splitlines()
-             if ln.strip() and "above traceback" not in ln and not ln.strip().startswith("File ")]
-    return lines[-1][:300] if lines else "nbgrader gave no reason"
+    """What nbgrader said of a failed feedback step: the telling line of its log and error."""
+    return telling_line((res.get("log", "") or "") + "\n" + (res.get("error", "") or ""))
 
 
 def release_feedback(assignment, course_dir=None, *, students=None, allow_ungraded=False, out=None):
