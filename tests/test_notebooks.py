@@ -21,11 +21,15 @@ import copy
 import json
 import os
 import re
+import tempfile
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import nbformat
 import pytest
+
+import figure_texts
+from russian_text import english_words
 
 COURSE = Path(__file__).resolve().parent.parent / "course"
 NOTEBOOKS = sorted(COURSE.glob("[0-9][0-9]-*.ipynb"))
@@ -102,7 +106,8 @@ def _with_natural(nb):
 
 
 def _execute(path: str, answers: bool = False) -> dict:
-    """Run one notebook in a fresh kernel; return its executed cells (JSON-able). With
+    """Run one notebook in a fresh kernel; return its executed cells (JSON-able) and the texts of
+    every figure it showed (:mod:`figure_texts`). With
     ``answers`` the exercise cells hold their worked answers and each is followed by the check
     of its natural answers (:func:`_with_natural`)."""
     from nbclient import NotebookClient
@@ -111,15 +116,18 @@ def _execute(path: str, answers: bool = False) -> dict:
     nb = nbformat.read(path, as_version=4)
     if answers:
         nb = _with_natural(_with_answers(nb))
-    # the kernel starts in the notebook's folder, as in JupyterLab (course/ru/: lelib speaks Russian)
-    client = NotebookClient(nb, timeout=240, kernel_name="python3", allow_errors=False,
-                            resources={"metadata": {"path": str(Path(path).parent)}})
     failure = None
-    try:
-        client.execute()
-    except CellExecutionError as e:
-        failure = str(e)[-3000:]
-    return {"failure": failure, "cells": [dict(c) for c in nb.cells]}
+    with tempfile.TemporaryDirectory() as tmp:
+        figures = Path(tmp) / "figures.jsonl"        # the texts of every figure shown (figure_texts)
+        # the kernel starts in the notebook's folder, as in JupyterLab (course/ru/: lelib speaks Russian)
+        client = NotebookClient(nb, timeout=240, kernel_name="python3", allow_errors=False,
+                                resources={"metadata": {"path": str(Path(path).parent)}},
+                                extra_arguments=figure_texts.kernel_arguments(figures))
+        try:
+            client.execute()
+        except CellExecutionError as e:
+            failure = str(e)[-3000:]
+        return {"failure": failure, "cells": [dict(c) for c in nb.cells], "figures": figure_texts.read(figures)}
 
 
 def _exercise_cells(nb):
@@ -219,6 +227,90 @@ def test_notebook_runs_clean(executed, path):
         if cell["cell_type"] == "code":    # a 1-based name like [m_1ij] renders whole, not as [m_{1ij]}
             assert not re.search(r"_\{\d*i[jh]\]\}", _outputs_text(cell, textual=True)), \
                 f"{path.name} cell {i}: a broken LaTeX subscript"
+
+
+#: what a reader sees of an output as text; text/plain only when nothing richer is shown (the
+#: repr under a widget, a figure, a formula or a table); formulas (text/latex) and errors are not prose
+_RICHER = ("text/html", "text/markdown", "text/latex", "image/", "application/vnd.jupyter.widget-view")
+
+
+def _reader_texts(cell):
+    """The texts a reader of an executed code cell sees: its stdout, and per rich output its
+    Markdown, HTML, or (shown alone) plain text."""
+    out = []
+    for o in cell["outputs"]:
+        if o["output_type"] == "stream" and o["name"] == "stdout":
+            out.append(o["text"])
+        data = o.get("data", {})
+        for mime in ("text/markdown", "text/html"):
+            if mime in data:
+                out.append(data[mime])
+        if "text/plain" in data and not any(m.startswith(_RICHER) for m in data):
+            out.append(data["text/plain"])
+    return out
+
+
+def _english_in(res):
+    """(where, English words, text) of each English text a Russian notebook's run showed: its
+    code cells' outputs (not the test's own cells of natural answers) and its figures."""
+    bad = []
+    for i, cell in enumerate(res["cells"]):
+        if cell["cell_type"] != "code" or cell["metadata"].get("lelib_natural"):
+            continue
+        for text in _reader_texts(cell):
+            for line in text.splitlines():
+                if english_words(line):
+                    bad.append((f"cell {i}", english_words(line), line.strip()[:160]))
+    for k, texts in enumerate(res["figures"]):
+        for text in texts:
+            if english_words(text):
+                bad.append((f"figure {k + 1}", english_words(text), text[:160]))
+    return bad
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", RU_NOTEBOOKS, ids=_key)
+def test_a_russian_notebook_shows_no_english(executed, path):
+    """Issue #14: what a Russian notebook prints, displays and draws is Russian — its code cells
+    are the English edition's, so every word they show comes from lelib in the edition's
+    language (lelib.i18n).  Both runs: as committed and with the worked answers filled in."""
+    runs = [(_key(path), executed[(_key(path), False)])]
+    if (_key(path), True) in executed:
+        runs.append((_key(path) + " (answers filled in)", executed[(_key(path), True)]))
+    shown = 0
+    problems = []
+    for name, res in runs:
+        shown += len(res["figures"])
+        problems += [f"{name} {where}: {words} in {text!r}" for where, words, text in _english_in(res)]
+    assert not problems, "English in the Russian edition:\n" + "\n".join(problems)
+    code = "\n".join(c.source for c in nbformat.read(path, as_version=4).cells if c.cell_type == "code")
+    if "plt.subplots" in code:                       # the hook saw the notebook's own figures
+        assert shown >= code.count("plt.subplots"), f"{_key(path)}: {shown} figures recorded"
+
+
+def test_the_figure_hook_records_every_text_a_figure_draws(tmp_path):
+    """The hook the test above reads: a figure rendered by the inline backend, by display() and
+    by savefig gives its title, axis labels, legend and tick labels; the scanner then finds the
+    English among them."""
+    from nbclient import NotebookClient
+    code = ["import matplotlib.pyplot as plt\n%matplotlib inline\n"
+            "fig, ax = plt.subplots(); ax.plot([0, 1], label='путь'); ax.legend()\n"
+            "ax.set_title('Fig. 3. Движение'); ax.set_xlabel('время t [с]'); ax.set_xticks([0, 1], ['start', 'конец'])",
+            "from IPython.display import display\nfig2, ax2 = plt.subplots(); ax2.set_ylabel('speed')\n"
+            "display(fig2); plt.close(fig2)",
+            f"fig.savefig({str(tmp_path / 'f.png')!r})"]
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(c) for c in code])
+    out = tmp_path / "figures.jsonl"
+    NotebookClient(nb, timeout=120, kernel_name="python3", extra_arguments=figure_texts.kernel_arguments(out)).execute()
+    figures = figure_texts.read(out)
+    assert len(figures) == 3, figures
+    first = figures[0]
+    assert {"путь", "Fig. 3. Движение", "время t [с]", "start", "конец"} <= set(first), first
+    assert "speed" in figures[1] and figures[2] == first
+    assert sorted(english_words(t) for t in first if english_words(t)) == [["Fig"], ["start"]]
+    assert sorted(_english_in({"cells": [], "figures": figures})) == [
+        ("figure 1", ["Fig"], "Fig. 3. Движение"), ("figure 1", ["start"], "start"),
+        ("figure 2", ["speed"], "speed"), ("figure 3", ["Fig"], "Fig. 3. Движение"), ("figure 3", ["start"], "start")]
 
 
 @pytest.mark.slow
