@@ -9,15 +9,15 @@ import re
 #: names a Russian text keeps as they are: file formats, tools, models' and people's names, the
 #: options' metavariables, the functions an expression may use, URDF joint types, the API's
 #: argument names that a message starts with (the field the message is about), the commands,
-#: Python's printed constants
+#: Python's printed constants, the formulas' max and min, the peers' algorithms (Pinocchio's RNEA, CRBA)
 KEPT = set("""
 lelib sympy numpy nbgrader xacro URDF JSON YAML CSV PNG SVG XML SCARA PUMA DH Corke Armstrong UR
 NAME VALUE LINK FILE STUDY DIR ID COURSE ASSIGNMENT QDD QD QG QM QS QK Ixx Iyy Izz Ixy Iyz Ixz
-sin cos tan sqrt exp pi Rational revolute prismatic continuous fixed mimic true false dh mdh
+sin cos tan sqrt exp pi Rational Matrix revolute prismatic continuous fixed mimic true false dh mdh
 stderr stdout command model tip set numeric readout params parameters name duration urdf
 dx dz rz mass com inertia primitive joint links pseudo_inertia convention gravity check
 coefficients evaluate export models reproduce grade solutions variants assignments scara
-True False None
+True False None max min Pinocchio RNEA CRBA
 """.split())
 _HIDE = [
     r"<[^>]*>",                          # HTML tags, XML elements

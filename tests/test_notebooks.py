@@ -18,6 +18,7 @@ Every exercise cell names its registered exercise (cell metadata ``lelib.exercis
 from __future__ import annotations
 
 import copy
+import html
 import json
 import os
 import re
@@ -242,9 +243,10 @@ def _reader_texts(cell):
         if o["output_type"] == "stream" and o["name"] == "stdout":
             out.append(o["text"])
         data = o.get("data", {})
-        for mime in ("text/markdown", "text/html"):
-            if mime in data:
-                out.append(data[mime])
+        if "text/markdown" in data:
+            out.append(data["text/markdown"])
+        if "text/html" in data:                         # as shown: &#x27;m311&#x27; is 'm311'
+            out.append(html.unescape(data["text/html"]))
         if "text/plain" in data and not any(m.startswith(_RICHER) for m in data):
             out.append(data["text/plain"])
     return out
