@@ -22,6 +22,7 @@ veils it and writes why; :meth:`mark_current` lifts the veil.
 """
 from __future__ import annotations
 
+import sys
 import warnings
 
 import numpy as np
@@ -40,11 +41,17 @@ _CLASSES = []
 def _canvas_class():
     if _CLASSES:
         return _CLASSES
+    import matplotlib
+    backend = dict.__getitem__(matplotlib.rcParams, "backend")     # as set, not resolved
     try:
         from ipympl.backend_nbagg import Canvas, FigureManager
     except ImportError:                                  # pragma: no cover - course extra
         raise ImportError("the explorers draw on ipympl's canvas: pip install ipympl "
                           "(or pip install -e '.[course]')") from None
+    # importing ipympl's backend makes it pyplot's: the notebook's own figures after an explorer
+    # (%matplotlib inline) would become canvases with ipympl's header, "Figure"
+    if dict.__getitem__(matplotlib.rcParams, "backend") != backend and "matplotlib.pyplot" in sys.modules:
+        sys.modules["matplotlib.pyplot"].switch_backend(backend)
 
     class FastCanvas(Canvas):
         """ipympl's canvas with a faster frame encoder: the pixels that changed, as a PNG
