@@ -28,7 +28,7 @@ import numpy as np
 import sympy as sp
 
 from .bodies import Body, massless, validate_pseudo_inertia_values
-from .i18n import gettext as _
+from .i18n import gettext as _, ngettext
 from .transforms import generator, inverse, joint_motion, rotx, rotz, trans, unit_axis
 
 __all__ = ["Joint", "Link", "Model", "joint_symbols"]
@@ -458,6 +458,14 @@ class Model:
     def __repr__(self):
         kinds = "".join("R" if k == "revolute" else "P" for k in self.kinds)
         return f"Model({self.name!r}, n={self.n}, joints={kinds})"
+
+    def __str__(self):
+        """The model as a reader reads it, in the current language (:mod:`lelib.i18n`): its name,
+        its joints in the paper's letters (R revolute, P prismatic) and its description."""
+        kinds = "–".join("R" if k == "revolute" else "P" for k in self.kinds)
+        text = ngettext("{name}: {n} joint, {kinds}", "{name}: {n} joints, {kinds}", self.n).format(
+            name=self.name, n=self.n, kinds=kinds)
+        return text + (" — " + _(self.description) if self.description else "")
 
     # -- numeric cache -----------------------------------------------------------------
     @property

@@ -214,8 +214,8 @@ def read_urdf(source, *, tip=None, gravity=(0, 0, -9.81), branches="lock", check
         warnings.warn(_("{where}: joint(s) {joints} are not on the chain {root} → {tip}: {fate}").format(
             where=where, joints=", ".join(sorted(off_chain)), root=root, tip=tip, fate=fate), stacklevel=2)
     robot_name = robot.get("name") or os.path.splitext(os.path.basename(where))[0]
-    desc = (f"URDF robot {robot_name!r}, chain {root} → {tip}; joints "
-            + ", ".join(j.name for j in chain))
+    desc = _("URDF robot '{robot}', chain '{root}' → '{tip}'; joints {joints}").format(
+        robot=robot_name, root=root, tip=tip, joints=", ".join(j.name for j in chain))
     if isinstance(gravity, (list, tuple, np.ndarray, sp.MatrixBase)):
         gravity = [exact(x) for x in gravity]      # −9.81 as −981/100: Q_G stays exact
     return Model(model_links, gravity=gravity, name=name or robot_name, description=desc)

@@ -39,6 +39,7 @@ import sympy as sp
 from .. import _numeric
 from .._symbolic import tidy, trace_abt
 from .._validate import as_q, check_joints, numeric_path, require_numeric, symbolic_q
+from ..i18n import N_, gettext as _
 from ..kinematics import body_twists, A as _A
 from ..notation import Coefficient, pair_of, parse_sum
 
@@ -46,6 +47,9 @@ __all__ = ["value", "gradient", "hessian", "derivatives", "Derivatives", "classi
            "critical_points_symbolic", "surface", "ExtremumResult", "ExtremaSearch", "KINDS"]
 
 KINDS = ("minimum", "maximum", "saddle", "degenerate")
+#: what a reader calls a critical point of each class (messages: said with ``_``)
+KIND_LABEL = {"minimum": N_("minimum"), "maximum": N_("maximum"), "saddle": N_("saddle"),
+              "degenerate": N_("degenerate")}
 
 
 # =======================================================================================
@@ -464,19 +468,21 @@ def _results(model, name, js, Q, v, g, H, status, iters, lo, hi, rtol):
         x = Q[c, js]
         on_edge = bool((np.isclose(x, lo) | np.isclose(x, hi)).any())
         where = ", ".join(f"q{j + 1} = {Q[c, j]:.6g}" for j in js)
-        if ok:
-            msg = f"{name}: {kinds[c]} at {where}, {name} = {v[c]:.6g}"
+        grad = np.abs(g[c]).max()
+        if ok:                           # said in the reader's language (lelib.i18n)
+            msg = _("{name}: {kind} at {where}, {name} = {value:.6g}").format(
+                name=name, kind=_(KIND_LABEL[str(kinds[c])]), where=where, value=v[c])
             if on_edge:
-                msg += " (on the box's edge)"
+                msg += _(" (on the box's edge)")
         elif status[c] == "boundary":
-            msg = (f"{name}: no critical point — Newton left the box at {where} "
-                   f"(|∇{name}| = {np.abs(g[c]).max():.3g}); the extremum over the box is on its edge")
+            msg = _("{name}: no critical point — Newton left the box at {where} (|∇{name}| = {grad:.3g}); "
+                    "the extremum over the box is on its edge").format(name=name, where=where, grad=grad)
         elif status[c] == "stalled":
-            msg = (f"{name}: Newton stalled at {where}: the line search finds no decrease of "
-                   f"|∇{name}| = {np.abs(g[c]).max():.3g}; try another start")
+            msg = _("{name}: Newton stalled at {where}: the line search finds no decrease of |∇{name}| = "
+                    "{grad:.3g}; try another start").format(name=name, where=where, grad=grad)
         else:
-            msg = (f"{name}: Newton did not converge in {iters[c]} iterations (|∇{name}| = "
-                   f"{np.abs(g[c]).max():.3g} at {where}); raise max_iter or try another start")
+            msg = _("{name}: Newton did not converge in {n} iterations (|∇{name}| = {grad:.3g} at {where}); "
+                    "raise max_iter or try another start").format(name=name, n=iters[c], grad=grad, where=where)
         out.append(ExtremumResult(name, [j + 1 for j in js], Q[c].copy(), x.copy(), float(v[c]),
                                   g[c].copy(), H[c].copy(), lam[c].copy(),
                                   str(kinds[c]) if ok else None, bool(ok), str(status[c]),
@@ -629,15 +635,16 @@ def find_extrema(model, name, box, *, joints=None, q_fixed=None, grid=None, tol=
     gn = np.abs(g).max(-1)
     if span <= 1e-12 * (1 + np.abs(v).max()) and gn.max() <= 1e-12 * (1 + np.abs(v).max()):
         res.constant = True
-        res.messages.append(f"{name} is constant ({v[0]:.6g}) over the box: no isolated extremum")
+        res.messages.append(_("{name} is constant ({value:.6g}) over the box: no isolated extremum").format(
+            name=name, value=v[0]))
         return res
     # a joint the coefficient does not depend on (∂c/∂q_u ≡ 0 on the grid) would make every
     # critical point degenerate: search over the others and say so
     flat = np.abs(g).max(0) <= 1e-12 * (1 + np.abs(v).max())
     if flat.any():
         res.independent = [js[u] + 1 for u in np.flatnonzero(flat)]
-        res.messages.append(f"{name} does not depend on " + ", ".join(f"q{j}" for j in res.independent)
-                            + "; critical points are searched over the other joints")
+        res.messages.append(_("{name} does not depend on {joints}; critical points are searched over the other "
+                              "joints").format(name=name, joints=", ".join(f"q{j}" for j in res.independent)))
         keep = np.flatnonzero(~flat)
         sub = find_extrema(model, name, np.stack([lo[keep], hi[keep]], -1), joints=[js[u] + 1 for u in keep],
                            q_fixed=base, grid=grid, tol=tol, max_candidates=max_candidates,

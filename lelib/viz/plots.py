@@ -33,6 +33,7 @@ import re
 import numpy as np
 
 from ..analysis.ablation import ablate_many, coefficient_history, force_unit
+from ..analysis.extrema import KIND_LABEL       # what a legend calls a critical point of each class
 from ..i18n import N_, gettext as _, unit as unit_text
 from ..paper import ABLATIONS, FIGURES
 from ..notation import coefficient_unit, time_label
@@ -45,9 +46,6 @@ KIND_STYLE = {"minimum": dict(marker="v", color="tab:blue"),
                "maximum": dict(marker="^", color="tab:red"),
                "saddle": dict(marker="X", color="black"),
                "degenerate": dict(marker=".", color="0.4")}
-#: what a legend calls a critical point of each class
-KIND_LABEL = {"minimum": N_("minimum"), "maximum": N_("maximum"), "saddle": N_("saddle"),
-              "degenerate": N_("degenerate")}
 
 
 def new_figure(*, figsize=(7.0, 4.2), rows=1, projection=None, sharex=True):
