@@ -627,7 +627,7 @@ def find_extrema(model, name, box, *, joints=None, q_fixed=None, grid=None, tol=
     axes, X = _grid(lo, hi, int(grid))
     Q = np.broadcast_to(base, (X.shape[0], model.n)).copy()
     Q[:, js] = X
-    v, g, _ = _numeric_derivs(model, name, Q, 1, js)
+    v, g, _hess = _numeric_derivs(model, name, Q, 1, js)
     res = ExtremaSearch(name, [j + 1 for j in js], np.stack([lo, hi], -1).tolist())
     imin, imax = int(np.argmin(v)), int(np.argmax(v))
     res.grid_min, res.grid_max = (Q[imin].copy(), float(v[imin])), (Q[imax].copy(), float(v[imax]))
