@@ -1,15 +1,17 @@
 """The scanner of English left in a Russian text (tests/test_i18n_reach.py, tests/test_notebooks.py).
 
 :func:`english_words` finds the English words of a text outside formulas, code, quoted values,
-names and symbols; its own test is in tests/test_i18n_reach.py."""
+names and symbols (its own test is in tests/test_i18n_reach.py); :func:`english_in` applies it to
+what a reader sees of an executed notebook, its outputs and figures."""
 from __future__ import annotations
 
+import html
 import re
 
 #: names a Russian text keeps as they are: file formats, tools, models' and people's names, the
 #: options' metavariables, the functions an expression may use, URDF joint types, the API's
 #: argument names that a message starts with (the field the message is about), the commands,
-#: Python's printed constants, the formulas' max and min, the peers' algorithms (Pinocchio's RNEA, CRBA)
+#: Python and its printed constants, the formulas' max and min, the peers' algorithms (Pinocchio's RNEA, CRBA)
 KEPT = set("""
 lelib sympy numpy nbgrader xacro URDF JSON YAML CSV PNG SVG XML SCARA PUMA DH Corke Armstrong UR
 NAME VALUE LINK FILE STUDY DIR ID COURSE ASSIGNMENT QDD QD QG QM QS QK Ixx Iyy Izz Ixy Iyz Ixz
@@ -17,7 +19,7 @@ sin cos tan sqrt exp pi Rational Matrix revolute prismatic continuous fixed mimi
 stderr stdout command model tip set numeric readout params parameters name duration urdf
 dx dz rz mass com inertia primitive joint links pseudo_inertia convention gravity check
 coefficients evaluate export models reproduce grade solutions variants assignments scara
-True False None max min Pinocchio RNEA CRBA
+True False None max min Pinocchio RNEA CRBA Python
 """.split())
 _HIDE = [
     r"<[^>]*>",                          # HTML tags, XML elements
@@ -31,6 +33,7 @@ _HIDE = [
     r"\b\w+(?:-\w+)+\b",                 # hyphenated names: paper-3dof, ps3-coefficients
     r"\b\w*[\d_]\w*\b",                  # identifiers with a digit or an underscore: m311, Q_D
     r"&[a-z]+;",                         # HTML entities
+    r"\b[RP]{2,}\b",                      # an arm's joints in the paper's letters: RPR
     r"^\s*\w+(?=:)",                      # the field a message begins with: ``kind: ожидалось …``
 ]
 
@@ -46,3 +49,44 @@ def assert_russian(text, where):
     words = english_words(text)
     assert not words, f"{where}: English left in Russian: {words} in {text!r}"
     assert re.search("[а-яё]", text, re.I), f"{where}: no Russian in {text!r}"
+
+
+#: what a reader sees of an output as text; text/plain only when nothing richer is shown (the
+#: repr under a widget, a figure, a formula or a table); formulas (text/latex) and errors are not prose
+_RICHER = ("text/html", "text/markdown", "text/latex", "image/", "application/vnd.jupyter.widget-view")
+
+
+def reader_texts(cell):
+    """The texts a reader of an executed code cell sees: its stdout, and per rich output its
+    Markdown, HTML, or (shown alone) plain text."""
+    out = []
+    for o in cell["outputs"]:
+        if o["output_type"] == "stream" and o["name"] == "stdout":
+            out.append(o["text"])
+        data = o.get("data", {})
+        if "text/markdown" in data:
+            out.append(data["text/markdown"])
+        if "text/html" in data:                         # as shown: &#x27;m311&#x27; is 'm311'
+            out.append(html.unescape(data["text/html"]))
+        if "text/plain" in data and not any(m.startswith(_RICHER) for m in data):
+            out.append(data["text/plain"])
+    return out
+
+
+def english_in(res):
+    """(where, English words, text) of each English text a Russian notebook's run showed:
+    ``res["cells"]``, its executed cells (not the test's own cells of natural answers, metadata
+    ``lelib_natural``), and ``res["figures"]``, the texts of its figures (tests/figure_texts.py)."""
+    bad = []
+    for i, cell in enumerate(res["cells"]):
+        if cell["cell_type"] != "code" or cell["metadata"].get("lelib_natural"):
+            continue
+        for text in reader_texts(cell):
+            for line in text.splitlines():
+                if english_words(line):
+                    bad.append((f"cell {i}", english_words(line), line.strip()[:160]))
+    for k, texts in enumerate(res["figures"]):
+        for text in texts:
+            if english_words(text):
+                bad.append((f"figure {k + 1}", english_words(text), text[:160]))
+    return bad

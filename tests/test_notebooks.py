@@ -18,7 +18,6 @@ Every exercise cell names its registered exercise (cell metadata ``lelib.exercis
 from __future__ import annotations
 
 import copy
-import html
 import json
 import os
 import re
@@ -30,7 +29,7 @@ import nbformat
 import pytest
 
 import figure_texts
-from russian_text import english_words
+from russian_text import english_in, english_words
 
 COURSE = Path(__file__).resolve().parent.parent / "course"
 NOTEBOOKS = sorted(COURSE.glob("[0-9][0-9]-*.ipynb"))
@@ -230,46 +229,6 @@ def test_notebook_runs_clean(executed, path):
                 f"{path.name} cell {i}: a broken LaTeX subscript"
 
 
-#: what a reader sees of an output as text; text/plain only when nothing richer is shown (the
-#: repr under a widget, a figure, a formula or a table); formulas (text/latex) and errors are not prose
-_RICHER = ("text/html", "text/markdown", "text/latex", "image/", "application/vnd.jupyter.widget-view")
-
-
-def _reader_texts(cell):
-    """The texts a reader of an executed code cell sees: its stdout, and per rich output its
-    Markdown, HTML, or (shown alone) plain text."""
-    out = []
-    for o in cell["outputs"]:
-        if o["output_type"] == "stream" and o["name"] == "stdout":
-            out.append(o["text"])
-        data = o.get("data", {})
-        if "text/markdown" in data:
-            out.append(data["text/markdown"])
-        if "text/html" in data:                         # as shown: &#x27;m311&#x27; is 'm311'
-            out.append(html.unescape(data["text/html"]))
-        if "text/plain" in data and not any(m.startswith(_RICHER) for m in data):
-            out.append(data["text/plain"])
-    return out
-
-
-def _english_in(res):
-    """(where, English words, text) of each English text a Russian notebook's run showed: its
-    code cells' outputs (not the test's own cells of natural answers) and its figures."""
-    bad = []
-    for i, cell in enumerate(res["cells"]):
-        if cell["cell_type"] != "code" or cell["metadata"].get("lelib_natural"):
-            continue
-        for text in _reader_texts(cell):
-            for line in text.splitlines():
-                if english_words(line):
-                    bad.append((f"cell {i}", english_words(line), line.strip()[:160]))
-    for k, texts in enumerate(res["figures"]):
-        for text in texts:
-            if english_words(text):
-                bad.append((f"figure {k + 1}", english_words(text), text[:160]))
-    return bad
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("path", RU_NOTEBOOKS, ids=_key)
 def test_a_russian_notebook_shows_no_english(executed, path):
@@ -283,7 +242,7 @@ def test_a_russian_notebook_shows_no_english(executed, path):
     problems = []
     for name, res in runs:
         shown += len(res["figures"])
-        problems += [f"{name} {where}: {words} in {text!r}" for where, words, text in _english_in(res)]
+        problems += [f"{name} {where}: {words} in {text!r}" for where, words, text in english_in(res)]
     assert not problems, "English in the Russian edition:\n" + "\n".join(problems)
     code = "\n".join(c.source for c in nbformat.read(path, as_version=4).cells if c.cell_type == "code")
     if "plt.subplots" in code:                       # the hook saw the notebook's own figures
@@ -310,7 +269,7 @@ def test_the_figure_hook_records_every_text_a_figure_draws(tmp_path):
     assert {"путь", "Fig. 3. Движение", "время t [с]", "start", "конец"} <= set(first), first
     assert "speed" in figures[1] and figures[2] == first
     assert sorted(english_words(t) for t in first if english_words(t)) == [["Fig"], ["start"]]
-    assert sorted(_english_in({"cells": [], "figures": figures})) == [
+    assert sorted(english_in({"cells": [], "figures": figures})) == [
         ("figure 1", ["Fig"], "Fig. 3. Движение"), ("figure 1", ["start"], "start"),
         ("figure 2", ["speed"], "speed"), ("figure 3", ["Fig"], "Fig. 3. Движение"), ("figure 3", ["start"], "start")]
 

@@ -12,6 +12,9 @@ import sympy as sp
 import lelib
 from lelib.teach.practice import Practice, ProgressLog, practice
 
+import figure_texts
+from russian_text import english_in
+
 
 @pytest.fixture
 def log(tmp_path):
@@ -168,11 +171,16 @@ def test_the_drill_notebook_runs_clean_and_checks_its_answers(tmp_path, edition)
     os.environ["LELIB_PRACTICE_LOG"] = str(tmp_path / "practice.jsonl")
     os.environ["LELIB_DATA_DIR"] = str(tmp_path / "data")
     try:
-        NotebookClient(nb, timeout=300, kernel_name="python3",
-                       resources={"metadata": {"path": str(course)}}).execute()
+        NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(course)}},
+                       extra_arguments=figure_texts.kernel_arguments(tmp_path / "figures.jsonl")).execute()
     finally:
         for k, v in env.items():
             os.environ.pop(k, None) if v is None else os.environ.__setitem__(k, v)
+    figures = figure_texts.read(tmp_path / "figures.jsonl")
+    assert figures, "the drill's arm figure was not recorded"
+    if edition == "ru":             # what the Russian drill prints, displays and draws is Russian
+        bad = english_in({"cells": nb.cells, "figures": figures})
+        assert not bad, f"English in the Russian drill: {bad}"
     outs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
     assert not [o for o in outs if o.output_type == "error" or o.get("name") == "stderr"]
     text = "".join(o.get("text", "") + "".join(v for v in o.get("data", {}).values()

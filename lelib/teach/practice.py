@@ -238,10 +238,18 @@ class Practice:
     def _repr_markdown_(self):
         return self.text() + "\n" + self.question
 
+    def _done(self):
+        return _("{done}/{count} done").format(done=len(self.done), count=len(self.items))
+
     def __repr__(self):
-        done = _("{done}/{count} done").format(done=len(self.done), count=len(self.items))
         return (f"Practice({self.family!r}, difficulty={self.difficulty}, seed={self.seed}: "
-                f"{self.variant.label()}; {done})")
+                f"{self.variant.label()}; {self._done()})")
+
+    def __str__(self):
+        """One line in the reader's language: the family, difficulty, seed, arm and what is done."""
+        return _("drill '{family}', difficulty {difficulty}, seed {seed}: {arm}; {done}").format(
+            family=self.family, difficulty=self.difficulty, seed=self.seed, arm=self.variant.label(),
+            done=self._done())
 
     def _record(self, event, **kw):
         if self.log is None:
