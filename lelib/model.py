@@ -22,6 +22,7 @@ Examples
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -375,18 +376,20 @@ class Model:
     def _numeric_plan(self):
         """What :meth:`numeric` substitutes: every entry with a parameter in it, evaluated by
         one compiled function of the parameters (built once per model); None if an entry
-        cannot be evaluated that way (the exact path is used then)."""
+        cannot be evaluated that way (the exact path is used then).  The matrices without a
+        parameter are converted to floats here, once."""
         names = sorted(s.name for s in self.free_symbols)
         syms = [self.symbol(nm) for nm in names]
         mats = {}
         for i, L in enumerate(self.links):
             mats[(i, "before")], mats[(i, "after")], mats[(i, "H")] = L.before, L.after, L.body.H
         mats[(None, "gravity")] = self.gravity
-        slots, exprs, flat, floats = {}, [], {}, {}
+        slots, exprs, flat, floats, const = {}, [], {}, {}, {}
         for key, M in mats.items():
             entries = list(M)
             idx = [j for j, e in enumerate(entries) if e.free_symbols]
             if not idx:
+                const[key] = np.array(M.tolist(), dtype=float)
                 continue
             slots[key] = [(j, len(exprs) + t) for t, j in enumerate(idx)]
             exprs += [entries[j] for j in idx]
@@ -396,53 +399,75 @@ class Model:
             fn = sp.lambdify(syms, exprs, modules="math")
         except Exception:  # pragma: no cover - an entry math cannot evaluate
             return None
-        return names, fn, slots, flat, floats
+        return names, fn, slots, flat, floats, const
 
     def _numeric_floats(self, vals):
         """:meth:`numeric` for float values: the parameters' entries evaluated as floats
         (what sympy's Float arithmetic gives, to rounding), the bodies validated on the
         floats, and the numeric arrays ready; None (→ the exact path) when a value is not
-        finite or the plan cannot be used."""
+        finite or the plan cannot be used.
+
+        A slider moves one parameter: the matrices whose entries come out the same as in a
+        recent copy (keyed on those entries' float bits) are that copy's, already built and
+        validated, and so are the arrays of the chain when no ``before``/``after`` changed."""
         plan = self._cached("numeric_plan", self._numeric_plan)
         if plan is None:
             return None
-        names, fn, slots, flat, floats = plan
+        names, fn, slots, flat, floats, const = plan
         try:
             x = fn(*[float(vals[nm]) for nm in names])
         except (ArithmeticError, ValueError):
             return None
         if not all(math.isfinite(v) for v in x):
             return None
+        recent = self._cache.setdefault("numeric_parts", {})
         new = {}
         for key, pos in slots.items():
-            entries, A = list(flat[key]), floats[key].copy()
-            for j, t in pos:
-                entries[j] = sp.Float(x[t])
-                A[j] = x[t]
-            shape = (3, 1) if key[1] == "gravity" else (4, 4)
-            new[key] = (sp.ImmutableMatrix(*shape, entries), A.reshape(shape))
-        links, arr = [], {"before": [], "after": [], "H": []}
+            got = [x[t] for _, t in pos]
+            bits = struct.pack(f"{len(got)}d", *got)
+            seen = recent.setdefault(key, {})
+            part = seen.pop(bits, None)
+            if part is None:
+                entries, A = list(flat[key]), floats[key].copy()
+                for (j, _), v in zip(pos, got):
+                    entries[j] = sp.Float(v)
+                    A[j] = v
+                shape = (3, 1) if key[1] == "gravity" else (4, 4)
+                part = (sp.ImmutableMatrix(*shape, entries), A.reshape(shape))
+                if key[1] == "H":
+                    body = self.links[key[0]].body
+                    if body.check:
+                        try:
+                            validate_pseudo_inertia_values(part[1], where=body.label or "body")
+                        except ValueError as e:
+                            raise ValueError(f"link {key[0] + 1}: {e}") from None
+                    part += (Body(part[0], body.label, body.check),)
+            seen[bits] = part                      # the newest last, at most NUMERIC_RECENT
+            while len(seen) > NUMERIC_RECENT:
+                seen.pop(next(iter(seen)))
+            new[key] = part
+        links = []
         for i, L in enumerate(self.links):
             parts = {f: new.get((i, f)) for f in ("before", "after", "H")}
-            for f, cur in (("before", L.before), ("after", L.after), ("H", L.body.H)):
-                arr[f].append(parts[f][1] if parts[f] else np.array(cur.tolist(), dtype=float))
             if not any(parts.values()):
                 links.append(L)
                 continue
-            body = L.body
-            if parts["H"]:
-                if body.check:
-                    try:
-                        validate_pseudo_inertia_values(parts["H"][1], where=body.label or "body")
-                    except ValueError as e:
-                        raise ValueError(f"link {i + 1}: {e}") from None
-                body = Body(parts["H"][0], body.label, body.check)
-            links.append(replace(L, body=body,
+            links.append(replace(L, body=parts["H"][2] if parts["H"] else L.body,
                                  before=parts["before"][0] if parts["before"] else L.before,
                                  after=parts["after"][0] if parts["after"] else L.after))
+        stacked = {f: np.stack([new[(i, f)][1] if (i, f) in new else const[(i, f)]
+                                for i in range(len(links))]) for f in ("before", "after", "H")}
         g = new.get((None, "gravity"))
         gravity = g[0] if g else self.gravity
-        garr = g[1][:, 0] if g else np.array([float(v) for v in self.gravity])
+        garr = (g[1] if g else const[(None, "gravity")])[:, 0].copy()
+        # the chain's arrays depend on before and after alone (the joints are this model's)
+        ba = stacked["before"].tobytes() + stacked["after"].tobytes()
+        fixed = self._cache.get("numeric_chain")
+        if fixed is None or fixed[0] != ba:
+            fixed = (ba, _chain_arrays(links, stacked["before"], stacked["after"]))
+            for a in fixed[1].values():            # shared by the copies: nobody writes them
+                a.flags.writeable = False
+            self._cache["numeric_chain"] = fixed
         m = Model.__new__(Model)
         set_ = object.__setattr__
         set_(m, "_frozen", False)
@@ -451,8 +476,8 @@ class Model:
                      ("description", self.description), ("defaults", {})):
             set_(m, k, v)
         set_(m, "_frozen", True)
-        m._cache["arrays"] = _arrays(m.links, np.stack(arr["before"]), np.stack(arr["after"]),
-                                     np.stack(arr["H"]), garr)
+        m._cache["arrays"] = _arrays(m.links, stacked["before"], stacked["after"], stacked["H"],
+                                     garr, fixed[1])
         return m
 
     def __repr__(self):
@@ -478,8 +503,9 @@ class Model:
                        np.array([float(x) for x in self.gravity]))
 
 
-def _arrays(links, before, after, H, gravity):
-    """The numeric path's arrays from the links' float matrices (n, 4, 4) and gravity (3,)."""
+def _chain_arrays(links, before, after):
+    """The arrays of :class:`_Arrays` that depend on the joints and the fixed parts alone
+    (not on the bodies or gravity), from the links' float ``before``, ``after`` (n, 4, 4)."""
     axes = np.array([L.joint.axis for L in links], dtype=float)
     revolute = np.array([L.kind == "revolute" for L in links])
     # exp(D q) = T0 + sin q · Ts + (1 − cos q) · Tc + q · Tq (Rodrigues / translation),
@@ -506,11 +532,19 @@ def _arrays(links, before, after, H, gravity):
     csq1[:, 0], csq1[:, 1], csq1[:, 2], csq1[:, 3] = -lt[:, 2], lt[:, 1], lt[:, 3], lt[:, 0] + lt[:, 2]
     wv = np.empty((n, 3, 2))
     wv[:, :, 0], wv[:, :, 1] = tw[:, [2, 0, 1], [1, 2, 0]], tw[:, :3, 3]
-    return _Arrays(before=before, after=after, H=H, axes=axes, revolute=revolute,
-                   gravity=gravity, D=D, motion=motion, link_terms=lt, link_terms_csq1=csq1,
-                   twist=np.ascontiguousarray(tw[:, :3, :]),
+    return dict(axes=axes, revolute=revolute, D=D, motion=motion, link_terms=lt,
+                link_terms_csq1=csq1, twist=np.ascontiguousarray(tw[:, :3, :]), twist_wv=wv,
+                _tw=tw)
+
+
+def _arrays(links, before, after, H, gravity, fixed=None):
+    """The numeric path's arrays from the links' float matrices (n, 4, 4) and gravity (3,);
+    ``fixed``: their :func:`_chain_arrays`, when known."""
+    fixed = dict(fixed if fixed is not None else _chain_arrays(links, before, after))
+    tw = fixed.pop("_tw")
+    return _Arrays(before=before, after=after, H=H, gravity=gravity,
                    # [H | twist; 0]: A_0,k H_k and the twist's R E rows from one product
-                   H_twist=np.concatenate((H, tw), axis=2), twist_wv=wv)
+                   H_twist=np.concatenate((H, tw), axis=2), **fixed)
 
 
 @dataclass(frozen=True)

@@ -341,6 +341,39 @@ def test_numeric_copy_for_floats_is_the_substituted_model(rel):
         sym.numeric(m1=-1)
 
 
+def test_numeric_copies_along_a_slider_are_each_the_substituted_model(rel):
+    """A slider moving one parameter, then another, then back past the remembered copies:
+    the parts a copy shares with a recent one (matrices with the same entries, the chain's
+    arrays when no fixed part changed) give every copy the substituted model's numbers."""
+    from lelib.model import NUMERIC_RECENT
+    sym = load_model("paper-3dof")
+    base = {s.name: v for s, v in sym.defaults.items()}
+    steps = ([dict(m3=v) for v in np.linspace(1.0, 3.0, NUMERIC_RECENT + 3)]
+             + [dict(m3=2.0, l2=v) for v in (0.2, 0.45)]        # a fixed part (before) moves
+             + [dict(m3=1.0), dict(m3=2.0, l2=0.2), dict(l3=0.31, g=9.7), dict(m3=-0.0)])
+    q = np.array([[0.3, 0.1, -0.4], [-1.2, 0.5, 2.0]])
+    for vals in steps:
+        vals = {k: float(v) for k, v in vals.items()}
+        fast = sym.numeric(**vals)
+        slow = sym.subs({**base, **vals})
+        for a, b in zip(fast.links, slow.links):
+            for x, y in ((a.before, b.before), (a.after, b.after), (a.body.H, b.body.H)):
+                assert not x.free_symbols
+                np.testing.assert_allclose(np.array(x.tolist(), float), np.array(y.tolist(), float),
+                                           rtol=1e-15, atol=0, err_msg=str(vals))
+        for f in ("before", "after", "H", "gravity", "motion", "link_terms", "link_terms_csq1",
+                  "twist", "twist_wv", "H_twist", "D", "axes"):
+            np.testing.assert_allclose(getattr(fast.arrays, f), getattr(slow.arrays, f),
+                                       rtol=1e-15, atol=1e-17, err_msg=f"{f} at {vals}")
+        np.testing.assert_array_equal(fast.arrays.revolute, slow.arrays.revolute)
+        for fn in (lelib.M, lelib.S, lelib.K, lelib.Q_G):
+            rel(fn(fast, q), fn(slow, q), rtol=1e-13, atol=1e-14)
+    # an impossible body is refused whatever was remembered before it
+    with pytest.raises(ValueError, match="link 3: .*mass must be > 0"):
+        sym.numeric(m3=-1.0)
+    assert sym.numeric(m3=1.0).links[2].body.H[3, 3] == 1.0
+
+
 # ---------------------------------------------------------------------------------------
 # symbolic output of real arms: exact, part by part
 # ---------------------------------------------------------------------------------------
