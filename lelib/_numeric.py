@@ -39,7 +39,7 @@ import numpy as np
 from .notation import pairs
 
 __all__ = ["Chain", "chain", "angular_columns", "PairIndex", "pair_index", "base_inertias",
-           "Terms", "terms", "batched", "map_chunks", "pair_weights", "drive_forces",
+           "Terms", "terms", "one_terms", "batched", "map_chunks", "pair_weights", "drive_forces",
            "inverse_dynamics", "load_forces", "solve_inertia", "SINGULAR", "Memo", "memo", "quantities",
            "MEMO_N", "MEMO_ENTRIES", "MEMO_BYTES", "CHUNK_BYTES", "chunk_size"]
 
@@ -124,8 +124,12 @@ def _chain_one(arr, q):
     there, whatever its size): links, A_0,k (n, 4, 4), Δ's rows (n, 3, 4), their rotation
     blocks Ω (n, 3, 3) and W_k = A_0,k H_k A_0,kᵀ (n, 4, 4)."""
     n = q.shape[0]
-    T = np.concatenate((np.cos(q), np.sin(q), q, _ones(n))).reshape(4, n).T      # (c, s, q, 1)
-    links = (T[:, None] @ arr.link_terms_csq1).reshape(n, 4, 4)
+    if arr.link_terms_one is not None:                 # every link from one product
+        links = np.concatenate((np.cos(q), np.sin(q), q, _ones(n))).dot(
+            arr.link_terms_one).reshape(n, 4, 4)
+    else:
+        T = np.concatenate((np.cos(q), np.sin(q), q, _ones(n))).reshape(4, n).T  # (c, s, q, 1)
+        links = (T[:, None] @ arr.link_terms_csq1).reshape(n, 4, 4)
     acc = links[0]
     A = [acc]
     for L in links[1:]:                                # the one sequential step: A_0,k (5)
@@ -138,6 +142,57 @@ def _chain_one(arr, q):
     Om = X[..., :3] @ At[:, :3, :3]
     D3 = np.concatenate((Om, X[..., 3:] - Om @ A0[:, :3, 3:]), axis=-1)
     return links, A0, D3, Om, AX[..., :4] @ At
+
+
+def _rows_one(D3, W):
+    """``Y_j = Δ_j W̄_j`` (3 rows, (n, 3, 4)) of one configuration, ``W̄_m = Σ_{k≥m} W_k``:
+    one product with the upper triangle of ones (O(n²): small chains), else a cumulative sum."""
+    n = D3.shape[0]
+    if n <= _ONE_DOT_MAX_N:
+        return D3 @ _upper_ones(n).dot(W.reshape(n, 16)).reshape(n, 4, 4)
+    return D3 @ W[::-1].cumsum(axis=0)[::-1]
+
+
+def _blocks_one(D3, Y):
+    """The blocks ``[Δ_i W̄ Δ_lᵀ]`` of one configuration that the totals and h need,
+    (n², 9) [(i, l), (a e)] (:func:`_blocks`): M_il is a block's trace, h its products
+    with the Ω_j."""
+    n = D3.shape[0]
+    return D3.reshape(3 * n, 4).dot(Y.reshape(3 * n, 4).T).take(_blocks(n)).reshape(n * n, 9)
+
+
+def _totals_one(arr, Y, Cb):
+    """M (n, n) and Q_G (n,) of one configuration: ``M_il = tr(Δ_i W̄ Δ_lᵀ)`` (the block
+    (i, l) or its transpose: symmetric as it stands), ``Q_G,i = g̃ᵀ Δ_i W̄_i e_4``."""
+    n = Y.shape[0]
+    return Cb.dot(_TRACE9).reshape(n, n), Y[:, :, 3].dot(arr.gravity)
+
+
+def _velocity_one(Cb, Om):
+    """h (n, n(n+1)/2), S (n, n), K (n, C(n,2)) of one configuration: ``h_ijl = Σ Ω_j ∘ C_il``."""
+    n = Om.shape[0]
+    flat, (a, b) = _h_flat(n)
+    out = Cb.dot(Om.reshape(n, 9).T).take(flat)        # h, S, K side by side
+    return out[:a].reshape(n, -1), out[a:b].reshape(n, n), out[b:].reshape(n, -1)
+
+
+def one_terms(model, qa) -> Terms:
+    """M, S, K, Q_G and h at one validated configuration ``qa`` (1, n), without batch axis,
+    in the fewest numpy calls: fresh arrays, the caller's, not remembered (every term was
+    asked for at once; the memo serves M, S, K, Q_G asked for one by one)."""
+    arr = model.arrays
+    _, _, D3, Om, W = _chain_one(arr, qa[0])
+    Y = _rows_one(D3, W)
+    Cb = _blocks_one(D3, Y)
+    M, QG = _totals_one(arr, Y, Cb)
+    h, S, K = _velocity_one(Cb, Om)
+    return Terms(M, QG, S, K, h)
+
+
+#: the diagonal of a flat 3 × 3 block: its trace as a product
+_TRACE9 = np.eye(3).ravel()
+#: the one-configuration products with an n × n constant are for chains this small
+_ONE_DOT_MAX_N = 16
 
 
 @lru_cache(maxsize=64)
@@ -195,6 +250,12 @@ def _upper(n):
 
 
 @lru_cache(maxsize=64)
+def _upper_ones(n):
+    """Ones on and above the diagonal: its product sums from the tip, ``Σ_{k≥m}``."""
+    return np.triu(np.ones((n, n)))
+
+
+@lru_cache(maxsize=64)
 def _blocks(n):
     """Positions in ``C = [Δ_i W̄ Δ_lᵀ]`` ((3n)², row-major) of the entries ``[i, l, a, e]``
     that h needs: block (i, l) for i ≤ l, block (l, i) transposed for i > l."""
@@ -210,13 +271,6 @@ def _h_flat(n):
     ix = pair_index(n)
     h = (np.arange(n)[:, None] * n + ix.L) * n + ix.J
     return np.concatenate((h.ravel(), h[:, ix.s_cols].ravel(), h[:, ix.k_cols].ravel())), (h.size, h.size + n * n)
-
-
-@lru_cache(maxsize=64)
-def _mirror(n):
-    """Positions ``(min(i, j), max(i, j))`` in a flat n × n matrix: its upper triangle mirrored."""
-    i, j = np.indices((n, n))
-    return np.minimum(i, j) * n + np.maximum(i, j)
 
 
 def chunk_size(n, per_link=False):
@@ -310,7 +364,7 @@ class _Chunk:
     def __init__(self, arr, q):
         if q.shape[0] == 1:                            # one configuration: fewest calls
             links, A0, D3, Om, W = _chain_one(arr, q[0])
-            self._one = (D3, W, Om)
+            self._one = [D3, W, Om, None]              # … and its blocks, when formed
             self.links, self.A0, self.D3, self.W = links[:, None], A0[:, None], D3[:, None], W[:, None]
         else:
             self._one = None
@@ -323,16 +377,22 @@ class _Chunk:
         """``Y_j = Δ_j W̄_j`` (3 rows), ``W̄_m = Σ_{k≥m} W_k``."""
         if self._Y is None:
             if self._one is not None:
-                D3, W, _ = self._one
-                self._Y = (D3 @ W[::-1].cumsum(axis=0)[::-1])[:, None]
+                D3, W = self._one[:2]
+                self._Y = _rows_one(D3, W)[:, None]
             else:
                 self._Y = self.D3 @ np.cumsum(self.W[::-1], axis=0)[::-1]
         return self._Y
 
+    def _blocks_one(self):
+        one = self._one
+        if one[3] is None:
+            one[3] = _blocks_one(one[0], self.Y[:, 0])
+        return one[3]
+
     @property
     def nbytes(self):
-        return sum(x.nbytes for x in (self.links, self.A0, self.D3, self.W, self._Y)
-                   if x is not None)
+        return sum(x.nbytes for x in (self.links, self.A0, self.D3, self.W, self._Y,
+                                      self._one and self._one[3]) if x is not None)
 
     def chain(self):
         return Chain(self.links.transpose(1, 0, 2, 3), self.A0.transpose(1, 0, 2, 3),
@@ -343,9 +403,8 @@ class _Chunk:
         ``Q_G,i = g̃ᵀ Δ_i W̄_i e_4`` (W̄_i's last column: ``A_0,kᵀ e_4 = e_4``)."""
         n, N = self.D3.shape[:2]
         if self._one is not None:                          # the same products, fewest calls
-            Y = self.Y[:, 0]
-            Mu = self._one[0].reshape(n, 12).dot(Y.reshape(n, 12).T)
-            return Mu.take(_mirror(n))[None], Y[:, :, 3].dot(arr.gravity)[None]
+            M, QG = _totals_one(arr, self.Y[:, 0], self._blocks_one())
+            return M[None], QG[None]
         Df = self.D3.reshape(n, N, 12).transpose(1, 0, 2)
         Yf = self.Y.reshape(n, N, 12).transpose(1, 0, 2)
         Mu = Df @ np.swapaxes(Yf, 1, 2)
@@ -359,13 +418,8 @@ class _Chunk:
         C_il the block (i, l) for i ≤ l, (l, i) transposed else."""
         n, N = self.D3.shape[:2]
         if self._one is not None:                          # the same products, fewest calls
-            D3, _, Om = self._one
-            C = D3.reshape(3 * n, 4).dot(self.Y.reshape(3 * n, 4).T)
-            Hf = C.take(_blocks(n)).reshape(n * n, 9).dot(Om.reshape(n, 9).T)
-            flat, (a, b) = _h_flat(n)
-            out = Hf.take(flat)                            # h, S, K side by side
-            return (out[:a].reshape(1, n, -1), out[a:b].reshape(1, n, n),
-                    out[b:].reshape(1, n, n * (n - 1) // 2))
+            h, S, K = _velocity_one(self._blocks_one(), self._one[2])
+            return h[None], S[None], K[None]
         D = self.D3.transpose(1, 0, 2, 3).reshape(N, 3 * n, 4)
         Y = self.Y.transpose(1, 0, 2, 3).reshape(N, 3 * n, 4)
         C = (D @ np.swapaxes(Y, 1, 2)).reshape(N, -1)   # [(i a), (l e)] = Δ_i W̄_l Δ_lᵀ

@@ -62,6 +62,8 @@ def dynamics_terms(model, q, *, per_link=False) -> DynamicsTerms:
     Returns a :class:`DynamicsTerms`; for q of shape (n,) its arrays have no batch axis.
     """
     qa, one = as_q(model, q)
+    if one and not per_link:              # a slider, a step: the leanest path, the caller's arrays
+        return _numeric.one_terms(model, qa)
     return _numeric.batched(model, qa, per_link=per_link, copy=True, one=one)
 
 

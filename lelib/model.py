@@ -28,6 +28,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import sympy as sp
 
+from . import _numeric
 from .bodies import Body, massless, validate_pseudo_inertia_values
 from .i18n import gettext as _
 from .transforms import generator, inverse, joint_motion, rotx, rotz, trans, unit_axis
@@ -532,9 +533,16 @@ def _chain_arrays(links, before, after):
     csq1[:, 0], csq1[:, 1], csq1[:, 2], csq1[:, 3] = -lt[:, 2], lt[:, 1], lt[:, 3], lt[:, 0] + lt[:, 2]
     wv = np.empty((n, 3, 2))
     wv[:, :, 0], wv[:, :, 1] = tw[:, [2, 0, 1], [1, 2, 0]], tw[:, :3, 3]
+    one = None
+    if n <= _numeric._ONE_DOT_MAX_N:
+        # row (c, i) of (cos q, sin q, q, 1) meets link i's 16 entries only: every link of one
+        # configuration from one product (its zeros add nothing; O(n²) — small chains only)
+        one = np.zeros((4, n, n, 16))
+        one[:, np.arange(n), np.arange(n)] = csq1.transpose(1, 0, 2)
+        one = one.reshape(4 * n, 16 * n)
     return dict(axes=axes, revolute=revolute, D=D, motion=motion, link_terms=lt,
                 link_terms_csq1=csq1, twist=np.ascontiguousarray(tw[:, :3, :]), twist_wv=wv,
-                _tw=tw)
+                link_terms_one=one, _tw=tw)
 
 
 def _arrays(links, before, after, H, gravity, fixed=None):
@@ -568,3 +576,6 @@ class _Arrays:
     H_twist: np.ndarray = None
     #: (n, 3, 2): the same twist as the columns (ω', v'): ``F⁻¹ D F = [ω'× | v']``
     twist_wv: np.ndarray = None
+    #: (4n, 16n): ``link_terms_csq1`` block-diagonal, rows ``(c, i)``: the links of one
+    #: configuration as ``(cos q, sin q, q, 1) ·`` it (None for long chains)
+    link_terms_one: np.ndarray = None

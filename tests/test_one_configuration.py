@@ -48,9 +48,10 @@ def _arms(rng, chain):
     one_joint = lelib.Model([lelib.Link.dh(a=0.4, alpha=0.3, d=0.1, joint="revolute",
                                            body=lelib.point_mass(1.5, (0.2, 0.1, 0.0)))],
                             name="one-joint")
+    # 18 joints: past _numeric._ONE_DOT_MAX_N, the stacked products of one configuration
     return [load_model("paper-3dof").numeric(), load_model("puma560"),
             _with_prismatic(rng, chain, 5), _with_prismatic(rng, chain, 7, "explicit"),
-            one_joint]
+            one_joint, _with_prismatic(rng, chain, 18)]
 
 
 @pytest.fixture
@@ -76,6 +77,16 @@ def test_the_one_configuration_path_equals_the_batch(rng, chain, rel, counted):
             for k in FIELDS:
                 assert getattr(one, k).shape == getattr(batch, k).shape[1:], (m.name, k)
                 rel(getattr(one, k), getattr(batch, k)[i], rtol=1e-12, atol=1e-15)
+            np.testing.assert_array_equal(one.M, one.M.T)       # symmetric as it stands
+            # the caller's arrays: the next call at the same configuration is not touched
+            one.M[:] = 0.0
+            rel(dynamics_terms(fresh, Q[i]).M, batch.M[i], rtol=1e-12, atol=1e-15)
+            assert not fresh.cache.get("memo")
+            # M, S, K, Q_G one by one: the memo's one-configuration chain, shared
+            n_chains = len(counted)
+            for k, f in (("M", lelib.M), ("S", lelib.S), ("K", lelib.K), ("QG", lelib.Q_G)):
+                rel(f(fresh, Q[i]), getattr(batch, k)[i], rtol=1e-12, atol=1e-15)
+            assert len(counted) == n_chains + 1, m.name
             # the per-link parts, Q_D and the loads from the same remembered configuration
             for k in LINK_FIELDS[:4]:
                 f = getattr(lelib, k.replace("QG", "Q_G"))
