@@ -41,11 +41,15 @@ from .notation import pairs
 __all__ = ["Chain", "chain", "angular_columns", "PairIndex", "pair_index", "base_inertias",
            "Terms", "terms", "one_terms", "batched", "map_chunks", "pair_weights", "drive_forces",
            "inverse_dynamics", "load_forces", "solve_inertia", "SINGULAR", "Memo", "memo", "quantities",
-           "MEMO_N", "MEMO_ENTRIES", "MEMO_BYTES", "CHUNK_BYTES", "chunk_size"]
+           "MEMO_N", "MEMO_ENTRIES", "MEMO_BYTES", "CHUNK_BYTES", "chunk_size", "ONE_DOT_MAX_N"]
 
 # working set of one chunk: a few MB keeps the intermediates in cache (faster than big
 # chunks) and bounds memory for any N
 CHUNK_BYTES = 2 * 2 ** 20
+
+#: one configuration's products with O(n²) constants (the links at once, the sums from the
+#: tip) are for chains up to this many joints
+ONE_DOT_MAX_N = 16
 
 #: batches up to this size are always remembered (one configuration: a slider)
 MEMO_N = 8
@@ -148,7 +152,7 @@ def _rows_one(D3, W):
     """``Y_j = Δ_j W̄_j`` (3 rows, (n, 3, 4)) of one configuration, ``W̄_m = Σ_{k≥m} W_k``:
     one product with the upper triangle of ones (O(n²): small chains), else a cumulative sum."""
     n = D3.shape[0]
-    if n <= _ONE_DOT_MAX_N:
+    if n <= ONE_DOT_MAX_N:
         return D3 @ _upper_ones(n).dot(W.reshape(n, 16)).reshape(n, 4, 4)
     return D3 @ W[::-1].cumsum(axis=0)[::-1]
 
@@ -191,8 +195,6 @@ def one_terms(model, qa) -> Terms:
 
 #: the diagonal of a flat 3 × 3 block: its trace as a product
 _TRACE9 = np.eye(3).ravel()
-#: the one-configuration products with an n × n constant are for chains this small
-_ONE_DOT_MAX_N = 16
 
 
 @lru_cache(maxsize=64)

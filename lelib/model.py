@@ -534,7 +534,7 @@ def _chain_arrays(links, before, after):
     wv = np.empty((n, 3, 2))
     wv[:, :, 0], wv[:, :, 1] = tw[:, [2, 0, 1], [1, 2, 0]], tw[:, :3, 3]
     one = None
-    if n <= _numeric._ONE_DOT_MAX_N:
+    if n <= _numeric.ONE_DOT_MAX_N:
         # row (c, i) of (cos q, sin q, q, 1) meets link i's 16 entries only: every link of one
         # configuration from one product (its zeros add nothing; O(n²) — small chains only)
         one = np.zeros((4, n, n, 16))

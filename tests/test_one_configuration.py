@@ -48,7 +48,7 @@ def _arms(rng, chain):
     one_joint = lelib.Model([lelib.Link.dh(a=0.4, alpha=0.3, d=0.1, joint="revolute",
                                            body=lelib.point_mass(1.5, (0.2, 0.1, 0.0)))],
                             name="one-joint")
-    # 18 joints: past _numeric._ONE_DOT_MAX_N, the stacked products of one configuration
+    # 18 joints: past _numeric.ONE_DOT_MAX_N, the stacked products of one configuration
     return [load_model("paper-3dof").numeric(), load_model("puma560"),
             _with_prismatic(rng, chain, 5), _with_prismatic(rng, chain, 7, "explicit"),
             one_joint, _with_prismatic(rng, chain, 18)]
