@@ -21,6 +21,7 @@ import math
 import numpy as np
 import sympy as sp
 
+from .i18n import gettext as _, ngettext
 from .loads import Load
 from .transforms import is_symbolic
 
@@ -50,9 +51,10 @@ def require_numeric(model, what):
     """Refuse a symbolic model where only numbers make sense; the message says how to fix it."""
     if not getattr(model, "is_numeric", False):
         params = [s.name for s in getattr(model, "parameters", [])]
-        raise ValueError(f"{what} needs a numeric model: {getattr(model, 'name', model)!r} has "
-                         f"symbolic parameters {params}; use model.numeric() (its documented "
-                         f"defaults) or model.numeric({params[0] if params else 'm1'}=...) first")
+        raise ValueError(_("{what} needs a numeric model: {model} has symbolic parameters {params}; use "
+                           "model.numeric() (its documented defaults) or model.numeric({first}=...) first").format(
+            what=what, model=repr(getattr(model, "name", model)), params=params,
+            first=params[0] if params else "m1"))
     return model
 
 
@@ -64,22 +66,29 @@ def symbolic_q(model, q):
     if q is None:
         return tuple(model.q)
     if isinstance(q, str):      # would otherwise be read character by character as symbols
-        raise TypeError(f"q: expected {model.n} joint values, got the string {q!r}")
+        raise TypeError(ngettext("q: expected {n} joint value, got the string {value}",
+                                 "q: expected {n} joint values, got the string {value}", model.n).format(
+            n=model.n, value=repr(q)))
     vals = list(q.tolist() if isinstance(q, np.ndarray) else q)
     if any(isinstance(v, (list, tuple, np.ndarray)) for v in vals):
-        hint = ("; a batch (N, n) of configurations needs a numeric model: use model.numeric(...)"
+        hint = ("; " + _("a batch (N, n) of configurations needs a numeric model: use model.numeric(...)")
                 if not model.is_numeric else "")
-        raise ValueError(f"q: expected {model.n} joint values (one configuration), "
-                         f"got nested sequences{hint}")
+        raise ValueError(ngettext("q: expected {n} joint value (one configuration), got nested sequences",
+                                  "q: expected {n} joint values (one configuration), got nested sequences",
+                                  model.n).format(n=model.n) + hint)
     if len(vals) != model.n:
-        raise ValueError(f"q: expected {model.n} joint values for model {model.name!r}, got {len(vals)}")
+        raise ValueError(ngettext("q: expected {n} joint value for model {model}, got {count}",
+                                  "q: expected {n} joint values for model {model}, got {count}", model.n).format(
+            n=model.n, model=repr(model.name), count=len(vals)))
     out = []
     for i, v in enumerate(vals, 1):
         if isinstance(v, (str, bool, np.bool_)):
-            raise TypeError(f"q: entry {i} is {v!r}; use numbers or sympy symbols (model.q)")
+            raise TypeError(_("q: entry {i} is {value}; use numbers or sympy symbols (model.q)").format(
+                i=i, value=repr(v)))
         e = sp.sympify(v)
         if not isinstance(e, sp.Expr) or e.is_real is False:
-            raise ValueError(f"q: entry {i} must be a real number or a real expression, got {v!r}")
+            raise ValueError(_("q: entry {i} must be a real number or a real expression, got {value}").format(
+                i=i, value=repr(v)))
         out.append(e)
     return tuple(out)
 
@@ -89,7 +98,7 @@ def _dtype_note(q):
         kind = np.asarray(q).dtype
     except Exception:
         return ""
-    return f" of {'bool' if kind.kind == 'b' else kind}" if kind.kind in "bUS" else ""
+    return " " + _("of {dtype}").format(dtype="bool" if kind.kind == "b" else kind) if kind.kind in "bUS" else ""
 
 
 def as_q(model, q, name="q"):
@@ -104,7 +113,8 @@ def as_q(model, q, name="q"):
             if math.isfinite(float(q.sum())):
                 return q, False
     if isinstance(q, (sp.Basic, sp.MatrixBase)):
-        raise TypeError(f"{name}: got a sympy object; pass a numeric array for numeric evaluation")
+        raise TypeError(_("{name}: got a sympy object; pass a numeric array for numeric evaluation").format(
+            name=name))
     try:
         raw = np.asarray(q)
         if raw.dtype.kind in "bUS" or (raw.dtype.kind == "O"
@@ -112,23 +122,28 @@ def as_q(model, q, name="q"):
             raise TypeError
         arr = np.asarray(q, dtype=float)
     except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected real numbers of shape ({model.n},) or (N, {model.n}), "
-                        f"got {type(q).__name__}" + _dtype_note(q)) from None
+        raise TypeError(_("{name}: expected real numbers of shape ({n},) or (N, {n}), got {type}").format(
+            name=name, n=model.n, type=type(q).__name__) + _dtype_note(q)) from None
     if arr.ndim == 1:
         one = True
         arr = arr[None, :]
     elif arr.ndim == 2:
         one = False
     else:
-        raise ValueError(f"{name}: expected shape ({model.n},) or (N, {model.n}), got {arr.shape}")
+        raise ValueError(_("{name}: expected shape ({n},) or (N, {n}), got {shape}").format(
+            name=name, n=model.n, shape=arr.shape))
     if arr.shape[0] == 0:
-        raise ValueError(f"{name}: an empty batch (0 configurations); pass at least one of shape ({model.n},)")
+        raise ValueError(_("{name}: an empty batch (0 configurations); pass at least one of shape ({n},)").format(
+            name=name, n=model.n))
     if arr.shape[1] != model.n:
-        raise ValueError(f"{name}: expected {model.n} values per configuration for model "
-                         f"{model.name!r}, got shape {arr.shape if not one else arr.shape[1:]}")
+        raise ValueError(ngettext("{name}: expected {n} value per configuration for model {model}, got shape {shape}",
+                                  "{name}: expected {n} values per configuration for model {model}, got shape {shape}",
+                                  model.n).format(name=name, n=model.n, model=repr(model.name),
+                                                  shape=arr.shape if not one else arr.shape[1:]))
     if not np.all(np.isfinite(arr)):
         bad = np.argwhere(~np.isfinite(arr))[0]
-        raise ValueError(f"{name}: values must be finite; {name}[{bad[0]}, {bad[1]}] = {arr[tuple(bad)]}")
+        raise ValueError(_("{name}: values must be finite; {name}[{row}, {column}] = {value}").format(
+            name=name, row=bad[0], column=bad[1], value=arr[tuple(bad)]))
     return arr, one
 
 
@@ -141,13 +156,16 @@ def _finite_sum(values):
 def as_rate(model, v, qa, name):
     """q̇ or q̈ for the numeric path: the shape of ``qa`` (one row broadcasts over a batch)."""
     if v is None:
-        raise ValueError(f"{name}: required for numeric evaluation (shape like q)")
-    arr, _ = as_q(model, v, name)
+        raise ValueError(_("{name}: required for numeric evaluation (shape like q)").format(name=name))
+    arr, _one = as_q(model, v, name)
     if arr.shape[0] == 1 and qa.shape[0] > 1:
         arr = np.broadcast_to(arr, qa.shape)
     if arr.shape != qa.shape:
-        raise ValueError(f"{name}: {arr.shape[0]} configuration(s) do not match q's {qa.shape[0]}; "
-                         f"give {name} the shape of q")
+        raise ValueError(ngettext("{name}: {count} configuration does not match q's {q_count}; give {name} the "
+                                  "shape of q",
+                                  "{name}: {count} configurations do not match q's {q_count}; give {name} the "
+                                  "shape of q", arr.shape[0]).format(name=name, count=arr.shape[0],
+                                                                     q_count=qa.shape[0]))
     return arr
 
 
@@ -156,13 +174,18 @@ def sym_rate(model, v, name):
     if v is None:
         return tuple(sp.Symbol(f"{name}{i + 1}", real=True) for i in range(model.n))
     if isinstance(v, str):          # would otherwise be read character by character
-        raise TypeError(f"{name}: expected {model.n} values, got the string {v!r}")
+        raise TypeError(ngettext("{name}: expected {n} value, got the string {value}",
+                                 "{name}: expected {n} values, got the string {value}", model.n).format(
+            name=name, n=model.n, value=repr(v)))
     vals = list(v)
     if len(vals) != model.n:
-        raise ValueError(f"{name}: expected {model.n} values, got {len(vals)}")
+        raise ValueError(ngettext("{name}: expected {n} value, got {count}",
+                                  "{name}: expected {n} values, got {count}", model.n).format(
+            name=name, n=model.n, count=len(vals)))
     for i, x in enumerate(vals, 1):
         if isinstance(x, (str, bool)):
-            raise TypeError(f"{name}: entry {i} is {x!r}; use numbers or sympy expressions")
+            raise TypeError(_("{name}: entry {i} is {value}; use numbers or sympy expressions").format(
+                name=name, i=i, value=repr(x)))
     return tuple(sp.sympify(x) for x in vals)
 
 
@@ -173,9 +196,11 @@ def check_index(model, idx, what="index", *, allow_zero=False):
     """A 1-based joint or link number as an int; bools, floats and out-of-range refused."""
     lo = 0 if allow_zero else 1
     if not isinstance(idx, (int, np.integer)) or isinstance(idx, (bool, np.bool_)):
-        raise TypeError(f"{what}: expected an integer {lo}..{model.n}, got {idx!r}")
+        raise TypeError(_("{what}: expected an integer {lo}..{n}, got {value}").format(
+            what=what, lo=lo, n=model.n, value=repr(idx)))
     if not lo <= idx <= model.n:
-        raise ValueError(f"{what}: expected {lo}..{model.n} (1-based), got {idx}")
+        raise ValueError(_("{what}: expected {lo}..{n} (1-based), got {value}").format(
+            what=what, lo=lo, n=model.n, value=idx))
     return int(idx)
 
 
@@ -185,12 +210,13 @@ def check_joints(model, joints, what="joints"):
         return list(range(model.n))
     js = [joints] if isinstance(joints, (int, np.integer)) else list(joints)
     if not js:
-        raise ValueError(f"{what}: give at least one joint (1-based), e.g. {what}=(2, 3)")
+        raise ValueError(_("{what}: give at least one joint (1-based), e.g. {what}=(2, 3)").format(what=what))
     for j in js:
         if isinstance(j, (bool, np.bool_)) or not isinstance(j, (int, np.integer)) or not 1 <= j <= model.n:
-            raise ValueError(f"{what}: expected joint numbers 1..{model.n} (1-based), got {j!r}")
+            raise ValueError(_("{what}: expected joint numbers 1..{n} (1-based), got {value}").format(
+                what=what, n=model.n, value=repr(j)))
     if len(set(js)) != len(js):
-        raise ValueError(f"{what}: repeated joint in {js}")
+        raise ValueError(_("{what}: repeated joint in {joints}").format(what=what, joints=js))
     return [int(j) - 1 for j in js]
 
 
@@ -207,7 +233,7 @@ def check_loads(model, loads, batch=None):
     loads = list(loads)
     for x in loads:
         if not isinstance(x, Load):
-            raise TypeError(f"loads: expected lelib.Load objects, got {type(x).__name__}")
+            raise TypeError(_("loads: expected lelib.Load objects, got {type}").format(type=type(x).__name__))
         x.check(model)
         if batch is None:
             continue
@@ -215,9 +241,12 @@ def check_loads(model, loads, batch=None):
             try:
                 v = np.asarray(getattr(x, name), dtype=float)
             except (TypeError, ValueError):
-                raise TypeError(f"load {name}: symbolic values need the symbolic path "
-                                "(q=None or sympy q)") from None
+                raise TypeError(_("load {name}: symbolic values need the symbolic path "
+                                  "(q=None or sympy q)").format(name=name)) from None
             if v.shape not in ((3,), (batch, 3)):
-                raise ValueError(f"load {name}: shape {v.shape} does not fit {batch} "
-                                 f"configuration(s); use (3,) or ({batch}, 3)")
+                raise ValueError(ngettext("load {name}: shape {shape} does not fit {batch} configuration; use "
+                                          "(3,) or ({batch}, 3)",
+                                          "load {name}: shape {shape} does not fit {batch} configurations; use "
+                                          "(3,) or ({batch}, 3)", batch).format(name=name, shape=v.shape,
+                                                                                 batch=batch))
     return loads

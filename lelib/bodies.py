@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from .i18n import N_, gettext as _
 from .transforms import is_symbolic, unit_axis
 
 __all__ = [
@@ -35,14 +36,18 @@ __all__ = [
 
 _TOL = 1e-9
 
+#: the primitives' labels, in the catalog (a label given by a model file or a URDF's link name is a name)
+_PRIMITIVES = (N_("point mass"), N_("slender rod"), N_("thin-walled tube"), N_("solid cylinder"), N_("box"),
+               N_("hollow sphere"), N_("sphere"), N_("massless"))
+
 
 def _vec3(v, field):
     try:
         vals = list(v)
     except TypeError:
-        raise TypeError(f"{field}: expected a 3-vector, got {type(v).__name__}") from None
+        raise TypeError(_("{field}: expected a 3-vector, got {type}").format(field=field, type=type(v).__name__)) from None
     if len(vals) != 3:
-        raise ValueError(f"{field}: expected 3 components [x, y, z], got {len(vals)}")
+        raise ValueError(_("{field}: expected 3 components [x, y, z], got {count}").format(field=field, count=len(vals)))
     return sp.Matrix([sp.sympify(x) for x in vals])
 
 
@@ -54,17 +59,17 @@ def _inertia3(inertia, field="inertia"):
         try:
             arr = np.asarray(inertia, dtype=object)
         except Exception:  # pragma: no cover - exotic input
-            raise TypeError(f"{field}: expected a 3×3 matrix or 6 values") from None
+            raise TypeError(_("{field}: expected a 3×3 matrix or 6 values").format(field=field)) from None
         if arr.shape == (6,):
             ixx, iyy, izz, ixy, iyz, ixz = arr.tolist()
             I = sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
         elif arr.shape == (3, 3):
             I = sp.Matrix(arr.tolist())
         else:
-            raise ValueError(f"{field}: expected a 3×3 matrix or [Ixx, Iyy, Izz, Ixy, Iyz, Ixz], "
-                             f"got shape {arr.shape}")
+            raise ValueError(_("{field}: expected a 3×3 matrix or [Ixx, Iyy, Izz, Ixy, Iyz, Ixz], "
+                               "got shape {shape}").format(field=field, shape=arr.shape))
     if I.shape != (3, 3):
-        raise ValueError(f"{field}: expected a 3×3 matrix, got shape {I.shape}")
+        raise ValueError(_("{field}: expected a 3×3 matrix, got shape {shape}").format(field=field, shape=I.shape))
     return I.applyfunc(sp.sympify)
 
 
@@ -74,9 +79,9 @@ def _check_finite(M, field):
             x = sp.sympify(x)
         if x.is_number and not x.free_symbols:
             if x in (sp.nan, sp.zoo, sp.oo, -sp.oo) or not sp.Abs(x).is_finite:
-                raise ValueError(f"{field}: entries must be finite numbers, got {x}")
+                raise ValueError(_("{field}: entries must be finite numbers, got {value}").format(field=field, value=x))
             if not x.is_real:
-                raise ValueError(f"{field}: entries must be real numbers, got {x}")
+                raise ValueError(_("{field}: entries must be real numbers, got {value}").format(field=field, value=x))
 
 
 def inertia_about_origin(mass, com, inertia):
@@ -126,11 +131,11 @@ def inertia_from_pseudo(H):
     """Inverse of :func:`pseudo_inertia`: ``(mass, com, inertia about com)``."""
     H = sp.Matrix(H)
     if H.shape != (4, 4):
-        raise ValueError(f"pseudo_inertia: expected a 4×4 matrix, got shape {H.shape}")
+        raise ValueError(_("pseudo_inertia: expected a 4×4 matrix, got shape {shape}").format(shape=H.shape))
     m = H[3, 3]
     if m == 0:
         if any(x != 0 for x in H):
-            raise ValueError("pseudo_inertia: zero mass with non-zero moments is not a rigid body")
+            raise ValueError(_("pseudo_inertia: zero mass with non-zero moments is not a rigid body"))
         return sp.Integer(0), sp.zeros(3, 1), sp.zeros(3, 3)
     c = (H[:3, 3] / m).applyfunc(sp.simplify)
     J = H[:3, :3]
@@ -139,7 +144,7 @@ def inertia_from_pseudo(H):
     return m, c, Ic
 
 
-def validate_pseudo_inertia(H, *, where: str = "body"):
+def validate_pseudo_inertia(H, *, where: str | None = None):
     """Raise ``ValueError`` unless H is a physically realisable pseudo-inertia.
 
     Checks, where the entries are numbers: 4×4, finite, symmetric, mass > 0 (or an
@@ -147,39 +152,42 @@ def validate_pseudo_inertia(H, *, where: str = "body"):
     and satisfying the triangle inequalities ``I1 + I2 ≥ I3`` of its principal moments.
     Symbolic entries are checked once they are given values.
     """
+    where = _("body") if where is None else where
     H = sp.Matrix(H) if not isinstance(H, sp.MatrixBase) else H
     if H.shape != (4, 4):
-        raise ValueError(f"{where}: pseudo-inertia must be 4×4, got shape {H.shape}")
-    _check_finite(H, f"{where}: pseudo-inertia")
+        raise ValueError(_("{where}: pseudo-inertia must be 4×4, got shape {shape}").format(where=where, shape=H.shape))
+    _check_finite(H, _("{where}: pseudo-inertia").format(where=where))
     if is_symbolic(H):
         # symmetry can be checked exactly even with symbols
         if any(sp.simplify(H[i, j] - H[j, i]) != 0 for i in range(4) for j in range(i + 1, 4)):
-            raise ValueError(f"{where}: pseudo-inertia must be symmetric (H = Hᵀ)")
+            raise ValueError(_("{where}: pseudo-inertia must be symmetric (H = Hᵀ)").format(where=where))
         return
     A = np.array(H.tolist(), dtype=float)
     if not np.all(np.isfinite(A)):      # finite for sympy (arbitrary precision), not as floats
         i, j = np.argwhere(~np.isfinite(A))[0]
-        raise ValueError(f"{where}: pseudo-inertia entries must be finite floating-point numbers; "
-                         f"H[{i + 1},{j + 1}] = {H[i, j]} overflows")
+        raise ValueError(_("{where}: pseudo-inertia entries must be finite floating-point numbers; "
+                           "H[{i},{j}] = {value} overflows").format(where=where, i=i + 1, j=j + 1, value=H[i, j]))
     validate_pseudo_inertia_values(A, where=where)
 
 
-def validate_pseudo_inertia_values(A, *, where: str = "body"):
+def validate_pseudo_inertia_values(A, *, where: str | None = None):
     """The numeric part of :func:`validate_pseudo_inertia` for a finite float array (4, 4):
     symmetric, mass, inertia about the centre of mass, triangle inequalities."""
+    where = _("body") if where is None else where
     scale = max(1.0, float(np.abs(A).max()))
     asym = np.abs(A - A.T)
     if float(asym.max()) > _TOL * scale:
         i, j = np.unravel_index(np.argmax(asym), A.shape)
-        raise ValueError(f"{where}: pseudo-inertia must be symmetric (H = Hᵀ); "
-                         f"H[{i + 1},{j + 1}] = {A[i, j]:g} but H[{j + 1},{i + 1}] = {A[j, i]:g}")
+        raise ValueError(_("{where}: pseudo-inertia must be symmetric (H = Hᵀ); H[{i},{j}] = {a} but "
+                           "H[{j},{i}] = {b}").format(where=where, i=i + 1, j=j + 1, a=f"{A[i, j]:g}",
+                                                      b=f"{A[j, i]:g}"))
     m = A[3, 3]
     if m < 0:
-        raise ValueError(f"{where}: mass must be > 0, got {m:g}")
+        raise ValueError(_("{where}: mass must be > 0, got {mass}").format(where=where, mass=f"{m:g}"))
     if m == 0:
         if np.abs(A).max() > 0:
-            raise ValueError(f"{where}: mass must be > 0, got 0 (a massless link must have all-zero "
-                             "inertia; give the link a mass)")
+            raise ValueError(_("{where}: mass must be > 0, got 0 (a massless link must have all-zero "
+                               "inertia; give the link a mass)").format(where=where))
         return
     c = A[:3, 3] / m
     J = A[:3, :3]
@@ -188,11 +196,11 @@ def validate_pseudo_inertia_values(A, *, where: str = "body"):
     ev = np.linalg.eigvalsh((Ic + Ic.T) / 2)
     tol = _TOL * max(1.0, abs(float(ev[0])), abs(float(ev[-1])))
     if ev[0] < -tol:
-        raise ValueError(f"{where}: inertia about the centre of mass must be positive semi-definite; "
-                         f"principal moments {np.round(ev, 12).tolist()}")
+        raise ValueError(_("{where}: inertia about the centre of mass must be positive semi-definite; "
+                           "principal moments {moments}").format(where=where, moments=np.round(ev, 12).tolist()))
     if ev[0] + ev[1] < ev[2] - tol:
-        raise ValueError(f"{where}: impossible inertia, principal moments {np.round(ev, 12).tolist()} "
-                         "violate the triangle inequality I1 + I2 >= I3")
+        raise ValueError(_("{where}: impossible inertia, principal moments {moments} violate the triangle "
+                           "inequality I1 + I2 >= I3").format(where=where, moments=np.round(ev, 12).tolist()))
 
 
 @dataclass(frozen=True, eq=False)
@@ -217,11 +225,11 @@ class Body:
     def from_pseudo_inertia(cls, H, *, label="", check=True):
         """Body from an explicit 4×4 pseudo-inertia matrix."""
         if isinstance(H, np.ndarray) and H.shape != (4, 4):
-            raise ValueError(f"pseudo_inertia: expected a 4×4 matrix, got shape {H.shape}")
+            raise ValueError(_("pseudo_inertia: expected a 4×4 matrix, got shape {shape}").format(shape=H.shape))
         try:
             Hm = sp.Matrix(H)
         except Exception:
-            raise TypeError("pseudo_inertia: expected a 4×4 matrix of numbers or expressions") from None
+            raise TypeError(_("pseudo_inertia: expected a 4×4 matrix of numbers or expressions")) from None
         Hm = Hm.applyfunc(sp.sympify)
         if check:
             validate_pseudo_inertia(Hm)
@@ -246,8 +254,15 @@ class Body:
         """The same body with symbols replaced (validated when it becomes numeric)."""
         H = self.H.subs(values)
         if self.check and not is_symbolic(H):
-            validate_pseudo_inertia(H, where=self.label or "body")
+            validate_pseudo_inertia(H, where=self.where())
         return Body(H, self.label, self.check)
+
+    def where(self):
+        """The body as an error message names it: its label (a primitive's, in the current
+        language) or "body"."""
+        if not self.label:
+            return _("body")
+        return _(self.label) if self.label in _PRIMITIVES else self.label
 
     def __repr__(self):
         return f"Body(mass={self.mass}, label={self.label!r})"
@@ -256,7 +271,7 @@ class Body:
 def _axis_index(axis):
     u = unit_axis(axis)
     if sorted(abs(int(c)) if float(c).is_integer() else 2 for c in u) != [0, 0, 1]:
-        raise ValueError(f"axis: primitives are aligned with x, y or z, got {axis!r}")
+        raise ValueError(_("axis: primitives are aligned with x, y or z, got {axis}").format(axis=repr(axis)))
     return [abs(c) for c in u].index(1), (1 if sum(u) > 0 else -1)
 
 
@@ -271,7 +286,7 @@ def _along(axis, origin, length):
     elif origin == "end":
         c[i] = -sign * sp.sympify(length) / 2
     else:
-        raise ValueError(f"origin: expected 'center', 'start' or 'end', got {origin!r}")
+        raise ValueError(_("origin: expected 'center', 'start' or 'end', got {origin}").format(origin=repr(origin)))
     return i, c
 
 

@@ -10,8 +10,10 @@ MODEL is a built-in name (``lelib models``), a model file (YAML/JSON) or a URDF 
 (``--tip LINK`` chooses its chain's last link).  Bad input
 exits with code 2 and one line on stderr saying what is wrong.
 
-Everything it says — its help, argparse's own words (usage, options, its errors) and the
-errors of bad input — is said in the language of :mod:`lelib.i18n` (``LELIB_LANG=ru``).
+Everything it says — its help, argparse's own words (usage, options, its errors), every
+command's progress lines, listings and summaries, and the errors of bad input (a system error
+such as a missing file too) — is said in the language of :mod:`lelib.i18n` (``LELIB_LANG=ru``);
+what it writes to files (reports, grade CSVs, kept logs) is data and stays English.
 
 Other modules add their own subcommands through ``register(subparsers)`` functions
 listed in ``_PLUGINS`` (``reproduce``, ``grade``, ``solutions`` …).
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import json
 import os
 import sys
@@ -279,6 +282,25 @@ def cmd_models(args):
     return 0
 
 
+#: the system's words for the errors a command meets most (a missing file, a full disk), in the catalog
+_ERRNO = {errno.ENOENT: N_("no such file or directory"), errno.EACCES: N_("permission denied"),
+          errno.EPERM: N_("operation not permitted"), errno.ENOSPC: N_("no space left on the device"),
+          errno.EISDIR: N_("is a directory"), errno.ENOTDIR: N_("not a directory"),
+          errno.EEXIST: N_("file exists"), errno.EROFS: N_("read-only file system")}
+
+
+def _os_error(e):
+    """An OSError in one line: the system's words (``[Errno 2] No such file or directory: 'x'``) in the
+    current language for the common errors; a message of lelib's own (``DiskFull``) as it is."""
+    if e.strerror is None:
+        return str(e)
+    if e.errno in _ERRNO and e.strerror == os.strerror(e.errno):
+        what = _(_ERRNO[e.errno])
+    else:
+        what = e.strerror
+    return f"{e.filename}: {what}" if e.filename else what
+
+
 _TIP_HELP = N_("a URDF model's last link (default: the end of its longest chain)")
 
 
@@ -360,7 +382,8 @@ def _main(argv):
         return 0
     except (UsageError, ValueError, TypeError, KeyError, OSError) as e:   # OSError: a missing
         # directory, a full disk, a permission: the message names the path and the fix
-        msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        text = _os_error(e) if isinstance(e, OSError) else str(e)
+        msg = text.strip().splitlines()[0] if text.strip() else type(e).__name__
         if isinstance(e, KeyError):
             msg = msg.strip("'\"")
         print(_("lelib {command}: error: {message}").format(command=args.command, message=msg), file=sys.stderr)

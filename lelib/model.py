@@ -29,6 +29,7 @@ import sympy as sp
 
 from .bodies import Body, massless, validate_pseudo_inertia_values
 from .i18n import gettext as _
+from .notation import link_name
 from .transforms import generator, inverse, joint_motion, rotx, rotz, trans, unit_axis
 
 __all__ = ["Joint", "Link", "Model", "joint_symbols"]
@@ -323,7 +324,7 @@ class Model:
             try:
                 links.append(L.subs(mapping))
             except ValueError as e:
-                raise ValueError(f"link {len(links) + 1}: {e}") from None
+                raise ValueError(f"{link_name(len(links) + 1)}: {e}") from None
         defaults = {k: v for k, v in self.defaults.items() if k not in mapping}
         return Model(links, self.gravity.subs(mapping), self.name, defaults, self.description)
 
@@ -433,9 +434,9 @@ class Model:
             if parts["H"]:
                 if body.check:
                     try:
-                        validate_pseudo_inertia_values(parts["H"][1], where=body.label or "body")
+                        validate_pseudo_inertia_values(parts["H"][1], where=body.where())
                     except ValueError as e:
-                        raise ValueError(f"link {i + 1}: {e}") from None
+                        raise ValueError(f"{link_name(i + 1)}: {e}") from None
                 body = Body(parts["H"][0], body.label, body.check)
             links.append(replace(L, body=body,
                                  before=parts["before"][0] if parts["before"] else L.before,

@@ -38,7 +38,7 @@ import sympy as sp
 from . import bodies
 from .decimals import exact     # decimals are the rationals they denote: exact cancellations
 from .expressions import ExpressionError, parse
-from .i18n import gettext as _
+from .i18n import gettext as _, ngettext
 from .model import Link, Model
 from .notation import link_name
 
@@ -88,10 +88,13 @@ def _expr(value, where, symbols):
 
 def _vector(value, n, where, symbols):
     if not isinstance(value, (list, tuple)):
-        raise ModelFileError(_("{where}: expected a list of {n} values, got {type}").format(
+        raise ModelFileError(ngettext("{where}: expected a list of {n} value, got {type}",
+                                      "{where}: expected a list of {n} values, got {type}", n).format(
             where=where, n=n, type=type(value).__name__))
     if len(value) != n:
-        raise ModelFileError(_("{where}: expected {n} values, got {count}").format(where=where, n=n, count=len(value)))
+        raise ModelFileError(ngettext("{where}: expected {n} value, got {count}",
+                                      "{where}: expected {n} values, got {count}", n).format(
+            where=where, n=n, count=len(value)))
     return [_expr(v, f"{where}[{i}]", symbols) for i, v in enumerate(value)]
 
 

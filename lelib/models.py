@@ -133,7 +133,17 @@ def ur5(tip=None) -> Model:
     six revolute joints, numeric, chain ``world → wrist_3_link`` (``tip`` chooses another
     last link, see :func:`lelib.urdf.read_urdf`)."""
     from .urdf import read_urdf
-    return read_urdf(URDF_MODELS["ur5"], tip=tip)
+    m = read_urdf(URDF_MODELS["ur5"], tip=tip)
+    if tip is not None:                    # another chain: read_urdf's description names it
+        return m
+    return Model(m.links, m.gravity, m.name, {s.name: v for s, v in m.defaults.items()}, _UR5_DESCRIPTION)
+
+
+#: the built-in UR5's description (``lelib models``), in the catalog: read_urdf's own names the
+#: chain in English
+_UR5_DESCRIPTION = N_("UR5 (Universal Robots), URDF of example-robot-data: chain 'world' → 'wrist_3_link', "
+                      "joints shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, "
+                      "wrist_2_joint, wrist_3_joint")
 
 
 _BUILTIN = {"paper-3dof": paper_3dof, "planar-2r": planar_2r, "scara": scara, "puma560": puma560,
@@ -153,13 +163,14 @@ def load_model(spec, *, numeric=False, tip=None, **values) -> Model:
     ``tip``: a URDF chain's last link (:func:`lelib.urdf.read_urdf`).
     """
     from .urdf import is_urdf_text, read_urdf
-    if isinstance(spec, str) and spec in URDF_MODELS:
-        spec = URDF_MODELS[spec]
-    urdf = is_urdf_text(spec) or (isinstance(spec, (str, os.PathLike))
-                                  and str(spec).lower().endswith((".urdf", ".xacro")))
+    builtin_urdf = isinstance(spec, str) and spec in URDF_MODELS
+    urdf = builtin_urdf or is_urdf_text(spec) or (isinstance(spec, (str, os.PathLike))
+                                                  and str(spec).lower().endswith((".urdf", ".xacro")))
     if tip is not None and not urdf:
         raise ValueError(_("tip: only a URDF model has a tip; {model} is not a URDF file").format(model=repr(str(spec))))
-    if urdf:
+    if builtin_urdf:                       # its function gives it its description
+        m = _BUILTIN[spec](tip=tip)
+    elif urdf:
         m = read_urdf(spec, tip=tip)
     elif isinstance(spec, Model):
         m = spec

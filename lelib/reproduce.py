@@ -48,7 +48,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import paper, ur5
-from .i18n import gettext as _
+from .i18n import gettext as _, ngettext, unit as unit_symbol
 
 __all__ = ["Study", "STUDIES", "PAPER", "UR5", "DEFAULTS", "study_for", "reproduce", "load_params",
            "register"]
@@ -167,14 +167,15 @@ def study_for(model) -> Study:
         if name in STUDIES:
             s = STUDIES[name]
             return replace(s, defaults={**copy.deepcopy(s.defaults), "model": str(model)})
-        raise ValueError(f"--model: {str(model)!r} holds model {name!r}, which has no study; the "
-                         f"studies are {', '.join(STUDIES)} (lelib.reproduce.STUDIES)")
+        raise ValueError(_("--model: {file} holds model {model}, which has no study; the studies are "
+                           "{studies} (lelib.reproduce.STUDIES)").format(file=repr(str(model)), model=repr(name),
+                                                                         studies=", ".join(STUDIES)))
     from .models import builtin_models
     if model in builtin_models():
-        raise ValueError(f"--model: the built-in model {model!r} has no study; the studies are "
-                         f"{', '.join(STUDIES)} (lelib.reproduce.STUDIES)")
-    raise ValueError(f"--model: {str(model)!r} is neither a study ({', '.join(STUDIES)}) nor an "
-                     "existing model file")
+        raise ValueError(_("--model: the built-in model {model} has no study; the studies are {studies} "
+                           "(lelib.reproduce.STUDIES)").format(model=repr(model), studies=", ".join(STUDIES)))
+    raise ValueError(_("--model: {model} is neither a study ({studies}) nor an existing model file").format(
+        model=repr(str(model)), studies=", ".join(STUDIES)))
 
 
 # =======================================================================================
@@ -185,10 +186,12 @@ def _merge(base, over, path=""):
     for k, v in over.items():
         where = f"{path}{k}"
         if k not in base:
-            raise ValueError(f"params: unknown key {where!r}; allowed here: {', '.join(sorted(base))}")
+            raise ValueError(_("params: unknown key {key}; allowed here: {allowed}").format(
+                key=repr(where), allowed=", ".join(sorted(base))))
         if isinstance(base[k], dict) and k != "parameters":
             if not isinstance(v, dict):
-                raise ValueError(f"params: {where!r} must be a mapping like {json.dumps(base[k])}")
+                raise ValueError(_("params: {key} must be a mapping like {example}").format(
+                    key=repr(where), example=json.dumps(base[k])))
             out[k] = _merge(base[k], v, where + ".")
         else:
             out[k] = v
@@ -200,7 +203,7 @@ def load_params(path=None, overrides=None, *, study=PAPER):
     p = copy.deepcopy(study.defaults)
     if path is not None:
         if not os.path.exists(path):
-            raise ValueError(f"--params: file {str(path)!r} does not exist")
+            raise ValueError(_("--params: file {path} does not exist").format(path=repr(str(path))))
         with open(path, encoding="utf-8") as fh:
             text = fh.read()
         try:
@@ -210,24 +213,28 @@ def load_params(path=None, overrides=None, *, study=PAPER):
             else:
                 data = json.loads(text)
         except Exception as e:  # the parser's own message, on one line
-            raise ValueError(f"--params: cannot read {str(path)!r}: {str(e).splitlines()[0]}") from None
+            raise ValueError(_("--params: cannot read {path}: {error}").format(  # the parser's words after it
+                path=repr(str(path)), error=str(e).splitlines()[0])) from None
         if data is None:
             data = {}
         if not isinstance(data, dict):
-            raise ValueError(f"--params: {str(path)!r} must hold a mapping of parameter names to values")
+            raise ValueError(_("--params: {path} must hold a mapping of parameter names to values").format(
+                path=repr(str(path))))
         p = _merge(p, data)
     if overrides:
         p = _merge(p, overrides)
     if not isinstance(p["parameters"], dict):
-        raise ValueError("params: 'parameters' must map model parameter names to numbers, e.g. {\"m3\": 5}")
+        raise ValueError(_("params: 'parameters' must map model parameter names to numbers, e.g. {example}").format(
+            example='{"m3": 5}'))
     for key, lo in (("samples", 2), ("dpi", 1), ("surface.resolution", 2), ("extrema.grid", 3)):
-        parent, _, leaf = key.rpartition(".")
+        parent, _dot, leaf = key.rpartition(".")
         v = (p[parent] if parent else p)[leaf]
         if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-            raise ValueError(f"params: {key!r} must be an integer >= {lo}, got {v!r}")
+            raise ValueError(_("params: {key} must be an integer >= {lo}, got {value}").format(
+                key=repr(key), lo=lo, value=repr(v)))
     fm = p["formats"]
     if isinstance(fm, str) or not fm or any(f not in ("png", "svg", "pdf") for f in fm):
-        raise ValueError(f"params: 'formats' must be a list from png, svg, pdf; got {fm!r}")
+        raise ValueError(_("params: 'formats' must be a list from png, svg, pdf; got {value}").format(value=repr(fm)))
     return p
 
 
@@ -240,23 +247,26 @@ def _surface_box(surface, n):
             continue
         m = re.fullmatch(r"q(\d+)", k)
         if not m or not 1 <= int(m.group(1)) <= n:
-            raise ValueError(f"params: 'surface.{k}' is not a joint of this {n}-joint model; use q1 … q{n}")
+            raise ValueError(ngettext("params: {key} is not a joint of this model of {n} joint; use q1 … q{n}",
+                                      "params: {key} is not a joint of this model of {n} joints; use q1 … q{n}",
+                                      n).format(key=repr(f"surface.{k}"), n=n))
         j = int(m.group(1))
         if isinstance(v, (list, tuple)):
             if len(v) != 2:
-                raise ValueError(f"params: 'surface.{k}' must be a [low, high] pair or one value, got {v!r}")
+                raise ValueError(_("params: {key} must be a [low, high] pair or one value, got {value}").format(
+                    key=repr(f"surface.{k}"), value=repr(v)))
             free.append((j, tuple(float(x) for x in v)))
         else:
             try:
                 q_fixed[j - 1] = float(v)
             except (TypeError, ValueError):
-                raise ValueError(f"params: 'surface.{k}' must be a number or a [low, high] pair, "
-                                 f"got {v!r}") from None
+                raise ValueError(_("params: {key} must be a number or a [low, high] pair, got {value}").format(
+                    key=repr(f"surface.{k}"), value=repr(v))) from None
     if len(free) != 2:
-        raise ValueError(f"params: 'surface' needs exactly two joints with a [low, high] range, got "
-                         f"{[f'q{j}' for j, _ in free]}")
+        raise ValueError(_("params: 'surface' needs exactly two joints with a [low, high] range, got {joints}").format(
+            joints=[f"q{j}" for j, _b in free]))
     free.sort()
-    return [b for _, b in free], tuple(j for j, _ in free), q_fixed
+    return [b for _j, b in free], tuple(j for j, _b in free), q_fixed
 
 
 # =======================================================================================
@@ -270,7 +280,7 @@ class _Progress:
     def step(self, what):
         self.k += 1
         if self.enabled:
-            print(f"[{self.k:2d}/{self.total}] {time.perf_counter() - self.t0:5.1f} s  {what}",
+            print(f"[{self.k:2d}/{self.total}] {time.perf_counter() - self.t0:5.1f} {unit_symbol('s')}  {what}",
                   file=sys.stderr, flush=True)
 
 
@@ -358,7 +368,7 @@ def reproduce(out="lelib-reproduce", params=None, *, model="paper-3dof", progres
     from .analysis.ablation import ablations, drive_forces, force_unit, influence, link_shares
     from .analysis.extrema import find_extrema
     from .models import load_model
-    from .viz.plots import save_figure, spec_figure
+    from .viz.plots import save_figure, spec_figure, spec_title
 
     t_start = time.perf_counter()
     study = model if isinstance(model, Study) else study_for(model)
@@ -373,7 +383,8 @@ def reproduce(out="lelib-reproduce", params=None, *, model="paper-3dof", progres
     values.update({k: float(v) for k, v in P["parameters"].items()})
     tr = _trajectory(arm, P)
     shown = tr.phase(study.phase) if study.phase else tr
-    pr.step(f"trajectory: {len(tr)} samples, " + (f"a line, IK {tr.info['ik']}" if "line" in P else "joint space"))
+    pr.step(ngettext("trajectory: {count} sample, {kind}", "trajectory: {count} samples, {kind}", len(tr)).format(
+        count=len(tr), kind=_("a line, IK {ik}").format(ik=tr.info["ik"]) if "line" in P else _("joint space")))
 
     infl = dict(whole_motion=influence(arm, tr))
     if "acceleration" in tr.phases:
@@ -381,16 +392,16 @@ def reproduce(out="lelib-reproduce", params=None, *, model="paper-3dof", progres
     abl = ablations(arm, shown, study.ablations)
     ks = drive_forces(arm, tr)
     shares = link_shares(arm, tr, ks=ks)
-    pr.step("drive forces, influence, link shares, ablations")
+    pr.step(_("drive forces, influence, link shares, ablations"))
 
     sf = P["surface"]
     box, joints, q_fixed = _surface_box(sf, arm.n)
     searches = {nm: find_extrema(arm, nm, box, joints=joints, q_fixed=q_fixed,
                                  grid=int(P["extrema"]["grid"])) for nm in study.surfaces}
-    pr.step("critical points of " + ", ".join(study.surfaces))
+    pr.step(_("critical points of {names}").format(names=", ".join(study.surfaces)))
 
     patterns = _zero_patterns(arm, sym)
-    pr.step("zero patterns")
+    pr.step(_("zero patterns"))
 
     figures = {}
     for stem, spec in study.figures.items():
@@ -398,8 +409,8 @@ def reproduce(out="lelib-reproduce", params=None, *, model="paper-3dof", progres
                           q_fixed=q_fixed, resolution=int(sf["resolution"]),
                           search=searches.get(spec.get("name")))
         files = save_figure(fig, os.path.join(out, stem), tuple(P["formats"]), dpi=int(P["dpi"]))
-        figures[stem] = dict(title=spec["title"], files=[os.path.basename(f) for f in files])
-        pr.step(f"{stem}: {spec['title']}")
+        figures[stem] = dict(title=spec_title(spec, translate=False), files=[os.path.basename(f) for f in files])
+        pr.step(f"{stem}: {spec_title(spec)}")
 
     acc_mask = tr.t <= tr.phases["acceleration"][1] if "acceleration" in tr.phases else None
     peaks = []
@@ -584,18 +595,21 @@ def _cmd(args):
     from .cli import UsageError
 
     if args.params is not None and not os.path.exists(args.params):
-        raise UsageError(f"--params: file {args.params!r} does not exist")
+        raise UsageError(_("--params: file {path} does not exist").format(path=repr(args.params)))
     if os.path.exists(args.out) and not os.path.isdir(args.out):
-        raise UsageError(f"--out: {args.out!r} is a file, not a directory")
+        raise UsageError(_("--out: {path} is a file, not a directory").format(path=repr(args.out)))
     study = study_for(args.model)
     try:
         os.makedirs(args.out, exist_ok=True)
     except OSError as e:
-        raise UsageError(f"--out: cannot create the directory {args.out!r}: {e.strerror}") from None
+        raise UsageError(_("--out: cannot create the directory {path}: {error}").format(  # the system's words
+            path=repr(args.out), error=e.strerror)) from None
     progress = (not args.quiet) and sys.stderr.isatty()
     r = reproduce(args.out, args.params, model=study, progress=progress)
     n = sum(len(f["files"]) for f in r["figures"].values()) + 2
-    print(f"lelib reproduce: wrote {n} files to {args.out} ({r['seconds']} s)")
+    print(ngettext("lelib reproduce: wrote {n} file to {out} ({seconds} s)",
+                   "lelib reproduce: wrote {n} files to {out} ({seconds} s)", n).format(
+        n=n, out=args.out, seconds=r["seconds"]))
     return 0
 
 

@@ -25,6 +25,8 @@ import numbers
 import numpy as np
 import sympy as sp
 
+from .i18n import gettext as _
+
 __all__ = [
     "is_symbolic", "skew", "rot", "rotx", "roty", "rotz", "trans", "transl",
     "generator", "joint_motion", "inverse", "unit_axis", "AXES",
@@ -75,36 +77,39 @@ def unit_axis(axis, *, field: str = "axis"):
     """
     if isinstance(axis, str):
         if axis not in AXES:
-            raise ValueError(f"{field}: unknown axis {axis!r}; use one of {sorted(AXES)} or a 3-vector")
+            raise ValueError(_("{field}: unknown axis {axis}; use one of {axes} or a 3-vector").format(
+                field=field, axis=repr(axis), axes=sorted(AXES)))
         return AXES[axis]
     try:
         vals = list(axis)
     except TypeError:
-        raise TypeError(f"{field}: expected a 3-vector or 'x'/'y'/'z', got {type(axis).__name__}") from None
+        raise TypeError(_("{field}: expected a 3-vector or 'x'/'y'/'z', got {type}").format(
+            field=field, type=type(axis).__name__)) from None
     if len(vals) != 3:
-        raise ValueError(f"{field}: expected 3 components, got {len(vals)}")
+        raise ValueError(_("{field}: expected 3 components, got {count}").format(field=field, count=len(vals)))
     if is_symbolic(*vals):
         return tuple(_exact(v) for v in vals)
     if any(isinstance(v, sp.Basic) and not v.is_Float for v in vals):
         # exact numbers (Rational(3, 5), sqrt(2)/2 …) stay exact, so symbolic results do too
         exact = tuple(_exact(v) for v in vals)
         if not all(v.is_real for v in exact):
-            raise ValueError(f"{field}: components must be real numbers, got {vals}")
+            raise ValueError(_("{field}: components must be real numbers, got {value}").format(field=field, value=vals))
         norm2 = sp.simplify(sum(v ** 2 for v in exact))
         if norm2 == 0:
-            raise ValueError(f"{field}: the axis must not be the zero vector")
+            raise ValueError(_("{field}: the axis must not be the zero vector").format(field=field))
         if norm2 != 1:
-            raise ValueError(f"{field}: the axis {vals} is not a unit vector "
-                             f"(norm {sp.sqrt(norm2)}); normalise it")
+            raise ValueError(_("{field}: the axis {value} is not a unit vector (norm {norm}); normalise it").format(
+                field=field, value=vals, norm=sp.sqrt(norm2)))
         return exact
     arr = np.asarray(vals, dtype=float)
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{field}: components must be finite, got {vals}")
+        raise ValueError(_("{field}: components must be finite, got {value}").format(field=field, value=vals))
     norm = float(np.linalg.norm(arr))
     if norm == 0.0:
-        raise ValueError(f"{field}: the axis must not be the zero vector")
+        raise ValueError(_("{field}: the axis must not be the zero vector").format(field=field))
     if abs(norm - 1.0) > 1e-9:
-        raise ValueError(f"{field}: the axis {vals} is not a unit vector (norm {norm:.6g}); normalise it")
+        raise ValueError(_("{field}: the axis {value} is not a unit vector (norm {norm}); normalise it").format(
+            field=field, value=vals, norm=f"{norm:.6g}"))
     # keep exact integers (the common case of coordinate axes) exact
     if all(float(v).is_integer() for v in arr):
         return tuple(int(v) for v in arr)

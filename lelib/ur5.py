@@ -34,6 +34,8 @@ from __future__ import annotations
 
 import math
 
+from .i18n import N_
+
 __all__ = ["MODEL", "TOOL", "PICK", "PLACE", "DURATION", "PROFILE", "ACCEL_FRACTION", "SAMPLES",
            "SURFACE_BOX", "SURFACE_FIXED", "SURFACE_RESOLUTION", "SURFACE_COEFFICIENTS", "FIGURES",
            "ABLATIONS", "LARGEST_INERTIA"]
@@ -70,19 +72,21 @@ ABLATIONS = {f"D{i}({c} = 0)": dict(drive=i, zero=[c], label=f"D{i}({c} = 0)")
 #: (Figs. 12–15); file stem -> spec
 FIGURES = {
     "inertia": dict(kind="coefficients", names=["m11", "m22", "m23", "m33"],
-                    title="Inertia coefficients m11, m22, m23, m33 along the transfer"),
+                    title=N_("Inertia coefficients m11, m22, m23, m33 along the transfer")),
     "inertia-m11": dict(kind="coefficients", names=["m11", "m211", "m311", "m411+m511+m611"],
-                        title="m11 and the links it comes from: m211, m311, the wrist m411 + m511 + m611"),
+                        title=N_("m11 and the links it comes from: m211, m311, the wrist m411 + m511 + m611")),
     "centrifugal": dict(kind="coefficients", names=["s21", "s23", "s32", "s12", "s31"],
-                        title="Centrifugal coefficients s21, s23, s32, s12, s31"),
+                        title=N_("Centrifugal coefficients s21, s23, s32, s12, s31")),
     "coriolis": dict(kind="coefficients", names=["k11", "k12", "k26"],
-                     title="Coriolis coefficients k11 (q̇1q̇2), k12 (q̇1q̇3), k26 (q̇2q̇3 on drive 2)"),
+                     title=N_("Coriolis coefficients k11 (q̇1q̇2), k12 (q̇1q̇3), k26 (q̇2q̇3 on drive 2)")),
     **{f"drive{i}": dict(kind="drive", drive=i,
                          ablations={ABLATIONS[f"D{i}({c} = 0)"]["label"]: [c] for c in ("m", "s", "k", "g")},
-                         title=f"Drive {i}: Q_D{i} along the transfer, and with each effect set to zero")
+                         # a title with fields: translated, then filled (lelib.viz.plots.spec_title)
+                         title=N_("Drive {i}: Q_D{i} along the transfer, and with each effect set to zero"),
+                         title_fields={"i": i})
        for i in range(1, 7)},
-    "surface-m11": dict(kind="surface", name="m11", title="m11(q2, q3): the base's inertia"),
-    "surface-m22": dict(kind="surface", name="m22", title="m22(q2, q3): the shoulder's inertia"),
-    "surface-s21": dict(kind="surface", name="s21", title="s21(q2, q3): q̇1² on the shoulder"),
-    "surface-k12": dict(kind="surface", name="k12", title="k12(q2, q3): q̇1q̇3 on the base"),
+    "surface-m11": dict(kind="surface", name="m11", title=N_("m11(q2, q3): the base's inertia")),
+    "surface-m22": dict(kind="surface", name="m22", title=N_("m22(q2, q3): the shoulder's inertia")),
+    "surface-s21": dict(kind="surface", name="s21", title=N_("s21(q2, q3): q̇1² on the shoulder")),
+    "surface-k12": dict(kind="surface", name="k12", title=N_("k12(q2, q3): q̇1q̇3 on the base")),
 }

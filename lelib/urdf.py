@@ -91,7 +91,7 @@ import sympy as sp
 
 from .bodies import Body, pseudo_inertia, validate_pseudo_inertia
 from .decimals import decimal_string, exact, parse_decimal
-from .i18n import gettext as _
+from .i18n import gettext as _, ngettext
 from .model import Link, Model
 from .transforms import rotx, roty, rotz, trans
 
@@ -148,7 +148,7 @@ def read_urdf(source, *, tip=None, gravity=(0, 0, -9.81), branches="lock", check
         model's description lists the URDF joint names in order.
     """
     if branches not in ("lock", "drop"):
-        raise ValueError(f"branches: expected 'lock' or 'drop', got {branches!r}")
+        raise ValueError(_("branches: expected 'lock' or 'drop', got {value}").format(value=repr(branches)))
     text, where = _source_text(source)
     robot = _parse_xml(text, where)
     links, joints = _elements(robot, where)
@@ -267,17 +267,19 @@ def _elements(robot, where):
     for el in robot.findall("link"):
         n = el.get("name")
         if not n:
-            raise URDFError(f"{where}: a <link> has no name attribute; give every link a name")
+            raise URDFError(_("{where}: a <link> has no name attribute; give every link a name").format(where=where))
         if n in links:
-            raise URDFError(f"{where}: two links are named {n!r}; link names must be unique")
+            raise URDFError(_("{where}: two links are named {name}; link names must be unique").format(
+                where=where, name=repr(n)))
         links[n] = el
     joints = {}
     for el in robot.findall("joint"):
         n = el.get("name")
         if not n:
-            raise URDFError(f"{where}: a <joint> has no name attribute; give every joint a name")
+            raise URDFError(_("{where}: a <joint> has no name attribute; give every joint a name").format(where=where))
         if n in joints:
-            raise URDFError(f"{where}: two joints are named {n!r}; joint names must be unique")
+            raise URDFError(_("{where}: two joints are named {name}; joint names must be unique").format(
+                where=where, name=repr(n)))
         joints[n] = _joint(el, n, where)
     if not links:
         raise URDFError(_("{where}: the robot has no <link>").format(where=where))
@@ -285,16 +287,17 @@ def _elements(robot, where):
 
 
 def _joint(el, name, where):
-    w = f"{where}: joint {name!r}"
+    w = _("{where}: joint {name}").format(where=where, name=repr(name))
     kind = el.get("type")
     if kind not in _TYPES:
-        raise URDFError(f"{w}: type {kind!r} is not a URDF joint type; use one of "
-                        f"{', '.join(_TYPES)}")
+        raise URDFError(_("{where}: type {type} is not a URDF joint type; use one of {types}").format(
+            where=w, type=repr(kind), types=", ".join(_TYPES)))
     ends = {}
     for tag in ("parent", "child"):
         sub = el.find(tag)
         if sub is None or not sub.get("link"):
-            raise URDFError(f'{w}: <{tag} link="..."/> is missing; name the {tag} link')
+            raise URDFError((_('{where}: <parent link="..."/> is missing; name the parent link') if tag == "parent"
+                             else _('{where}: <child link="..."/> is missing; name the child link')).format(where=w))
         ends[tag] = sub.get("link")
     axis = (1, 0, 0)
     if kind in ("revolute", "continuous", "prismatic", "planar"):
@@ -303,8 +306,8 @@ def _joint(el, name, where):
             v = _numbers(ax, "xyz", 3, f"{w} <axis>", None)
             n2 = sum(c ** 2 for c in v)
             if n2 == 0:
-                raise URDFError(f'{w} <axis>: attribute xyz: the axis must not be zero; '
-                                'write a direction such as xyz="0 0 1"')
+                raise URDFError(_('{where} <axis>: attribute xyz: the axis must not be zero; '
+                                  'write a direction such as xyz="0 0 1"').format(where=w))
             # urdfdom normalises the axis; so does lelib, exactly
             axis = tuple(v) if n2 == 1 else tuple(c / sp.sqrt(n2) for c in v)
     return _Joint(name, kind, ends["parent"], ends["child"], _origin(el, f"{w} <origin>"), axis,
@@ -315,15 +318,20 @@ def _numbers(el, attr, n, where, default):
     text = el.get(attr)
     if text is None:
         if default is None:
-            raise URDFError(f'{where}: attribute {attr} is missing; write {n} numbers, '
-                            f'e.g. {attr}="{" ".join(["0"] * n)}"')
+            raise URDFError(ngettext('{where}: attribute {attr} is missing; write {n} number, e.g. {example}',
+                                     '{where}: attribute {attr} is missing; write {n} numbers, e.g. {example}',
+                                     n).format(where=where, attr=attr, n=n,
+                                               example=f'{attr}="{" ".join(["0"] * n)}"'))
         return list(default)
     parts = text.split()
     if len(parts) != n:
-        raise URDFError(f"{where}: attribute {attr}={text!r}: expected {n} numbers separated by "
-                        f"spaces, got {len(parts)}")
+        raise URDFError(ngettext("{where}: attribute {attr}={text}: expected {n} number separated by spaces, "
+                                 "got {count}",
+                                 "{where}: attribute {attr}={text}: expected {n} numbers separated by spaces, "
+                                 "got {count}", n).format(where=where, attr=attr, text=repr(text), n=n,
+                                                         count=len(parts)))
     try:
-        return [parse_decimal(p, f"{where}: attribute {attr}") for p in parts]
+        return [parse_decimal(p, _("{where}: attribute {attr}").format(where=where, attr=attr)) for p in parts]
     except ValueError as e:
         raise URDFError(str(e)) from None
 
@@ -353,16 +361,18 @@ def _inertial(link_el, where, check):
     found = link_el.findall("inertial")
     if not found:
         return None
-    w = f"{where}: link {name!r} <inertial>"
+    w = _("{where}: link {name} <inertial>").format(where=where, name=repr(name))
     if len(found) > 1:
-        raise URDFError(f"{w}: {len(found)} <inertial> elements; a link has at most one")
+        raise URDFError(ngettext("{where}: {count} <inertial> element; a link has at most one",
+                                 "{where}: {count} <inertial> elements; a link has at most one",
+                                 len(found)).format(where=w, count=len(found)))
     el = found[0]
     m_el, i_el = el.find("mass"), el.find("inertia")
     if m_el is None:
-        raise URDFError(f'{w}: <mass value="..."/> is missing')
+        raise URDFError(_('{where}: <mass value="..."/> is missing').format(where=w))
     if i_el is None:
-        raise URDFError(f'{w}: <inertia ixx=".." ixy=".." ixz=".." iyy=".." iyz=".." izz=".."/> '
-                        "is missing")
+        raise URDFError(_('{where}: <inertia ixx=".." ixy=".." ixz=".." iyy=".." iyz=".." izz=".."/> '
+                          "is missing").format(where=w))
     mass = _numbers(m_el, "value", 1, f"{w} <mass>", None)[0]
     I = {k: _numbers(i_el, k, 1, f"{w} <inertia>", None)[0]
          for k in ("ixx", "iyy", "izz", "ixy", "iyz", "ixz")}
@@ -372,7 +382,8 @@ def _inertial(link_el, where, check):
         try:
             validate_pseudo_inertia(Hc, where=w)
         except ValueError as e:
-            raise URDFError(f"{e} (pass check=False to read the file's numbers as they are)") from None
+            raise URDFError(_("{error} (pass check=False to read the file's numbers as they are)").format(
+                error=e)) from None
     T = _origin(el, f"{w} <origin>")
     return T * Hc * T.T
 
@@ -382,25 +393,29 @@ def _tree(links, joints, where):
     for j in joints.values():
         for role, ln in (("parent", j.parent), ("child", j.child)):
             if ln not in links:
-                raise URDFError(f"{where}: joint {j.name!r}: {role} link {ln!r} is not a <link> of "
-                                "the robot; add the link or fix the name")
+                raise URDFError((_("{where}: joint {joint}: parent link {link} is not a <link> of the robot; "
+                                   "add the link or fix the name") if role == "parent" else
+                                 _("{where}: joint {joint}: child link {link} is not a <link> of the robot; "
+                                   "add the link or fix the name")).format(where=where, joint=repr(j.name),
+                                                                           link=repr(ln)))
         if j.parent == j.child:
-            raise URDFError(f"{where}: joint {j.name!r} joins link {j.child!r} to itself (a closed "
-                            "loop); a URDF is a tree")
+            raise URDFError(_("{where}: joint {joint} joins link {link} to itself (a closed loop); a URDF is "
+                              "a tree").format(where=where, joint=repr(j.name), link=repr(j.child)))
         if j.child in parent_joint:
-            raise URDFError(f"{where}: link {j.child!r} is the child of joints "
-                            f"{parent_joint[j.child].name!r} and {j.name!r} (a closed loop); a URDF "
-                            "is a tree — remove one of them")
+            raise URDFError(_("{where}: link {link} is the child of joints {first} and {second} (a closed "
+                              "loop); a URDF is a tree — remove one of them").format(
+                where=where, link=repr(j.child), first=repr(parent_joint[j.child].name), second=repr(j.name)))
         parent_joint[j.child] = j
         child_joints[j.parent].append(j)
     roots = [n for n in links if n not in parent_joint]
     if not roots:
         j = parent_joint[next(iter(links))]
-        raise URDFError(f"{where}: every link has a parent joint: the joints form a closed loop "
-                        f"(through joint {_cycle(j, parent_joint)!r}); a URDF is a tree")
+        raise URDFError(_("{where}: every link has a parent joint: the joints form a closed loop (through "
+                          "joint {joint}); a URDF is a tree").format(where=where, joint=repr(_cycle(j, parent_joint))))
     if len(roots) > 1:
-        raise URDFError(f"{where}: links {', '.join(repr(r) for r in roots)} have no parent joint; "
-                        "a URDF is one tree with one root link — connect them with joints")
+        raise URDFError(_("{where}: links {links} have no parent joint; a URDF is one tree with one root "
+                          "link — connect them with joints").format(where=where,
+                                                                   links=", ".join(repr(r) for r in roots)))
     seen, stack = {roots[0]}, [roots[0]]
     while stack:
         for j in child_joints[stack.pop()]:
@@ -408,8 +423,8 @@ def _tree(links, joints, where):
             stack.append(j.child)
     lost = [n for n in links if n not in seen]
     if lost:
-        raise URDFError(f"{where}: the joints form a closed loop (through joint "
-                        f"{_cycle(parent_joint[lost[0]], parent_joint)!r}); a URDF is a tree")
+        raise URDFError(_("{where}: the joints form a closed loop (through joint {joint}); a URDF is a "
+                          "tree").format(where=where, joint=repr(_cycle(parent_joint[lost[0]], parent_joint))))
     return parent_joint, child_joints, roots[0]
 
 
@@ -455,9 +470,11 @@ def _choose_tip(tip, links, joints, parent_joint, root, where):
     if len(ends) > 1:
         tips = list(ends.values())
         common = _common_ancestor(tips, parent_joint)
-        raise URDFError(f"{where}: {len(tips)} chains of {best} movable joints end at "
-                        f"{', '.join(repr(t) for t in tips)}; choose one with tip= (--tip), or "
-                        f"the link where they branch, {common!r}")
+        raise URDFError(ngettext("{where}: {count} chains of {n} movable joint end at {tips}; choose one with "
+                                 "tip= (--tip), or the link where they branch, {common}",
+                                 "{where}: {count} chains of {n} movable joints end at {tips}; choose one with "
+                                 "tip= (--tip), or the link where they branch, {common}", best).format(
+            where=where, count=len(tips), n=best, tips=", ".join(repr(t) for t in tips), common=repr(common)))
     return next(iter(ends.values()))
 
 
@@ -488,16 +505,16 @@ def to_urdf(model, *, name=None) -> str:
     and a warning says so when it is not URDF's usual ``(0, 0, -9.81)``.
     """
     if not isinstance(model, Model):
-        raise TypeError(f"model: expected a lelib Model, got {type(model).__name__}")
+        raise TypeError(_("model: expected a lelib Model, got {type}").format(type=type(model).__name__))
     if not model.is_numeric:
-        raise ValueError(f"model {model.name!r}: parameters {[s.name for s in model.parameters]} "
-                         "have no value, and a URDF holds numbers; substitute them first "
-                         "(model.numeric(...), CLI --set NAME=VALUE)")
+        raise ValueError(_("model {model}: parameters {params} have no value, and a URDF holds numbers; "
+                           "substitute them first (model.numeric(...), CLI --set NAME=VALUE)").format(
+            model=repr(model.name), params=[s.name for s in model.parameters]))
     g = [decimal_string(x) for x in model.gravity]
     if [float(x) for x in model.gravity] != [0.0, 0.0, -9.81]:
-        warnings.warn(f"model {model.name!r}: gravity ({', '.join(g)}) is not URDF's usual "
-                      "(0, 0, -9.81); URDF carries no gravity — set it in the reader "
-                      "(read_urdf(..., gravity=...), pinocchio model.gravity)", stacklevel=2)
+        warnings.warn(_("model {model}: gravity ({gravity}) is not URDF's usual (0, 0, -9.81); URDF carries "
+                        "no gravity — set it in the reader (read_urdf(..., gravity=...), pinocchio "
+                        "model.gravity)").format(model=repr(model.name), gravity=", ".join(g)), stacklevel=2)
     robot = ET.Element("robot", name=name or model.name)
     robot.append(ET.Comment(f" written by lelib from model {model.name!r}: joint i moves link i "
                             f"of the Lagrange-Euler chain; gravity in the base frame: "

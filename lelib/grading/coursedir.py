@@ -13,6 +13,8 @@ import errno
 import os
 import shutil
 
+from ..i18n import gettext as _
+
 __all__ = ["find_course_dir", "load_course_config", "load_config_files", "check_disk", "check_exchange", "disk_full_message",
            "DiskFull", "MIN_FREE_MB"]
 
@@ -65,7 +67,7 @@ def find_course_dir(explicit=None):
     """
     if explicit:
         if not os.path.isdir(explicit):
-            raise FileNotFoundError(f"--course-dir: {explicit} is not a directory")
+            raise FileNotFoundError(_("--course-dir: {path} is not a directory").format(path=explicit))
         return os.path.abspath(explicit)
     here = os.getcwd()
     if os.path.isfile(os.path.join(here, "nbgrader_config.py")):
@@ -75,29 +77,30 @@ def find_course_dir(explicit=None):
         return os.path.abspath(root)
     if os.path.isfile(os.path.join(here, "assignments", "nbgrader_config.py")):
         return os.path.join(here, "assignments")
-    raise FileNotFoundError("--course-dir: no course directory here (no nbgrader_config.py in "
-                            f"{here}, no CourseDirectory.root configured, no ./assignments); run the "
-                            "command in the course directory or pass --course-dir")
+    raise FileNotFoundError(_("--course-dir: no course directory here (no nbgrader_config.py in {here}, no "
+                              "CourseDirectory.root configured, no ./assignments); run the command in the "
+                              "course directory or pass --course-dir").format(here=here))
 
 
 def check_disk(path, need_mb=MIN_FREE_MB):
     """Raise :class:`DiskFull` when the disk holding ``path`` has less than ``need_mb`` free."""
     free = shutil.disk_usage(path).free / 2**20
     if free < need_mb:
-        raise DiskFull(errno.ENOSPC, f"the disk of {path} has {free:.0f} MB free, less than the "
-                                     f"{need_mb:.0f} MB this needs; free some space and run it again")
+        raise DiskFull(errno.ENOSPC, _("the disk of {path} has {free} MB free, less than the {need} MB this "
+                                       "needs; free some space and run it again").format(
+            path=path, free=f"{free:.0f}", need=f"{need_mb:.0f}"))
 
 
 def check_exchange(root):
     """Raise ``FileNotFoundError``/``PermissionError`` unless the nbgrader exchange ``root``
     exists and this account can write to it (students then can too: it must be mode 0777)."""
     if not os.path.isdir(root):
-        raise FileNotFoundError(f"the nbgrader exchange {root} does not exist: create it "
-                                f"(sudo mkdir -p {root} && sudo chmod 777 {root}) or point "
-                                "c.Exchange.root / LELIB_EXCHANGE at the right one")
+        raise FileNotFoundError(_("the nbgrader exchange {root} does not exist: create it ({command}) or point "
+                                  "c.Exchange.root / LELIB_EXCHANGE at the right one").format(
+            root=root, command=f"sudo mkdir -p {root} && sudo chmod 777 {root}"))
     if not os.access(root, os.W_OK | os.X_OK):
-        raise PermissionError(f"the nbgrader exchange {root} is not writable by this account: "
-                              f"sudo chmod 777 {root}")
+        raise PermissionError(_("the nbgrader exchange {root} is not writable by this account: {command}").format(
+            root=root, command=f"sudo chmod 777 {root}"))
     check_disk(root)
 
 
@@ -105,5 +108,5 @@ def disk_full_message(exc, what):
     """One line for an ``ENOSPC`` raised while doing ``what``, or None for another error."""
     if isinstance(exc, OSError) and exc.errno == errno.ENOSPC:
         where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
-        return f"{what}: the disk is full{where}; free some space and run it again"
+        return _("{what}: the disk is full{where}; free some space and run it again").format(what=what, where=where)
     return None

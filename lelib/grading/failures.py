@@ -11,6 +11,8 @@ import os
 import re
 from dataclasses import dataclass
 
+from ..i18n import gettext as _
+
 __all__ = ["KeptLog", "keep_log", "failure_log", "LOG_DIR"]
 
 LOG_DIR = "grading-logs"
@@ -26,7 +28,7 @@ class KeptLog:
     last_line: str
 
     def __str__(self):
-        return f"log: {self.path}: {self.last_line}"
+        return _("log: {path}: {line}").format(path=self.path, line=self.last_line)
 
 
 def _telling_line(text):
@@ -39,7 +41,7 @@ def _telling_line(text):
     for ln in reversed(lines):
         if not any(n in ln for n in _NOISE):
             return ln[:300]
-    return "(the grader left no message)"
+    return _("(the grader left no message)")
 
 
 def failure_log(course_dir, assignment, student):
@@ -65,5 +67,5 @@ def keep_log(course_dir, assignment, student, result=None, reason=""):
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(text)
     except OSError as e:                       # a full disk must not hide the failure itself
-        return KeptLog(f"(not written: {e.strerror})", _telling_line(text))
+        return KeptLog(_("(not written: {error})").format(error=e.strerror), _telling_line(text))
     return KeptLog(path, _telling_line("\n".join(parts[1:]) or reason))

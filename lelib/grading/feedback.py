@@ -23,7 +23,7 @@ import os
 import sys
 from dataclasses import dataclass, field
 
-from ..i18n import gettext as _
+from ..i18n import N_, gettext as _
 from .coursedir import check_exchange, disk_full_message, find_course_dir, load_course_config
 from .export import status_of
 
@@ -46,7 +46,12 @@ def _last_error(res):
     text = (res.get("log", "") or "") + "\n" + (res.get("error", "") or "")
     lines = [ln.strip() for ln in text.splitlines()
              if ln.strip() and "above traceback" not in ln and not ln.strip().startswith("File ")]
-    return lines[-1][:300] if lines else "nbgrader gave no reason"
+    return lines[-1][:300] if lines else _("nbgrader gave no reason")   # else nbgrader's line as it wrote it
+
+
+#: the outcomes' words in the listing (the report keeps the keys)
+_OUTCOMES = {"released": N_("released"), "hand-out": N_("hand-out"), "withheld": N_("withheld"),
+             "skipped": N_("skipped"), "failed": N_("failed")}
 
 
 def release_feedback(assignment, course_dir=None, *, students=None, allow_ungraded=False, out=None):
@@ -71,8 +76,8 @@ def release_feedback(assignment, course_dir=None, *, students=None, allow_ungrad
     check_exchange(exchange)
     cd = CourseDirectory(config=cfg)
     if not cd.course_id:
-        raise ValueError(f"course id: {course_dir}/nbgrader_config.py sets no c.CourseDirectory.course_id; "
-                         "nbgrader needs it to release feedback")
+        raise ValueError(_("course id: {config} sets no c.CourseDirectory.course_id; nbgrader needs it to "
+                           "release feedback").format(config=f"{course_dir}/nbgrader_config.py"))
     api = NbGraderAPI(coursedir=cd, config=cfg)
     api.log.setLevel(logging.ERROR)
     report = FeedbackReport(assignment)
@@ -80,12 +85,13 @@ def release_feedback(assignment, course_dir=None, *, students=None, allow_ungrad
         try:
             gb.find_assignment(assignment)
         except MissingEntry:
-            raise ValueError(f"assignment {assignment!r} is not in the gradebook of {course_dir}") from None
+            raise ValueError(_("assignment {assignment} is not in the gradebook of {course}").format(
+                assignment=repr(assignment), course=course_dir)) from None
         roster = sorted(s.id for s in gb.students)
         if students:
             unknown = sorted(set(students) - set(roster))
             if unknown:
-                raise ValueError(f"--student: {', '.join(unknown)} not in the gradebook")
+                raise ValueError(_("--student: {students} not in the gradebook").format(students=", ".join(unknown)))
             roster = [s for s in roster if s in set(students)]
         plan = {}
         for s in roster:
@@ -96,12 +102,14 @@ def release_feedback(assignment, course_dir=None, *, students=None, allow_ungrad
             status = status_of(course_dir, assignment, s, sub is not None)
             if status != "graded":
                 if status != "missing":
-                    plan[s] = ("skipped", f"not graded ({status}); run lelib grade {assignment} first")
+                    why = (_("the last grading failed; run {command} again") if status == "failed"
+                           else _("not graded; run {command} first"))
+                    plan[s] = ("skipped", why.format(command=f"lelib grade {assignment}"))
                 continue
             open_cells = sorted(g.name for nb in sub.notebooks for g in nb.grades if g.needs_manual_grade)
             if open_cells and not allow_ungraded:
-                plan[s] = ("withheld", f"manual grading open ({', '.join(open_cells)}): grade it in the "
-                                       "formgrader first (or --allow-ungraded)")
+                plan[s] = ("withheld", _("manual grading open ({cells}): grade it in the formgrader first "
+                                         "(or --allow-ungraded)").format(cells=", ".join(open_cells)))
             else:
                 plan[s] = ("release", "")
     for s, (what, why) in plan.items():
@@ -111,28 +119,32 @@ def release_feedback(assignment, course_dir=None, *, students=None, allow_ungrad
         try:
             res = api.generate_feedback(assignment, s, force=True)
             if not res.get("success"):
-                report.results[s] = ("failed", f"generating the feedback failed: {_last_error(res)}")
+                report.results[s] = ("failed", _("generating the feedback failed: {error}").format(
+                    error=_last_error(res)))
                 continue
             fb_dir = os.path.join(course_dir, cd.feedback_directory, s, assignment)
             if not os.path.exists(os.path.join(fb_dir, "submission_secret.txt")):
-                report.results[s] = ("hand-out", f"submitted outside the exchange: hand out {fb_dir}/*.html "
-                                                 "yourself (e.g. through the LMS)")
+                report.results[s] = ("hand-out", _("submitted outside the exchange: hand out {files} yourself "
+                                                   "(e.g. through the LMS)").format(files=f"{fb_dir}/*.html"))
                 continue
             res = api.release_feedback(assignment, s)
             if res.get("success"):
                 report.results[s] = ("released", "")
             else:
-                report.results[s] = ("failed", f"releasing failed: {_last_error(res)}")
+                report.results[s] = ("failed", _("releasing failed: {error}").format(error=_last_error(res)))
         except OSError as e:
-            msg = disk_full_message(e, f"feedback for {s}")
+            msg = disk_full_message(e, _("feedback for {student}").format(student=s))
             if msg is None:
                 raise
             raise OSError(msg) from None
+    width = max(9, *(len(_(w)) for w in _OUTCOMES.values()))
     for s, (what, why) in report.results.items():
-        print(f"{s:<16} {what:<9} {why}".rstrip(), file=out, flush=True)
-    print(f"lelib release-feedback {assignment}: {report.count('released')} released, "
-          f"{report.count('hand-out')} to hand out, {report.count('withheld')} withheld, "
-          f"{report.count('skipped')} not graded, {report.count('failed')} failed", file=out, flush=True)
+        print(f"{s:<16} {_(_OUTCOMES[what]):<{width}} {why}".rstrip(), file=out, flush=True)
+    print(_("lelib release-feedback {assignment}: {released} released, {hand_out} to hand out, {withheld} "
+            "withheld, {skipped} not graded, {failed} failed").format(
+        assignment=assignment, released=report.count("released"), hand_out=report.count("hand-out"),
+        withheld=report.count("withheld"), skipped=report.count("skipped"), failed=report.count("failed")),
+        file=out, flush=True)
     return report
 
 

@@ -18,12 +18,17 @@ import os
 import sqlite3
 import time
 
+from ..i18n import N_, gettext as _
+
 __all__ = ["GradebookTampered", "gradebook_problems", "check_gradebook", "backup_gradebook"]
 
 
 class GradebookTampered(ValueError):
     """The gradebook holds something that nbgrader does not create."""
 
+
+#: SQLite's kinds of schema objects, as a message names them
+_KINDS = {"table": N_("table"), "index": N_("index"), "trigger": N_("trigger"), "view": N_("view")}
 
 _ALEMBIC = "alembic_version"          # nbgrader's migrations; its exact DDL depends on alembic
 
@@ -69,20 +74,21 @@ def gradebook_problems(path):
         problems = []
         for (check,) in con.execute("PRAGMA integrity_check"):
             if check != "ok":
-                problems.append(f"SQLite integrity check: {check}")
+                problems.append(_("SQLite integrity check: {result}").format(result=check))   # SQLite's words
         objects, columns = _schema(con)
     finally:
         con.close()
     for kind, name in sorted(objects - ref_objects):
-        problems.append(f"{kind} {name!r} is not part of nbgrader's gradebook")
+        problems.append(_("{kind} {name} is not part of nbgrader's gradebook").format(
+            kind=_(_KINDS[kind]) if kind in _KINDS else kind, name=repr(name)))
     for kind, name in sorted(ref_objects - objects):
         if kind == "table":
-            problems.append(f"table {name!r} of nbgrader's gradebook is missing")
+            problems.append(_("table {name} of nbgrader's gradebook is missing").format(name=repr(name)))
     if [c[0] for c in columns.get(_ALEMBIC, [("version_num",)])] != ["version_num"]:
-        problems.append(f"the columns of table {_ALEMBIC!r} differ from nbgrader's")
+        problems.append(_("the columns of table {name} differ from nbgrader's").format(name=repr(_ALEMBIC)))
     for name in sorted(set(columns) & set(ref_columns)):
         if sorted(columns[name]) != sorted(ref_columns[name]):
-            problems.append(f"the columns of table {name!r} differ from nbgrader's")
+            problems.append(_("the columns of table {name} differ from nbgrader's").format(name=repr(name)))
     return problems
 
 
@@ -91,9 +97,9 @@ def check_gradebook(path):
     problems = gradebook_problems(path)
     if problems:
         raise GradebookTampered(
-            f"gradebook: {path} was changed outside nbgrader — " + "; ".join(problems)
-            + ". Nothing was graded. Restore a backup from gradebook-backups/ (lelib grade makes "
-              "one before every run) or remove the extra objects with sqlite3, then run again.")
+            _("gradebook: {path} was changed outside nbgrader — {problems}. Nothing was graded. Restore a backup "
+              "from gradebook-backups/ (lelib grade makes one before every run) or remove the extra objects with "
+              "sqlite3, then run again.").format(path=path, problems="; ".join(problems)))
 
 
 def backup_gradebook(path, keep=20):

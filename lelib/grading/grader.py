@@ -63,7 +63,7 @@ import time
 from dataclasses import dataclass, field
 
 from ..teach.variants.released import TABLE_NAME
-from ..i18n import gettext as _
+from ..i18n import gettext as _, ngettext, unit
 from .coursedir import check_disk, find_course_dir, load_config_files
 from .failures import keep_log
 
@@ -89,11 +89,29 @@ class CellNotes:
         return bool(self.restored or self.ignored or self.unverifiable)
 
     def text(self):
-        """``restored 2 cells, ignored 1`` (empty when there is nothing to say)."""
-        parts = [(label, len(ids)) for label, ids in (("restored", self.restored), ("ignored", self.ignored),
-                                                      ("could not verify", self.unverifiable)) if ids]
-        return ", ".join(f"{label} {n}" + (f" cell{'s' * (n != 1)}" if i == 0 else "")
-                         for i, (label, n) in enumerate(parts))
+        """``restored 2 cells, ignored 1`` (empty when there is nothing to say): the first count
+        with its noun, the others without."""
+        parts = [(kind, len(ids)) for kind, ids in (("restored", self.restored), ("ignored", self.ignored),
+                                                    ("unverifiable", self.unverifiable)) if ids]
+        return ", ".join(_cell_count(kind, n, noun=i == 0) for i, (kind, n) in enumerate(parts))
+
+    def listing(self):
+        """``restored answer_m1, test_m1; ignored extra`` — the grade ids of each kind."""
+        return "; ".join(f"{label} {', '.join(ids)}" for label, ids in
+                         ((_("restored"), self.restored), (_("ignored"), self.ignored),
+                          (_("could not verify (0 points)"), self.unverifiable)) if ids)
+
+
+def _cell_count(kind, n, noun):
+    """``restored 2 cells`` (``noun``) or ``ignored 1``, in the count's plural form."""
+    if kind == "restored":
+        return (ngettext("restored {n} cell", "restored {n} cells", n) if noun
+                else ngettext("restored {n}", "restored {n}", n)).format(n=n)
+    if kind == "ignored":
+        return (ngettext("ignored {n} cell", "ignored {n} cells", n) if noun
+                else ngettext("ignored {n}", "ignored {n}", n)).format(n=n)
+    return (ngettext("could not verify {n} cell", "could not verify {n} cells", n) if noun
+            else ngettext("could not verify {n}", "could not verify {n}", n)).format(n=n)
 
 
 @dataclass
@@ -128,6 +146,8 @@ class GradeReport:
 # configuration
 # =======================================================================================
 def _quiet():
+    # what lelib grade says is in lelib's language (lelib.i18n); the log lines of nbgrader itself
+    # (and the nbgrader lines quoted in a failure's reason or kept log) stay as nbgrader writes them
     import warnings
     warnings.filterwarnings("ignore")                # SQLAlchemy SAWarning, jupyter deprecations
     os.environ.setdefault("PYTHONWARNINGS", "ignore")
@@ -229,10 +249,10 @@ class _Worker:
     def wait_ready(self, timeout=300):
         """Block until the worker has imported nbgrader (not counted in any job's time)."""
         if not self.ready:
-            r, _, _ = select.select([self], [], [], timeout)
+            r, _w, _x = select.select([self], [], [], timeout)
             line = self.proc.stdout.readline() if r else ""
             if not line or not json.loads(line).get("ready"):
-                raise OSError("the grading worker did not start")
+                raise OSError(_("the grading worker did not start"))
             self.ready = True
 
     def send(self, job):
@@ -307,7 +327,7 @@ class _Pool:
                 except OSError:                 # died before taking the job
                     slots[i].kill()
                     slots[i] = None
-                    on_result(job, None, "the grading process crashed")
+                    on_result(job, None, _("the grading process crashed"))
 
         for i in range(min(len(slots), len(jobs))):
             feed(i)
@@ -317,7 +337,7 @@ class _Pool:
                 return
             now = time.monotonic()
             wait = min(w.started + self.timeout - now for w in busy)
-            ready, _, _ = select.select(busy, [], [], max(0.05, min(wait, 1.0)))
+            ready, _w, _x = select.select(busy, [], [], max(0.05, min(wait, 1.0)))
             for w in ready:
                 i = slots.index(w)
                 res = w.read_result()
@@ -326,7 +346,7 @@ class _Pool:
                     w.kill()
                     slots[i] = None
                 feed(i)
-                on_result(job, res, "" if res is not None else "the grading process crashed")
+                on_result(job, res, "" if res is not None else _("the grading process crashed"))
             now = time.monotonic()
             for w in busy:
                 if w.job is not None and now - w.started > self.timeout:
@@ -335,7 +355,8 @@ class _Pool:
                     w.kill()
                     slots[i] = None
                     feed(i)
-                    on_result(job, None, f"exceeded the time limit of {self.timeout:g} s per submission")
+                    on_result(job, None, _("exceeded the time limit of {seconds} s per submission").format(
+                        seconds=f"{self.timeout:g}"))
 
     def close(self, now=False):
         """Let the workers finish and exit (``now``: kill them and their kernels)."""
@@ -390,24 +411,24 @@ def _reason(res):
     """One line saying why nbgrader could not autograde a submission."""
     text = (res.get("log", "") or "") + "\n" + (res.get("error", "") or "")
     if re.search(r"NotJSONError|does not appear to be JSON|Unreadable Notebook|JSONDecodeError", text):
-        return "the notebook is not a valid .ipynb file (it cannot be read as JSON); ask for a resubmission"
+        return _("the notebook is not a valid .ipynb file (it cannot be read as JSON); ask for a resubmission")
     added = re.findall(r"Cell '([^']+)' does not exist in the database", text)
     if added and "ValidationError" in text:          # nbgrader then strips its id and fails on it
-        return (f"the notebook has graded cell(s) that are not part of the assignment ({', '.join(added)}): "
-                "a cell added or pasted by the student; delete it from the submission and grade again, "
-                "or ask for a resubmission")
+        return _("the notebook has graded cell(s) that are not part of the assignment ({cells}): a cell added "
+                 "or pasted by the student; delete it from the submission and grade again, or ask for a "
+                 "resubmission").format(cells=", ".join(added))
     if "ValidationError" in text or "is not valid under any of the given schemas" in text:
-        return "the notebook does not follow the .ipynb format; ask for a resubmission"
+        return _("the notebook does not follow the .ipynb format; ask for a resubmission")
     if "SchemaTooOld" in text or "SchemaTooNew" in text:
-        return "the notebook's nbgrader metadata has an unsupported version"
+        return _("the notebook's nbgrader metadata has an unsupported version")
     if "No notebooks were matched" in text or "No notebooks found" in text:
-        return "no notebook of the assignment was found in the submission"
+        return _("no notebook of the assignment was found in the submission")
     lines = [ln.strip() for ln in text.splitlines()
              if re.match(r"^\s*[\w.]+(Error|Exception)\b", ln) and "NbGraderException" not in ln]
     if lines:
-        return "nbgrader failed: " + lines[-1][:200]
+        return _("nbgrader failed: {line}").format(line=lines[-1][:200])    # nbgrader's line, as it wrote it
     errs = [ln for ln in text.splitlines() if ln.startswith("[ERROR]")]
-    return "nbgrader failed: " + (errs[-1][8:200] if errs else "see the log")
+    return _("nbgrader failed: {line}").format(line=errs[-1][8:200] if errs else _("see the log"))
 
 
 # =======================================================================================
@@ -450,13 +471,14 @@ def grade(assignment, course_dir=None, *, workers=None, timeout=600.0, students=
     course_dir = find_course_dir(course_dir)
     check_disk(course_dir)
     if not isinstance(assignment, str) or not re.fullmatch(r"[\w.-]+", assignment):
-        raise ValueError(f"assignment: expected an assignment id such as ps3-coefficients, got {assignment!r}")
+        raise ValueError(_("assignment: expected an assignment id such as ps3-coefficients, got {value}").format(
+            value=repr(assignment)))
     workers = (os.cpu_count() or 1) if workers is None else int(workers)
     if workers < 1:
-        raise ValueError("--workers: must be at least 1")
+        raise ValueError(_("--workers: must be at least 1"))
     timeout = float(timeout)
     if not timeout > 0:
-        raise ValueError("--timeout: must be a positive number of seconds")
+        raise ValueError(_("--timeout: must be a positive number of seconds"))
 
     if sandbox:
         from .sandbox import require
@@ -530,17 +552,18 @@ def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, fo
     main_url = cd.db_url
     main_db = _sqlite_path(main_url)
     if main_db is None:
-        raise ValueError(f"gradebook: lelib grade needs a SQLite gradebook, the course uses {main_url}; "
-                         "use nbgrader autograde instead")
+        raise ValueError(_("gradebook: lelib grade needs a SQLite gradebook, the course uses {url}; use nbgrader "
+                           "autograde instead").format(url=main_url))
     if not os.path.exists(main_db):
-        raise FileNotFoundError(f"gradebook: {main_db} does not exist; run 'nbgrader generate_assignment "
-                                f"{assignment}' in {course_dir} first")
+        raise FileNotFoundError(_("gradebook: {path} does not exist; run {command} in {course} first").format(
+            path=main_db, command=f"'nbgrader generate_assignment {assignment}'", course=course_dir))
     try:
         with Gradebook(main_url) as gb:
             gb.find_assignment(assignment)
     except MissingEntry:
-        raise ValueError(f"assignment {assignment!r} is not in the gradebook; run "
-                         f"'nbgrader generate_assignment {assignment}' in {course_dir} first") from None
+        raise ValueError(_("assignment {assignment} is not in the gradebook; run {command} in {course} first").format(
+            assignment=repr(assignment), command=f"'nbgrader generate_assignment {assignment}'",
+            course=course_dir)) from None
     # before any submission runs: the gradebook is nbgrader's own, a copy is kept, and the
     # instructor's cells (hidden tests, points) are read into memory for the workers
     from .gradebook import backup_gradebook, check_gradebook
@@ -555,7 +578,8 @@ def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, fo
     if students:
         missing = sorted(set(students) - set(found))
         if missing:
-            raise ValueError(f"--student: no submission of {assignment} by {', '.join(missing)}")
+            raise ValueError(_("--student: no submission of {assignment} by {students}").format(
+                assignment=assignment, students=", ".join(missing)))
         found = [s for s in found if s in set(students)]
     # per-student variants: the secret is read and the release's table checked before any
     # kernel starts (a release without the table, or another secret, stops the run here)
@@ -572,14 +596,22 @@ def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, fo
         if not force and os.path.isdir(dst):
             new, old = cd.get_existing_timestamp(src), cd.get_existing_timestamp(dst)
             if not (new is not None and old is not None and new > old):
-                report.results[s] = StudentResult(s, "skipped", message="already autograded (use --force)")
+                report.results[s] = StudentResult(s, "skipped", message=_("already autograded (use --force)"))
                 continue
         todo.append(s)
 
-    print(f"lelib grade {assignment}: {len(found)} submission(s), {len(todo)} to autograde with "
-          f"{min(workers, max(1, len(todo)))} worker(s), {timeout:g} s each at most, "
-          f"{'each in its own sandbox' if pool.sandboxed == '1' else 'WITHOUT a sandbox'}", file=out, flush=True)
-    print(f"gradebook checked; backup: {os.path.relpath(backup, course_dir)}", file=out, flush=True)
+    # English says "submission(s)" whatever the count; a translation has the count's own forms
+    n_workers = min(workers, max(1, len(todo)))
+    print(_("lelib grade {assignment}: {submissions}, {todo} to autograde with {workers}, {seconds} s each at "
+            "most, {sandbox}").format(
+        assignment=assignment,
+        submissions=ngettext("{n} submission(s)", "{n} submission(s)", len(found)).format(n=len(found)),
+        todo=len(todo), workers=ngettext("{n} worker(s)", "{n} worker(s)", n_workers).format(n=n_workers),
+        seconds=f"{timeout:g}",
+        sandbox=_("each in its own sandbox") if pool.sandboxed == "1" else _("WITHOUT a sandbox")),
+        file=out, flush=True)
+    print(_("gradebook checked; backup: {path}").format(path=os.path.relpath(backup, course_dir)), file=out,
+          flush=True)
     source_dir = os.path.join(course_dir, cd.source_directory, assignment)
     done = [0]
 
@@ -617,7 +649,8 @@ def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, fo
                 notes = CellNotes(**{k: tuple(v) for k, v in (res.get("cells") or {}).items()})
                 r = StudentResult(s, "graded", score, max_score, "", secs, cells=notes)
             except Exception as e:
-                r = StudentResult(s, "failed", message=f"merging the grades failed: {e}", seconds=secs)
+                r = StudentResult(s, "failed", message=_("merging the grades failed: {error}").format(error=e),
+                                  seconds=secs)
         else:
             why = reason or _reason(res)
             r = StudentResult(s, "failed", message=f"{why} ({keep_log(course_dir, assignment, s, res, why)})",
@@ -639,7 +672,7 @@ def _grade(assignment, course_dir, pool, run_dir, workers, timeout, students, fo
 
     if export:
         report.exports = _export(main_url, assignment, course_dir)
-        print("exported: " + ", ".join(report.exports), file=out, flush=True)
+        print(_("exported: {files}").format(files=", ".join(report.exports)), file=out, flush=True)
     report.integrity = _integrity(assignment, course_dir, out)
     report.seconds = time.monotonic() - t_start
     _summary(out, report)
@@ -655,12 +688,13 @@ def _feedback(pool, students, assignment, course_dir, main_url, cd, report, out)
     def on_feedback(job, res, reason):
         if res is None or not res["success"]:
             why = reason or _reason(res)
-            print(f"  feedback for {job['student']} failed: {why}", file=out, flush=True)
-            report.results[job["student"]].message += f" (no feedback: {why})"
+            print("  " + _("feedback for {student} failed: {reason}").format(student=job["student"], reason=why),
+                  file=out, flush=True)
+            report.results[job["student"]].message += " " + _("(no feedback: {reason})").format(reason=why)
 
     pool.run(jobs, on_feedback)
-    print(f"feedback: {os.path.join(course_dir, cd.feedback_directory)}/<student>/{assignment}/",
-          file=out, flush=True)
+    print(_("feedback: {path}").format(path=f"{os.path.join(course_dir, cd.feedback_directory)}/<student>/"
+                                           f"{assignment}/"), file=out, flush=True)
 
 
 def _export(main_url, assignment, course_dir):
@@ -678,8 +712,10 @@ def _integrity(assignment, course_dir, out):
     rep = integrity_report(course_dir, assignment)
     paths = [str(p) for p in rep.write(course_dir)]
     flagged = len(rep.by_student())
-    print(f"integrity: {len(rep.flags)} flag(s) for {flagged} of {len(rep.students)} student(s) to look "
-          f"at (no score changed): " + ", ".join(paths), file=out, flush=True)
+    print(_("integrity: {flags} for {flagged} of {students} to look at (no score changed): {paths}").format(
+        flags=ngettext("{n} flag(s)", "{n} flag(s)", len(rep.flags)).format(n=len(rep.flags)), flagged=flagged,
+        students=ngettext("{n} student(s)", "{n} student(s)", len(rep.students)).format(n=len(rep.students)),
+        paths=", ".join(paths)), file=out, flush=True)
     return paths
 
 
@@ -690,11 +726,12 @@ def _fmt(x):
 def _progress(out, k, n, r):
     w = len(str(n))
     if r.status == "graded":
-        line = f"[{k:>{w}}/{n}] {r.student:<16} {_fmt(r.score):>6} / {_fmt(r.max_score):<6} ({r.seconds:.1f} s)"
+        line = (f"[{k:>{w}}/{n}] {r.student:<16} {_fmt(r.score):>6} / {_fmt(r.max_score):<6} "
+                f"({r.seconds:.1f} {unit('s')})")
         if r.cells:
             line += f"  {r.cells.text()}"
     else:
-        line = f"[{k:>{w}}/{n}] {r.student:<16} FAILED: {r.message}"
+        line = f"[{k:>{w}}/{n}] {r.student:<16} " + _("FAILED: {message}").format(message=r.message)
     print(line, file=out, flush=True)
 
 
@@ -702,20 +739,18 @@ def _summary(out, report):
     g = sum(r.status == "graded" for r in report.results.values())
     sk = sum(r.status == "skipped" for r in report.results.values())
     f = len(report.failed)
-    print(f"done in {report.seconds:.1f} s: {g} graded, {sk} skipped, {f} failed", file=out, flush=True)
+    print(_("done in {seconds} s: {graded} graded, {skipped} skipped, {failed} failed").format(
+        seconds=f"{report.seconds:.1f}", graded=g, skipped=sk, failed=f), file=out, flush=True)
     noted = [r for r in report.results.values() if r.cells]
     if noted:
         total = CellNotes(*(tuple(x for r in noted for x in getattr(r.cells, k))
                             for k in ("restored", "ignored", "unverifiable")))
-        print(f"cells not taken as submitted: {total.text()} —", file=out, flush=True)
+        print(_("cells not taken as submitted: {cells} —").format(cells=total.text()), file=out, flush=True)
         for r in noted:
-            what = "; ".join(f"{label} {', '.join(ids)}" for label, ids in
-                             (("restored", r.cells.restored), ("ignored", r.cells.ignored),
-                              ("could not verify (0 points)", r.cells.unverifiable)) if ids)
-            print(f"  {r.student}: {what}", file=out, flush=True)
+            print(f"  {r.student}: {r.cells.listing()}", file=out, flush=True)
     for r in report.failed:
-        print(f"  {r.student}: {r.message} — nothing in the gradebook was changed for this student",
-              file=out, flush=True)
+        print("  " + _("{student}: {message} — nothing in the gradebook was changed for this student").format(
+            student=r.student, message=r.message), file=out, flush=True)
 
 
 # =======================================================================================
@@ -747,14 +782,14 @@ def _cmd_grade(args):
               students=args.student, force=args.force, feedback=not args.no_feedback,
               export=not args.no_export, sandbox=not args.no_sandbox)
     except SandboxUnavailable as e:
-        print(f"lelib grade: error: no sandbox for the submissions' code: {e}. Without it a submission "
-              "runs with your rights (it can read the hidden tests and rewrite the gradebook); nothing "
-              "was graded. Install it, or pass --no-sandbox to grade trusted submissions anyway.",
+        print(_("lelib grade: error: no sandbox for the submissions' code: {error}. Without it a submission "
+                "runs with your rights (it can read the hidden tests and rewrite the gradebook); nothing "
+                "was graded. Install it, or pass --no-sandbox to grade trusted submissions anyway.").format(error=e),
               file=sys.stderr)
         return 2
     except KeyboardInterrupt as e:
         name = signal.Signals(e.signum).name if isinstance(e, Stopped) else "SIGINT"
-        print(f"lelib grade: stopped ({name}); the submissions finished so far are in the gradebook, "
-              "the temporary files are removed", file=sys.stderr)
+        print(_("lelib grade: stopped ({signal}); the submissions finished so far are in the gradebook, "
+                "the temporary files are removed").format(signal=name), file=sys.stderr)
         return 128 + (e.signum if isinstance(e, Stopped) else signal.SIGINT)
     return 0

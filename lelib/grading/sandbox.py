@@ -81,8 +81,13 @@ from dataclasses import asdict, dataclass
 
 try:
     from .proxy import forward_signals
+    from ..i18n import N_, gettext as _
 except ImportError:         # run as the launcher script (python -S sandbox.py): its folder is on sys.path
     from proxy import forward_signals
+
+    def _(message):         # the launcher says nothing to a person: its messages stay English
+        return message
+    N_ = _
 
 __all__ = ["Limits", "Sandbox", "SandboxUnavailable", "unavailable_reason", "require", "start",
            "enter", "launch_kernel", "submission_files", "readonly_paths", "kernel_env", "INSTALL_HINT",
@@ -94,8 +99,8 @@ CONNECTION = RUN + "/connection.json"
 LAUNCHER = os.path.abspath(__file__)
 INSIDE_UID = 1000                 # the sandbox user as the kernel sees itself
 UID_BASE = 1 << 30                # + the launcher's pid: unique among live sandboxes, owns no file
-INSTALL_HINT = ("install bubblewrap: 'apt-get install bubblewrap' (Debian/Ubuntu), "
-                "'dnf install bubblewrap' (Fedora)")
+INSTALL_HINT = N_("install bubblewrap: 'apt-get install bubblewrap' (Debian/Ubuntu), "
+                  "'dnf install bubblewrap' (Fedora)")
 
 _CLONE_NEWNS, _CLONE_NEWUTS, _CLONE_NEWIPC = 0x00020000, 0x04000000, 0x08000000
 _CLONE_NEWUSER, _CLONE_NEWPID, _CLONE_NEWNET = 0x10000000, 0x20000000, 0x40000000
@@ -158,17 +163,17 @@ def unavailable_reason():
         return _REASON[0]
     reason = None
     if not sys.platform.startswith("linux"):
-        reason = "the grading sandbox needs Linux (bubblewrap and namespaces)"
+        reason = _("the grading sandbox needs Linux (bubblewrap and namespaces)")
     elif shutil.which("bwrap") is None:
-        reason = f"bubblewrap (bwrap) is not installed; {INSTALL_HINT}"
+        reason = _not_installed()
     elif os.geteuid() != 0:
-        reason = ("the grading sandbox runs every kernel under an unprivileged uid of its own, "
-                  "which needs root: run lelib grade as root (e.g. with sudo)")
+        reason = _("the grading sandbox runs every kernel under an unprivileged uid of its own, "
+                   "which needs root: run lelib grade as root (e.g. with sudo)")
     else:
         try:
             _probe()
         except (OSError, SandboxUnavailable) as e:
-            reason = f"bubblewrap cannot build the sandbox here: {e}"
+            reason = _("bubblewrap cannot build the sandbox here: {error}").format(error=e)   # the system's words
     _REASON.append(reason)
     return reason
 
@@ -509,7 +514,11 @@ def start(files=None, *, limits=None, hide=(), packages=(), interpreters=(), uid
 
 def require_bwrap():
     if shutil.which("bwrap") is None:
-        raise SandboxUnavailable(f"bubblewrap (bwrap) is not installed; {INSTALL_HINT}")
+        raise SandboxUnavailable(_not_installed())
+
+
+def _not_installed():
+    return _("bubblewrap (bwrap) is not installed; {hint}").format(hint=_(INSTALL_HINT))
 
 
 def _read_until(fd, timeout, done):

@@ -114,7 +114,8 @@ def _sources(course_dir):
         if os.path.splitext(os.path.basename(path))[0] == assignment:
             out[assignment] = path
     if not out:
-        raise FileNotFoundError(f"--course-dir: no source/<assignment>/<assignment>.ipynb under {course_dir}")
+        raise FileNotFoundError(_("--course-dir: no {pattern} under {path}").format(
+            pattern="source/<assignment>/<assignment>.ipynb", path=course_dir))
     return out
 
 
@@ -146,7 +147,8 @@ def generate_for_student(student, course_dir="assignments", out=None, assignment
     chosen = list(assignments or sources)
     unknown = [a for a in chosen if a not in sources]
     if unknown:
-        raise ValueError(f"--assignment: {', '.join(unknown)} not among {', '.join(sources)}")
+        raise ValueError(_("--assignment: {unknown} not among {known}").format(unknown=", ".join(unknown),
+                                                                             known=", ".join(sources)))
     out = out or os.path.join(course_dir, "student-solutions", student)
     os.makedirs(out, exist_ok=True)
     paths = []
@@ -191,7 +193,7 @@ def register(subparsers):
 def _cmd(args):
     if args.student:
         if args.check:
-            raise ValueError("--check and --student: check the self-study set without --student")
+            raise ValueError(_("--check and --student: check the self-study set without --student"))
         out = None if args.out == "solutions" else args.out
         for p in generate_for_student(args.student, args.course_dir, out, args.assignment):
             print(p)
@@ -199,9 +201,10 @@ def _cmd(args):
     if args.check:
         bad = stale(args.course_dir, args.out)
         if bad:
-            print(f"lelib solutions: stale: {', '.join(bad)} — run 'lelib solutions'", file=sys.stderr)
+            print(_("lelib solutions: stale: {assignments} — run {command}").format(
+                assignments=", ".join(bad), command="'lelib solutions'"), file=sys.stderr)
             return 1
-        print("solutions are up to date")
+        print(_("solutions are up to date"))
         return 0
     for p in generate(args.course_dir, args.out):
         print(p)

@@ -27,7 +27,7 @@ import stat
 import sys
 
 from ..teach.variants import CourseVariants, build_table
-from ..i18n import gettext as _
+from ..i18n import gettext as _, ngettext
 from .coursedir import load_config_files
 
 __all__ = ["load_plan", "read_secret", "new_secret", "class_list", "write_release_table",
@@ -48,17 +48,17 @@ def read_secret(path):
     try:
         st = os.stat(path)
     except FileNotFoundError:
-        raise FileNotFoundError(f"course secret: {path} does not exist — create it with "
-                                "'lelib variants --new-secret', or switch the assignment's "
-                                "variants off in nbgrader_config.py") from None
+        raise FileNotFoundError(_("course secret: {path} does not exist — create it with {command}, or switch "
+                                  "the assignment's variants off in nbgrader_config.py").format(
+            path=path, command="'lelib variants --new-secret'")) from None
     if st.st_mode & (stat.S_IRWXG | stat.S_IRWXO):
-        raise ValueError(f"course secret: {path} can be read by others (mode "
-                         f"{stat.S_IMODE(st.st_mode):o}); chmod 600 {path}")
+        raise ValueError(_("course secret: {path} can be read by others (mode {mode}); {command}").format(
+            path=path, mode=f"{stat.S_IMODE(st.st_mode):o}", command=f"chmod 600 {path}"))
     with open(path, encoding="utf-8") as fh:
         secret = fh.read().strip()
     if len(secret) < 16:
-        raise ValueError(f"course secret: {path} holds fewer than 16 characters; make a new one "
-                         "with 'lelib variants --new-secret' (before any release)")
+        raise ValueError(_("course secret: {path} holds fewer than 16 characters; make a new one with {command} "
+                           "(before any release)").format(path=path, command="'lelib variants --new-secret'"))
     return secret
 
 
@@ -67,8 +67,8 @@ def new_secret(path):
     an existing one (every released variant depends on it)."""
     path = os.path.expanduser(str(path))
     if os.path.exists(path):
-        raise FileExistsError(f"course secret: {path} exists; the class's arms depend on it — "
-                              "delete it by hand only before anything was released")
+        raise FileExistsError(_("course secret: {path} exists; the class's arms depend on it — delete it by "
+                                "hand only before anything was released").format(path=path))
     os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
     fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
     with os.fdopen(fd, "w") as fh:
@@ -107,8 +107,8 @@ def write_release_table(course_dir, assignment, *, plan=None, students=None):
     gradebook's); returns its path."""
     release = os.path.join(course_dir, "release", assignment)
     if not os.path.isdir(release):
-        raise FileNotFoundError(f"release/{assignment} does not exist — run 'nbgrader "
-                                f"generate_assignment {assignment}' first")
+        raise FileNotFoundError(_("{release} does not exist — run {command} first").format(
+            release=f"release/{assignment}", command=f"'nbgrader generate_assignment {assignment}'"))
     plan = plan or load_plan(course_dir)
     students = class_list(course_dir) if students is None else students
     return build_table(plan, assignment, students).write(release)
@@ -135,13 +135,13 @@ def register(subparsers):
 def _cmd(args):
     course_dir = args.course_dir
     if not os.path.isfile(os.path.join(course_dir, "nbgrader_config.py")):
-        raise ValueError(f"--course-dir: no nbgrader_config.py in {os.path.abspath(course_dir)}")
+        raise ValueError(_("--course-dir: no nbgrader_config.py in {path}").format(path=os.path.abspath(course_dir)))
     if args.new_secret:
         path = _section(load_config_files([course_dir])).get("secret_file") or DEFAULT_SECRET_FILE
         print(new_secret(path))
         return 0
     if not args.assignment:
-        raise ValueError("give the ASSIGNMENT (e.g. lelib variants ps3-coefficients)")
+        raise ValueError(_("give the ASSIGNMENT (e.g. {command})").format(command="lelib variants ps3-coefficients"))
     plan = load_plan(course_dir)
     a = args.assignment
     students = args.student if args.student is not None else class_list(course_dir)
@@ -153,13 +153,17 @@ def _cmd(args):
         print(json.dumps({s: dict(v.to_dict(), arm_id=v.arm_id) for s, v in rows}, indent=1,
                          sort_keys=True))
         return 0
-    state = f"variants {'on' if plan.enabled(a) else 'off'}" + \
-        (f", family {plan.family_of(a)}" if plan.enabled(a) else ", everyone the paper's arm") + \
-        (", assessed" if plan.assessed(a) else ", self-study")
-    print(f"# {a} ({plan.course}): {state}; {len(rows)} student(s)")
+    state = ", ".join([_("variants on") if plan.enabled(a) else _("variants off"),
+                       _("family {family}").format(family=plan.family_of(a)) if plan.enabled(a)
+                       else _("everyone the paper's arm"),
+                       _("assessed") if plan.assessed(a) else _("self-study")])
+    print("# " + _("{assignment} ({course}): {state}; {students}").format(
+        assignment=a, course=plan.course, state=state,
+        students=ngettext("{n} student(s)", "{n} student(s)", len(rows)).format(n=len(rows))))
     width = max([len(s) for s, _ in rows] + [7])
     for s, v in rows:
         print(f"{s:<{width}}  {v.arm_id}  {v.label()}")
     if not rows:
-        print("(no students in the gradebook: nbgrader db student add ID)", file=sys.stderr)
+        print(_("(no students in the gradebook: {command})").format(command="nbgrader db student add ID"),
+              file=sys.stderr)
     return 0

@@ -49,7 +49,7 @@ import numpy as np
 import sympy as sp
 
 from .. import dynamics, paper
-from ..i18n import N_, gettext as _, unit as unit_text
+from ..i18n import N_, gettext as _, ngettext, unit as unit_text
 from ..paper import ABLATIONS
 from ..analysis.ablation import EFFECT_NAMES, force_unit, influence, paper_ablations, pick
 from ..models import load_model
@@ -373,8 +373,9 @@ class PoseExplorer(_Explorer):
         self.limits = view_limits(mn, self.ranges)
         q0 = np.zeros(mn.n) if q is None else np.asarray(q, float)
         if q0.shape != (mn.n,) or not np.all(np.isfinite(q0)):
-            raise ValueError(_("q: expected {n} finite joint values for model {model}, got {q}").format(
-                n=mn.n, model=repr(mn.name), q=repr(q)))
+            raise ValueError(ngettext("q: expected {n} finite joint value for model {model}, got {q}",
+                                      "q: expected {n} finite joint values for model {model}, got {q}",
+                                      mn.n).format(n=mn.n, model=repr(mn.name), q=repr(q)))
         self.sliders = [_slider(_q_label(mn, i), lo, hi, q0[i]) for i, (lo, hi) in enumerate(self.ranges)]
         self.readout = tuple(readout)
         unknown = set(self.readout) - {"A", "M", "S", "K", "QG"}

@@ -37,7 +37,7 @@ from ..i18n import N_, gettext as _, unit as unit_text
 from ..paper import ABLATIONS, FIGURES
 from ..notation import coefficient_unit, time_label
 
-__all__ = ["KIND_STYLE", "KIND_LABEL", "tex_name", "coefficient_figure", "drive_figure", "surface_figure",
+__all__ = ["KIND_STYLE", "KIND_LABEL", "tex_name", "spec_title", "coefficient_figure", "drive_figure", "surface_figure",
            "spec_figure", "paper_figure", "save_figure", "new_figure"]
 
 #: marker style of a critical point by its class (:func:`lelib.analysis.extrema.classify`)
@@ -234,6 +234,16 @@ def surface_figure(model, name, box, *, joints=(2, 3), q_fixed=None, resolution=
     return fig
 
 
+def spec_title(spec, *, translate=True):
+    """A figure spec's title (None when it has none) in the current language (``translate=False``:
+    in English); ``title_fields`` fill its ``{placeholders}`` after the lookup."""
+    title = spec.get("title")
+    if not title:
+        return None
+    title = _(title) if translate else title
+    return title.format(**spec["title_fields"]) if "title_fields" in spec else title
+
+
 def spec_figure(spec, model, traj=None, *, box=None, joints=(2, 3), q_fixed=None, resolution=200,
                 search=None, loads=None):
     """The figure a spec describes — one entry of :data:`lelib.paper.FIGURES` or of a study of
@@ -244,7 +254,7 @@ def spec_figure(spec, model, traj=None, *, box=None, joints=(2, 3), q_fixed=None
     surface needs ``box`` over ``joints`` (the others at ``q_fixed``).
     """
     kind = spec.get("kind")
-    title = _(spec["title"]) if spec.get("title") else None      # the paper's captions are translated
+    title = spec_title(spec)
     if kind in ("coefficients", "drive") and traj is None:
         raise ValueError(f"figure {title or kind!r}: needs a trajectory (traj=...)")
     if kind == "coefficients":
