@@ -165,7 +165,7 @@ def test_more_bad_input_names_the_field(arm, traj):
     with pytest.raises(TypeError, match=r"zero: expected a class or coefficient name, or a list"):
         ablate(arm, traj, 3)
     # rates that do not match the configurations: not a numpy broadcast error
-    with pytest.raises(ValueError, match=r"qd: 2 configuration\(s\) do not match q's 3"):
+    with pytest.raises(ValueError, match=r"qd: 2 configurations do not match q's 3"):
         ablate(arm, (traj.q[:3], traj.qd[:2], traj.qdd[:3]), "m")
     # one key as a string is that key, not its characters 'D', '1', '*'
     one = paper_ablations(arm, traj, which="D1*")

@@ -234,7 +234,7 @@ def test_rates_of_wrong_shape(arm):
         lelib.C(arm, [0.0, 0.0, 0.0], [0.0, 0.0])
     with pytest.raises(ValueError, match="qd: required for numeric evaluation"):
         lelib.C(arm, [0.0, 0.0, 0.0])
-    with pytest.raises(ValueError, match=r"qd: 3 configuration\(s\) do not match q's 4; give qd the shape of q"):
+    with pytest.raises(ValueError, match=r"qd: 3 configurations do not match q's 4; give qd the shape of q"):
         lelib.Q_D(arm, np.zeros((4, 3)), np.zeros((3, 3)), np.zeros((4, 3)))
     with pytest.raises(TypeError, match="q: expected real numbers"):
         lelib.kinematics.frames(arm, object())

@@ -19,8 +19,9 @@ from lelib import i18n
 KEPT = set("""
 lelib sympy numpy nbgrader xacro URDF JSON YAML CSV PNG SVG XML SCARA PUMA DH Corke Armstrong UR
 NAME VALUE LINK FILE STUDY DIR ID COURSE ASSIGNMENT QDD QD QG QM QS QK Ixx Iyy Izz Ixy Iyz Ixz
-sin cos tan sqrt exp pi Rational revolute prismatic continuous fixed mimic true false dh mdh
-stderr stdout command model tip set numeric readout params parameters name duration urdf
+sin cos tan sqrt exp pi Rational revolute prismatic continuous fixed floating planar mimic true false True False dh mdh
+pinocchio SQLite bubblewrap bwrap Linux Fedora formgrader sudo Universal Robots
+stderr stdout command model tip set numeric readout params parameters name duration urdf qd qdd
 dx dz rz mass com inertia primitive joint links pseudo_inertia convention gravity check
 coefficients evaluate export models reproduce grade solutions variants assignments scara
 """.split())
@@ -161,7 +162,7 @@ def test_motion_explorers_speak_russian(russian, widgets_module):
 
 def test_explorer_errors_name_the_field_in_russian(russian, widgets_module):
     w = widgets_module
-    cases = [(lambda: w.PoseExplorer("paper-3dof", q=[1, 2]), "q: ожидалось 3 конечных значений"),
+    cases = [(lambda: w.PoseExplorer("paper-3dof", q=[1, 2]), "q: ожидалось 3 конечных значения"),
              (lambda: w.PoseExplorer("paper-3dof", readout=("X",)), "readout: неизвестные ['X']"),
              (lambda: w.BodyExplorer("cube"), "kind: ожидалось одно из"),
              (lambda: w.CoefficientExplorer("paper-3dof", "m311", params=("m9",)), "params: 'm9' — не параметр"),
@@ -318,3 +319,432 @@ def test_argparse_messages_are_translated_with_their_placeholders():
         text = ru.gettext(msg)
         assert text != msg and re.search("[а-яё]", text), msg
         assert sorted(fmt.findall(text)) == sorted(fmt.findall(msg)), (msg, text)
+
+
+# ---------------------------------------------------------------------------------------
+# the commands' output: progress, summaries, listings, one-line errors
+# ---------------------------------------------------------------------------------------
+def _one_russian_line(err, start, where):
+    """One line that starts with ``start``, Russian after the command's ``ошибка:`` (the field the
+    message begins with is a name)."""
+    assert err.startswith(start), (where, err)
+    assert err.count("\n") == 1, (where, err)
+    assert_russian(err.split(": ошибка: ", 1)[-1], where)
+
+
+def test_reproduce_speaks_russian_progress_summary_and_errors(russian, capsys, tmp_path, monkeypatch):
+    import json
+    import sys
+    small = tmp_path / "small.json"          # the whole study, on a coarse grid: seconds
+    small.write_text(json.dumps({"samples": 9, "surface": {"resolution": 3}, "extrema": {"grid": 3},
+                                 "formats": ["svg"], "dpi": 20}), encoding="utf-8")
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)      # progress lines: only on a terminal
+    code, out, err = _run(capsys, ["reproduce", "--out", str(tmp_path / "o"), "--params", str(small)])
+    assert code == 0, err
+    assert re.fullmatch(r"lelib reproduce: записано 14 файлов в \S+ \(\d+(\.\d+)? с\)\n", out), out
+    lines = err.splitlines()
+    assert len(lines) == 17 and lines[0].startswith("[ 1/17]") and " с  траектория: 9 отсчётов, прямая, " in lines[0]
+    assert lines[2].endswith("критические точки m311, m11, s31, k12"), lines[2]
+    assert any(line.endswith("fig12: Рис. 12. Коэффициент инерции m311(q2, q3)") for line in lines), err
+    for line in lines:
+        assert_russian(line, "reproduce progress")
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False)
+    report = json.loads((tmp_path / "o" / "report.json").read_text(encoding="utf-8"))
+    assert report["figures"]["fig12"]["title"] == "Fig. 12. Inertia coefficient m311(q2, q3)"   # the data: English
+
+    def bad(argv, start):
+        code, out, err = _run(capsys, ["reproduce", "--out", str(tmp_path / "o")] + argv)
+        assert code == 2 and out == "", (argv, out)
+        assert err.startswith("lelib reproduce: ошибка: " + start) and err.count("\n") == 1, (argv, err)
+        # the keys a mapping allows are names: the listing after "допустимы:" is not scanned
+        assert_russian(err.split(": ошибка: ", 1)[1].split("здесь допустимы: ")[0], argv)
+
+    params = tmp_path / "p.json"
+
+    def with_params(text, start):
+        params.write_text(text, encoding="utf-8")
+        bad(["--params", str(params)], start)
+
+    bad(["--params", str(tmp_path / "none.json")], "--params: файла ")
+    bad(["--model", "planar-2r"], "--model: для встроенной модели 'planar-2r' нет исследования; исследования: ")
+    bad(["--model", "no-such"], "--model: 'no-such' — не исследование (paper-3dof, ur5) и не существующий файл модели")
+    with_params('{"speed": 3}', "params: неизвестный ключ 'speed'; здесь допустимы: ")
+    with_params('{"line": 3}', "params: 'line' должен быть отображением вида ")
+    with_params('{"formats": ["gif"]}', "params: 'formats' — список из 'png', 'svg', 'pdf'; получено ['gif']")
+    with_params('{"samples": 1}', "params: 'samples' — целое число >= 2, получено 1")
+    with_params('{"surface": {"q4": [0, 1]}}', "params: неизвестный ключ 'surface.q4'; здесь допустимы: ")
+    with_params('{"surface": {"q2": [0, 1, 2]}}', "params: 'surface.q2' — пара [от, до] или одно значение")
+    with_params('{"surface": {"q2": 0.5}}', "params: в 'surface' нужны ровно два сочленения с диапазоном [от, до], "
+                                            "получено ['q3']")
+    with_params("[1, 2]", "--params: ")
+    (tmp_path / "file").write_text("x", encoding="utf-8")
+    code, _out, err = _run(capsys, ["reproduce", "--out", str(tmp_path / "file")])
+    assert code == 2 and ": — файл, а не каталог" not in err and "— файл, а не каталог" in err, err
+    assert_russian(err, "reproduce --out file")
+
+
+@pytest.mark.parametrize("n, form", [(1, "с 1 сочленением"), (3, "с 3 сочленениями"), (6, "с 6 сочленениями")])
+def test_the_surfaces_joints_take_the_plural_form(russian, n, form):
+    """``surface`` names a joint the study's arm does not have (a study's own defaults, changed in code)."""
+    from lelib.reproduce import _surface_box
+    with pytest.raises(ValueError) as e:
+        _surface_box({f"q{n + 1}": [0, 1], "q1": [0, 1]}, n)
+    assert str(e.value) == f"params: 'surface.q{n + 1}' — не сочленение этой модели {form}; используйте q1 … q{n}"
+    assert_russian(str(e.value), "surface")
+
+
+def test_reproduce_speaks_english_by_default(capsys, tmp_path, monkeypatch):
+    for var in ("LELIB_LANG", "LANGUAGE", "LC_ALL", "LC_MESSAGES", "LANG", "JPY_SESSION_NAME"):
+        monkeypatch.delenv(var, raising=False)
+    i18n.set_language(None)
+    code, out, err = _run(capsys, ["reproduce", "--out", str(tmp_path / "o"), "--model", "planar-2r"])
+    assert code == 2 and err.startswith("lelib reproduce: error: --model: the built-in model 'planar-2r' has no study")
+
+
+def _lelib(*args, env=None, cwd=None, timeout=300):
+    import os
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, "-m", "lelib", *args], capture_output=True, text=True,
+                          env={**os.environ, **(env or {})}, cwd=cwd, timeout=timeout)
+
+
+@pytest.fixture
+def ru_course(tmp_path, monkeypatch):
+    """A copy of the course directory (sources, configuration) with its own secret, an empty
+    exchange and a gradebook of two students; the commands run in Russian."""
+    import os
+    import shutil
+    import sys
+    from pathlib import Path
+    from nbgrader.api import Gradebook
+    from lelib.grading import variantplan
+    root = Path(__file__).resolve().parents[1]
+    c = tmp_path / "course"
+    shutil.copytree(root / "assignments", c, ignore=shutil.ignore_patterns(
+        "gradebook.db", "release", "submitted", "autograded", "feedback", "*-ru"))
+    secret, exchange = tmp_path / "secret", tmp_path / "exchange"
+    exchange.mkdir()
+    os.chmod(exchange, 0o777)
+    env = dict(LELIB_LANG="ru", LELIB_COURSE_SECRET_FILE=str(secret), LELIB_EXCHANGE=str(exchange),
+               PATH=os.path.dirname(sys.executable) + os.pathsep + os.environ["PATH"])
+    for k, v in env.items():
+        monkeypatch.setenv(k, v)
+    monkeypatch.delenv("LELIB_VARIANTS", raising=False)
+    variantplan.new_secret(secret)
+    with Gradebook(f"sqlite:///{c / 'gradebook.db'}") as gb:
+        for s in ("ada", "bob"):
+            gb.add_student(s)
+    return c, env, tmp_path
+
+
+def test_variants_listing_and_errors_are_russian(ru_course):
+    c, env, tmp = ru_course
+    r = _lelib("variants", "ps3-coefficients", "--course-dir", str(c), env=env)
+    assert r.returncode == 0, r.stderr
+    head, *rows = r.stdout.splitlines()
+    assert head.startswith("# ps3-coefficients (lelib): варианты включены, семейство ps3-coefficients, с оценкой; 2 студента"), head
+    assert_russian(head, "variants header")
+    assert [row.split()[0] for row in rows] == ["ada", "bob"]
+    r = _lelib("variants", "ps3-coefficients", "--course-dir", str(c), env=dict(env, LELIB_VARIANTS="off"))
+    assert "варианты выключены, у всех манипулятор статьи, " in r.stdout.splitlines()[0], r.stdout
+    r = _lelib("variants", "--course-dir", str(c), env=env)
+    assert r.returncode == 2
+    _one_russian_line(r.stderr, "lelib variants: ошибка: укажите ASSIGNMENT (например, lelib variants ", "no assignment")
+    r = _lelib("variants", "ps3-coefficients", "--course-dir", str(tmp), env=env)
+    assert r.returncode == 2
+    _one_russian_line(r.stderr, "lelib variants: ошибка: --course-dir: в ", "no config")
+    r = _lelib("variants", "--new-secret", "--course-dir", str(c), env=env)
+    assert r.returncode == 2
+    _one_russian_line(r.stderr, "lelib variants: ошибка: секрет курса: ", "secret exists")
+    assert "уже есть; от него зависят манипуляторы группы" in r.stderr
+
+
+def test_solutions_listing_check_and_errors_are_russian(ru_course):
+    c, env, tmp = ru_course
+    out = tmp / "solutions"
+    r = _lelib("solutions", "--course-dir", str(c), "--out", str(out), env=env)
+    assert r.returncode == 0, r.stderr
+    assert len(r.stdout.splitlines()) == 5                       # one path per assignment
+    r = _lelib("solutions", "--course-dir", str(c), "--out", str(out), "--check", env=env)
+    assert r.returncode == 0 and r.stdout == "решения актуальны\n", (r.stdout, r.stderr)
+    (out / "ps1-transforms.ipynb").unlink()
+    r = _lelib("solutions", "--course-dir", str(c), "--out", str(out), "--check", env=env)
+    assert r.returncode == 1
+    _one_russian_line(r.stderr, "lelib solutions: устарели: ps1-transforms — выполните 'lelib solutions'", "stale")
+    r = _lelib("solutions", "--course-dir", str(tmp), env=env)
+    assert r.returncode == 2
+    _one_russian_line(r.stderr, "lelib solutions: ошибка: --course-dir: в ", "no sources")
+    r = _lelib("solutions", "--student", "ada", "--check", "--course-dir", str(c), env=env)
+    assert r.returncode == 2
+    _one_russian_line(r.stderr, "lelib solutions: ошибка: --check и --student: ", "check and student")
+    r = _lelib("solutions", "--student", "ada", "--assignment", "ps9", "--course-dir", str(c), env=env)
+    assert r.returncode == 2
+    _one_russian_line(r.stderr, "lelib solutions: ошибка: --assignment: ps9 нет среди ps1-transforms, ", "unknown")
+
+
+def test_release_feedback_listing_summary_and_errors_are_russian(ru_course):
+    """No submission is graded here (that needs sandboxed kernels): the plan of who gets what —
+    a student who submitted but was not graded, one who never submitted — and the summary."""
+    from nbgrader.api import Gradebook
+    c, env, tmp = ru_course
+    A = "ps3-coefficients"
+    r = _lelib("release-feedback", A, "--course-dir", str(c), env=env)
+    assert r.returncode == 2
+    _one_russian_line(r.stderr, f"lelib release-feedback: ошибка: задания '{A}' нет в журнале оценок ", "no assignment")
+    with Gradebook(f"sqlite:///{c / 'gradebook.db'}") as gb:
+        gb.add_assignment(A)
+    (c / "submitted" / "ada" / A).mkdir(parents=True)           # handed in, never graded
+    r = _lelib("release-feedback", A, "--course-dir", str(c), env=env)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert re.fullmatch(r"ada\s+пропущен\s+не проверена; сначала выполните lelib grade ps3-coefficients", lines[0]), lines
+    assert lines[1] == (f"lelib release-feedback {A}: выпущено 0, вручить 0, задержано 0, не проверено 1, "
+                        "с ошибкой 0"), lines
+    for line in lines:                       # a student's id is a name
+        assert_russian(line.removeprefix("ada "), "release-feedback")
+    r = _lelib("release-feedback", A, "--course-dir", str(c), "--student", "st9", env=env)
+    assert r.returncode == 2
+    _one_russian_line(r.stderr, "lelib release-feedback: ошибка: --student: st9 нет в журнале оценок", "unknown student")
+    r = _lelib("release-feedback", A, "--course-dir", str(c), env=dict(env, LELIB_EXCHANGE=str(tmp / "none")))
+    assert r.returncode == 2
+    _one_russian_line(r.stderr, f"lelib release-feedback: ошибка: каталога обмена nbgrader {tmp / 'none'} нет: "
+                                "создайте его (`sudo mkdir -p ", "no exchange")
+
+
+def test_grade_bad_input_is_told_in_russian(ru_course):
+    """Every path that stops before a submission runs (no kernel is started)."""
+    c, env, tmp = ru_course
+    A = "ps3-coefficients"
+    cases = [(["--course-dir", str(tmp / "nope")], f"--course-dir: {tmp / 'nope'} — не каталог"),
+             (["--workers", "0"], "--workers: нужно не меньше 1"),
+             (["--timeout", "0"], "--timeout: нужно положительное число секунд")]
+    for args, part in cases:
+        r = _lelib("grade", A, "--course-dir", str(c), *args, env=env)
+        assert r.returncode == 2, (args, r.stderr)
+        _one_russian_line(r.stderr, "lelib grade: ошибка: " + part, args)
+    r = _lelib("grade", "ps3 coefficients", "--course-dir", str(c), env=env)
+    assert r.returncode == 2
+    _one_russian_line(r.stderr, "lelib grade: ошибка: assignment: ожидался идентификатор задания", "bad id")
+    empty = tmp / "empty"
+    empty.mkdir()
+    r = _lelib("grade", A, "--course-dir", str(empty), "--no-sandbox", env=env)
+    assert r.returncode == 2
+    _one_russian_line(r.stderr, "lelib grade: ошибка: журнал оценок: ", "no gradebook")
+    assert f"gradebook.db не существует; сначала выполните 'nbgrader generate_assignment {A}' в " in r.stderr
+    # without bubblewrap on the PATH: the sandbox's reason and what to do, in Russian
+    r = _lelib("grade", A, "--course-dir", str(c), env=dict(env, PATH=str(tmp / "no-bin")))
+    assert r.returncode == 2
+    _one_russian_line(r.stderr, "lelib grade: ошибка: нет песочницы для кода работ: ", "no sandbox")
+    assert "установите bubblewrap" in r.stderr or "нужен root" in r.stderr
+
+
+def test_the_graders_summary_words_are_russian(russian):
+    """The lines `lelib grade` prints per submission and at the end (driven by the run itself in
+    tests/test_grading_pipeline.py, in English), said in Russian: counts in their plural forms."""
+    import io
+    from lelib.grading.grader import CellNotes, GradeReport, StudentResult, _progress, _summary
+    notes = CellNotes(restored=("a", "b", "c"), ignored=("x",))
+    assert notes.text() == "восстановлено 3 ячейки, проигнорировано 1"
+    assert CellNotes(ignored=("x",)).text() == "проигнорирована 1 ячейка"
+    assert CellNotes(unverifiable=tuple("abcdef")).text() == "не удалось проверить 6 ячеек"
+    rep = GradeReport("ps3-coefficients", seconds=12.3)
+    rep.results = {"ada": StudentResult("ada", "graded", 15, 17, seconds=4.2, cells=notes),
+                   "bob": StudentResult("bob", "failed", message="превышен предел времени 9 с на работу"),
+                   "eve": StudentResult("eve", "skipped", message="уже проверена автоматически (используйте --force)")}
+    out = io.StringIO()
+    for k, r in enumerate(rep.results.values(), 1):
+        if r.status != "skipped":
+            _progress(out, k, 2, r)
+    _summary(out, rep)
+    lines = out.getvalue().splitlines()
+    assert lines[0].endswith("15 / 17     (4.2 с)  восстановлено 3 ячейки, проигнорировано 1"), lines[0]
+    assert "bob              ОШИБКА: превышен предел" in lines[1]
+    assert lines[2] == "готово за 12.3 с: проверено 1, пропущено 1, с ошибкой 1"
+    assert lines[3] == "ячейки, принятые не в сданном виде: восстановлено 3 ячейки, проигнорировано 1 —"
+    assert lines[4] == "  ada: восстановлены a, b, c; проигнорированы x"
+    assert lines[5].endswith("— в журнале оценок для этого студента ничего не изменено")
+    for line in lines:                       # a student's id is a name
+        assert_russian(re.sub(r"\b(ada|bob)\b", " ", line), "grade summary")
+
+
+# ---------------------------------------------------------------------------------------
+# the library's detailed errors: URDF, bodies, arrays
+# ---------------------------------------------------------------------------------------
+def _urdf(body):
+    return f'<robot name="r">{body}</robot>'
+
+
+_LINKS = '<link name="a"/><link name="b"/>'
+
+
+def _j(name="j1", kind="revolute", parent="a", child="b", extra=""):
+    return f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>{extra}</joint>'
+
+
+def _inertial(mass='<mass value="1"/>', inertia='<inertia ixx="1" iyy="1" izz="1" ixy="0" iyz="0" ixz="0"/>'):
+    return f"<inertial>{mass}{inertia}</inertial>"
+
+
+URDF_CASES = [
+    (_urdf('<link/>'), "у <link> нет атрибута 'name'; дайте имя каждому звену"),
+    (_urdf('<link name="a"/><link name="a"/>'), "два звена названы 'a'; имена звеньев должны быть уникальными"),
+    (_urdf(_LINKS + '<joint type="fixed"/>'), "у <joint> нет атрибута 'name'"),
+    (_urdf(_LINKS + _j() + _j()), "два сочленения названы 'j1'"),
+    (_urdf(_LINKS + _j(kind="ball")), "сочленение 'j1': тип 'ball' — не тип сочленения URDF; используйте один из: "),
+    (_urdf(_LINKS + '<joint name="j1" type="revolute"><child link="b"/></joint>'),
+     "сочленение 'j1': нет <parent link=\"...\"/>; назовите родительское звено"),
+    (_urdf(_LINKS + _j(extra='<axis xyz="0 0 0"/>')),
+     "атрибут 'xyz': ось не может быть нулевой; запишите направление, например <axis xyz=\"0 0 1\"/>"),
+    (_urdf(_LINKS + _j(extra='<axis xyz="0 0"/>')), "атрибут 'xyz'='0 0': ожидалось 3 числа через пробел, получено 2"),
+    (_urdf(_LINKS + _j(extra='<origin xyz="0 0 abc"/>')), "<origin>: атрибут 'xyz': 'abc' — не число"),
+    (_urdf(_LINKS + _j(parent="c")), "сочленение 'j1': родительское звено 'c' — не <link> робота"),
+    (_urdf(_LINKS + _j(child="a")), "сочленение 'j1' соединяет звено 'a' с самим собой (замкнутый контур)"),
+    (_urdf(_LINKS + '<link name="c"/>' + _j() + _j("j2", child="b", parent="c")),
+     "звено 'b' — дочернее у сочленений 'j1' и 'j2' (замкнутый контур)"),
+    (_urdf(_LINKS + '<link name="c"/>' + _j()), "у звеньев 'a', 'c' нет родительского сочленения"),
+    (_urdf(_LINKS + _j(kind="fixed")), "у робота нет сочленений revolute, continuous или prismatic"),
+    (_urdf('<link name="a"/><link name="b">' + _inertial(mass="") + '</link>' + _j()),
+     "звено 'b' <inertial>: нет <mass value=\"...\"/>"),
+    (_urdf('<link name="a"/><link name="b">' + _inertial(inertia="") + '</link>' + _j()), "звено 'b' <inertial>: нет <inertia "),
+    (_urdf('<link name="a"/><link name="b">' + _inertial('<mass value="1 2"/>') + '</link>' + _j()),
+     "<mass>: атрибут 'value'='1 2': ожидалось 1 число через пробел, получено 2"),
+    (_urdf('<link name="a"/><link name="b">' + _inertial('<mass/>') + '</link>' + _j()),
+     "<mass>: нет атрибута 'value'; запишите 1 число, например `value=\"0\"`"),
+    (_urdf('<link name="a"/><link name="b">' + _inertial() * 3 + '</link>' + _j()),
+     "звено 'b' <inertial>: 3 элемента <inertial>; у звена не больше одного"),
+    (_urdf('<link name="a"/><link name="b">' + _inertial('<mass value="-1"/>') + '</link>' + _j()),
+     "<inertial>: масса должна быть > 0, получено -1 (передайте check=False, чтобы прочитать числа файла как есть)"),
+    (_urdf('<link name="a"/><link name="b">' + _inertial(inertia='<inertia ixx="1" iyy="1" izz="5" ixy="0" iyz="0" '
+                                                                 'ixz="0"/>') + '</link>' + _j()),
+     "невозможная инерция: главные моменты [1.0, 1.0, 5.0] нарушают неравенство треугольника"),
+    (_urdf('<link name="a"/><link name="b"/><link name="c"/>' + _j() + _j("j2", child="c")),
+     "цепей из 1 подвижного сочленения — 2, они кончаются в 'b', 'c'; выберите одну через tip= (--tip) или "
+     "звено, где они расходятся, 'a'"),
+]
+
+
+@pytest.mark.parametrize("text, part", URDF_CASES, ids=[c[1][:40] for c in URDF_CASES])
+def test_urdf_errors_are_russian(russian, text, part):
+    from lelib.urdf import URDFError, read_urdf
+    with pytest.raises(URDFError) as e:
+        read_urdf(text)
+    said = str(e.value)
+    assert said.startswith("<urdf string>: ") and part in said, said
+    assert_russian(said, "URDF")
+
+
+def test_to_urdf_and_the_ur5_description_are_russian(russian, capsys):
+    import warnings
+    import lelib
+    from lelib.urdf import to_urdf
+    with pytest.raises(ValueError) as e:
+        to_urdf(lelib.load_model("planar-2r"))
+    assert str(e.value).startswith("модель 'planar-2r': у параметров ['g', 'l1', 'l2', 'm1', 'm2'] нет значений")
+    assert_russian(str(e.value), "to_urdf")
+    arm = lelib.load_model("planar-2r").numeric().with_gravity((0, -9.81, 0))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        to_urdf(arm)
+    assert len(caught) == 1 and str(caught[0].message).startswith("модель 'planar-2r': тяготение (0, -9.81, 0)")
+    assert_russian(str(caught[0].message), "to_urdf warning")
+    code, out, _err = _run(capsys, ["models"])
+    line = next(line for line in out.splitlines() if line.startswith("ur5 "))
+    assert "URDF из example-robot-data: цепь 'world' → 'wrist_3_link', сочленения shoulder_pan_joint" in line, line
+    assert_russian(line.split(None, 3)[3], "ur5 description")
+
+
+def _n_joint_model(n):
+    """An arm of n revolute joints (a model file's model: plain rods)."""
+    import lelib
+    return lelib.load_model("planar-2r") if n == 2 else lelib.Model(
+        [lelib.Link.dh(a=1, alpha=0, d=0, body=lelib.bodies.point_mass(1, (1, 0, 0))) for _ in range(n)])
+
+
+@pytest.mark.parametrize("n, form", [(1, "1 значение"), (3, "3 значения"), (6, "6 значений")])
+def test_counts_take_the_russian_plural_form(russian, n, form):
+    """ 1 значение, 3 значения, 6 значений — in every message that counts."""
+    import numpy as np
+    import lelib
+    from lelib.modelfile import ModelFileError, read_model_file
+    arm = _n_joint_model(n)
+    wrong = [0.0] * (n + 1)
+    msgs = []
+    for call in (lambda: lelib.M(arm, np.zeros((2, n + 1))),            # numeric: a batch of the wrong width
+                 lambda: lelib.kinetostatics(arm, [0] * n, qd=wrong),   # symbolic path at numbers
+                 lambda: lelib.M(arm, wrong)):
+        with pytest.raises((ValueError, TypeError)) as e:
+            call()
+        msgs.append(str(e.value))
+    with pytest.raises(TypeError) as e:
+        lelib.M(arm, "q")
+    msgs.append(str(e.value))
+    for m in msgs:
+        assert form in m, (n, m)
+        assert_russian(m, f"n={n}")
+    plural = {1: "конечное значение обобщённой координаты", 3: "конечных значения обобщённых координат",
+              6: "конечных значений обобщённых координат"}[n]
+    assert plural in i18n.ngettext("q: expected {n} finite joint value for model {model}, got {q}",
+                                   "q: expected {n} finite joint values for model {model}, got {q}", n)
+    with pytest.raises(ModelFileError) as e:                  # a model file's vector: com has 3
+        import tempfile, os
+        with tempfile.TemporaryDirectory() as d:
+            p = os.path.join(d, "m.yaml")
+            with open(p, "w", encoding="utf-8") as fh:
+                fh.write("links:\n  - {joint: revolute, mass: 1, com: [0, 0]}\n")
+            read_model_file(p)
+    assert "ожидалось 3 значения, получено 2" in str(e.value), str(e.value)
+
+
+def test_bodies_and_arrays_errors_are_russian(russian):
+    import numpy as np
+    import sympy as sp
+    import lelib
+    from lelib import bodies
+    from lelib._validate import as_q, check_index, check_joints
+    arm = lelib.load_model("paper-3dof").numeric()
+    m = sp.Symbol("m")
+    cases = [
+        (lambda: bodies.Body.from_inertia(-1), "тело: масса должна быть > 0, получено -1"),
+        (lambda: bodies.Body.from_inertia(1, com=(0, 0)), "com: ожидалось 3 компоненты [x, y, z], получено 2"),
+        (lambda: bodies.Body.from_inertia(1, inertia=(1, 2)), "inertia: ожидалась матрица 3×3 или [Ixx, Iyy, Izz, Ixy, Iyz, Ixz]"),
+        (lambda: bodies.Body.from_inertia(1, inertia=(1, 1, 5, 0, 0, 0)), "тело: невозможная инерция"),
+        (lambda: bodies.Body.from_inertia(1, inertia=(1, 1, -1, 0, 0, 0)), "тело: тензор инерции относительно центра масс"),
+        (lambda: bodies.Body.from_pseudo_inertia(np.eye(3)), "pseudo_inertia: ожидалась матрица 4×4, получена форма (3, 3)"),
+        (lambda: bodies.Body.from_pseudo_inertia(np.array([[1, 2, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])),
+         "тело: псевдоинерция должна быть симметричной (H = Hᵀ); H[1,2] = 2, а H[2,1] = 0"),
+        (lambda: bodies.thin_tube(m, 1, 1).subs({m: -2}), "тонкостенная труба: масса должна быть > 0, получено -2"),
+        (lambda: bodies.slender_rod(1, 1, axis=(sp.sqrt(2) / 2, sp.sqrt(2) / 2, 0)),
+         "axis: примитивы направлены вдоль x, y или z"),
+        (lambda: bodies.slender_rod(1, 1, axis=(1, 1, 0)), "axis: ось [1, 1, 0] — не единичный вектор (норма 1.41421)"),
+        (lambda: bodies.slender_rod(1, 1, origin="middle"), "origin: ожидалось 'center', 'start' или 'end', получено 'middle'"),
+        (lambda: bodies.inertia_from_pseudo(sp.diag(1, 0, 0, 0)), "pseudo_inertia: нулевая масса при ненулевых моментах"),
+        (lambda: lelib.M(arm, np.full(3, np.nan)), "q: значения должны быть конечными; q[0, 0] = nan"),
+        (lambda: lelib.M(arm, np.zeros((0, 3))), "q: пустой пакет (0 конфигураций)"),
+        (lambda: lelib.M(arm, np.zeros((2, 2, 3))), "q: ожидалась форма (3,) или (N, 3), получена (2, 2, 3)"),
+        (lambda: lelib.M(arm, np.array(["a", "b", "c"])), "q: элемент 1 — 'a'; используйте числа или символы sympy (model.q)"),
+        (lambda: as_q(arm, np.array(["a", "b", "c"])), "q: ожидались вещественные числа формы (3,) или (N, 3), получено ndarray типа <U1"),
+        (lambda: lelib.M(lelib.load_model("paper-3dof"), [True, 0, 0]), "q: элемент 1 — True; используйте числа или символы sympy"),
+        (lambda: lelib.M(lelib.load_model("paper-3dof"), [[0, 0, 0], [1, 1, 1]]),
+         "q: ожидалось 3 значения обобщённых координат (одна конфигурация), получены вложенные последовательности; "
+         "для пакета (N, n) конфигураций нужна числовая модель"),
+        (lambda: lelib.kinetostatics(arm, np.zeros((4, 3)), np.zeros((3, 3)), np.zeros((4, 3))),
+         "qd: 3 конфигурации не совпадают с 4 у q; задайте qd форму q"),
+        (lambda: check_index(arm, 4, "link"), "link: ожидалось 1..3 (с 1), получено 4"),
+        (lambda: check_index(arm, 1.5, "link"), "link: ожидалось целое число 1..3, получено 1.5"),
+        (lambda: check_joints(arm, [], "joints"), "joints: укажите хотя бы одно сочленение (с 1), например `joints=(2, 3)`"),
+        (lambda: check_joints(arm, [1, 1], "joints"), "joints: сочленение повторяется в [1, 1]"),
+        (lambda: check_joints(arm, [4], "joints"), "joints: ожидались номера сочленений 1..3 (с 1), получено 4"),
+        (lambda: lelib.kinetostatics(arm, np.zeros((4, 3)), np.zeros(3), np.zeros(3),
+                                     loads=[lelib.Load(link=3, force=np.zeros((5, 3)))]),
+         "`force` нагрузки: форма (5, 3) не подходит к 4 конфигурациям; используйте (3,) или (4, 3)"),
+        (lambda: lelib.kinetostatics(arm, np.zeros(3), np.zeros(3), np.zeros(3), loads=[1]),
+         "loads: ожидались объекты lelib.Load, получено int"),
+    ]
+    for make, part in cases:
+        with pytest.raises((ValueError, TypeError)) as e:
+            make()
+        said = str(e.value)
+        assert part in said, (part, said)
+        # a Python type's name (int, ndarray) and a value (nan) are names
+        assert_russian(re.sub(r"(получено|типа) (int|ndarray)|= nan", " ", said), part)

@@ -339,7 +339,7 @@ BAD = {
                            r"joint 'j1': type 'ball' is not a URDF joint type"),
     "tie": (_robot(_L("a"), _L("b"), _L("c"), _joint("j1", "revolute", "a", "b"),
                    _joint("j2", "revolute", "a", "c")), {},
-            r"2 chains of 1 movable joints end at 'b', 'c'; choose one with tip= \(--tip\)"),
+            r"2 chains of 1 movable joint end at 'b', 'c'; choose one with tip= \(--tip\)"),
     "mimic on chain": (_robot(_L("a"), _L("b"), _L("c"), _joint("j1", "revolute", "a", "b"),
                               _joint("j2", "revolute", "b", "c", extra='<mimic joint="j1"/>')), {},
                        r"joint 'j2' on the chain to 'c' is a <mimic> joint"),
