@@ -31,6 +31,7 @@ import sympy as sp
 from . import _numeric
 from .bodies import Body, massless, validate_pseudo_inertia_values
 from .i18n import gettext as _, ngettext
+from .notation import link_name
 from .transforms import generator, inverse, joint_motion, rotx, rotz, trans, unit_axis
 
 __all__ = ["Joint", "Link", "Model", "joint_symbols"]
@@ -325,7 +326,7 @@ class Model:
             try:
                 links.append(L.subs(mapping))
             except ValueError as e:
-                raise ValueError(f"link {len(links) + 1}: {e}") from None
+                raise ValueError(f"{link_name(len(links) + 1)}: {e}") from None
         defaults = {k: v for k, v in self.defaults.items() if k not in mapping}
         return Model(links, self.gravity.subs(mapping), self.name, defaults, self.description)
 
@@ -439,9 +440,9 @@ class Model:
                     body = self.links[key[0]].body
                     if body.check:
                         try:
-                            validate_pseudo_inertia_values(part[1], where=body.label or "body")
+                            validate_pseudo_inertia_values(part[1], where=body.where())
                         except ValueError as e:
-                            raise ValueError(f"link {key[0] + 1}: {e}") from None
+                            raise ValueError(f"{link_name(key[0] + 1)}: {e}") from None
                     part += (Body(part[0], body.label, body.check),)
             seen[bits] = part                      # the newest last, at most NUMERIC_RECENT
             while len(seen) > NUMERIC_RECENT:

@@ -20,6 +20,7 @@ stderr stdout command model tip set numeric readout params parameters name durat
 dx dz rz mass com inertia primitive joint links pseudo_inertia convention gravity check
 coefficients evaluate export models reproduce grade solutions variants assignments scara
 True False None max min Pinocchio RNEA CRBA Python
+floating planar pinocchio SQLite bubblewrap bwrap Linux Fedora formgrader sudo Universal Robots qd qdd
 """.split())
 _HIDE = [
     r"<[^>]*>",                          # HTML tags, XML elements
