@@ -262,3 +262,44 @@ def test_frames_are_valid_png_of_the_same_pixels():
     np.testing.assert_array_equal(np.asarray(img), rgba)
     with pytest.raises(ValueError, match="rgba"):
         png_bytes(rgba[..., :3])
+
+
+def test_animated_texts_from_kept_pixels_are_the_texts_drawn():
+    import io
+    from PIL import Image
+    from matplotlib.transforms import IdentityTransform
+    from lelib.viz.live import LiveFigure
+    live = LiveFigure((4, 3))
+    ax = live.fig.add_subplot()
+    ax.barh([0, 1], [3, 2], color="tab:blue")
+    label = live.animate(ax.text(1.5, 0, "", ha="center", va="center", color="white", fontsize=8))
+    title = live.animate(live.fig.text(0.5, 0.95, "", ha="center", va="top", fontsize=10))
+    boxed = live.animate(ax.text(0.2, 1.3, "boxed", bbox=dict(facecolor="y")))   # drawn as usual
+    texts = (label, title)
+    img = lambda: np.asarray(Image.open(io.BytesIO(live.png()))).astype(int)
+    s = live._sprites
+    for k, (x, text) in enumerate([(1.5, "43%"), (1.1237, "43%"), (2.2, "$D_1^*$ 7%"), (1.5, "43%")]):
+        label.set_position((x, 0))
+        label.set_text(text)
+        title.set_text(f"T = {1.5 + 0.25 * k:.3g} s — {'ab' * k}")
+        live.refresh()
+        kept = img()
+        # the same texts drawn by matplotlib with their anchors on the nearest whole pixel
+        own = [(t.get_transform(), t.get_position()) for t in texts]
+        for t in texts:
+            x, y = t.get_transform().transform(t.get_position())
+            t.set_transform(IdentityTransform())
+            t.set_position((np.floor(x + 0.5), np.floor(y + 0.5)))
+        live.text_sprites = False
+        live.refresh()
+        drawn = img()
+        live.text_sprites = True
+        for t, (tr, pos) in zip(texts, own):
+            t.set_transform(tr)
+            t.set_position(pos)
+        # the same pixels but for compositing's rounding (±2 of 255)
+        assert np.abs(kept - drawn).max() <= 2, k
+    # each new string rendered once; "43%" moved (to another fraction of a pixel) and came
+    # back from its kept pixels; the boxed text drawn as usual
+    assert (s.misses, s.hits) == (6, 2)
+    assert boxed.get_bbox_patch() is not None and s._key(boxed, live.fig.dpi) is None

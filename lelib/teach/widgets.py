@@ -1478,7 +1478,10 @@ class AblationExplorer(_MotionBase):
         ax.set_xlim(0, 100)
         ax.invert_yaxis()
         ax.legend(fontsize=8, ncol=4, loc="upper center", bbox_to_anchor=(0.5, -0.35))
-        self.title = self.live.animate(self.fig.text(0.5, 0.97, "", ha="center", va="top", fontsize=10))
+        # the title in two texts: what changes only with the part of the motion, drawn in the
+        # background, and the duration, animated (a long text costs ~10 ms to lay out and draw)
+        self.title = self.fig.text(0.5, 0.97, "", ha="left", va="top", fontsize=10)
+        self.title_value = self.live.animate(self.fig.text(0.5, 0.97, "", ha="left", va="top", fontsize=10))
 
     def _show(self):
         d = self.data
@@ -1506,15 +1509,31 @@ class AblationExplorer(_MotionBase):
             left += v
         part = _("acceleration phase") if "acceleration" in seg.phases and len(seg.phases) == 1 \
             else _("whole motion")
-        self.title.set_text(_("Influence of the inertial forces on the drives — {part}, T = {duration} s").format(
-            part=part, duration=f"{self.duration.value:.3g}"))
+        head, tail = _("Influence of the inertial forces on the drives — {part}, T = {duration} s").format(
+            part=part, duration="\0").split("\0")
+        value = f"{self.duration.value:.3g}{tail}"
+        if head != self.title.get_text():            # a new part of the motion: the title is redrawn
+            self._place_title(head, value)
+            redraw = True
+        self.title_value.set_text(value)
         label = _("share of each effect in the drive's {measure} [%] (sum of |parts| = 100 %)").format(
             measure=_(d['measure']))
         if label != self.bar_ax.get_xlabel():
             self.bar_ax.set_xlabel(label)
-            redraw.append(self.bar_ax)
+            redraw = redraw if redraw is True else redraw + [self.bar_ax]
         self.table.value = self._table(d)
         return redraw
+
+    def _place_title(self, head, value):
+        """The title's static ``head`` and its animated ``value`` side by side, centred as one text."""
+        r = self.canvas.get_renderer()
+        self.title.set_text(head)
+        self.title_value.set_text(value)
+        w_head, w_value = (t.get_window_extent(r).width for t in (self.title, self.title_value))
+        W = self.fig.bbox.width
+        x = 0.5 - (w_head + w_value) / 2 / W
+        self.title.set_x(x)
+        self.title_value.set_x(x + w_head / W)
 
     def _table(self, d):
         td = "<td style='padding:0 8px;text-align:right'>{}</td>"

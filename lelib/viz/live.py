@@ -26,9 +26,11 @@ import warnings
 
 import numpy as np
 
+from matplotlib.text import Text as _Text
+
 from ..i18n import gettext as _
 
-__all__ = ["LiveFigure", "LadderAxis", "nice_limits", "ladder_limits", "png_bytes"]
+__all__ = ["LiveFigure", "LadderAxis", "TextSprites", "nice_limits", "ladder_limits", "png_bytes"]
 
 #: the veil over a figure that is not current
 _VEIL = dict(facecolor="white", alpha=0.72, edgecolor="tab:red", linewidth=3)
@@ -101,6 +103,109 @@ def png_bytes(rgba, level=1):
             + chunk(b"IDAT", zlib.compress(rows.tobytes(), level)) + chunk(b"IEND", b""))
 
 
+class TextSprites:
+    """Texts drawn from their kept pixels.
+
+    A text whose anchor stands on a whole pixel has the same raster wherever it stands (Agg
+    renders glyphs at sub-pixel positions, so only the anchor's fraction of a pixel changes
+    it).  These texts are drawn with their anchors rounded to the nearest pixel (at most
+    ½ px from where their own draw puts them): the first time a string is drawn in a style
+    it is rendered onto a transparent canvas and its pixels kept; later it is composited
+    at the text's new anchor — text layout and glyph rendering are the costly part of a
+    frame that moves bar labels.  A text that is clipped, wraps, has a box or path effects,
+    or would reach the canvas's edge is left to its own draw.
+
+    Attributes
+    ----------
+    hits, misses : texts composited from kept pixels, and rendered anew
+    """
+
+    def __init__(self, limit=512):
+        from collections import OrderedDict
+        self._kept = OrderedDict()
+        self._limit = limit
+        self._scratch = None
+        self.hits = self.misses = 0
+
+    @staticmethod
+    def _key(t, dpi):
+        from matplotlib.colors import to_rgba
+        if (t.get_wrap() or t.get_bbox_patch() is not None or t.get_path_effects()
+                or t.get_transform_rotates_text()
+                or t.get_clip_on() and (t.get_clip_box() is not None or t.get_clip_path() is not None)):
+            return None
+        return (t.get_text(), hash(t.get_fontproperties()), to_rgba(t.get_color(), t.get_alpha()),
+                t.get_ha(), t.get_va(), t.get_rotation(), t.get_rotation_mode(), t.get_linespacing(),
+                t._multialignment, t.get_usetex(), t.get_parse_math(), t.get_antialiased(), dpi)
+
+    def _render(self, t, r, shift, anchor):
+        """(row, column offset from the anchor pixel, straight-alpha RGBA pixels) of ``t``
+        drawn alone, moved by ``shift`` (display units) to a whole-pixel anchor, or None when
+        it reaches the canvas's edge (pixels would be missing)."""
+        from matplotlib.backends.backend_agg import RendererAgg
+        from matplotlib.transforms import Affine2D
+        W, H = int(r.width), int(r.height)
+        if self._scratch is None or (self._scratch.width, self._scratch.height, self._scratch.dpi) != (W, H, r.dpi):
+            self._scratch = RendererAgg(W, H, r.dpi)
+        s = self._scratch
+        s.clear()
+        own = t.get_transform()
+        t.set_transform(own + Affine2D().translate(*shift))
+        try:
+            t.draw(s)
+        finally:
+            t.set_transform(own)
+            t._renderer = r                          # Text.draw keeps the renderer it was given
+        alpha = np.asarray(s.buffer_rgba())[..., 3]
+        rows, cols = np.flatnonzero(alpha.any(1)), np.flatnonzero(alpha.any(0))
+        if not rows.size:
+            return 0, 0, np.zeros((0, 0, 4), np.uint8)
+        r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+        if r0 == 0 or c0 == 0 or r1 == H or c1 == W:
+            return None
+        pix = np.asarray(s.buffer_rgba())[r0:r1, c0:c1].copy()
+        return r0 - anchor[0], c0 - anchor[1], pix
+
+    def draw(self, t, r, buf):
+        """Draw text ``t`` onto ``buf`` (the renderer's pixels, H × W × 4); False when it
+        must be drawn by ``t.draw(r)`` instead."""
+        if not t.get_text():
+            return True                              # Text.draw draws nothing either
+        key = self._key(t, r.dpi)
+        if key is None:
+            return False
+        x, y = t.get_transform().transform(t.get_unitless_position())
+        if not (np.isfinite(x) and np.isfinite(y)):
+            return True
+        H, W = buf.shape[:2]
+        xs, ys = np.floor(x + 0.5), np.floor(y + 0.5)
+        anchor = (H - int(ys), int(xs))              # (row, column) of the whole-pixel anchor
+        kept = self._kept.get(key)
+        if kept is None:
+            self.misses += 1
+            kept = self._render(t, r, (xs - x, ys - y), anchor)
+            if kept is None:
+                return False
+            self._kept[key] = kept
+            while len(self._kept) > self._limit:
+                self._kept.popitem(last=False)
+        else:
+            self.hits += 1
+            self._kept.move_to_end(key)
+        dr, dc, pix = kept
+        r0, c0 = anchor[0] + dr, anchor[1] + dc
+        h, w = pix.shape[:2]
+        if r0 < 0 or c0 < 0 or r0 + h > H or c0 + w > W:
+            return False
+        if h and w:
+            dst = buf[r0:r0 + h, c0:c0 + w]
+            a = pix[..., 3:4].astype(np.float32) / 255
+            out = pix.astype(np.float32) * a + dst.astype(np.float32) * (1 - a)
+            out[..., 3] = 255 * a[..., 0] + dst[..., 3] * (1 - a[..., 0])
+            dst[...] = np.rint(out).astype(np.uint8)
+        return True
+
+
 class LiveFigure:
     """A Figure on an ipympl canvas, refreshed by blitting its animated artists.
 
@@ -116,6 +221,8 @@ class LiveFigure:
     full_draws, partial_draws, blits : how many refreshes drew the whole figure, redrew some
         axes, or only blitted the animated artists;  repaints : how many of the latter two
         also repainted changed static texts (:meth:`repaint`)
+    text_sprites : draw the animated texts from their kept pixels (:class:`TextSprites`;
+        default True)
     """
 
     def __init__(self, figsize, *, dpi=80, toolbar=True):
@@ -140,6 +247,8 @@ class LiveFigure:
         self._before_animated = []
         self._repaints = []
         self._text_pixels = {}                 # (text, string, where) -> its pixels
+        self._sprites = TextSprites()
+        self.text_sprites = True               # animated texts from kept pixels (TextSprites)
         self.repaints = 0
         self.still_draws = 0
         self._background = None
@@ -322,11 +431,15 @@ class LiveFigure:
                 self._restore(self._still_bg)
         self._draw_artists(self._animated, r)
 
-    @staticmethod
-    def _draw_artists(artists, r):
+    def _draw_artists(self, artists, r):
+        buf = None
         for a in sorted(artists, key=lambda a: a.get_zorder()):
             if not a.get_visible() or a.axes is None and a.figure is None:
                 continue
+            if self.text_sprites and type(a) is _Text:
+                buf = self._buffer() if buf is None else buf
+                if self._sprites.draw(a, r, buf):
+                    continue
             if hasattr(a, "do_3d_projection"):
                 a.do_3d_projection()
             a.draw(r)
