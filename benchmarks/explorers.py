@@ -1,6 +1,6 @@
 """Response time of the course's explorers (lelib.teach.widgets).
 
-    python benchmarks/explorers.py [--repeat 5] [--json]                      # in the kernel
+    python benchmarks/explorers.py [--repeat 5] [--before REF [--rounds 3]] [--json]   # in the kernel
     python benchmarks/explorers.py --browser [--before REF] [--drags 12] [--json FILE]
 
 Target: from slider release to the new picture in the browser ≤ 100 ms
@@ -18,6 +18,8 @@ the current ones in the same run, so that load from other processes hits both al
 
 Without ``--browser``: one callback in the kernel (a control's new value to the refreshed
 figure), in CPU and wall time, with the kind of refresh (full draw, axes redrawn, blit).
+``--before REF`` there runs REF's explorers and the current ones in child processes, in
+turns (``--rounds``), and gives the median of each version's rounds.
 Both modes print figures and ratios; they assert nothing.
 """
 from __future__ import annotations
@@ -61,10 +63,10 @@ DRAGS = [24, -40, 30, -18, 44, -34, 12, -26, 38, -30, 20, -4, 50, -60, 16, -22]
 # =======================================================================================
 # in the kernel
 # =======================================================================================
-def run_kernel(repeat=5):
+def run_kernel(repeat=5, cases=None):
     from lelib.teach import widgets as w
     rows = []
-    for label, call, slider in CASES:
+    for label, call, slider in _selected(cases):
         ex = eval(call, vars(w))
         ex.canvas.syncing_data_url = False        # as in the browser: only the changed pixels go
         s = next(c for c in _controls(ex) if getattr(c, "description", None) == slider)
@@ -80,8 +82,52 @@ def run_kernel(repeat=5):
         kinds = [b - a for a, b in zip(counts0, (live.full_draws, live.partial_draws, live.blits))]
         rows.append(dict(case=label, wall_median_ms=1e3 * float(np.median(wall)),
                          cpu_median_ms=1e3 * float(np.median(cpu)), full=kinds[0], axes=kinds[1],
-                         blits=kinds[2], status=ex.status.value))
+                         blits=kinds[2], status=ex.status.value, lelib=w.__file__))
     return rows
+
+
+def _selected(cases):
+    return [c for c in CASES if not cases or any(s in c[0] for s in cases)]
+
+
+def _export(ref, tmp):
+    """REF's ``lelib`` in a directory of its own (put first on a path, it is the one imported)."""
+    old = Path(tmp) / "before"
+    old.mkdir()
+    arch = subprocess.run(["git", "-C", str(ROOT), "archive", ref, "lelib"], check=True,
+                          capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(old)], input=arch, check=True)
+    return old
+
+
+def run_kernel_before(before, repeat=5, cases=None, rounds=3):
+    """The kernel callbacks of REF and of the current tree, each in a child process, in turns;
+    per case the median over the rounds of each version's medians."""
+    tmp = Path(tempfile.mkdtemp(prefix="lelib-bench-"))
+    try:
+        versions = [("before", _export(before, tmp)), ("after", ROOT)]
+        got = {tag: [] for tag, _ in versions}
+        for _ in range(rounds):
+            for tag, root in versions:
+                env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")]))
+                args = [sys.executable, str(Path(__file__).resolve()), "--repeat", str(repeat), "--json", "-"]
+                for c in cases or ():
+                    args += ["--case", c]
+                out = subprocess.run(args, env=env, check=True, capture_output=True, text=True).stdout
+                rows = json.loads(out)["rows"]
+                assert all(r["lelib"].startswith(str(root)) for r in rows), (tag, rows[0]["lelib"])
+                got[tag].append(rows)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    out = []
+    for k, (label, *_) in enumerate(_selected(cases)):
+        row = dict(case=label)
+        for tag in got:
+            runs = [rows[k] for rows in got[tag]]
+            row[tag] = {m: float(np.median([r[m] for r in runs])) for m in ("wall_median_ms", "cpu_median_ms")}
+            row[tag]["cpu_rounds_ms"] = [r["cpu_median_ms"] for r in runs]
+        out.append(row)
+    return out
 
 
 def _controls(ex):
@@ -177,15 +223,10 @@ def run_browser(before=None, drags=12, cases=None):
     tmp = Path(tempfile.mkdtemp(prefix="lelib-bench-"))
     versions = [("after", ROOT)]
     if before:
-        old = tmp / "before"
-        old.mkdir()
-        arch = subprocess.run(["git", "-C", str(ROOT), "archive", before, "lelib"], check=True,
-                              capture_output=True).stdout
-        subprocess.run(["tar", "-x", "-C", str(old)], input=arch, check=True)
-        versions.insert(0, ("before", old))
+        versions.insert(0, ("before", _export(before, tmp)))
     root = tmp / "root"
     root.mkdir()
-    selected = [c for c in CASES if not cases or any(s in c[0] for s in cases)]
+    selected = _selected(cases)
     rows = []
     lab = Lab(root, tmp)
     try:
@@ -237,14 +278,17 @@ def main(argv=None):
     ap.add_argument("--drags", type=int, default=12, help="slider drags per explorer (browser)")
     ap.add_argument("--case", action="append", help="only the cases whose label contains this")
     ap.add_argument("--repeat", type=int, default=5, help="callbacks per explorer (kernel)")
+    ap.add_argument("--rounds", type=int, default=3, help="turns of before and after (kernel, --before)")
     ap.add_argument("--json", nargs="?", const="-", metavar="FILE", help="write JSON (stdout: -)")
     a = ap.parse_args(argv)
     load0 = _load()
     t0 = time.perf_counter()
     if a.browser:
         rows = run_browser(a.before, a.drags, a.case)
+    elif a.before:
+        rows = run_kernel_before(a.before, a.repeat, a.case, a.rounds)
     else:
-        rows = run_kernel(a.repeat)
+        rows = run_kernel(a.repeat, a.case)
     meta = dict(mode="browser" if a.browser else "kernel", before=a.before, target_ms=TARGET_MS,
                 cores=os.cpu_count(), load_start=load0, load_end=_load(),
                 seconds=time.perf_counter() - t0)
@@ -270,6 +314,14 @@ def main(argv=None):
                 line += f" {r['before']['median_ms'] / r['after']['median_ms']:6.1f}"
             m = r["after"]["median_ms"]
             print(line + f"  {'yes' if m is not None and m <= TARGET_MS else 'NO'}")
+    elif a.before:
+        print(f"{'explorer callback (cpu ms, median of rounds)':46s} {'before':>7} {'after':>7} {'÷':>5}"
+              f"  (rounds: before | after)")
+        for r in rows:
+            b, f = r["before"]["cpu_median_ms"], r["after"]["cpu_median_ms"]
+            rb = " ".join(f"{x:.0f}" for x in r["before"]["cpu_rounds_ms"])
+            ra = " ".join(f"{x:.0f}" for x in r["after"]["cpu_rounds_ms"])
+            print(f"{r['case']:46s} {b:7.1f} {f:7.1f} {b / f:5.1f}  ({rb} | {ra})")
     else:
         print(f"{'explorer callback':46s} {'wall':>7} {'cpu':>7}  full axes blits")
         for r in rows:

@@ -303,3 +303,34 @@ def test_animated_texts_from_kept_pixels_are_the_texts_drawn():
     # back from its kept pixels; the boxed text drawn as usual
     assert (s.misses, s.hits) == (6, 2)
     assert boxed.get_bbox_patch() is not None and s._key(boxed, live.fig.dpi) is None
+
+
+def test_diff_frames_rebuild_the_picture_as_the_front_end_draws_them():
+    import io
+    from PIL import Image
+    from lelib.viz.live import LiveFigure
+    live = LiveFigure((4, 3))
+    ax = live.fig.add_subplot()
+    ax.set_xlim(0, 1)
+    ax.set_ylim(-1.2, 1.2)
+    ln = live.animate(ax.plot([], [])[0])
+    dot = live.animate(ax.plot([], [], "o")[0])
+    frames = []
+    live.canvas.send_binary = lambda data: frames.append((live.canvas._image_mode, data))
+    live.refresh()
+    shown = None
+    x = np.linspace(0, 1, 40)
+    for k, (amp, top) in enumerate([(1.0, 0.9), (0.5, 0.1), (0.5, 0.1), (0.3, 0.05)]):
+        ln.set_data(x * top, amp * np.sin(6 * x))          # changes that end short of the edges
+        dot.set_data([top], [amp])
+        live.refresh()
+        for mode, data in frames:
+            img = np.asarray(Image.open(io.BytesIO(data)).convert("RGBA"))
+            if mode == "full":
+                shown = img.copy()
+            else:                                           # drawn at the corner, over the picture
+                h, w = img.shape[:2]
+                shown[:h, :w] = np.where(img[..., 3:] > 0, img, shown[:h, :w])
+        frames.clear()
+        np.testing.assert_array_equal(shown, np.asarray(live.canvas.get_renderer().buffer_rgba()))
+    assert live.blits == 4 and live.canvas._image_mode == "diff"

@@ -51,7 +51,9 @@ def _canvas_class():
     class FastCanvas(Canvas):
         """ipympl's canvas with a faster frame encoder: the pixels that changed, as a PNG
         without row filters at zlib level 1 (:func:`png_bytes`; PIL's encoder, which tries
-        every row filter, costs ~3× more for the same picture)."""
+        every row filter, costs ~3× more for the same picture), cut to the top-left part
+        of the canvas that holds every change (the front end draws a diff frame at the
+        canvas's corner over what it shows, so the pixels beyond stay as they were)."""
 
         def get_diff_image(self):
             if not self._png_is_old:
@@ -64,7 +66,10 @@ def _canvas_class():
                 output = buff
             else:
                 self.set_image_mode("diff")
-                output = np.where(buff != self._last_buff, buff, 0)
+                changed = buff != self._last_buff
+                rows, cols = np.flatnonzero(changed.any(1)), np.flatnonzero(changed.any(0))
+                h, w = (rows[-1] + 1, cols[-1] + 1) if rows.size else (1, 1)
+                output = np.where(changed[:h, :w], buff[:h, :w], 0)
             self._last_buff = buff.copy()
             self._force_full = False
             self._png_is_old = False
@@ -100,7 +105,7 @@ def png_bytes(rgba, level=1):
         return (struct.pack(">I", len(data)) + kind + data
                 + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
     return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0))
-            + chunk(b"IDAT", zlib.compress(rows.tobytes(), level)) + chunk(b"IEND", b""))
+            + chunk(b"IDAT", zlib.compress(rows, level)) + chunk(b"IEND", b""))
 
 
 class TextSprites:
