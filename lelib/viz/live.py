@@ -253,6 +253,7 @@ class LiveFigure:
         self._repaints = []
         self._text_pixels = {}                 # (text, string, where) -> its pixels
         self._sprites = TextSprites()
+        self._extents = {}                     # (text, string, place) -> its pixel box
         self.text_sprites = True               # animated texts from kept pixels (TextSprites)
         self.repaints = 0
         self.still_draws = 0
@@ -297,21 +298,21 @@ class LiveFigure:
 
     def _apply_repaints(self, r):
         painted = []
+        buf = self._buffer()
         for texts, overlapping in self._repaints:
             boxes = [b for _, old, new in texts for b in (old, new) if b is not None]
             for bb in boxes:
-                painted.append(self._paint(bb, r))
+                painted.append(self._paint(bb, r, buf))
             again = []
             for a in overlapping:
-                ext = a.get_window_extent(r) if a.get_visible() and a.get_text() else None
+                ext = self._extent(a, r) if a.get_visible() and a.get_text() else None
                 if ext is not None and any(ext.overlaps(bb) for bb in boxes):
-                    painted.append(self._paint(ext.padded(1), r))
+                    painted.append(self._paint(ext.padded(1), r, buf))
                     again.append(a)
-            buf = self._buffer()
             for t, _, new in texts:
                 if new is None or not t.get_text():
                     continue
-                sl = self._slices(new)
+                sl = self._slices(new, buf)
                 key = (id(t), t.get_text(), sl[0].start, sl[0].stop, sl[1].start, sl[1].stop)
                 if key in self._text_pixels:         # drawn here before: its pixels again
                     buf[sl] = self._text_pixels[key]
@@ -329,6 +330,14 @@ class LiveFigure:
             # the repainted boxes (tick labels, outside the axes) into the still layer too
             for rows, cols in painted:
                 self._still_bg[rows, cols] = self._background[rows, cols]
+
+    def _extent(self, a, r):
+        """A static text's pixel box (an axis label a repaint may overlap), kept per string
+        and place until the next full draw: laying a text out costs ~1 ms."""
+        key = (id(a), a.get_text(), tuple(a.get_position()), a.get_rotation(), a.get_fontsize())
+        if key not in self._extents:
+            self._extents[key] = a.get_window_extent(r)
+        return self._extents[key]
 
     def before_animated(self, fn):
         """Call ``fn()`` each time before the animated artists are drawn (after a full draw,
@@ -363,6 +372,7 @@ class LiveFigure:
         self._background = self._keep()
         self._still_bg = None
         self._text_pixels = {}                   # a full draw may have changed what lies under them
+        self._extents = {}
         self._size = self.canvas.get_width_height()
         self._cells = {}                         # a full draw may have changed any cell
         r = self.canvas.get_renderer()
@@ -381,20 +391,21 @@ class LiveFigure:
     def _restore(self, pixels):
         self._buffer()[...] = pixels
 
-    def _slices(self, bb):
-        """The (rows, columns) of the canvas's pixels in a box (display coordinates, y up),
-        rounded out to whole pixels."""
-        H, W = self._buffer().shape[:2]
+    def _slices(self, bb, buf=None):
+        """The (rows, columns) of the canvas's pixels (``buf``, default: the canvas's) in a
+        box (display coordinates, y up), rounded out to whole pixels."""
+        H, W = (self._buffer() if buf is None else buf).shape[:2]
         c0, c1 = max(0, int(np.floor(bb.x0))), min(W, int(np.ceil(bb.x1)))
         r0, r1 = max(0, H - int(np.ceil(bb.y1))), min(H, H - int(np.floor(bb.y0)))
         return slice(r0, max(r0, r1)), slice(c0, max(c0, c1))
 
-    def _paint(self, bb, r=None):
-        """Fill a pixel box (display coordinates, y up) with the figure's background colour;
-        returns the (rows, columns) it filled."""
+    def _paint(self, bb, r=None, buf=None):
+        """Fill a pixel box (display coordinates, y up) of ``buf`` (default: the canvas's
+        pixels) with the figure's background colour; returns the (rows, columns) it filled."""
         from matplotlib.colors import to_rgba
-        sl = self._slices(bb)
-        self._buffer()[sl] = np.round(255 * np.array(to_rgba(self.fig.get_facecolor()))).astype(np.uint8)
+        buf = self._buffer() if buf is None else buf
+        sl = self._slices(bb, buf)
+        buf[sl] = np.round(255 * np.array(to_rgba(self.fig.get_facecolor()))).astype(np.uint8)
         return sl
 
     def _cell(self, ax):
@@ -758,6 +769,7 @@ class LadderAxis:
                                  va="top", fontsize=fontsize)
             a.set_label_coords(0.5, 0.0, transform=shift(0, -(off + (1.25 * fontsize + 2) / 72)))
         self._shown = [""] * (K + 2)                      # the strings drawn last (labels, power)
+        self._anchors = {}
 
     def fit(self, lo, hi, **kw):
         """Limits for data in [lo, hi] (keywords of :func:`ladder_limits`); True when they
@@ -787,10 +799,15 @@ class LadderAxis:
         """The pixels text ``t`` covers when it shows ``s``: an estimate from the widths of
         DejaVu Sans's characters (digits 0.64 em, '−' and '×' 0.84 em), with a margin."""
         from matplotlib.transforms import Bbox
-        px = t.get_fontsize() * self.ax.figure.dpi / 72
+        fig = self.ax.figure
+        px = t.get_fontsize() * fig.dpi / 72
         w = px * sum(0.86 if c in "\N{MINUS SIGN}×" else 0.34 if c in ".," else 0.66 for c in s) + 4
         h = 1.3 * px + 3
-        x, y = t.get_transform().transform(t.get_position())
+        # where the label stands, kept while the figure keeps its size (the axes do not move)
+        key = (id(t), tuple(t.get_position()), fig.dpi, tuple(fig.bbox.size))
+        if key not in self._anchors:
+            self._anchors[key] = t.get_transform().transform(t.get_position())
+        x, y = self._anchors[key]
         x0 = {"left": x - 2, "right": x - w + 2}.get(t.get_ha(), x - w / 2)
         y0 = {"bottom": y - 2, "top": y - h + 2}.get(t.get_va(), y - h / 2)
         return Bbox.from_bounds(x0, y0, w, h)
