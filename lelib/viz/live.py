@@ -317,7 +317,8 @@ class LiveFigure:
                 if key in self._text_pixels:         # drawn here before: its pixels again
                     buf[sl] = self._text_pixels[key]
                     continue
-                t.draw(r)
+                if not (self.text_sprites and type(t) is _Text and self._sprites.draw(t, r, buf)):
+                    t.draw(r)
                 if len(self._text_pixels) > 512:
                     self._text_pixels.pop(next(iter(self._text_pixels)))
                 self._text_pixels[key] = buf[sl].copy()
@@ -694,6 +695,21 @@ def _tick_texts(values, step):
     return out, (f"×1e{p}".replace("-", "\N{MINUS SIGN}") if p else "")
 
 
+def _WholePixel():
+    """A transform that rounds display coordinates to the nearest whole pixel."""
+    from matplotlib.transforms import IdentityTransform, Transform
+
+    class WholePixel(Transform):
+        input_dims = output_dims = 2
+
+        def transform_non_affine(self, values):
+            return np.floor(np.asarray(values, float) + 0.5)
+
+        def inverted(self):
+            return IdentityTransform()                    # within half a pixel
+    return WholePixel()
+
+
 class LadderAxis:
     """One axis whose limits change without redrawing its axes.
 
@@ -751,7 +767,9 @@ class LadderAxis:
             return
         fig = ax.figure
         off = (rcParams[f"{axis}tick.major.size"] + rcParams[f"{axis}tick.major.pad"]) / 72
-        shift = lambda dx, dy: ax.transAxes + ScaledTranslation(dx, dy, fig.dpi_scale_trans)
+        # the labels stand on whole pixels: a full draw and a repaint from kept glyphs
+        # (:class:`TextSprites`) then put the same pixels
+        shift = lambda dx, dy: ax.transAxes + ScaledTranslation(dx, dy, fig.dpi_scale_trans) + _WholePixel()
         K = self.intervals
         if axis == "y":
             x, sgn, ha = (0.0, -1, "right") if side == "left" else (1.0, 1, "left")
