@@ -15,7 +15,10 @@ caller that changes them (limits, a title) asks for ``refresh(full=True)``.
 An axis whose limits follow the data (:class:`LadderAxis`) keeps its ticks, grid lines and
 spine at the same pixels whatever its limits — the limits always span the same number of
 steps of a 1-2-2.5-5 ladder — and draws its tick labels as animated texts: new limits change
-a few strings, the background stays valid and the refresh is still a blit.
+a few strings, the background stays valid and the refresh is still a blit.  Texts are the
+costly part of a frame: an animated text (a bar's label) or a new tick label is composited
+from pixels kept per string and style (:class:`TextSprites`), not laid out and rendered
+again, and a frame sends only the top-left part of the canvas that holds every change.
 
 When the figure does not show the current input (a callback failed), :meth:`mark_stale`
 veils it and writes why; :meth:`mark_current` lifts the veil.
@@ -25,8 +28,6 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-
-from matplotlib.text import Text as _Text
 
 from ..i18n import gettext as _
 
@@ -135,13 +136,16 @@ class TextSprites:
     @staticmethod
     def _key(t, dpi):
         from matplotlib.colors import to_rgba
-        if (t.get_wrap() or t.get_bbox_patch() is not None or t.get_path_effects()
+        from matplotlib.text import Text
+        if (type(t) is not Text or t.get_wrap() or t.get_bbox_patch() is not None or t.get_path_effects()
                 or t.get_transform_rotates_text()
                 or t.get_clip_on() and (t.get_clip_box() is not None or t.get_clip_path() is not None)):
             return None
         return (t.get_text(), hash(t.get_fontproperties()), to_rgba(t.get_color(), t.get_alpha()),
                 t.get_ha(), t.get_va(), t.get_rotation(), t.get_rotation_mode(), t.get_linespacing(),
-                t._multialignment, t.get_usetex(), t.get_parse_math(), t.get_antialiased(), dpi)
+                t._multialignment, t.get_usetex(), t.get_parse_math(), t.get_antialiased(), dpi,
+                tuple(getattr(t, "get_fontfeatures", lambda: None)() or ()),
+                getattr(t, "get_language", lambda: None)())
 
     def _render(self, t, r, shift, anchor):
         """(row, column offset from the anchor pixel, straight-alpha RGBA pixels) of ``t``
@@ -173,7 +177,8 @@ class TextSprites:
 
     def draw(self, t, r, buf):
         """Draw text ``t`` onto ``buf`` (the renderer's pixels, H × W × 4); False when it
-        must be drawn by ``t.draw(r)`` instead."""
+        must be drawn by ``t.draw(r)`` instead (not a plain :class:`~matplotlib.text.Text`,
+        or one of the kinds above)."""
         if not t.get_text():
             return True                              # Text.draw draws nothing either
         key = self._key(t, r.dpi)
@@ -185,18 +190,18 @@ class TextSprites:
         H, W = buf.shape[:2]
         xs, ys = np.floor(x + 0.5), np.floor(y + 0.5)
         anchor = (H - int(ys), int(xs))              # (row, column) of the whole-pixel anchor
-        kept = self._kept.get(key)
-        if kept is None:
+        if key not in self._kept:
             self.misses += 1
-            kept = self._render(t, r, (xs - x, ys - y), anchor)
-            if kept is None:
-                return False
-            self._kept[key] = kept
+            # None: it reached the canvas's edge; such a text keeps its own draw
+            self._kept[key] = self._render(t, r, (xs - x, ys - y), anchor)
             while len(self._kept) > self._limit:
                 self._kept.popitem(last=False)
         else:
             self.hits += 1
             self._kept.move_to_end(key)
+        kept = self._kept[key]
+        if kept is None:
+            return False
         dr, dc, pix = kept
         r0, c0 = anchor[0] + dr, anchor[1] + dc
         h, w = pix.shape[:2]
@@ -317,7 +322,7 @@ class LiveFigure:
                 if key in self._text_pixels:         # drawn here before: its pixels again
                     buf[sl] = self._text_pixels[key]
                     continue
-                if not (self.text_sprites and type(t) is _Text and self._sprites.draw(t, r, buf)):
+                if not (self.text_sprites and self._sprites.draw(t, r, buf)):
                     t.draw(r)
                 if len(self._text_pixels) > 512:
                     self._text_pixels.pop(next(iter(self._text_pixels)))
@@ -449,11 +454,12 @@ class LiveFigure:
         self._draw_artists(self._animated, r)
 
     def _draw_artists(self, artists, r):
+        from matplotlib.text import Text
         buf = None
         for a in sorted(artists, key=lambda a: a.get_zorder()):
             if not a.get_visible() or a.axes is None and a.figure is None:
                 continue
-            if self.text_sprites and type(a) is _Text:
+            if self.text_sprites and type(a) is Text:
                 buf = self._buffer() if buf is None else buf
                 if self._sprites.draw(a, r, buf):
                     continue
@@ -695,7 +701,7 @@ def _tick_texts(values, step):
     return out, (f"×1e{p}".replace("-", "\N{MINUS SIGN}") if p else "")
 
 
-def _WholePixel():
+def _whole_pixel():
     """A transform that rounds display coordinates to the nearest whole pixel."""
     from matplotlib.transforms import IdentityTransform, Transform
 
@@ -769,7 +775,7 @@ class LadderAxis:
         off = (rcParams[f"{axis}tick.major.size"] + rcParams[f"{axis}tick.major.pad"]) / 72
         # the labels stand on whole pixels: a full draw and a repaint from kept glyphs
         # (:class:`TextSprites`) then put the same pixels
-        shift = lambda dx, dy: ax.transAxes + ScaledTranslation(dx, dy, fig.dpi_scale_trans) + _WholePixel()
+        shift = lambda dx, dy: ax.transAxes + ScaledTranslation(dx, dy, fig.dpi_scale_trans) + _whole_pixel()
         K = self.intervals
         if axis == "y":
             x, sgn, ha = (0.0, -1, "right") if side == "left" else (1.0, 1, "left")
