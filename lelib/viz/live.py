@@ -165,15 +165,27 @@ class TextSprites:
         finally:
             t.set_transform(own)
             t._renderer = r                          # Text.draw keeps the renderer it was given
-        alpha = np.asarray(s.buffer_rgba())[..., 3]
+        pixels = np.asarray(s.buffer_rgba())
+        # the glyphs' pixels: looked for around the anchor, as far as any alignment and
+        # rotation may put ``n`` characters (≤ 1 em each) on so many lines — everywhere when
+        # they reach that box's edge
+        lines = t.get_text().split("\n")
+        em = t.get_fontsize() * r.dpi / 72
+        reach = int(em * max(max(map(len, lines)) + 2, 3 * len(lines) + 2))     # line spacing ≤ 1.5
+        ar, ac = anchor
+        r0, r1, c0, c1 = max(0, ar - reach), min(H, ar + reach), max(0, ac - reach), min(W, ac + reach)
+        alpha = pixels[r0:r1, c0:c1, 3]
         rows, cols = np.flatnonzero(alpha.any(1)), np.flatnonzero(alpha.any(0))
+        if rows.size and (rows[0] == 0 or cols[0] == 0 or rows[-1] == alpha.shape[0] - 1
+                          or cols[-1] == alpha.shape[1] - 1):
+            alpha, r0, c0 = pixels[..., 3], 0, 0
+            rows, cols = np.flatnonzero(alpha.any(1)), np.flatnonzero(alpha.any(0))
         if not rows.size:
             return 0, 0, np.zeros((0, 0, 4), np.uint8)
-        r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+        r0, r1, c0, c1 = r0 + rows[0], r0 + rows[-1] + 1, c0 + cols[0], c0 + cols[-1] + 1
         if r0 == 0 or c0 == 0 or r1 == H or c1 == W:
             return None
-        pix = np.asarray(s.buffer_rgba())[r0:r1, c0:c1].copy()
-        return r0 - anchor[0], c0 - anchor[1], pix
+        return r0 - anchor[0], c0 - anchor[1], pixels[r0:r1, c0:c1].copy()
 
     def draw(self, t, r, buf):
         """Draw text ``t`` onto ``buf`` (the renderer's pixels, H × W × 4); False when it
