@@ -201,8 +201,21 @@ def test_ablation_explorer_updates_live():
     png = ex.png()
     ex.measure.value = "rms"
     assert ex.data["measure"] == "rms" and ex.png() != png
+    # the title reads as one text: its static part and the animated duration
+    title = lambda: ex.title.get_text() + ex.title_value.get_text()
+    assert title() == f"Influence of the inertial forces on the drives — acceleration phase, T = {T / 2:.3g} s"
+    full = ex.live.full_draws
     ex.phase.value = "all"
     assert len(ex.data["traj"]) > len(inf1) and ex.data["traj"].duration == pytest.approx(T / 2)
+    assert title() == f"Influence of the inertial forces on the drives — whole motion, T = {T / 2:.3g} s"
+    assert ex.live.full_draws == full + 1                   # the static part changed: drawn again
+    blits = ex.live.blits
+    ex.duration.value = T
+    assert title().endswith(f"whole motion, T = {T:.3g} s") and ex.live.blits == blits + 1
+    x0, x1 = ex.title.get_window_extent(ex.canvas.get_renderer()).x1, \
+        ex.title_value.get_window_extent(ex.canvas.get_renderer()).x0
+    assert abs(x1 - x0) < 1.5                                # side by side, as one line
+    ex.duration.value = T / 2
     # an unreachable line is reported in the status line, not raised; the last figure stays
     n = ex.updates
     ex.param_sliders["l3"].value = ex.param_sliders["l3"].min

@@ -1509,8 +1509,8 @@ class AblationExplorer(_MotionBase):
             left += v
         part = _("acceleration phase") if "acceleration" in seg.phases and len(seg.phases) == 1 \
             else _("whole motion")
-        head, tail = _("Influence of the inertial forces on the drives — {part}, T = {duration} s").format(
-            part=part, duration="\0").split("\0")
+        head, _sep, tail = _("Influence of the inertial forces on the drives — {part}, T = {duration} s").format(
+            part=part, duration="\0").partition("\0")
         value = f"{self.duration.value:.3g}{tail}"
         if head != self.title.get_text():            # a new part of the motion: the title is redrawn
             self._place_title(head, value)
@@ -1525,7 +1525,8 @@ class AblationExplorer(_MotionBase):
         return redraw
 
     def _place_title(self, head, value):
-        """The title's static ``head`` and its animated ``value`` side by side, centred as one text."""
+        """The title's static ``head`` and its animated ``value`` side by side, centred as one
+        text (for this value's width: a wider value later shifts the centre by a few pixels)."""
         r = self.canvas.get_renderer()
         self.title.set_text(head)
         self.title_value.set_text(value)
