@@ -7,9 +7,11 @@ The first test runs notebook 07: a widget is rendered and visible, its figure is
 interactive canvas (ipympl) and is redrawn when a slider moves, no error or stderr output is on
 the page, and a screenshot is saved.  The second shows a 3-D arm view (PoseExplorer) and turns
 it with a mouse drag: the kernel draws the new view and the canvas shows it (screenshots before
-and after).  The third starts ``make lab``'s self-study configuration beside the instructor's
-lab and checks that the student sees no nbgrader UI and no news pop-up.  Teardown stops the
-server and every process it spawned, each by PID.
+and after).  The third drags an explorer's slider and finds on the page's canvas exactly the
+picture the kernel made (frames are cut diffs, texts drawn from kept glyphs).  The next ones
+start ``make lab``'s self-study configuration beside the instructor's lab and check that the
+student sees no nbgrader UI and no news pop-up.  Teardown stops the server and every process
+it spawned, each by PID.
 """
 from __future__ import annotations
 
@@ -170,6 +172,60 @@ def test_3d_arm_view_turns_with_the_mouse(lab, tmp_path):
             canvas.screenshot(path=str(after))
             _no_errors(page)
             _keep(tmp_path, before, after)
+        finally:
+            browser.close()
+
+
+def test_an_explorer_canvas_shows_the_kernels_picture_after_each_drag(lab, tmp_path):
+    """Frames are diffs cut to the top-left part that changed, and texts come from kept glyphs:
+    after each drag of a slider the page's canvas holds exactly the kernel's picture."""
+    import base64
+    import io
+
+    import numpy as np
+    from PIL import Image
+    from playwright.sync_api import sync_playwright
+    from labserver import _kernel_idle
+
+    kept = tmp_path / "kernel.png"
+    code = ["from lelib.teach.widgets import AblationExplorer\n",
+            "ex = AblationExplorer('paper-3dof')\n",
+            # after the explorer's own observer: the picture it has just made
+            f"ex.duration.observe(lambda ch: open({str(kept)!r}, 'wb').write(ex.png()), 'value')\n",
+            "ex"]
+    nb = {"cells": [{"cell_type": "code", "execution_count": None, "id": "explorer", "metadata": {},
+                     "outputs": [], "source": code}],
+          "metadata": {"kernelspec": {"display_name": "Python 3", "language": "python", "name": "python3"}},
+          "nbformat": 4, "nbformat_minor": 5}
+    (lab.root / "explorer.ipynb").write_text(json.dumps(nb))
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        try:
+            page = browser.new_page(viewport={"width": 1500, "height": 1200})
+            run_notebook(page, lab, "explorer.ipynb")
+            fp = _wait_drawn(page, _canvas(page))
+            slider = page.locator(".jp-OutputArea-output .widget-slider", has=page.locator(
+                ".widget-label:text-is('duration T [s]')")).first
+            handle = slider.locator(".noUi-handle").first
+            for dx in (30, -50, 45):
+                kept.unlink(missing_ok=True)
+                box = handle.bounding_box()
+                x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+                page.mouse.move(x, y)
+                page.mouse.down()
+                page.mouse.move(x + dx, y, steps=4)
+                page.mouse.up()
+                fp = _wait_drawn(page, _canvas(page), before=fp)
+                end = time.monotonic() + 30
+                while not (kept.exists() and _kernel_idle(lab)) and time.monotonic() < end:
+                    time.sleep(0.1)
+                time.sleep(0.5)                          # the frame's way to the page
+                url = _canvas(page).evaluate("e => e.toDataURL()")
+                shown = np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGBA"))
+                want = np.asarray(Image.open(kept).convert("RGBA"))
+                assert shown.shape == want.shape, (shown.shape, want.shape)
+                assert (shown != want).any(-1).sum() == 0, f"drag {dx}: the page shows another picture"
+            _no_errors(page)
         finally:
             browser.close()
 
