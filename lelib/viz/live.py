@@ -15,7 +15,10 @@ caller that changes them (limits, a title) asks for ``refresh(full=True)``.
 An axis whose limits follow the data (:class:`LadderAxis`) keeps its ticks, grid lines and
 spine at the same pixels whatever its limits — the limits always span the same number of
 steps of a 1-2-2.5-5 ladder — and draws its tick labels as animated texts: new limits change
-a few strings, the background stays valid and the refresh is still a blit.
+a few strings, the background stays valid and the refresh is still a blit.  Texts are the
+costly part of a frame: an animated text (a bar's label) or a new tick label is composited
+from pixels kept per string and style (:class:`TextSprites`), not laid out and rendered
+again, and a frame sends only the top-left part of the canvas that holds every change.
 
 When the figure does not show the current input (a callback failed), :meth:`mark_stale`
 veils it and writes why; :meth:`mark_current` lifts the veil.
@@ -29,7 +32,7 @@ import numpy as np
 
 from ..i18n import gettext as _
 
-__all__ = ["LiveFigure", "LadderAxis", "nice_limits", "ladder_limits", "png_bytes"]
+__all__ = ["LiveFigure", "LadderAxis", "TextSprites", "nice_limits", "ladder_limits", "png_bytes"]
 
 #: the veil over a figure that is not current
 _VEIL = dict(facecolor="white", alpha=0.72, edgecolor="tab:red", linewidth=3)
@@ -56,7 +59,9 @@ def _canvas_class():
     class FastCanvas(Canvas):
         """ipympl's canvas with a faster frame encoder: the pixels that changed, as a PNG
         without row filters at zlib level 1 (:func:`png_bytes`; PIL's encoder, which tries
-        every row filter, costs ~3× more for the same picture)."""
+        every row filter, costs ~3× more for the same picture), cut to the top-left part
+        of the canvas that holds every change (the front end draws a diff frame at the
+        canvas's corner over what it shows, so the pixels beyond stay as they were)."""
 
         def get_diff_image(self):
             if not self._png_is_old:
@@ -69,7 +74,10 @@ def _canvas_class():
                 output = buff
             else:
                 self.set_image_mode("diff")
-                output = np.where(buff != self._last_buff, buff, 0)
+                changed = buff != self._last_buff
+                rows, cols = np.flatnonzero(changed.any(1)), np.flatnonzero(changed.any(0))
+                h, w = (rows[-1] + 1, cols[-1] + 1) if rows.size else (1, 1)
+                output = np.where(changed[:h, :w], buff[:h, :w], 0)
             self._last_buff = buff.copy()
             self._force_full = False
             self._png_is_old = False
@@ -105,7 +113,126 @@ def png_bytes(rgba, level=1):
         return (struct.pack(">I", len(data)) + kind + data
                 + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
     return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0))
-            + chunk(b"IDAT", zlib.compress(rows.tobytes(), level)) + chunk(b"IEND", b""))
+            + chunk(b"IDAT", zlib.compress(rows, level)) + chunk(b"IEND", b""))
+
+
+class TextSprites:
+    """Texts drawn from their kept pixels.
+
+    A text whose anchor stands on a whole pixel has the same raster wherever it stands (Agg
+    renders glyphs at sub-pixel positions, so only the anchor's fraction of a pixel changes
+    it).  These texts are drawn with their anchors rounded to the nearest pixel (at most
+    ½ px from where their own draw puts them): the first time a string is drawn in a style
+    it is rendered onto a transparent canvas and its pixels kept; later it is composited
+    at the text's new anchor — text layout and glyph rendering are the costly part of a
+    frame that moves bar labels.  A text that is clipped, wraps, has a box or path effects,
+    or would reach the canvas's edge is left to its own draw.
+
+    Attributes
+    ----------
+    hits, misses : texts composited from kept pixels, and rendered anew
+    """
+
+    def __init__(self, limit=512):
+        from collections import OrderedDict
+        self._kept = OrderedDict()
+        self._limit = limit
+        self._scratch = None
+        self.hits = self.misses = 0
+
+    @staticmethod
+    def _key(t, dpi):
+        from matplotlib.colors import to_rgba
+        from matplotlib.text import Text
+        if (type(t) is not Text or t.get_wrap() or t.get_bbox_patch() is not None or t.get_path_effects()
+                or t.get_transform_rotates_text()
+                or t.get_clip_on() and (t.get_clip_box() is not None or t.get_clip_path() is not None)):
+            return None
+        return (t.get_text(), hash(t.get_fontproperties()), to_rgba(t.get_color(), t.get_alpha()),
+                t.get_ha(), t.get_va(), t.get_rotation(), t.get_rotation_mode(), t.get_linespacing(),
+                t._multialignment, t.get_usetex(), t.get_parse_math(), t.get_antialiased(), dpi,
+                tuple(getattr(t, "get_fontfeatures", lambda: None)() or ()),
+                getattr(t, "get_language", lambda: None)())
+
+    def _render(self, t, r, shift, anchor):
+        """(row, column offset from the anchor pixel, straight-alpha RGBA pixels) of ``t``
+        drawn alone, moved by ``shift`` (display units) to a whole-pixel anchor, or None when
+        it reaches the canvas's edge (pixels would be missing)."""
+        from matplotlib.backends.backend_agg import RendererAgg
+        from matplotlib.transforms import Affine2D
+        W, H = int(r.width), int(r.height)
+        if self._scratch is None or (self._scratch.width, self._scratch.height, self._scratch.dpi) != (W, H, r.dpi):
+            self._scratch = RendererAgg(W, H, r.dpi)
+        s = self._scratch
+        s.clear()
+        own = t.get_transform()
+        t.set_transform(own + Affine2D().translate(*shift))
+        try:
+            t.draw(s)
+        finally:
+            t.set_transform(own)
+            t._renderer = r                          # Text.draw keeps the renderer it was given
+        pixels = np.asarray(s.buffer_rgba())
+        # the glyphs' pixels: looked for around the anchor, as far as any alignment and
+        # rotation may put ``n`` characters (≤ 1 em each) on so many lines — everywhere when
+        # they reach that box's edge
+        lines = t.get_text().split("\n")
+        em = t.get_fontsize() * r.dpi / 72
+        reach = int(em * max(max(map(len, lines)) + 2, 3 * len(lines) + 2))     # line spacing ≤ 1.5
+        ar, ac = anchor
+        r0, r1, c0, c1 = max(0, ar - reach), min(H, ar + reach), max(0, ac - reach), min(W, ac + reach)
+        alpha = pixels[r0:r1, c0:c1, 3]
+        rows, cols = np.flatnonzero(alpha.any(1)), np.flatnonzero(alpha.any(0))
+        if rows.size and (rows[0] == 0 or cols[0] == 0 or rows[-1] == alpha.shape[0] - 1
+                          or cols[-1] == alpha.shape[1] - 1):
+            alpha, r0, c0 = pixels[..., 3], 0, 0
+            rows, cols = np.flatnonzero(alpha.any(1)), np.flatnonzero(alpha.any(0))
+        if not rows.size:
+            return 0, 0, np.zeros((0, 0, 4), np.uint8)
+        r0, r1, c0, c1 = r0 + rows[0], r0 + rows[-1] + 1, c0 + cols[0], c0 + cols[-1] + 1
+        if r0 == 0 or c0 == 0 or r1 == H or c1 == W:
+            return None
+        return r0 - anchor[0], c0 - anchor[1], pixels[r0:r1, c0:c1].copy()
+
+    def draw(self, t, r, buf):
+        """Draw text ``t`` onto ``buf`` (the renderer's pixels, H × W × 4); False when it
+        must be drawn by ``t.draw(r)`` instead (not a plain :class:`~matplotlib.text.Text`,
+        or one of the kinds above)."""
+        if not t.get_text():
+            return True                              # Text.draw draws nothing either
+        key = self._key(t, r.dpi)
+        if key is None:
+            return False
+        x, y = t.get_transform().transform(t.get_unitless_position())
+        if not (np.isfinite(x) and np.isfinite(y)):
+            return True
+        H, W = buf.shape[:2]
+        xs, ys = np.floor(x + 0.5), np.floor(y + 0.5)
+        anchor = (H - int(ys), int(xs))              # (row, column) of the whole-pixel anchor
+        if key not in self._kept:
+            self.misses += 1
+            # None: it reached the canvas's edge; such a text keeps its own draw
+            self._kept[key] = self._render(t, r, (xs - x, ys - y), anchor)
+            while len(self._kept) > self._limit:
+                self._kept.popitem(last=False)
+        else:
+            self.hits += 1
+            self._kept.move_to_end(key)
+        kept = self._kept[key]
+        if kept is None:
+            return False
+        dr, dc, pix = kept
+        r0, c0 = anchor[0] + dr, anchor[1] + dc
+        h, w = pix.shape[:2]
+        if r0 < 0 or c0 < 0 or r0 + h > H or c0 + w > W:
+            return False
+        if h and w:
+            dst = buf[r0:r0 + h, c0:c0 + w]
+            a = pix[..., 3:4].astype(np.float32) / 255
+            out = pix.astype(np.float32) * a + dst.astype(np.float32) * (1 - a)
+            out[..., 3] = 255 * a[..., 0] + dst[..., 3] * (1 - a[..., 0])
+            dst[...] = np.rint(out).astype(np.uint8)
+        return True
 
 
 class LiveFigure:
@@ -123,6 +250,8 @@ class LiveFigure:
     full_draws, partial_draws, blits : how many refreshes drew the whole figure, redrew some
         axes, or only blitted the animated artists;  repaints : how many of the latter two
         also repainted changed static texts (:meth:`repaint`)
+    text_sprites : draw the animated texts from their kept pixels (:class:`TextSprites`;
+        default True)
     """
 
     def __init__(self, figsize, *, dpi=80, toolbar=True):
@@ -147,6 +276,9 @@ class LiveFigure:
         self._before_animated = []
         self._repaints = []
         self._text_pixels = {}                 # (text, string, where) -> its pixels
+        self._sprites = TextSprites()
+        self._extents = {}                     # (text, string, place) -> its pixel box
+        self.text_sprites = True               # animated texts from kept pixels (TextSprites)
         self.repaints = 0
         self.still_draws = 0
         self._background = None
@@ -190,26 +322,27 @@ class LiveFigure:
 
     def _apply_repaints(self, r):
         painted = []
+        buf = self._buffer()
         for texts, overlapping in self._repaints:
             boxes = [b for _, old, new in texts for b in (old, new) if b is not None]
             for bb in boxes:
-                painted.append(self._paint(bb, r))
+                painted.append(self._paint(bb, r, buf))
             again = []
             for a in overlapping:
-                ext = a.get_window_extent(r) if a.get_visible() and a.get_text() else None
+                ext = self._extent(a, r) if a.get_visible() and a.get_text() else None
                 if ext is not None and any(ext.overlaps(bb) for bb in boxes):
-                    painted.append(self._paint(ext.padded(1), r))
+                    painted.append(self._paint(ext.padded(1), r, buf))
                     again.append(a)
-            buf = self._buffer()
             for t, _, new in texts:
                 if new is None or not t.get_text():
                     continue
-                sl = self._slices(new)
+                sl = self._slices(new, buf)
                 key = (id(t), t.get_text(), sl[0].start, sl[0].stop, sl[1].start, sl[1].stop)
                 if key in self._text_pixels:         # drawn here before: its pixels again
                     buf[sl] = self._text_pixels[key]
                     continue
-                t.draw(r)
+                if not (self.text_sprites and self._sprites.draw(t, r, buf)):
+                    t.draw(r)
                 if len(self._text_pixels) > 512:
                     self._text_pixels.pop(next(iter(self._text_pixels)))
                 self._text_pixels[key] = buf[sl].copy()
@@ -222,6 +355,14 @@ class LiveFigure:
             # the repainted boxes (tick labels, outside the axes) into the still layer too
             for rows, cols in painted:
                 self._still_bg[rows, cols] = self._background[rows, cols]
+
+    def _extent(self, a, r):
+        """A static text's pixel box (an axis label a repaint may overlap), kept per string
+        and place until the next full draw: laying a text out costs ~1 ms."""
+        key = (id(a), a.get_text(), tuple(a.get_position()), a.get_rotation(), a.get_fontsize())
+        if key not in self._extents:
+            self._extents[key] = a.get_window_extent(r)
+        return self._extents[key]
 
     def before_animated(self, fn):
         """Call ``fn()`` each time before the animated artists are drawn (after a full draw,
@@ -256,6 +397,7 @@ class LiveFigure:
         self._background = self._keep()
         self._still_bg = None
         self._text_pixels = {}                   # a full draw may have changed what lies under them
+        self._extents = {}
         self._size = self.canvas.get_width_height()
         self._cells = {}                         # a full draw may have changed any cell
         r = self.canvas.get_renderer()
@@ -274,20 +416,21 @@ class LiveFigure:
     def _restore(self, pixels):
         self._buffer()[...] = pixels
 
-    def _slices(self, bb):
-        """The (rows, columns) of the canvas's pixels in a box (display coordinates, y up),
-        rounded out to whole pixels."""
-        H, W = self._buffer().shape[:2]
+    def _slices(self, bb, buf=None):
+        """The (rows, columns) of the canvas's pixels (``buf``, default: the canvas's) in a
+        box (display coordinates, y up), rounded out to whole pixels."""
+        H, W = (self._buffer() if buf is None else buf).shape[:2]
         c0, c1 = max(0, int(np.floor(bb.x0))), min(W, int(np.ceil(bb.x1)))
         r0, r1 = max(0, H - int(np.ceil(bb.y1))), min(H, H - int(np.floor(bb.y0)))
         return slice(r0, max(r0, r1)), slice(c0, max(c0, c1))
 
-    def _paint(self, bb, r=None):
-        """Fill a pixel box (display coordinates, y up) with the figure's background colour;
-        returns the (rows, columns) it filled."""
+    def _paint(self, bb, r=None, buf=None):
+        """Fill a pixel box (display coordinates, y up) of ``buf`` (default: the canvas's
+        pixels) with the figure's background colour; returns the (rows, columns) it filled."""
         from matplotlib.colors import to_rgba
-        sl = self._slices(bb)
-        self._buffer()[sl] = np.round(255 * np.array(to_rgba(self.fig.get_facecolor()))).astype(np.uint8)
+        buf = self._buffer() if buf is None else buf
+        sl = self._slices(bb, buf)
+        buf[sl] = np.round(255 * np.array(to_rgba(self.fig.get_facecolor()))).astype(np.uint8)
         return sl
 
     def _cell(self, ax):
@@ -329,11 +472,16 @@ class LiveFigure:
                 self._restore(self._still_bg)
         self._draw_artists(self._animated, r)
 
-    @staticmethod
-    def _draw_artists(artists, r):
+    def _draw_artists(self, artists, r):
+        from matplotlib.text import Text
+        buf = None
         for a in sorted(artists, key=lambda a: a.get_zorder()):
             if not a.get_visible() or a.axes is None and a.figure is None:
                 continue
+            if self.text_sprites and type(a) is Text:
+                buf = self._buffer() if buf is None else buf
+                if self._sprites.draw(a, r, buf):
+                    continue
             if hasattr(a, "do_3d_projection"):
                 a.do_3d_projection()
             a.draw(r)
@@ -572,6 +720,21 @@ def _tick_texts(values, step):
     return out, (f"×1e{p}".replace("-", "\N{MINUS SIGN}") if p else "")
 
 
+def _whole_pixel():
+    """A transform that rounds display coordinates to the nearest whole pixel."""
+    from matplotlib.transforms import IdentityTransform, Transform
+
+    class WholePixel(Transform):
+        input_dims = output_dims = 2
+
+        def transform_non_affine(self, values):
+            return np.floor(np.asarray(values, float) + 0.5)
+
+        def inverted(self):
+            return IdentityTransform()                    # within half a pixel
+    return WholePixel()
+
+
 class LadderAxis:
     """One axis whose limits change without redrawing its axes.
 
@@ -629,7 +792,9 @@ class LadderAxis:
             return
         fig = ax.figure
         off = (rcParams[f"{axis}tick.major.size"] + rcParams[f"{axis}tick.major.pad"]) / 72
-        shift = lambda dx, dy: ax.transAxes + ScaledTranslation(dx, dy, fig.dpi_scale_trans)
+        # the labels stand on whole pixels: a full draw and a repaint from kept glyphs
+        # (:class:`TextSprites`) then put the same pixels
+        shift = lambda dx, dy: ax.transAxes + ScaledTranslation(dx, dy, fig.dpi_scale_trans) + _whole_pixel()
         K = self.intervals
         if axis == "y":
             x, sgn, ha = (0.0, -1, "right") if side == "left" else (1.0, 1, "left")
@@ -647,6 +812,7 @@ class LadderAxis:
                                  va="top", fontsize=fontsize)
             a.set_label_coords(0.5, 0.0, transform=shift(0, -(off + (1.25 * fontsize + 2) / 72)))
         self._shown = [""] * (K + 2)                      # the strings drawn last (labels, power)
+        self._anchors = {}
 
     def fit(self, lo, hi, **kw):
         """Limits for data in [lo, hi] (keywords of :func:`ladder_limits`); True when they
@@ -676,10 +842,15 @@ class LadderAxis:
         """The pixels text ``t`` covers when it shows ``s``: an estimate from the widths of
         DejaVu Sans's characters (digits 0.64 em, '−' and '×' 0.84 em), with a margin."""
         from matplotlib.transforms import Bbox
-        px = t.get_fontsize() * self.ax.figure.dpi / 72
+        fig = self.ax.figure
+        px = t.get_fontsize() * fig.dpi / 72
         w = px * sum(0.86 if c in "\N{MINUS SIGN}×" else 0.34 if c in ".," else 0.66 for c in s) + 4
         h = 1.3 * px + 3
-        x, y = t.get_transform().transform(t.get_position())
+        # where the label stands, kept while the figure keeps its size (the axes do not move)
+        key = (id(t), tuple(t.get_position()), fig.dpi, tuple(fig.bbox.size))
+        if key not in self._anchors:
+            self._anchors[key] = t.get_transform().transform(t.get_position())
+        x, y = self._anchors[key]
         x0 = {"left": x - 2, "right": x - w + 2}.get(t.get_ha(), x - w / 2)
         y0 = {"bottom": y - 2, "top": y - h + 2}.get(t.get_va(), y - h / 2)
         return Bbox.from_bounds(x0, y0, w, h)
