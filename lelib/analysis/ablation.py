@@ -32,7 +32,7 @@ import numpy as np
 
 from .._numeric import chain, load_forces
 from .._validate import as_q, as_rate, check_loads
-from ..i18n import N_
+from ..i18n import N_, gettext as _
 from ..dynamics import dynamics_terms, kinetostatics
 from ..paper import ABLATIONS
 from ..notation import Coefficient, pairs, parse_name, parse_sum
@@ -97,9 +97,9 @@ def coefficient_history(model, traj, names):
     one = isinstance(names, str)
     lst = [names] if one else list(names)
     if not lst:
-        raise ValueError("names: give at least one coefficient name, e.g. ['m11', 'm211']")
-    q, _, _ = _qqdqdd(model, traj)
-    qa, _ = as_q(model, q)
+        raise ValueError(_("names: give at least one coefficient name, e.g. ['m11', 'm211']"))
+    q = _qqdqdd(model, traj)[0]
+    qa = as_q(model, q)[0]
     parsed = {nm: parse_sum(nm, model.n) for nm in lst}
     per_link = any(c.link is not None for cs in parsed.values() for c in cs)
     r = dynamics_terms(model, qa, per_link=per_link)
@@ -125,7 +125,7 @@ def drive_forces(model, traj, loads=None):
     """
     q, qd, qdd = _qqdqdd(model, traj)
     if qd is None:
-        raise ValueError("traj: drive forces need q, q̇ and q̈ — pass a Trajectory or (q, qd, qdd)")
+        raise ValueError(_("traj: drive forces need q, q̇ and q̈ — pass a Trajectory or (q, qd, qdd)"))
     return kinetostatics(model, q, qd, qdd, loads)
 
 
@@ -144,18 +144,20 @@ def parse_zero(model, zero):
     elif isinstance(zero, (list, tuple, set, frozenset)):
         items = list(zero)
     else:
-        raise TypeError(f"zero: expected a class or coefficient name, or a list of them "
-                        f"(e.g. 'k' or ['m22', 'm23']), got {zero!r}")
+        raise TypeError(_("zero: expected a class or coefficient name, or a list of them "
+                          "(e.g. 'k' or ['m22', 'm23']), got {value}").format(value=repr(zero)))
     for it in items:
         if not isinstance(it, str):
-            raise TypeError(f"zero: expected class or coefficient names (strings), got {it!r}")
+            raise TypeError(_("zero: expected class or coefficient names (strings), got {value}").format(
+                value=repr(it)))
         if it in _CLASS:
             keep[_CLASS[it]][...] = False
             continue
         try:
             c = parse_name(it, n)
         except ValueError as e:
-            raise ValueError(f"zero: {e}; classes are m, s, k, g, f (or QM, QS, QK, QG, QF)") from None
+            raise ValueError(_("zero: {error}; classes are m, s, k, g, f (or QM, QS, QK, QG, QF)").format(
+                error=e)) from None
         key = {"m": "QM", "s": "QS", "k": "QK", "QG": "QG"}[c.kind]
         links = slice(None) if c.link is None else c.link - 1
         if c.kind == "QG":
@@ -171,10 +173,10 @@ def _terms(model, q, qd, qdd, loads, r=None):
     if r is None:
         r = dynamics_terms(model, q, per_link=True)
     elif getattr(r, "M_links", None) is None:
-        raise ValueError("terms: expected DynamicsTerms with per-link parts (per_link=True)")
+        raise ValueError(_("terms: expected DynamicsTerms with per-link parts (per_link=True)"))
     pr = pairs(model.n)
-    L = np.array([l - 1 for l, _ in pr], int)
-    T = np.array([t - 1 for _, t in pr], int)
+    L = np.array([l - 1 for l, _t in pr], int)
+    T = np.array([t - 1 for _l, t in pr], int)
     out = {"QM": r.M_links * qdd[:, None, None, :],
            "QS": r.S_links * (qd ** 2)[:, None, None, :],
            "QK": 2 * r.K_links * (qd[:, L] * qd[:, T])[:, None, None, :],
@@ -223,7 +225,7 @@ def _trajectory_terms(model, traj, loads, terms=None):
     """The terms of (7) along ``traj`` (see :func:`_terms`) and whether it was one configuration."""
     q, qd, qdd = _qqdqdd(model, traj)
     if qd is None:
-        raise ValueError("traj: ablation needs q, q̇ and q̈ — pass a Trajectory or (q, qd, qdd)")
+        raise ValueError(_("traj: ablation needs q, q̇ and q̈ — pass a Trajectory or (q, qd, qdd)"))
     qa, one = as_q(model, q)
     qda, qdda = as_rate(model, qd, qa, "qd"), as_rate(model, qdd, qa, "qdd")
     return _terms(model, qa, qda, qdda, loads, terms), one
@@ -257,11 +259,12 @@ def ablations(model, traj, specs, *, loads=None, terms=None):
     0.956
     """
     if not isinstance(specs, dict) or not specs:
-        raise TypeError("specs: expected a dict {key: dict(drive=i, zero=[...], label=...)}")
+        raise TypeError(_("specs: expected a dict {key: dict(drive=i, zero=[...], label=...)}"))
     for k, spec in specs.items():
         d = spec.get("drive") if isinstance(spec, dict) else None
         if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or not 1 <= d <= model.n:
-            raise ValueError(f"specs[{k!r}]: 'drive' must be a joint number 1..{model.n}, got {d!r}")
+            raise ValueError(_("specs[{key}]: 'drive' must be a joint number 1..{n}, got {value}").format(
+                key=repr(k), n=model.n, value=repr(d)))
     keys = list(specs)
     full, *ablated = (np.atleast_2d(x) for x in
                       ablate_many(model, traj, [[]] + [specs[k]["zero"] for k in keys],
@@ -301,11 +304,12 @@ def paper_ablations(model, traj, *, loads=None, which=None, terms=None):
     keys = list(ABLATIONS) if which is None else [which] if isinstance(which, str) else list(which)
     for k in keys:
         if k not in ABLATIONS:
-            raise ValueError(f"which: unknown ablation {k!r}; the paper's are {', '.join(ABLATIONS)}")
+            raise ValueError(_("which: unknown ablation {value}; the paper's are {ablations}").format(
+                value=repr(k), ablations=", ".join(ABLATIONS)))
     if model.n != 3:
         # D1* zeroes k11, k12 — "no Coriolis" only when n = 3 (K has C(3,2) = 3 columns)
-        raise ValueError(f"paper ablations: defined for the paper's 3-joint arm; model {model.name!r} "
-                         f"has {model.n} joints — use ablate() with your own names")
+        raise ValueError(_("paper ablations: defined for the paper's 3-joint arm; model {model} has {n} "
+                           "joints — use ablate() with your own names").format(model=repr(model.name), n=model.n))
     return ablations(model, traj, {k: ABLATIONS[k] for k in keys}, loads=loads, terms=terms)
 
 
@@ -341,7 +345,7 @@ def influence(model, traj, *, loads=None, terms=None):
     >>> round(influence(arm, tr)[2]['share_peak']['QG'], 3)      # the wrist mostly holds m3 up
     0.889
     """
-    t, _ = _trajectory_terms(model, traj, loads, terms)
+    t = _trajectory_terms(model, traj, loads, terms)[0]
     # the effects of (7) per joint: each link's and coefficient's products summed
     parts = {"QM": t["QM"].sum(axis=(1, 3)), "QS": t["QS"].sum(axis=(1, 3)),
              "QK": t["QK"].sum(axis=(1, 3)), "QG": t["QG"].sum(axis=1), "QF": t["QF"].sum(axis=1)}
@@ -387,7 +391,7 @@ def link_shares(model, traj, *, loads=None, ks=None):
     """
     q, qd, qdd = _qqdqdd(model, traj)
     if qd is None:
-        raise ValueError("traj: link shares need q, q̇ and q̈ — pass a Trajectory or (q, qd, qdd)")
+        raise ValueError(_("traj: link shares need q, q̇ and q̈ — pass a Trajectory or (q, qd, qdd)"))
     if ks is None:
         ks = kinetostatics(model, q, qd, qdd, loads)
     QD, L = np.atleast_2d(ks.QD), ks.links["QD"]

@@ -39,7 +39,7 @@ import sympy as sp
 from .. import _numeric
 from .._symbolic import tidy, trace_abt
 from .._validate import as_q, check_joints, numeric_path, require_numeric, symbolic_q
-from ..i18n import N_, gettext as _
+from ..i18n import N_, gettext as _, ngettext
 from ..kinematics import body_twists, A as _A
 from ..notation import Coefficient, pair_of, parse_sum
 
@@ -108,7 +108,7 @@ class _Numeric:
         return self._W
 
     def _mass(self, m, link):
-        W, Wb, _ = self._links()
+        W, Wb = self._links()[:2]
         if link is None:
             return Wb[:, m]
         return W[:, link] if m <= link else None
@@ -123,7 +123,7 @@ class _Numeric:
 
     def G(self, alpha, link):
         """``Σ_k g̃ᵀ Δ_α A_0,k H_k e4`` over k ≥ max α (or only k = link)."""
-        _, _, c = self._links()
+        c = self._links()[2]
         m = max(alpha)
         if link is None:
             cm = c[:, m:].sum(axis=1)
@@ -270,7 +270,7 @@ def derivatives(model, name, q=None, *, order=2, joints=None):
         ``hessian`` ((…, d, d) / d×d Matrix), d = len(joints).
     """
     if order not in (0, 1, 2):
-        raise ValueError(f"order: expected 0, 1 or 2, got {order!r}")
+        raise ValueError(_("order: expected 0, 1 or 2, got {value}").format(value=repr(order)))
     js = check_joints(model, joints)
     if numeric_path(model, q):
         qa, one = as_q(model, q)
@@ -334,9 +334,10 @@ def classify(hess, *, rtol=1e-7, atol=1e-12):
     try:
         Hm = np.asarray(hess, dtype=float)
     except (TypeError, ValueError):
-        raise TypeError(f"hessian: expected a square matrix of numbers (…, d, d), got {hess!r}") from None
+        raise TypeError(_("hessian: expected a square matrix of numbers (…, d, d), got {value}").format(
+            value=repr(hess))) from None
     if Hm.ndim < 2 or Hm.shape[-1] != Hm.shape[-2]:
-        raise ValueError(f"hessian: expected a square matrix (…, d, d), got shape {Hm.shape}")
+        raise ValueError(_("hessian: expected a square matrix (…, d, d), got shape {shape}").format(shape=Hm.shape))
     lam = np.linalg.eigvalsh(0.5 * (Hm + np.swapaxes(Hm, -1, -2)))
     tol = np.maximum(atol, rtol * np.abs(lam).max(axis=-1, keepdims=True))
     pos, neg = (lam > tol).any(-1), (lam < -tol).any(-1)
@@ -386,18 +387,19 @@ def _box(box, d, js, model):
     try:
         B = np.asarray(box, dtype=float)
     except (TypeError, ValueError):
-        raise TypeError("box: expected one (low, high) pair per free joint, e.g. "
-                        "[(-0.2, 0.2), (-1.57, 4.71)]") from None
+        raise TypeError(_("box: expected one (low, high) pair per free joint, e.g. "
+                          "[(-0.2, 0.2), (-1.57, 4.71)]")) from None
     if B.shape != (d, 2):
-        raise ValueError(f"box: expected {d} (low, high) pairs for joints "
-                         f"{[j + 1 for j in js]}, got shape {B.shape}")
+        raise ValueError(ngettext("box: expected {d} (low, high) pair for joints {joints}, got shape {shape}",
+                                  "box: expected {d} (low, high) pairs for joints {joints}, got shape {shape}",
+                                  d).format(d=d, joints=[j + 1 for j in js], shape=B.shape))
     if np.isnan(B).any():
-        raise ValueError("box: bounds must be numbers (use ±inf for no bound)")
+        raise ValueError(_("box: bounds must be numbers (use ±inf for no bound)"))
     bad = np.flatnonzero(B[:, 0] >= B[:, 1])
     if bad.size:
         u = int(bad[0])
-        raise ValueError(f"box: joint q{js[u] + 1} has low {B[u, 0]:g} >= high {B[u, 1]:g}; "
-                         "give each pair as (low, high) with low < high")
+        raise ValueError(_("box: joint q{j} has low {low:g} >= high {high:g}; give each pair as (low, high) "
+                           "with low < high").format(j=js[u] + 1, low=B[u, 0], high=B[u, 1]))
     return B[:, 0], B[:, 1]
 
 
@@ -413,7 +415,7 @@ def _newton_batch(model, name, Q, js, lo, hi, *, gtol, xtol, max_iter):
     phi = 0.5 * (g ** 2).sum(-1)
     # the size of the function near the start: |c|, its curvature, its slope
     scale = np.maximum.reduce([np.abs(v), np.abs(H).max(axis=(1, 2)), np.abs(g).max(-1)]) + 1e-300
-    for _ in range(int(max_iter)):
+    for _step in range(int(max_iter)):
         small = np.abs(g).max(-1) <= gtol * scale
         status[active & small] = "converged"
         active &= ~small
@@ -518,7 +520,7 @@ def newton(model, name, q0, *, joints=None, box=None, tol=1e-12, xtol=1e-13, max
     >>> newton(arm, 's31', [0, -0.5, 0.2], joints=(2, 3)).kind   # s31 = m3 l3 r sin q3
     'saddle'
     """
-    require_numeric(model, "Newton's method")
+    require_numeric(model, _("Newton's method"))
     _terms(model, name)
     js = check_joints(model, joints)
     Q, one = as_q(model, q0, "q0")
@@ -612,18 +614,18 @@ def find_extrema(model, name, box, *, joints=None, q_fixed=None, grid=None, tol=
     >>> [(r.kind, (r.x.round(6) + 0.0).tolist()) for r in res.critical]
     [('saddle', [-0.183333, 0.0]), ('minimum', [-0.016667, 3.141593])]
     """
-    require_numeric(model, "the extremum search")
+    require_numeric(model, _("the extremum search"))
     _terms(model, name)
     js = check_joints(model, joints)
     d = len(js)
     lo, hi = _box(box, d, js, model)
     if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-        raise ValueError("box: a global search needs finite bounds for every free joint")
+        raise ValueError(_("box: a global search needs finite bounds for every free joint"))
     base = np.zeros(model.n) if q_fixed is None else as_q(model, q_fixed, "q_fixed")[0][0]
     if grid is None:
         grid = 61 if d <= 2 else (21 if d == 3 else 9)
     if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 3:
-        raise ValueError(f"grid: expected an integer >= 3 points per axis, got {grid!r}")
+        raise ValueError(_("grid: expected an integer >= 3 points per axis, got {value}").format(value=repr(grid)))
     axes, X = _grid(lo, hi, int(grid))
     Q = np.broadcast_to(base, (X.shape[0], model.n)).copy()
     Q[:, js] = X
@@ -696,19 +698,20 @@ def critical_points_symbolic(model, name, *, joints=None, values=None):
     d = _sym_derivs(model, name, None, 2, js)
     grad, hess = d[1], d[2]
     if all(e == 0 for e in grad):
-        raise ValueError(f"{name}: the gradient in {[str(s) for s in qs]} is identically zero "
-                         "(the coefficient does not depend on these joints)")
+        raise ValueError(_("{name}: the gradient in {joints} is identically zero (the coefficient does not "
+                           "depend on these joints)").format(name=name, joints=[str(s) for s in qs]))
     try:
         sols = sp.solve(list(grad), qs, dict=True)
     except NotImplementedError as e:
-        raise ValueError(f"{name}: sympy cannot solve ∇{name} = 0 in closed form ({e}); "
-                         "use find_extrema() for a numeric search") from None
+        raise ValueError(_("{name}: sympy cannot solve ∇{name} = 0 in closed form ({error}); use "
+                           "find_extrema() for a numeric search").format(name=name, error=e)) from None
     subs = {}
     if values is not None:
         for k, val in dict(values).items():
             s = k if isinstance(k, sp.Symbol) else next((p for p in model.parameters if p.name == k), None)
             if s is None:
-                raise ValueError(f"values: {k!r} is not a parameter of model {model.name!r}")
+                raise ValueError(_("values: {value} is not a parameter of model {model}").format(
+                    value=repr(k), model=repr(model.name)))
             subs[s] = val
     out = []
     for sol in sols:
@@ -745,15 +748,16 @@ def surface(model, name, box, *, joints=(2, 3), q_fixed=None, resolution=200):
     >>> round(float(Z[0, 0]), 6)                     # m3 (l2 + l3)² at q2 = 0, q3 = 0
     0.605
     """
-    require_numeric(model, "surfaces")
+    require_numeric(model, _("surfaces"))
     js = check_joints(model, joints)
     if len(js) != 2:
-        raise ValueError(f"joints: a surface needs exactly two joints, got {[j + 1 for j in js]}")
+        raise ValueError(_("joints: a surface needs exactly two joints, got {joints}").format(
+            joints=[j + 1 for j in js]))
     lo, hi = _box(box, 2, js, model)
     if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-        raise ValueError("box: a surface needs finite bounds")
+        raise ValueError(_("box: a surface needs finite bounds"))
     if isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer)) or resolution < 2:
-        raise ValueError(f"resolution: expected an integer >= 2, got {resolution!r}")
+        raise ValueError(_("resolution: expected an integer >= 2, got {value}").format(value=repr(resolution)))
     base = np.zeros(model.n) if q_fixed is None else as_q(model, q_fixed, "q_fixed")[0][0]
     x = np.linspace(lo[0], hi[0], int(resolution))
     y = np.linspace(lo[1], hi[1], int(resolution))

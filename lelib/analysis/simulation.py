@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import _numeric
 from .._validate import as_q, as_rate, check_loads, require_numeric
+from ..i18n import gettext as _, ngettext
 
 __all__ = ["forward_dynamics", "simulate", "Simulation"]
 
@@ -32,15 +33,17 @@ def _drive_array(model, value, shape, name):
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected numbers of shape ({model.n},) or (N, {model.n}), "
-                        f"got {type(value).__name__}") from None
+        raise TypeError(_("{name}: expected numbers of shape ({n},) or (N, {n}), got {type}").format(
+            name=name, n=model.n, type=type(value).__name__)) from None
     if arr.ndim not in (1, 2) or arr.shape[-1] != model.n:
-        raise ValueError(f"{name}: expected shape ({model.n},) or (N, {model.n}) for model "
-                         f"{model.name!r}, got {arr.shape}")
+        raise ValueError(_("{name}: expected shape ({n},) or (N, {n}) for model {model}, got {shape}").format(
+            name=name, n=model.n, model=repr(model.name), shape=arr.shape))
     if arr.ndim == 2 and arr.shape[0] not in (1, shape[0]):
-        raise ValueError(f"{name}: {arr.shape[0]} rows do not match the {shape[0]} configurations of q")
+        raise ValueError(ngettext("{name}: {rows} rows do not match the {N} configuration of q",
+                                  "{name}: {rows} rows do not match the {N} configurations of q",
+                                  shape[0]).format(name=name, rows=arr.shape[0], N=shape[0]))
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: values must be finite")
+        raise ValueError(_("{name}: values must be finite").format(name=name))
     return np.broadcast_to(arr, shape)
 
 
@@ -68,7 +71,7 @@ def forward_dynamics(model, q, qd, QD=None, loads=None):
         For badly shaped or non-finite input, and when M is singular at some
         configuration (a joint that moves no mass).
     """
-    require_numeric(model, "forward dynamics")
+    require_numeric(model, _("forward dynamics"))
     qa, one = as_q(model, q, "q")
     qda = as_rate(model, qd, qa, "qd")
     tau = np.zeros(qa.shape) if QD is None else _drive_array(model, QD, qa.shape, "QD")
@@ -125,17 +128,18 @@ def simulate(model, q0, qd0, t_end, dt, drive=None, loads=None):
     """
     for name, val in (("t_end", t_end), ("dt", dt)):
         if isinstance(val, bool) or not isinstance(val, (int, float, np.integer, np.floating)):
-            raise TypeError(f"{name}: expected a number of seconds, got {type(val).__name__}")
+            raise TypeError(_("{name}: expected a number of seconds, got {type}").format(
+                name=name, type=type(val).__name__))
         if not np.isfinite(val) or val <= 0:
-            raise ValueError(f"{name}: must be a finite number > 0, got {val}")
+            raise ValueError(_("{name}: must be a finite number > 0, got {value}").format(name=name, value=val))
     t_end, dt = float(t_end), float(dt)
     compiled = model if hasattr(model, "accelerations") else None
     if compiled is not None:
         model = compiled.model
         if "FD" not in compiled.outputs:
-            raise ValueError("model: this compiled model has no forward dynamics; compile it "
-                             "with compile_model(model, outputs=(..., 'FD'))")
-    require_numeric(model, "simulation")
+            raise ValueError(_("model: this compiled model has no forward dynamics; compile it "
+                               "with compile_model(model, outputs=(..., 'FD'))"))
+    require_numeric(model, _("simulation"))
     q, one = as_q(model, q0, "q0")
     qd, one_d = as_q(model, qd0, "qd0")
     if qd.shape[0] == 1 and q.shape[0] > 1:
@@ -143,7 +147,7 @@ def simulate(model, q0, qd0, t_end, dt, drive=None, loads=None):
     elif q.shape[0] == 1 and qd.shape[0] > 1:
         q, one = np.broadcast_to(q, qd.shape), False
     if qd.shape != q.shape:
-        raise ValueError(f"qd0: shape {qd.shape} does not match q0's {q.shape}")
+        raise ValueError(_("qd0: shape {shape} does not match q0's {q_shape}").format(shape=qd.shape, q_shape=q.shape))
     one = one and one_d
     q, qd = q.copy(), qd.copy()
 
@@ -172,8 +176,8 @@ def simulate(model, q0, qd0, t_end, dt, drive=None, loads=None):
             tau = force(t, q, qd)
             qdd = compiled.accelerations(q, qd, zero if tau is None else tau)
             if not math.isfinite(float(qdd.sum())):
-                raise ValueError(f"simulate: the state is not finite any more at t = {t:.6g} s "
-                                 "(the motion diverges); take a smaller dt or check the drive")
+                raise ValueError(_("simulate: the state is not finite any more at t = {t:.6g} s (the motion "
+                                   "diverges); take a smaller dt or check the drive").format(t=t))
             return qdd
 
     steps = int(np.ceil(t_end / dt - 1e-9))

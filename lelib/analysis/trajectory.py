@@ -34,6 +34,7 @@ import numpy as np
 
 from .. import _numeric, paper
 from .._validate import as_q, check_index, require_numeric
+from ..i18n import gettext as _, ngettext
 from ..kinematics import angular_columns
 
 __all__ = ["PROFILES", "Trajectory", "time_law", "profile_phases", "line_trajectory", "paper_trajectory",
@@ -51,43 +52,49 @@ def _check_duration(duration):
     try:
         T = float(duration)
     except (TypeError, ValueError):
-        raise TypeError(f"duration: expected a number of seconds, got {duration!r}") from None
+        raise TypeError(_("duration: expected a number of seconds, got {value}").format(
+            value=repr(duration))) from None
     if not np.isfinite(T) or T <= 0:
-        raise ValueError(f"duration: must be a positive finite number of seconds, got {duration!r}")
+        raise ValueError(_("duration: must be a positive finite number of seconds, got {value}").format(
+            value=repr(duration)))
     return T
 
 
 def _fraction(value, name):
+    bad = TypeError(_("{name}: expected a number (a fraction of the duration), got {value}").format(
+        name=name, value=repr(value)))
     if isinstance(value, (bool, str)):
-        raise TypeError(f"{name}: expected a number (a fraction of the duration), got {value!r}")
+        raise bad
     try:
         return float(value)
     except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected a number (a fraction of the duration), got {value!r}") from None
+        raise bad from None
 
 
 def _finite_vector(value, n, name, what):
-    """A finite n-vector as floats, or a ValueError naming the field."""
+    """A finite n-vector as floats, or a ValueError naming the field (``name``, ``what``: said)."""
     try:
         v = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected {what}, got {value!r}") from None
+        raise ValueError(_("{name}: expected {what}, got {value}").format(
+            name=name, what=what, value=repr(value))) from None
     if v.shape != (n,) or not np.all(np.isfinite(v)):
-        raise ValueError(f"{name}: expected {what}, got {v.tolist()}")
+        raise ValueError(_("{name}: expected {what}, got {value}").format(name=name, what=what, value=v.tolist()))
     return v
 
 
 def _check_profile(profile, accel_fraction, blend):
     if profile not in PROFILES:
-        raise ValueError(f"profile: unknown profile {profile!r}; use one of {', '.join(PROFILES)}")
+        raise ValueError(_("profile: unknown profile {value}; use one of {profiles}").format(
+            value=repr(profile), profiles=", ".join(PROFILES)))
     f = _fraction(accel_fraction, "accel_fraction")
     if not 0 < f < 1:
-        raise ValueError(f"accel_fraction: the acceleration phase is a fraction of the duration "
-                         f"strictly between 0 and 1, got {accel_fraction!r}")
+        raise ValueError(_("accel_fraction: the acceleration phase is a fraction of the duration "
+                           "strictly between 0 and 1, got {value}").format(value=repr(accel_fraction)))
     b = _fraction(blend, "blend")
     if not 0 < b <= 0.5:
-        raise ValueError(f"blend: the trapezoid's acceleration (= deceleration) phase is a fraction "
-                         f"of the duration in (0, 0.5], got {blend!r}")
+        raise ValueError(_("blend: the trapezoid's acceleration (= deceleration) phase is a fraction "
+                           "of the duration in (0, 0.5], got {value}").format(value=repr(blend)))
     return f, b
 
 
@@ -136,13 +143,13 @@ def time_law(t, duration, profile="accel-decel", *, accel_fraction=0.5, blend=0.
     try:
         t = np.asarray(t, dtype=float)
     except (TypeError, ValueError):
-        raise TypeError(f"t: expected times in seconds (numbers), got {t!r}") from None
+        raise TypeError(_("t: expected times in seconds (numbers), got {value}").format(value=repr(t))) from None
     if not np.all(np.isfinite(t)):
-        raise ValueError("t: times must be finite")
+        raise ValueError(_("t: times must be finite"))
     eps = 1e-12 * T
     if t.size and (t.min() < -eps or t.max() > T + eps):
-        raise ValueError(f"t: times must lie in [0, duration] = [0, {T:g}] s, "
-                         f"got [{t.min():g}, {t.max():g}]")
+        raise ValueError(_("t: times must lie in [0, duration] = [0, {T:g}] s, got [{low:g}, {high:g}]").format(
+            T=T, low=t.min(), high=t.max()))
     t = np.clip(t, 0.0, T)
     if profile == "quintic":
         u = t / T
@@ -167,7 +174,7 @@ def time_law(t, duration, profile="accel-decel", *, accel_fraction=0.5, blend=0.
 
 def _times(duration, samples, phases):
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
-        raise ValueError(f"samples: expected an integer >= 2, got {samples!r}")
+        raise ValueError(_("samples: expected an integer >= 2, got {value}").format(value=repr(samples)))
     bounds = np.array([x for ab in phases.values() for x in ab], float)
     t = np.linspace(0.0, duration, int(samples))
     # a sample that sits at a switching time up to rounding is that time, not a second
@@ -230,7 +237,7 @@ class Trajectory:
         """
         T = _check_duration(duration)
         if self.duration <= 0:
-            raise ValueError("retimed: this trajectory has no duration (a single instant)")
+            raise ValueError(_("retimed: this trajectory has no duration (a single instant)"))
         r = T / self.duration
         t0 = self.t[0]
         scale = lambda x, k: None if x is None else x / r ** k
@@ -246,8 +253,12 @@ class Trajectory:
     def phase(self, name):
         """The samples of one phase (e.g. ``'acceleration'``, the paper's Figs. 9–11)."""
         if name not in self.phases:
-            raise ValueError(f"phase: unknown phase {name!r}; this trajectory has "
-                             f"{', '.join(self.phases) or 'no phases'}")
+            if not self.phases:
+                raise ValueError(_("phase: unknown phase {name}; this trajectory has no phases").format(
+                    name=repr(name)))
+            # the phases quoted: they are the values to pass, not words of the sentence
+            raise ValueError(_("phase: unknown phase {name}; this trajectory has {phases}").format(
+                name=repr(name), phases=", ".join(map(repr, self.phases))))
         a, b = self.phases[name]
         sel = (self.t >= a - 1e-12) & (self.t <= b + 1e-12)
         cut = lambda x: None if x is None else x[sel]
@@ -260,7 +271,7 @@ class Trajectory:
 # point kinematics (exact, from the twists of D-insertion)
 # =======================================================================================
 def _require_numeric(model):
-    require_numeric(model, "trajectories")
+    require_numeric(model, _("trajectories"))
 
 
 def _link_index(model, link):
@@ -285,7 +296,8 @@ def _point(model, point, link):
     else:
         p = np.asarray(point, dtype=float)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
-            raise ValueError(f"point: expected 3 finite coordinates in link {k}'s frame, got {point!r}")
+            raise ValueError(_("point: expected 3 finite coordinates in link {k}'s frame, got {value}").format(
+                k=k, value=repr(point)))
     return k, np.append(p, 1.0)
 
 
@@ -327,7 +339,7 @@ def point_jacobian(model, q, point=None, link=None):
     _require_numeric(model)
     qa, one = as_q(model, q)
     k, ph = _point(model, point, link)
-    _, _, Dl, v = _kin(model, qa, ph, k)
+    Dl, v = _kin(model, qa, ph, k)[2:]
     J = _jac_full(model, Dl, v)[:, :3]
     return J[0] if one else J
 
@@ -351,11 +363,11 @@ def point_bias(model, q, qd, point=None, link=None):
     """``J̇ q̇ = Σ_ij q̇_i q̇_j Δ_min(i,j) Δ_max(i,j) A_0,k p̃`` — the velocity part of ``p̈``: (…, 3)."""
     _require_numeric(model)
     qa, one = as_q(model, q)
-    qda, _ = as_q(model, qd, "qd")
+    qda = as_q(model, qd, "qd")[0]
     if qda.shape != qa.shape:
-        raise ValueError(f"qd: shape {qda.shape} does not match q's {qa.shape}")
+        raise ValueError(_("qd: shape {shape} does not match q's {q_shape}").format(shape=qda.shape, q_shape=qa.shape))
     k, ph = _point(model, point, link)
-    _, _, Dl, v = _kin(model, qa, ph, k)
+    Dl, v = _kin(model, qa, ph, k)[2:]
     b = _bias_full(Dl, v, qda)[:, :3]
     return b[0] if one else b
 
@@ -365,9 +377,13 @@ def _components(model, components):
         if model.n == 3:
             components = ("x", "y", "z")
         else:
-            raise ValueError(f"components: model {model.name!r} has {model.n} joints; choose {model.n} "
-                             f"task components from {TASK_COMPONENTS} (e.g. 'xy' for a planar arm, "
-                             "'xyz'+'rz' for a SCARA); rotational ones hold that orientation fixed")
+            raise ValueError(ngettext(
+                "components: model {model} has {n} joint; choose {n} task component from {components} "
+                "(e.g. 'xy' for a planar arm, 'xyz'+'rz' for a SCARA); rotational ones hold that "
+                "orientation fixed",
+                "components: model {model} has {n} joints; choose {n} task components from {components} "
+                "(e.g. 'xy' for a planar arm, 'xyz'+'rz' for a SCARA); rotational ones hold that "
+                "orientation fixed", model.n).format(model=repr(model.name), n=model.n, components=TASK_COMPONENTS))
     if isinstance(components, str):
         s, out = components, []
         while s:
@@ -377,15 +393,17 @@ def _components(model, components):
                     s = s[len(c):].lstrip(", ")
                     break
             else:
-                raise ValueError(f"components: cannot read {components!r}; use letters from "
-                                 f"{TASK_COMPONENTS}, e.g. 'xyz' or 'xyzrz'")
+                raise ValueError(_("components: cannot read {value}; use letters from {components}, "
+                                   "e.g. 'xyz' or 'xyzrz'").format(value=repr(components),
+                                                                    components=TASK_COMPONENTS))
         components = out
     comps = list(components)
     for c in comps:
         if c not in TASK_COMPONENTS:
-            raise ValueError(f"components: unknown component {c!r}; use {TASK_COMPONENTS}")
+            raise ValueError(_("components: unknown component {value}; use {components}").format(
+                value=repr(c), components=TASK_COMPONENTS))
     if len(set(comps)) != len(comps):
-        raise ValueError(f"components: repeated component in {comps}")
+        raise ValueError(_("components: repeated component in {components}").format(components=comps))
     return [TASK_COMPONENTS.index(c) for c in comps], comps
 
 
@@ -398,23 +416,28 @@ def task_rates(model, q, vel, acc, *, point=None, link=None, components=None, si
     that base axis.  A configuration where ``σ_min(J)/σ_max(J) < singular_tol`` is a
     singular pass: ``ValueError`` naming the time (``t``, if given) and the point.
     """
-    qa, _ = as_q(model, q)
+    qa = as_q(model, q)[0]
     sel, comps = _components(model, components)
     if len(sel) != model.n:
-        raise ValueError(f"components: {len(sel)} task components {comps} for {model.n} joints; "
-                         "exact joint rates need as many components as joints")
+        raise ValueError(ngettext(
+            "components: {m} task components {components} for {n} joint; exact joint rates need as "
+            "many components as joints",
+            "components: {m} task components {components} for {n} joints; exact joint rates need as "
+            "many components as joints", model.n).format(m=len(sel), components=comps, n=model.n))
     k, ph = _point(model, point, link)
-    p, _, Dl, v = _kin(model, qa, ph, k)
+    p, _R, Dl, v = _kin(model, qa, ph, k)
     J = _jac_full(model, Dl, v)[:, sel]
     sv = np.linalg.svd(J, compute_uv=False)
     ratio = sv[:, -1] / np.maximum(sv[:, 0], 1e-300)
     bad = np.flatnonzero(ratio < singular_tol)
     if bad.size:
         i = int(bad[0])
-        when = f"t = {t[i]:.6g} s" if t is not None else f"sample {i}"
-        raise ValueError(f"trajectory: singular pass at {when}, point {_pt(p[i])} m, "
-                         f"q = {(np.round(qa[i], 6) + 0.0).tolist()}: the Jacobian loses rank "
-                         f"(σ_min/σ_max = {ratio[i]:.2e}); move the line away from this configuration")
+        when = (_("at t = {t:.6g} s").format(t=t[i]) if t is not None
+                else _("at sample {i}").format(i=i))
+        raise ValueError(_("trajectory: singular pass {when}, point {point} m, q = {q}: the Jacobian "
+                           "loses rank (σ_min/σ_max = {ratio:.2e}); move the line away from this "
+                           "configuration").format(when=when, point=_pt(p[i]),
+                                                   q=(np.round(qa[i], 6) + 0.0).tolist(), ratio=ratio[i]))
     vel = np.asarray(vel, float)
     acc = np.asarray(acc, float)
     qd = np.linalg.solve(J, vel[..., None])[..., 0]
@@ -437,13 +460,13 @@ def _paper_geometry(model, point):
           and np.allclose(a.before[1][:3, :3], np.eye(3)) and np.allclose(a.before[1][:2, 3], 0)
           and np.allclose(a.before[2][:3, :3], np.eye(3)) and np.allclose(a.before[2][1:3, 3], 0))
     if not ok:
-        raise ValueError(f"ik: the closed-form inverse kinematics is for paper-3dof's structure "
-                         f"(R about z, P along x at height l1, R about −y at l2); model "
-                         f"{model.name!r} differs: use ik='numeric'")
-    _, ph = _point(model, point, 3)
+        raise ValueError(_("ik: the closed-form inverse kinematics is for paper-3dof's structure "
+                           "(R about z, P along x at height l1, R about −y at l2); model {model} "
+                           "differs: use ik='numeric'").format(model=repr(model.name)))
+    ph = _point(model, point, 3)[1]
     if abs(ph[1]) > 1e-12 or abs(ph[2]) > 1e-12 or abs(ph[0]) < 1e-12:
-        raise ValueError(f"ik: the closed form needs a point (d, 0, 0), d ≠ 0, on link 3's arm axis; "
-                         f"got {ph[:3].tolist()}: use ik='numeric'")
+        raise ValueError(_("ik: the closed form needs a point (d, 0, 0), d ≠ 0, on link 3's arm axis; "
+                           "got {point}: use ik='numeric'").format(point=ph[:3].tolist()))
     return float(a.before[1][2, 3]), float(a.before[2][0, 3]), float(ph[0])
 
 
@@ -473,9 +496,11 @@ def ik_paper_3dof(model, points, *, wrist="out", reach="front", point=None, t=No
     [0.0, 0.25, 0.0]
     """
     if wrist not in ("out", "in"):
-        raise ValueError(f"wrist: expected 'out' (cos q3 >= 0) or 'in' (cos q3 <= 0), got {wrist!r}")
+        raise ValueError(_("wrist: expected 'out' (cos q3 >= 0) or 'in' (cos q3 <= 0), got {value}").format(
+            value=repr(wrist)))
     if reach not in ("front", "back"):
-        raise ValueError(f"reach: expected 'front' (r >= 0) or 'back' (r <= 0), got {reach!r}")
+        raise ValueError(_("reach: expected 'front' (r >= 0) or 'back' (r <= 0), got {value}").format(
+            value=repr(reach)))
     l1, l2, d = _paper_geometry(model, point)
     P, one = _points(points)
     x, y, z = P.T
@@ -483,9 +508,9 @@ def ik_paper_3dof(model, points, *, wrist="out", reach="front", point=None, t=No
     bad = np.flatnonzero(np.abs(u) > 1 + 1e-12)
     if bad.size:
         i = int(bad[0])
-        raise ValueError(f"line: the point {_pt(P[i])} m{_at(t, i)} is out of "
-                         f"reach of {model.name}: its height must lie within l1 ± l3 = "
-                         f"[{l1 - abs(d):.6g}, {l1 + abs(d):.6g}] m")
+        raise ValueError(_("line: the point {point} m{at} is out of reach of {model}: its height must "
+                           "lie within l1 ± l3 = [{low:.6g}, {high:.6g}] m").format(
+            point=_pt(P[i]), at=_at(t, i), model=model.name, low=l1 - abs(d), high=l1 + abs(d)))
     q3 = np.arcsin(np.clip(u, -1, 1))
     if wrist == "in":
         q3 = np.pi - q3
@@ -505,9 +530,9 @@ def _points(points):
     one = P.ndim == 1
     P = np.atleast_2d(P)
     if P.ndim != 2 or P.shape[1] != 3:
-        raise ValueError(f"points: expected shape (3,) or (N, 3), got {np.shape(points)}")
+        raise ValueError(_("points: expected shape (3,) or (N, 3), got {shape}").format(shape=np.shape(points)))
     if not np.all(np.isfinite(P)):
-        raise ValueError("points: coordinates must be finite")
+        raise ValueError(_("points: coordinates must be finite"))
     return P, one
 
 
@@ -517,7 +542,10 @@ def _pt(p):
 
 
 def _at(t, i):
-    return f" at t = {t[i]:.6g} s" if t is not None else (f" (sample {i})" if i else "")
+    """Where on the path a message is about: ' at t = … s', ' (sample i)' or nothing."""
+    if t is not None:
+        return _(" at t = {t:.6g} s").format(t=t[i])
+    return _(" (sample {i})").format(i=i) if i else ""
 
 
 def _task_error(model, q, targets, R_target, ph, k, sel):
@@ -569,10 +597,12 @@ def ik_numeric(model, points, q_guess=None, *, point=None, link=None, components
     if q_guess is None:
         q = np.zeros((N, model.n))
     else:
-        q, _ = as_q(model, q_guess, "q_guess")
+        q = as_q(model, q_guess, "q_guess")[0]
         q = np.broadcast_to(q, (N, model.n)).copy() if q.shape[0] == 1 else q.copy()
         if q.shape[0] != N:
-            raise ValueError(f"q_guess: {q.shape[0]} start values for {N} points")
+            raise ValueError(ngettext("q_guess: {k} start value for {N} points",
+                                      "q_guess: {k} start values for {N} points", q.shape[0]).format(
+                k=q.shape[0], N=N))
     R_t = None
     if any(c >= 3 for c in sel):
         if orientation is None:
@@ -580,17 +610,17 @@ def ik_numeric(model, points, q_guess=None, *, point=None, link=None, components
         else:
             R_t = np.broadcast_to(np.asarray(orientation, float), (N, 3, 3))
     lam = np.full(N, float(damping))
-    e, J, _ = _task_error(model, q, P, R_t, ph, k, sel)
+    e, J = _task_error(model, q, P, R_t, ph, k, sel)[:2]
     err = np.abs(e).max(axis=1)
     m = len(sel)
-    for _ in range(int(max_iter)):
+    for _step in range(int(max_iter)):
         act = err > tol
         if not act.any():
             break
         JJ = J[act] @ np.swapaxes(J[act], 1, 2) + lam[act, None, None] ** 2 * np.eye(m)
         step = np.einsum("nji,nj->ni", J[act], np.linalg.solve(JJ, e[act][..., None])[..., 0])
         qn = q[act] + step
-        en, Jn, _ = _task_error(model, qn, P[act], None if R_t is None else R_t[act], ph, k, sel)
+        en, Jn = _task_error(model, qn, P[act], None if R_t is None else R_t[act], ph, k, sel)[:2]
         errn = np.abs(en).max(axis=1)
         good = errn < err[act]
         idx = np.flatnonzero(act)
@@ -603,9 +633,9 @@ def ik_numeric(model, points, q_guess=None, *, point=None, link=None, components
     bad = np.flatnonzero(err > tol)
     if bad.size:
         i = int(bad[0])
-        raise ValueError(f"line: the point {_pt(P[i])} m{_at(t, i)} is out of reach of "
-                         f"{model.name} (or singular): the inverse kinematics stops at error "
-                         f"{err[i]:.3g} > tol {tol:g}")
+        raise ValueError(_("line: the point {point} m{at} is out of reach of {model} (or singular): the "
+                           "inverse kinematics stops at error {error:.3g} > tol {tol:g}").format(
+            point=_pt(P[i]), at=_at(t, i), model=model.name, error=err[i], tol=tol))
     return q[0] if one else q
 
 
@@ -615,7 +645,7 @@ def _ik_continuation(model, P, q_start, t, chunk, **kw):
     out = np.empty((N, model.n))
     out[0] = ik_numeric(model, P[0], q_start, t=t[:1], **kw)
     last = out[0]
-    sel, _ = _components(model, kw.get("components"))
+    sel = _components(model, kw.get("components"))[0]
     if any(c >= 3 for c in sel) and kw.get("orientation") is None:
         # hold the orientation reached at the start for the whole path
         k, ph = _point(model, kw.get("point"), kw.get("link"))
@@ -671,17 +701,17 @@ def line_trajectory(model, start, end, duration, *, profile="accel-decel", accel
     _require_numeric(model)
     T = _check_duration(duration)
     phases = profile_phases(T, profile, accel_fraction=accel_fraction, blend=blend)
-    p0, p1 = (_finite_vector(v, 3, f"line {nm}", "3 finite coordinates (metres)")
-              for v, nm in ((start, "start"), (end, "end")))
+    what = _("3 finite coordinates (metres)")
+    p0, p1 = (_finite_vector(v, 3, nm, what) for v, nm in ((start, _("line start")), (end, _("line end"))))
     if np.linalg.norm(p1 - p0) == 0:
-        raise ValueError("line: start and end coincide; a line needs two distinct points")
+        raise ValueError(_("line: start and end coincide; a line needs two distinct points"))
     t = _times(T, samples, phases)
     s, sd, sdd = time_law(t, T, profile, accel_fraction=accel_fraction, blend=blend)
     d = p1 - p0
     P = p0 + s[:, None] * d
     Pd, Pdd = sd[:, None] * d, sdd[:, None] * d
     if ik not in ("auto", "closed-form", "numeric"):
-        raise ValueError(f"ik: expected 'auto', 'closed-form' or 'numeric', got {ik!r}")
+        raise ValueError(_("ik: expected 'auto', 'closed-form' or 'numeric', got {value}").format(value=repr(ik)))
     sel, comps = _components(model, components)
     if ik == "auto":
         try:
@@ -723,9 +753,10 @@ def _check_continuity(t, q, qd, qdd, P):
     bad = np.argwhere(rel > 0.5)
     if bad.size:
         i = int(bad[0, 0])
-        raise ValueError(f"trajectory: q{bad[0, 1] + 1} jumps between t = {t[i]:.6g} s and "
-                         f"t = {t[i + 1]:.6g} s near the point {_pt(P[i])} m — a singular pass, a change of IK branch "
-                         "or too few samples to follow the motion; use more samples or move the line")
+        raise ValueError(_("trajectory: q{j} jumps between t = {t0:.6g} s and t = {t1:.6g} s near the point "
+                           "{point} m — a singular pass, a change of IK branch or too few samples to follow "
+                           "the motion; use more samples or move the line").format(
+            j=bad[0, 1] + 1, t0=t[i], t1=t[i + 1], point=_pt(P[i])))
 
 
 def paper_trajectory(model, *, phase=None, samples=paper.SAMPLES, duration=paper.DURATION):
@@ -760,12 +791,12 @@ def joint_trajectory(model, q_start, q_end, duration, *, profile="quintic", acce
     elif hasattr(model, "links") and hasattr(model, "n"):
         n = model.n
     else:
-        raise TypeError(f"model: expected a lelib Model or the number of joints (an integer >= 1), "
-                        f"got {model!r}")
+        raise TypeError(_("model: expected a lelib Model or the number of joints (an integer >= 1), "
+                          "got {value}").format(value=repr(model)))
     T = _check_duration(duration)
     phases = profile_phases(T, profile, accel_fraction=accel_fraction, blend=blend)
-    q0, q1 = (_finite_vector(v, n, nm, f"{n} finite joint values")
-              for v, nm in ((q_start, "q_start"), (q_end, "q_end")))
+    what = ngettext("{n} finite joint value", "{n} finite joint values", n).format(n=n)
+    q0, q1 = (_finite_vector(v, n, nm, what) for v, nm in ((q_start, "q_start"), (q_end, "q_end")))
     t = _times(T, samples, phases)
     s, sd, sdd = time_law(t, T, profile, accel_fraction=accel_fraction, blend=blend)
     dq = q1 - q0
