@@ -37,14 +37,14 @@ def pair_of(n: int, h: int):
     """Pair (l, t) of column ``h`` (1-based) of K."""
     p = pairs(n)
     if not 1 <= h <= len(p):
-        raise ValueError(f"h must be between 1 and C({n},2) = {len(p)}, got {h}")
+        raise ValueError(_("h must be between 1 and C({n},2) = {count}, got {h}").format(n=n, count=len(p), h=h))
     return p[h - 1]
 
 
 def pair_index(n: int, l: int, t: int):
     """Column h (1-based) of the pair (l, t), l < t."""
     if not (1 <= l < t <= n):
-        raise ValueError(f"a pair needs 1 <= l < t <= {n}, got ({l}, {t})")
+        raise ValueError(_("a pair needs 1 <= l < t <= {n}, got ({l}, {t})").format(n=n, l=l, t=t))
     return pairs(n).index((l, t)) + 1
 
 
@@ -81,40 +81,41 @@ def parse_name(name: str, n: int) -> Coefficient:
     Raises ``ValueError`` with the accepted forms for anything else or out-of-range indices.
     """
     if not isinstance(name, str):
-        raise TypeError(f"coefficient name must be a string, got {type(name).__name__}")
+        raise TypeError(_("coefficient name must be a string, got {type}").format(type=type(name).__name__))
     s = name.strip()
     m = re.fullmatch(r"QG_?(\d+)", s)
     if m:
         i = int(m.group(1))
         if not 1 <= i <= n:
-            raise ValueError(f"coefficient {name!r}: joint index must be 1..{n}")
+            raise ValueError(_("coefficient {name}: joint index must be 1..{n}").format(name=repr(name), n=n))
         return Coefficient("QG", None, i)
     m = _NAME.match(s)
     if not m:
-        raise ValueError(f"unknown coefficient {name!r}: use m<k><i><j> / s<k><i><j> / k<k><i><h> "
-                         f"per link, m<i><j> / s<i><j> / k<i><h> for totals, or QG<i> (1-based)")
+        raise ValueError(_("unknown coefficient {name}: use m<k><i><j> / s<k><i><j> / k<k><i><h> per link, "
+                           "m<i><j> / s<i><j> / k<i><h> for totals, or QG<i> (1-based)").format(name=repr(name)))
     kind, digits = m.group(1), m.group(2)
     if "_" in digits:
         idx = [int(x) for x in digits.strip("_").split("_")]
     else:
         if n >= 10:
-            raise ValueError(f"coefficient {name!r}: with n = {n} joints write indices with underscores, "
-                             f"e.g. {kind}_10_1_2")
+            raise ValueError(_("coefficient {name}: with n = {n} joints write indices with underscores, "
+                               "e.g. {kind}_10_1_2").format(name=repr(name), n=n, kind=kind))
         idx = [int(c) for c in digits]
     if len(idx) == 3:
         link, i, j = idx
     elif len(idx) == 2:
         link, (i, j) = None, idx
     else:
-        raise ValueError(f"coefficient {name!r}: expected 2 indices (total) or 3 (per link)")
+        raise ValueError(_("coefficient {name}: expected 2 indices (total) or 3 (per link)").format(name=repr(name)))
     jmax = len(pairs(n)) if kind == "k" else n
     if link is not None and not 1 <= link <= n:
-        raise ValueError(f"coefficient {name!r}: link index must be 1..{n}")
+        raise ValueError(_("coefficient {name}: link index must be 1..{n}").format(name=repr(name), n=n))
     if not 1 <= i <= n:
-        raise ValueError(f"coefficient {name!r}: i must be 1..{n}")
+        raise ValueError(_("coefficient {name}: i must be 1..{n}").format(name=repr(name), n=n))
     if not 1 <= j <= jmax:
-        what = "h (pair index)" if kind == "k" else "j"
-        raise ValueError(f"coefficient {name!r}: {what} must be 1..{jmax}")
+        if kind == "k":
+            raise ValueError(_("coefficient {name}: h (pair index) must be 1..{n}").format(name=repr(name), n=jmax))
+        raise ValueError(_("coefficient {name}: j must be 1..{n}").format(name=repr(name), n=jmax))
     return Coefficient(kind, link, i, j)
 
 
@@ -149,10 +150,10 @@ def parse_sum(name: str, n: int):
     ['m211', 'm311']
     """
     if not isinstance(name, str):
-        raise TypeError(f"coefficient name must be a string, got {type(name).__name__}")
+        raise TypeError(_("coefficient name must be a string, got {type}").format(type=type(name).__name__))
     parts = [p.strip() for p in name.split("+")]
     if any(not p for p in parts):
-        raise ValueError(f"coefficient {name!r}: empty term in the sum; write e.g. 'm211+m311'")
+        raise ValueError(_("coefficient {name}: empty term in the sum; write e.g. 'm211+m311'").format(name=repr(name)))
     return [parse_name(p, n) for p in parts]
 
 
@@ -174,7 +175,8 @@ def effect_name(key) -> str:
     'Coriolis'
     """
     if key not in EFFECT_WORDS:
-        raise ValueError(f"effect: expected one of {', '.join(EFFECT_WORDS)}, got {key!r}")
+        raise ValueError(_("effect: expected one of {effects}, got {value}").format(
+            effects=", ".join(EFFECT_WORDS), value=repr(key)))
     return _(EFFECT_WORDS[key])
 
 

@@ -86,7 +86,7 @@ def _finite_vector(value, n, name, what):
 def _check_profile(profile, accel_fraction, blend):
     if profile not in PROFILES:
         raise ValueError(_("profile: unknown profile {value}; use one of {profiles}").format(
-            value=repr(profile), profiles=", ".join(PROFILES)))
+            value=repr(profile), profiles=", ".join(map(repr, PROFILES))))
     f = _fraction(accel_fraction, "accel_fraction")
     if not 0 < f < 1:
         raise ValueError(_("accel_fraction: the acceleration phase is a fraction of the duration "
