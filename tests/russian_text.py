@@ -14,7 +14,7 @@ import re
 #: Python and its printed constants, the formulas' max and min, the peers' algorithms (Pinocchio's RNEA, CRBA)
 KEPT = set("""
 lelib sympy numpy nbgrader xacro URDF JSON YAML CSV PNG SVG XML SCARA PUMA DH Corke Armstrong UR
-NAME VALUE LINK FILE STUDY DIR ID COURSE ASSIGNMENT QDD QD QG QM QS QK Ixx Iyy Izz Ixy Iyz Ixz
+NAME VALUE LINK FILE STUDY DIR ID COURSE ASSIGNMENT QDD QD QG QM QS QK QF Ixx Iyy Izz Ixy Iyz Ixz
 sin cos tan sqrt exp pi Rational Matrix revolute prismatic continuous fixed mimic true false dh mdh
 stderr stdout command model tip set numeric readout params parameters name duration urdf
 dx dz rz mass com inertia primitive joint links pseudo_inertia convention gravity check
@@ -35,7 +35,8 @@ _HIDE = [
     r"\b\w*[\d_]\w*\b",                  # identifiers with a digit or an underscore: m311, Q_D
     r"&[a-z]+;",                         # HTML entities
     r"\b[RP]{2,}\b",                      # an arm's joints in the paper's letters: RPR
-    r"^\s*\w+(?=:)",                      # the field a message begins with: ``kind: ожидалось …``
+    r"^\s*\w+(?:\[[^\]]*\]|\([^)]*\))?(?=:)",  # the field a message begins with: ``kind: ожидалось …``,
+                                          # ``specs['x']: …``, ``drive(t, q, qd): …``
 ]
 
 

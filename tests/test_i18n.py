@@ -468,5 +468,7 @@ def test_the_effects_and_drives_are_named_in_the_readers_language(russian):
         assert effect_names(("QK", "QM")) == {"QK": "Coriolis", "QM": "tangential"}
         assert (drive_name(2), joint_name(3), link_name(4), time_label()) == (
             "drive 2", "joint 3", "link 4", "time t [s]")
-    with pytest.raises(ValueError, match="effect: expected one of QM, QS, QK, QG, QF, got 'QX'"):
+    with pytest.raises(ValueError, match="effect: ожидалось одно из QM, QS, QK, QG, QF, получено 'QX'"):
+        effect_name("QX")
+    with i18n.use("en"), pytest.raises(ValueError, match="effect: expected one of QM, QS, QK, QG, QF, got 'QX'"):
         effect_name("QX")

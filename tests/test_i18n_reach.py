@@ -21,6 +21,9 @@ def test_the_scanner_finds_english_and_keeps_names():
     assert english_words("lelib coefficients: ошибка: drive 2 is not right") == ["drive", "is", "not", "right"]
     assert english_words("<b>Pose</b> положение") == ["Pose"]
     assert english_words("set: 'm9' — не параметр модели 'paper-3dof'; её параметры: ['m1']") == []
+    # an indexed or called field is the field too, and only the field
+    assert english_words("specs['x']: 'drive' — номер сочленения") == []
+    assert english_words("drive(t, q, qd): values must be finite") == ["be", "finite", "must", "values"]
 
 
 @pytest.fixture
@@ -710,3 +713,173 @@ def test_bodies_and_arrays_errors_are_russian(russian):
         assert part in said, (part, said)
         # a Python type's name (int, ndarray) and a value (nan) are names
         assert_russian(re.sub(r"(получено|типа) (int|ndarray)|= nan", " ", said), part)
+
+
+# ---------------------------------------------------------------------------------------
+# lelib.analysis: trajectories, extrema, ablations, simulation
+# ---------------------------------------------------------------------------------------
+def _analysis_cases():
+    """(call, a part of the Russian message) — bad input to every raise site of lelib.analysis, as
+    a student of the Russian notebooks gives it."""
+    from types import SimpleNamespace
+    import numpy as np
+    import lelib
+    from lelib.analysis import ablation as ab, extrema as ex, simulation as sim, trajectory as tj
+    arm = lelib.load_model("paper-3dof").numeric()
+    sym = lelib.load_model("paper-3dof")
+    p2 = lelib.load_model("planar-2r").numeric()
+    A, B = (0.6, -0.2, 0.5), (0.25, 0.5, 0.75)
+    tr = tj.line_trajectory(arm, A, B, 1.0, samples=11)
+    box = [(-0.3, 0.3), (-1.0, 4.0)]
+    one = tj.Trajectory(np.zeros(1), np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)))
+    no_fd = SimpleNamespace(accelerations=None, model=arm, outputs=("M",))
+    diverging = SimpleNamespace(accelerations=lambda q, qd, tau: np.full(q.shape, np.inf), model=arm,
+                                outputs=("FD",), integrate=lambda *a: None)
+    return [
+        # time laws
+        (lambda: tj.time_law([0.1], -1.0), "duration: длительность должна быть положительным конечным числом секунд, получено -1.0"),
+        (lambda: tj.time_law([0.1], "two"), "duration: ожидалось число секунд, получено 'two'"),
+        (lambda: tj.time_law([0.1], 1.0, "cubic"), "profile: неизвестный закон движения 'cubic'; используйте один из: 'accel-decel', 'trapezoid', 'quintic'"),
+        (lambda: tj.time_law([0.1], 1.0, accel_fraction="half"), "accel_fraction: ожидалось число (доля длительности), получено 'half'"),
+        (lambda: tj.time_law([0.1], 1.0, accel_fraction=1.5), "accel_fraction: участок разгона — доля длительности строго между 0 и 1"),
+        (lambda: tj.time_law([0.1], 1.0, "trapezoid", blend=0.7), "blend: участок разгона (= торможения)"),
+        (lambda: tj.time_law(["soon"], 1.0), "t: ожидались моменты времени в секундах (числа)"),
+        (lambda: tj.time_law([np.nan], 1.0), "t: моменты времени должны быть конечными"),
+        (lambda: tj.time_law([0.0, 3.0], 1.0), "t: моменты времени должны лежать в [0, `duration`] = [0, 1] с, получено [0, 3]"),
+        (lambda: tj.joint_trajectory(3, [0, 0, 0], [1, 1, 1], 1.0, samples=1), "samples: ожидалось целое число отсчётов >= 2, получено 1"),
+        # the trajectory object
+        (lambda: tr.phase("cruise"), "phase: неизвестный участок 'cruise'; у этой траектории участки 'acceleration', 'deceleration'"),
+        (lambda: one.phase("cruise"), "у этой траектории нет участков"),
+        (lambda: one.retimed(1.0), "retimed: у этой траектории нулевая длительность"),
+        # lines, points, components
+        (lambda: tj.line_trajectory(sym, A, B, 1.0), "траектории: нужна числовая модель"),
+        (lambda: tj.line_trajectory(arm, A, A, 1.0), "отрезок: начало и конец совпадают"),
+        (lambda: tj.line_trajectory(arm, "origin", B, 1.0), "`start` отрезка: ожидалось 3 конечные координаты (в метрах), получено 'origin'"),
+        (lambda: tj.line_trajectory(arm, A, (1, 2), 1.0), "`end` отрезка: ожидалось 3 конечные координаты"),
+        (lambda: tj.line_trajectory(arm, A, B, 1.0, ik="analytic"), "ik: ожидалось 'auto', 'closed-form' или 'numeric', получено 'analytic'"),
+        (lambda: tj.line_trajectory(arm, A, (0.3, 0.3, 0.9), 1.0, samples=11), "вне досягаемости paper-3dof: её высота должна лежать в пределах l1 ± l3"),
+        (lambda: tj.line_trajectory(p2, (1.2, 0.3, 0.0), (2.5, 0.3, 0.0), 1.0, components="xy", q_guess=[0.0, 1.0], samples=11),
+         "отрезок: точка (1.616, 0.3, 0) м при t = 0.4 с вне досягаемости planar-2r (или особое положение)"),
+        (lambda: tj.line_trajectory(arm, (0.4, 0.0, 0.6), (-0.4, 0.0, 0.6), 1.0, samples=11),
+         "траектория: прохождение особого положения при t = 0.5 с, точка (0, 0, 0.6) м"),
+        (lambda: tj.line_trajectory(arm, (0.4, 0.0, 0.6), (-0.4, 0.0, 0.6), 1.0, samples=10, accel_fraction=0.3),
+         "траектория: q1 скачком меняется между t ="),
+        (lambda: tj.line_trajectory(lelib.load_model("puma560").numeric(), A, B, 1.0),
+         "components: у модели 'puma560' 6 сочленений; выберите 6 компонент задачи"),
+        (lambda: tj.line_trajectory(p2, A, B, 1.0, components="xq"), "components: не удаётся прочитать 'xq'"),
+        (lambda: tj.line_trajectory(p2, A, B, 1.0, components=["x", "w"]), "components: неизвестная компонента 'w'"),
+        (lambda: tj.line_trajectory(p2, A, B, 1.0, components=["x", "x"]), "components: компонента повторяется в ['x', 'x']"),
+        (lambda: tj.task_rates(arm, [0.1, 0.1, 0.1], np.zeros((1, 2)), np.zeros((1, 2)), components="xy"),
+         "components: компонент задачи ['x', 'y'] — 2, а точным скоростям обобщённых координат при 3 сочленениях"),
+        (lambda: tj.point_position(arm, [0, 0, 0], point=(1, 2)), "point: ожидалось 3 конечные координаты в системе координат звена 3"),
+        (lambda: tj.point_bias(arm, np.zeros((2, 3)), np.zeros((3, 3))), "qd: форма (3, 3) не совпадает с формой q (2, 3)"),
+        (lambda: tj.ik_paper_3dof(arm, A, wrist="up"), "wrist: ожидалось 'out' (cos q3 >= 0) или 'in' (cos q3 <= 0), получено 'up'"),
+        (lambda: tj.ik_paper_3dof(arm, A, reach="left"), "reach: ожидалось 'front' (r >= 0) или 'back' (r <= 0), получено 'left'"),
+        (lambda: tj.ik_paper_3dof(p2, A), "ik: обратная задача кинематики в замкнутой форме — для структуры 'paper-3dof'"),
+        (lambda: tj.ik_paper_3dof(arm, A, point=(0.1, 0.05, 0)), "ik: решению в замкнутой форме нужна точка (d, 0, 0)"),
+        (lambda: tj.ik_paper_3dof(arm, [(1, 2)]), "points: ожидалась форма (3,) или (N, 3), получена (1, 2)"),
+        (lambda: tj.ik_paper_3dof(arm, [np.inf, 0, 0]), "points: координаты должны быть конечными"),
+        (lambda: tj.ik_numeric(arm, [A, B, A], q_guess=np.zeros((2, 3))), "q_guess: 2 начальных значения, а точек — 3"),
+        (lambda: tj.joint_trajectory(3, [0, 0], [1, 1, 1], 1.0), "q_start: ожидалось 3 конечных значения обобщённых координат, получено [0.0, 0.0]"),
+        (lambda: tj.joint_trajectory("arm", [0], [1], 1.0), "model: ожидалась модель lelib (`Model`) или число сочленений"),
+        # extrema
+        (lambda: ex.derivatives(arm, "m11", [0, 0, 0], order=3), "order: ожидалось 0, 1 или 2, получено 3"),
+        (lambda: ex.classify("abc"), "hessian: ожидалась квадратная матрица чисел"),
+        (lambda: ex.classify(np.zeros((2, 3))), "hessian: ожидалась квадратная матрица (…, d, d), получена форма (2, 3)"),
+        (lambda: ex.newton(sym, "m11", [0, 0, 0]), "метод Ньютона: нужна числовая модель"),
+        (lambda: ex.newton(arm, "m11", [0, 0, 0], joints=(2, 3), box="wide"), "box: ожидалась одна пара `(low, high)` на каждое свободное сочленение"),
+        (lambda: ex.newton(arm, "m11", [0, 0, 0], joints=(2, 3), box=[(0, 1)]), "box: ожидалось 2 пары `(low, high)` для сочленений [2, 3], получена форма (1, 2)"),
+        (lambda: ex.newton(arm, "m11", [0, 0, 0], joints=(2,), box=[(0, 1), (0, 1)]), "box: ожидалась 1 пара `(low, high)` для сочленений [2]"),
+        (lambda: ex.newton(arm, "m11", [0, 0, 0], joints=(2, 3), box=[(np.nan, 1), (0, 1)]), "box: границы должны быть числами"),
+        (lambda: ex.newton(arm, "m11", [0, 0, 0], joints=(2, 3), box=[(0, 1), (2, 1)]), "box: у сочленения q3 нижняя граница 2 >= верхней 1"),
+        (lambda: ex.find_extrema(sym, "m11", box, joints=(2, 3)), "поиск экстремумов: нужна числовая модель"),
+        (lambda: ex.find_extrema(arm, "m11", [(-0.3, 0.3), (-np.inf, 1)], joints=(2, 3)), "box: глобальному поиску нужны конечные границы"),
+        (lambda: ex.find_extrema(arm, "m11", box, joints=(2, 3), grid=2), "grid: ожидалось целое число точек на ось >= 3, получено 2"),
+        (lambda: ex.critical_points_symbolic(sym, "m11", joints=(1,)), "m11: градиент по ['q1'] тождественно равен нулю"),
+        (lambda: ex.critical_points_symbolic(sym, "s31", joints=(2, 3), values={"zz": 1}), "values: 'zz' — не параметр модели 'paper-3dof'"),
+        (lambda: ex.surface(sym, "m311", box), "поверхности: нужна числовая модель"),
+        (lambda: ex.surface(arm, "m311", box, joints=(1, 2, 3)), "joints: для поверхности нужно ровно два сочленения, получено [1, 2, 3]"),
+        (lambda: ex.surface(arm, "m311", [(0, 1), (0, np.inf)]), "box: для поверхности нужны конечные границы"),
+        (lambda: ex.surface(arm, "m311", box, resolution=1), "resolution: ожидалось целое число >= 2, получено 1"),
+        # ablations
+        (lambda: ab.coefficient_history(arm, tr, []), "names: укажите хотя бы одно имя коэффициента"),
+        (lambda: ab.drive_forces(arm, tr.q), "traj: для усилий приводов нужны q, q̇ и q̈"),
+        (lambda: ab.ablate(arm, tr, 5), "zero: ожидалось имя класса или коэффициента либо их список"),
+        (lambda: ab.ablate(arm, tr, [5]), "zero: ожидались имена классов или коэффициентов (строки), получено 5"),
+        (lambda: ab.ablate(arm, tr, "x11"), "zero: неизвестный коэффициент 'x11': используйте m<k><i><j>"),
+        (lambda: ab.ablate(arm, tr, "m411"), "zero: коэффициент 'm411': номер звена должен быть 1..3; классы: m, s, k, g, f"),
+        (lambda: ab.coefficient_history(arm, tr, "m211+"), "коэффициент 'm211+': пустое слагаемое в сумме"),
+        (lambda: ex.newton(arm, "k14", [0, 0, 0]), "коэффициент 'k14': h (номер пары) должен быть 1..3"),
+        (lambda: ab.ablate(arm, tr.q, "k"), "traj: для исключения эффектов нужны q, q̇ и q̈"),
+        (lambda: ab.ablate_many(arm, tr, ["k"], terms=lelib.dynamics_terms(arm, tr.q)), "terms: ожидались `DynamicsTerms` с долями звеньев"),
+        (lambda: ab.ablations(arm, tr, []), "specs: ожидался словарь"),
+        (lambda: ab.ablations(arm, tr, {"x": dict(drive=4, zero=["g"])}), "specs['x']: 'drive' должен быть номером сочленения 1..3, получено 4"),
+        (lambda: ab.paper_ablations(arm, tr, which="D4"), "which: неизвестное исключение 'D4'; в статье: D1*"),
+        (lambda: ab.paper_ablations(p2, tj.joint_trajectory(p2, [0, 0], [1, 1], 1.0, samples=5)),
+         "исключения статьи: определены для трёхзвенного манипулятора статьи; у модели 'planar-2r' сочленений — 2"),
+        (lambda: ab.link_shares(arm, tr.q), "traj: для долей звеньев нужны q, q̇ и q̈"),
+        # simulation
+        (lambda: sim.forward_dynamics(sym, [0, 0, 0], [0, 0, 0]), "прямая задача динамики: нужна числовая модель"),
+        (lambda: sim.forward_dynamics(arm, np.zeros((4, 3)), np.zeros((4, 3)), QD=np.zeros((2, 3))), "QD: строк 2, а у q 4 конфигурации"),
+        (lambda: sim.forward_dynamics(arm, [0, 0, 0], [0, 0, 0], QD="abc"), "QD: ожидались числа формы (3,) или (N, 3), получено str"),
+        (lambda: sim.simulate(arm, [0, 0, 0], [0, 0, 0], -1.0, 0.01), "t_end: должно быть конечным числом > 0, получено -1.0"),
+        (lambda: sim.simulate(arm, [0, 0, 0], [0, 0, 0], 1.0, "0.01"), "dt: ожидалось число секунд, получено str"),
+        (lambda: sim.simulate(sym, [0, 0, 0], [0, 0, 0], 1.0, 0.1), "моделирование: нужна числовая модель"),
+        (lambda: sim.simulate(arm, np.zeros((3, 3)), np.zeros((2, 3)), 1.0, 0.1), "qd0: форма (2, 3) не совпадает с формой q0 (3, 3)"),
+        (lambda: sim.simulate(arm, [0, 0, 0], [0, 0, 0], 0.1, 0.01, drive=[1, 2]), "drive: для модели 'paper-3dof' ожидалась форма (3,) или (N, 3), получена (2,)"),
+        (lambda: sim.simulate(arm, [0, 0, 0], [0, 0, 0], 0.1, 0.01, drive=lambda t, q, qd: [np.nan, 0, 0]),
+         "drive(t, q, qd): значения должны быть конечными"),
+        (lambda: sim.simulate(no_fd, [0, 0, 0], [0, 0, 0], 0.1, 0.01), "model: в этой скомпилированной модели нет прямой задачи динамики"),
+        (lambda: sim.simulate(diverging, [0, 0, 0], [0, 0, 0], 0.1, 0.01), "моделирование: при t = 0 с состояние перестало быть конечным"),
+    ]
+
+
+def test_analysis_bad_input_is_told_in_russian(russian):
+    """Every raise site of lelib.analysis (time laws, lines, IK, extrema, ablations, simulation) says
+    what is wrong in Russian, naming the field first."""
+    for call, part in _analysis_cases():
+        with pytest.raises((ValueError, TypeError)) as e:
+            call()
+        said = str(e.value)
+        assert part in said, (part, said)
+        # a Python type's name (str) is a name
+        assert_russian(re.sub(r"получено str\b", " ", said), part)
+
+
+def test_analysis_results_speak_russian(russian):
+    """What Newton and the extremum search report (messages, not errors) is Russian, the count of
+    iterations said without a case that 1 would break."""
+    import numpy as np
+    import lelib
+    from lelib.analysis import extrema as ex
+    arm = lelib.load_model("paper-3dof").numeric()
+    said = [ex.newton(arm, "m11", [0, 0.15, 1.2], joints=(2, 3), max_iter=1).message,
+            ex.newton(arm, "m311", [0, 0.1, 0.3], joints=(2, 3), box=[(0, 0.2), (-1, 1)]).message,
+            ex.newton(arm, "m11", [0, 0.0, 3.0], joints=(2, 3)).message,
+            ex.find_extrema(arm, "m111", [(-0.3, 0.3), (-1.0, 4.0)], joints=(2, 3)).messages[0],
+            ex.find_extrema(arm, "m211", [(-0.3, 0.3), (-1.0, 4.0)], joints=(2, 3)).messages[0]]
+    assert "m11: метод Ньютона не сошёлся (итераций: 1;" in said[0], said[0]
+    assert "m11: минимум при q2 = -0.0166667, q3 = 3.14159" in said[2], said[2]
+    for text in said:
+        assert_russian(text, text)
+    assert np.isfinite(ex.newton(arm, "m11", [0, 0.0, 3.0], joints=(2, 3)).value)
+
+
+def test_analysis_errors_are_english_by_default(monkeypatch):
+    """Without a language chosen lelib.analysis speaks English, word for word as before."""
+    for var in ("LELIB_LANG", "LANGUAGE", "LC_ALL", "LC_MESSAGES", "LANG", "JPY_SESSION_NAME"):
+        monkeypatch.delenv(var, raising=False)
+    i18n.set_language(None)
+    import lelib
+    from lelib.analysis import extrema as ex, trajectory as tj
+    arm = lelib.load_model("paper-3dof").numeric()
+    with pytest.raises(ValueError) as e:
+        tj.time_law([0.1], -1.0)
+    assert str(e.value) == "duration: must be a positive finite number of seconds, got -1.0"
+    with pytest.raises(ValueError) as e:
+        ex.newton(arm, "m11", [0, 0, 0], joints=(2, 3), box=[(0, 1), (2, 1)])
+    assert str(e.value) == "box: joint q3 has low 2 >= high 1; give each pair as (low, high) with low < high"
+    with pytest.raises(ValueError) as e:
+        tj.joint_trajectory(3, [0, 0], [1, 1, 1], 1.0)
+    assert str(e.value) == "q_start: expected 3 finite joint values, got [0.0, 0.0]"
+    assert "did not converge in 1 iterations" in ex.newton(arm, "m11", [0, 0.15, 1.2], joints=(2, 3), max_iter=1).message
